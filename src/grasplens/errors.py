@@ -1,0 +1,40 @@
+"""The root error of grasplens and its families.
+
+Every error the library raises on purpose derives from :class:`GraspLensError`, so a caller can
+catch one type. Messages name the offending value, what was expected and, where possible, the fix.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "ConfigError",
+    "DatabaseError",
+    "GraspLensError",
+    "GripperError",
+    "MeshError",
+    "SimulationError",
+]
+
+
+class GraspLensError(Exception):
+    """Root of every error grasplens raises on purpose."""
+
+
+class MeshError(GraspLensError):
+    """An object mesh cannot be loaded, repaired or used."""
+
+
+class GripperError(GraspLensError):
+    """A gripper model or one of its settings is invalid."""
+
+
+class ConfigError(GraspLensError):
+    """A configuration value (context, option, size syntax) is invalid."""
+
+
+class DatabaseError(GraspLensError):
+    """A grasp database cannot be written, resumed or read."""
+
+
+class SimulationError(GraspLensError):
+    """A scene cannot be built or compiled (trial-level failures are outcomes, not errors)."""

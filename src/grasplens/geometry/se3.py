@@ -1,0 +1,133 @@
+"""Frozen SE3 poses (position + unit quaternion, wxyz as MuJoCo) and uniform SO(3) sampling.
+
+Not a general Lie-group library: only what grasp sampling, scene building and storage need.
+Quaternions are stored with w >= 0 so that identical rotations compare equal.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["SE3", "quat_canonical", "quat_to_matrix", "matrix_to_quat", "random_quaternion"]
+
+
+def quat_canonical(quat: np.ndarray) -> np.ndarray:
+    """Normalise quaternions and flip their sign so that w >= 0.
+
+    quat : (..., 4) float, wxyz.
+    """
+    q = np.asarray(quat, dtype=float)
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    return np.where(q[..., :1] < 0.0, -q, q)
+
+
+def quat_to_matrix(quat: np.ndarray) -> np.ndarray:
+    """Rotation matrices of unit quaternions. quat : (..., 4) wxyz → (..., 3, 3)."""
+    q = np.asarray(quat, dtype=float)
+    w, x, y, z = np.moveaxis(q, -1, 0)
+    m = np.stack(
+        [
+            1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w),
+            2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w),
+            2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y),
+        ],
+        axis=-1,
+    )  # fmt: skip
+    return m.reshape(q.shape[:-1] + (3, 3))
+
+
+def matrix_to_quat(rot: np.ndarray) -> np.ndarray:
+    """Unit quaternion (wxyz, w >= 0) of a rotation matrix. rot : (3, 3)."""
+    r = np.asarray(rot, dtype=float)
+    tr = np.trace(r)
+    if tr > 0:
+        s = np.sqrt(tr + 1.0) * 2
+        q = [0.25 * s, (r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s]
+    elif r[0, 0] > r[1, 1] and r[0, 0] > r[2, 2]:
+        s = np.sqrt(1.0 + r[0, 0] - r[1, 1] - r[2, 2]) * 2
+        q = [(r[2, 1] - r[1, 2]) / s, 0.25 * s, (r[0, 1] + r[1, 0]) / s, (r[0, 2] + r[2, 0]) / s]
+    elif r[1, 1] > r[2, 2]:
+        s = np.sqrt(1.0 + r[1, 1] - r[0, 0] - r[2, 2]) * 2
+        q = [(r[0, 2] - r[2, 0]) / s, (r[0, 1] + r[1, 0]) / s, 0.25 * s, (r[1, 2] + r[2, 1]) / s]
+    else:
+        s = np.sqrt(1.0 + r[2, 2] - r[0, 0] - r[1, 1]) * 2
+        q = [(r[1, 0] - r[0, 1]) / s, (r[0, 2] + r[2, 0]) / s, (r[1, 2] + r[2, 1]) / s, 0.25 * s]
+    return quat_canonical(np.array(q))
+
+
+def random_quaternion(rng: np.random.Generator, n: int | None = None) -> np.ndarray:
+    """Quaternions uniform on SO(3) (Shoemake's subgroup method), wxyz with w >= 0.
+
+    Returns (4,) when ``n`` is None, else (n, 4).
+    """
+    u1, u2, u3 = rng.random((3,) if n is None else (3, n))
+    a, b = np.sqrt(1.0 - u1), np.sqrt(u1)
+    q = np.stack(
+        [
+            a * np.sin(2 * np.pi * u2),
+            a * np.cos(2 * np.pi * u2),
+            b * np.sin(2 * np.pi * u3),
+            b * np.cos(2 * np.pi * u3),
+        ],
+        axis=-1,
+    )
+    # Shoemake gives (x, y, z, w); reorder to MuJoCo's wxyz.
+    return quat_canonical(q[..., [3, 0, 1, 2]])
+
+
+@dataclass(frozen=True)
+class SE3:
+    """A rigid transform ``T_a_b`` mapping points in frame b to frame a.
+
+    pos : (3,) float, metres. quat : (4,) float, unit quaternion wxyz with w >= 0.
+    """
+
+    pos: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    quat: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        pos = np.asarray(self.pos, dtype=float).reshape(-1)
+        quat = np.asarray(self.quat, dtype=float).reshape(-1)
+        if pos.shape != (3,) or quat.shape != (4,):
+            raise ValueError(f"SE3 needs pos (3,) and quat (4,), got {pos.shape} and {quat.shape}")
+        if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(quat))) or not np.any(quat):
+            raise ValueError(f"SE3 needs finite values and a non-zero quaternion, got {pos}, {quat}")
+        object.__setattr__(self, "pos", tuple(float(v) for v in pos))
+        object.__setattr__(self, "quat", tuple(float(v) for v in quat_canonical(quat)))
+
+    @classmethod
+    def from_matrix(cls, matrix: np.ndarray) -> SE3:
+        """From a (4, 4) homogeneous matrix."""
+        m = np.asarray(matrix, dtype=float)
+        return cls(tuple(m[:3, 3]), tuple(matrix_to_quat(m[:3, :3])))
+
+    @property
+    def rotation(self) -> np.ndarray:
+        """(3, 3) rotation matrix."""
+        return quat_to_matrix(np.array(self.quat))
+
+    @property
+    def translation(self) -> np.ndarray:
+        """(3,) translation, metres."""
+        return np.array(self.pos)
+
+    def as_matrix(self) -> np.ndarray:
+        """(4, 4) homogeneous matrix."""
+        m = np.eye(4)
+        m[:3, :3] = self.rotation
+        m[:3, 3] = self.pos
+        return m
+
+    def inverse(self) -> SE3:
+        rot_t = self.rotation.T
+        return SE3.from_matrix(np.block([[rot_t, (-rot_t @ self.translation)[:, None]], [0, 0, 0, 1]]))
+
+    def __matmul__(self, other: SE3) -> SE3:
+        return SE3.from_matrix(self.as_matrix() @ other.as_matrix())
+
+    def apply(self, points: np.ndarray) -> np.ndarray:
+        """Transform points. points : (n, 3) or (3,) float, frame b → frame a."""
+        p = np.asarray(points, dtype=float)
+        return p @ self.rotation.T + self.translation
