@@ -1,0 +1,285 @@
+"""Writing a run's grasp database: ``run.json`` once, then Parquet files as batches of trials end.
+
+An output folder ``OUT`` holds ``OUT/run.json`` (the run's configuration, versions, creation time)
+and ``OUT/trials/``, a hive-partitioned Parquet dataset
+(``object=<o>/gripper=<g>/context=<c>/part-<first_id>-<uuid8>.parquet``, values URI-encoded).
+Every file appears atomically (hidden temp file, fsync, ``os.replace``), so a process killed at
+any moment leaves a dataset that opens and holds only whole files; a batch spanning several
+partitions is whole per partition, and a resumed run re-simulates exactly the ids not stored.
+One writer per folder at a time; this module does not lock. Reading is
+:mod:`grasplens.database.reader`.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import os
+import uuid
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+from typing import Any
+
+import pyarrow as pa
+import pyarrow.compute as pc
+import pyarrow.parquet as pq
+
+from grasplens.database.layout import (
+    RUN_FILE,
+    RUN_FORMAT,
+    RUN_FORMAT_VERSION,
+    TEMP_PREFIX,
+    TRIALS_DIR,
+    partition_dir,
+    read_run_file,
+    trials_dataset,
+)
+from grasplens.database.schema import PARTITION_COLUMNS, TRIAL_SCHEMA, conform_table, rows_to_table
+from grasplens.errors import DatabaseError
+
+__all__ = ["RunInfo", "open_run", "stored_ids", "write_batch"]
+
+
+@dataclass(frozen=True)
+class RunInfo:
+    """What :func:`open_run` found or created.
+
+    ``resumed`` is true when ``run.json`` already existed with the same configuration.
+    """
+
+    out: Path
+    config: dict[str, Any]
+    versions: dict[str, str | None] = field(default_factory=dict)
+    created: str = ""
+    resumed: bool = False
+
+
+def _versions() -> dict[str, str | None]:
+    def get(name: str) -> str | None:
+        try:
+            return version(name)
+        except PackageNotFoundError:
+            return None
+
+    return {"grasplens": get("grasplens"), "mujoco": get("mujoco"), "pyarrow": pa.__version__}
+
+
+def _normalise(config: Mapping[str, Any]) -> dict[str, Any]:
+    """The config as it reads back from JSON (tuples become lists), for a faithful comparison."""
+    try:
+        return json.loads(json.dumps(dict(config), sort_keys=True, allow_nan=True))
+    except (TypeError, ValueError) as exc:
+        raise DatabaseError(f"run configuration is not JSON-serialisable: {exc}") from exc
+
+
+def _diff(old: Any, new: Any, prefix: str = "") -> list[str]:
+    """Dotted key paths where two JSON values differ, as ``'key': old (stored) != new (new)``."""
+    if isinstance(old, dict) and isinstance(new, dict):
+        lines = []
+        for key in sorted(set(old) | set(new), key=str):
+            path = f"{prefix}.{key}" if prefix else str(key)
+            if key not in old:
+                lines.append(f"{path!r}: absent (stored) != {new[key]!r} (new)")
+            elif key not in new:
+                lines.append(f"{path!r}: {old[key]!r} (stored) != absent (new)")
+            else:
+                lines.extend(_diff(old[key], new[key], path))
+        return lines
+    if old != new:
+        return [f"{prefix or '<config>'!r}: {old!r} (stored) != {new!r} (new)"]
+    return []
+
+
+def _write_atomic(path: Path, data: bytes) -> None:
+    tmp = path.parent / f"{TEMP_PREFIX}{uuid.uuid4().hex[:8]}-{path.name}"
+    with open(tmp, "wb") as f:
+        f.write(data)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+    _fsync_dir(path.parent)
+
+
+def _fsync_dir(path: Path) -> None:
+    # Makes the rename itself durable across a power loss (SIGKILL alone does not need it).
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def _remove_temp_files(trials: Path) -> None:
+    """Delete what a killed writer left half-written (single writer per folder assumed)."""
+    for dirpath, _dirnames, filenames in os.walk(trials):
+        for name in filenames:
+            if name.startswith(TEMP_PREFIX):
+                try:
+                    os.remove(os.path.join(dirpath, name))
+                except FileNotFoundError:
+                    pass
+
+
+def open_run(out: str | os.PathLike[str], config: Mapping[str, Any]) -> RunInfo:
+    """Create the output folder of a run, or check that an existing one has the same config.
+
+    Parameters
+    ----------
+    out
+        The output folder; created if missing. An existing empty folder is used as is.
+    config
+        The run configuration, a JSON-serialisable mapping. Versions and creation time are
+        recorded beside it in ``run.json`` but never compared.
+
+    Raises
+    ------
+    DatabaseError
+        ``out`` is a file, or a non-empty folder without ``run.json``; its ``run.json`` is
+        unreadable; or it was written with a different configuration (the message lists the
+        differing keys with the stored and the new value).
+    """
+    out = Path(out)
+    new_config = _normalise(config)
+    run_file = out / RUN_FILE
+    if out.exists() and not out.is_dir():
+        raise DatabaseError(f"output path {str(out)!r} exists and is not a folder")
+    if run_file.exists():
+        doc = read_run_file(run_file)
+        differences = _diff(doc["config"], new_config)
+        if differences:
+            raise DatabaseError(
+                f"{str(out)!r} holds a run with a different configuration; differing keys: "
+                + "; ".join(differences)
+                + ". Resume only with the same configuration, or choose a new --out folder."
+            )
+        trials = out / TRIALS_DIR
+        trials.mkdir(exist_ok=True)
+        _remove_temp_files(trials)
+        return RunInfo(
+            out=out,
+            config=doc["config"],
+            versions=doc.get("versions", {}),
+            created=doc.get("created", ""),
+            resumed=True,
+        )
+    if out.is_dir() and any(out.iterdir()):
+        raise DatabaseError(
+            f"{str(out)!r} is not empty and has no {RUN_FILE}, so it is not a grasplens output "
+            "folder; choose a new or empty --out folder"
+        )
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / TRIALS_DIR).mkdir(exist_ok=True)
+        versions = _versions()
+        created = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+        doc = {
+            "format": RUN_FORMAT,
+            "format_version": RUN_FORMAT_VERSION,
+            "config": new_config,
+            "versions": versions,
+            "created": created,
+        }
+        # run.json last: a folder with it is a complete, resumable output.
+        _write_atomic(run_file, (json.dumps(doc, indent=2, sort_keys=True) + "\n").encode())
+    except OSError as exc:
+        raise DatabaseError(f"cannot create output folder {str(out)!r}: {exc}") from exc
+    return RunInfo(out=out, config=new_config, versions=versions, created=created, resumed=False)
+
+
+def _check_run(out: Path) -> None:
+    if not (out / RUN_FILE).is_file():
+        raise DatabaseError(
+            f"{str(out)!r} has no {RUN_FILE}; call open_run(out, config) before write_batch"
+        )
+
+
+def write_batch(
+    out: str | os.PathLike[str], batch: pa.Table | Sequence[Mapping[str, Any]]
+) -> list[Path]:
+    """Append a batch of trials: one Parquet file per (object, gripper, context) in the batch.
+
+    Parameters
+    ----------
+    out
+        An output folder prepared by :func:`open_run`.
+    batch
+        A table (checked and cast to :data:`TRIAL_SCHEMA`) or a list of row dicts.
+
+    Returns
+    -------
+    The paths of the files written, one per partition touched (empty for an empty batch).
+
+    Raises
+    ------
+    DatabaseError
+        ``out`` has no ``run.json``, the batch fails validation, or a file cannot be written.
+    """
+    out = Path(out)
+    _check_run(out)
+    table = conform_table(batch) if isinstance(batch, pa.Table) else rows_to_table(batch)
+    if table.num_rows == 0:
+        return []
+    keys = table.select(list(PARTITION_COLUMNS)).group_by(list(PARTITION_COLUMNS)).aggregate([])
+    data_columns = [n for n in TRIAL_SCHEMA.names if n not in PARTITION_COLUMNS]
+    written = []
+    for key in keys.to_pylist():
+        mask = None
+        for column in PARTITION_COLUMNS:
+            eq = pc.equal(table.column(column), key[column])
+            mask = eq if mask is None else pc.and_(mask, eq)
+        part = table.filter(mask).select(data_columns)
+        directory = partition_dir(out, key["object"], key["gripper"], key["context"])
+        first_id = pc.min(part.column("hypothesis_id")).as_py()
+        final = directory / f"part-{first_id}-{uuid.uuid4().hex[:8]}.parquet"
+        tmp = directory / f"{TEMP_PREFIX}{final.name}"
+        try:
+            directory.mkdir(parents=True, exist_ok=True)
+            with open(tmp, "wb") as f:
+                pq.write_table(part, f)
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp, final)
+            _fsync_dir(directory)
+        except (OSError, pa.ArrowException) as exc:
+            try:
+                tmp.unlink(missing_ok=True)
+            except OSError:
+                pass  # the folder itself is what failed; nothing was left behind
+            raise DatabaseError(f"cannot write trials to {str(final)!r}: {exc}") from exc
+        written.append(final)
+    return written
+
+
+def stored_ids(
+    out: str | os.PathLike[str],
+) -> dict[tuple[str, str, str, str], set[int]]:
+    """Hypothesis ids already stored, per (object, gripper, preshape, context).
+
+    Reads only the key columns, so it is cheap even for a large database; a resumed run skips
+    these ids.
+
+    Raises
+    ------
+    DatabaseError
+        ``out`` has no ``run.json`` or a stored file cannot be read.
+    """
+    out = Path(out)
+    _check_run(out)
+    columns = ["object", "gripper", "preshape", "context", "hypothesis_id"]
+    try:
+        table = trials_dataset(out).to_table(columns=columns)
+    except (OSError, pa.ArrowException) as exc:
+        raise DatabaseError(f"cannot read stored ids of {str(out)!r}: {exc}") from exc
+    result: dict[tuple[str, str, str, str], set[int]] = {}
+    grouped = table.group_by(columns[:4]).aggregate([("hypothesis_id", "distinct")])
+    for row in grouped.to_pylist():
+        key = (row["object"], row["gripper"], row["preshape"], row["context"])
+        result[key] = set(row["hypothesis_id_distinct"])
+    return result
