@@ -93,7 +93,9 @@ class SE3:
         if pos.shape != (3,) or quat.shape != (4,):
             raise ValueError(f"SE3 needs pos (3,) and quat (4,), got {pos.shape} and {quat.shape}")
         if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(quat))) or not np.any(quat):
-            raise ValueError(f"SE3 needs finite values and a non-zero quaternion, got {pos}, {quat}")
+            raise ValueError(
+                f"SE3 needs finite values and a non-zero quaternion, got {pos}, {quat}"
+            )
         object.__setattr__(self, "pos", tuple(float(v) for v in pos))
         object.__setattr__(self, "quat", tuple(float(v) for v in quat_canonical(quat)))
 
@@ -122,7 +124,9 @@ class SE3:
 
     def inverse(self) -> SE3:
         rot_t = self.rotation.T
-        return SE3.from_matrix(np.block([[rot_t, (-rot_t @ self.translation)[:, None]], [0, 0, 0, 1]]))
+        return SE3.from_matrix(
+            np.block([[rot_t, (-rot_t @ self.translation)[:, None]], [0, 0, 0, 1]])
+        )
 
     def __matmul__(self, other: SE3) -> SE3:
         return SE3.from_matrix(self.as_matrix() @ other.as_matrix())

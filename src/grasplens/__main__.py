@@ -1,0 +1,5 @@
+import sys
+
+from grasplens.cli import main
+
+sys.exit(main())

@@ -1,0 +1,394 @@
+"""The ``grasplens`` command: one subcommand per step, each with --help and examples.
+
+Errors a user can cause (a wrong name, path or value) end the command with one line naming the
+problem and a non-zero exit status, never a traceback. The work is done by the library; this
+module only parses options, shows progress and prints results.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import click
+
+from grasplens.errors import GraspLensError
+
+__all__ = ["main", "cli"]
+
+EXIT_USAGE = 2
+EXIT_ERROR = 1
+
+
+def _echo_json(data) -> None:
+    click.echo(json.dumps(data, indent=2, default=_json_default))
+
+
+def _json_default(value):
+    import numpy as np
+
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+
+
+class _Progress:
+    """A rich progress bar with trials/s and ETA, on stderr."""
+
+    def __init__(self, description: str, enabled: bool = True) -> None:
+        from rich.console import Console
+        from rich.progress import (
+            BarColumn,
+            MofNCompleteColumn,
+            Progress,
+            TaskProgressColumn,
+            TextColumn,
+            TimeElapsedColumn,
+            TimeRemainingColumn,
+        )
+
+        self._progress = Progress(
+            TextColumn("[bold]{task.description}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TaskProgressColumn(),
+            TextColumn("{task.fields[rate]}"),
+            TimeElapsedColumn(),
+            TextColumn("ETA"),
+            TimeRemainingColumn(),
+            console=Console(stderr=True),
+            disable=not enabled,
+        )
+        self._description = description
+        self._task = None
+        self._start = None
+
+    def __enter__(self) -> _Progress:
+        self._progress.__enter__()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._progress.__exit__(*exc)
+
+    def __call__(self, done: int, total: int) -> None:
+        import time
+
+        if self._task is None:
+            self._task = self._progress.add_task(self._description, total=total, rate="")
+            self._start = time.perf_counter()
+        elapsed = time.perf_counter() - self._start
+        rate = f"{done / elapsed:.0f} trials/s" if elapsed > 0 and done else ""
+        self._progress.update(self._task, completed=done, total=total, rate=rate)
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+@click.version_option(package_name="grasplens")
+def cli() -> None:
+    """grasplens: how likely a grasp is to hold, why, and whether it transfers between contexts.
+
+    \b
+    Examples:
+      grasplens demo --out demo-out
+      grasplens objects list
+      grasplens simulate mug --context free_float --context table:0 --hypotheses 500 --out mug-db
+      grasplens db summary mug-db
+    """
+
+
+# --------------------------------------------------------------------------------------- objects
+SIZE_SYNTAX = {
+    "box:XxYxZ": "box with full extents X, Y, Z in metres (box:0.12x0.12x0.12)",
+    "cylinder:RxH": "cylinder of radius R and height H in metres (cylinder:0.03x0.10)",
+    "sphere:R": "sphere of radius R in metres (sphere:0.035)",
+}
+
+@cli.group()
+def objects() -> None:
+    """Built-in objects and user meshes: list them, inspect one.
+
+    \b
+    Examples:
+      grasplens objects list
+      grasplens objects show mug
+      grasplens objects show box:0.12x0.08x0.04 --json
+      grasplens objects show path/to/mesh.obj --mass 0.3
+    """
+
+
+@objects.command("list")
+@click.option("--json", "as_json", is_flag=True, help="Print JSON instead of a table.")
+def objects_list(as_json: bool) -> None:
+    """List the built-in objects and the size syntax of primitives.
+
+    \b
+    Example:
+      grasplens objects list --json
+    """
+    from grasplens.objects import BUILTIN_DESCRIPTIONS
+
+    if as_json:
+        _echo_json({"builtin": dict(BUILTIN_DESCRIPTIONS), "size_syntax": SIZE_SYNTAX})
+        return
+    click.echo("Built-in objects:")
+    for name, text in BUILTIN_DESCRIPTIONS.items():
+        click.echo(f"  {name:<10} {text}")
+    click.echo("Sized primitives:")
+    for form, text in SIZE_SYNTAX.items():
+        click.echo(f"  {form:<26} {text}")
+    click.echo("Or give the path of an OBJ, STL, PLY or GLB mesh.")
+
+
+@objects.command("show")
+@click.argument("object_spec", metavar="OBJECT")
+@click.option("--mass", type=float, default=None, help="Mass in kg (default: density x volume).")
+@click.option("--density", type=float, default=500.0, show_default=True, help="kg/m^3.")
+@click.option(
+    "--decomposition",
+    type=click.Choice(["coacd", "vhacd", "hull"]),
+    default="coacd",
+    show_default=True,
+    help="Convex decomposition of mesh files for collisions.",
+)
+@click.option("--json", "as_json", is_flag=True, help="Print JSON.")
+def objects_show(
+    object_spec: str, mass: float | None, density: float, decomposition: str, as_json: bool
+) -> None:
+    """Mass, extents, volume, stable poses with probabilities and convex parts of OBJECT.
+
+    OBJECT is a built-in name (mug), a sized primitive (cylinder:0.03x0.10) or a mesh path.
+
+    \b
+    Examples:
+      grasplens objects show mug
+      grasplens objects show ../shared/data/ycb/YcbTomatoSoupCan/textured_simple_reoriented.obj
+    """
+    from grasplens.objects import describe, load_object
+
+    obj = load_object(object_spec, mass=mass, density=density, decomposition=decomposition)
+    info = describe(obj)
+    if as_json:
+        _echo_json(info)
+        return
+    ext = info["extents_m"]
+    click.echo(f"object      {info['name']}   ({info['source']})")
+    click.echo(f"mass        {info['mass_kg']:.4g} kg")
+    click.echo(f"volume      {info['volume_m3'] * 1e6:.4g} cm^3")
+    click.echo(f"extents     {ext[0]:.4f} x {ext[1]:.4f} x {ext[2]:.4f} m")
+    kinds = ", ".join(f"{n} {k}" for k, n in info["collision_part_kinds"].items())
+    click.echo(f"collision   {info['n_collision_parts']} parts ({kinds})")
+    click.echo("stable poses (context table:K uses pose K):")
+    for pose in info["stable_poses"]:
+        click.echo(f"  table:{pose['index']:<3} probability {pose['probability']:.3f}")
+
+
+# -------------------------------------------------------------------------------------- simulate
+def _simulation_options(func):
+    options = [
+        click.option("--gripper", default="parallel_jaw", show_default=True, help="Gripper name."),
+        click.option(
+            "--preshape",
+            "preshapes",
+            multiple=True,
+            help="Gripper preshape (repeatable; 'all' = every one). Default: the gripper's first.",
+        ),
+        click.option(
+            "--context",
+            "contexts",
+            multiple=True,
+            help="free_float or table:K (K-th most probable stable pose). Repeatable.",
+        ),
+        click.option("--hypotheses", type=click.IntRange(min=1), default=1000, show_default=True),
+        click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True),
+        click.option(
+            "--workers",
+            type=click.IntRange(min=1),
+            default=None,
+            help="Worker processes (default: number of cores). Results do not depend on it.",
+        ),
+        click.option(
+            "--friction",
+            type=click.FloatRange(min=0),
+            default=None,
+            help="Object-finger sliding friction (default 0.8).",
+        ),
+        click.option(
+            "--table-friction",
+            type=click.FloatRange(min=0),
+            default=None,
+            help="Object-table sliding friction (default 0.3).",
+        ),
+        click.option("--mass", type=click.FloatRange(min=0, min_open=True), default=None,
+                     help="Object mass in kg (default: density x volume)."),
+        click.option("--density", type=click.FloatRange(min=0, min_open=True), default=500.0,
+                     show_default=True, help="Object density, kg/m^3."),
+        click.option("--grip-force", type=click.FloatRange(min=0, min_open=True), default=None,
+                     help="Per-finger grip force in N (parallel jaw default 80)."),
+        click.option("--decomposition", type=click.Choice(["coacd", "vhacd", "hull"]),
+                     default="coacd", show_default=True,
+                     help="Convex decomposition of mesh files for collisions."),
+        click.option("--progress/--no-progress", default=True, show_default=True),
+    ]  # fmt: skip
+    for option in reversed(options):
+        func = option(func)
+    return func
+
+
+def _run_config(objects, gripper, preshapes, contexts, hypotheses, seed, friction,
+                table_friction, mass, density, grip_force, decomposition):  # fmt: skip
+    from grasplens.runner import RunConfig
+    from grasplens.sim.contexts import DEFAULT_TABLE_FRICTION
+    from grasplens.sim.scene import DEFAULT_FRICTION
+
+    resolved = []
+    for spec in objects:
+        path = Path(spec)
+        resolved.append(str(path.resolve()) if path.suffix and path.exists() else spec)
+    return RunConfig(
+        objects=tuple(resolved),
+        contexts=tuple(contexts) or ("free_float",),
+        hypotheses=hypotheses,
+        seed=seed,
+        gripper=gripper,
+        preshapes=tuple(preshapes),
+        gripper_params={} if grip_force is None else {"grip_force": grip_force},
+        friction=DEFAULT_FRICTION if friction is None else friction,
+        table_friction=DEFAULT_TABLE_FRICTION if table_friction is None else table_friction,
+        mass=mass,
+        density=density,
+        decomposition=decomposition,
+    )
+
+
+def _print_stats(stats, out: Path) -> None:
+    rate = stats.done / stats.wall_time if stats.wall_time > 0 else 0.0
+    click.echo(
+        f"{stats.done} trials simulated, {stats.skipped} already stored, "
+        f"{stats.wall_time:.1f} s ({rate:.0f} trials/s) -> {out}",
+        err=True,
+    )
+
+
+@cli.command()
+@click.argument("objects", nargs=-1, required=True, metavar="OBJECT...")
+@_simulation_options
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), required=True,
+              help="Database folder (created; rerunning the same command resumes).")  # fmt: skip
+def simulate(objects, gripper, preshapes, contexts, hypotheses, seed, workers, friction,
+             table_friction, mass, density, grip_force, decomposition, progress, out):  # fmt: skip
+    """Simulate grasp hypotheses around OBJECT(s) in one or more contexts into a database.
+
+    Hypothesis i is the same pose in every context (drawn from seed and i), so contexts can be
+    compared grasp by grasp. Rerunning the same command on the same --out resumes: stored
+    hypotheses are skipped. A different configuration on an existing --out is refused.
+
+    \b
+    Examples:
+      grasplens simulate mug --context free_float --context table:0 --hypotheses 500 --out mug-db
+      grasplens simulate box:0.05x0.15x0.2 --context table:0 --friction 0.5 --out box-db
+      grasplens simulate my_part.obj --mass 0.25 --context table:1 --workers 2 --out part-db
+    """
+    from grasplens.runner import simulate as run_simulation
+
+    config = _run_config(objects, gripper, preshapes, contexts, hypotheses, seed, friction,
+                         table_friction, mass, density, grip_force, decomposition)  # fmt: skip
+    with _Progress("simulate", enabled=progress) as bar:
+        stats = run_simulation(config, out, workers=workers, progress=bar)
+    _print_stats(stats, out)
+
+
+# -------------------------------------------------------------------------------------------- db
+@cli.group()
+def db() -> None:
+    """Inspect grasp databases written by `grasplens simulate`.
+
+    \b
+    Examples:
+      grasplens db summary mug-db
+      grasplens db summary mug-db --json
+    """
+
+
+@db.command("summary")
+@click.argument("out", type=click.Path(path_type=Path))
+@click.option("--json", "as_json", is_flag=True, help="Print JSON records.")
+def db_summary(out: Path, as_json: bool) -> None:
+    """Trials, collisions and success rates per object, gripper, preshape and context.
+
+    Success rates are given without and with colliding hypotheses, as seed 001 Table 2.
+
+    \b
+    Example:
+      grasplens db summary mug-db --json
+    """
+    from grasplens.database import summary
+
+    table = summary(out)
+    if as_json:
+        _echo_json(json.loads(table.to_json(orient="records")))
+        return
+    columns = ["object", "gripper", "preshape", "context", "n", "n_collision", "n_simulated",
+               "n_success", "success_rate", "success_rate_all"]  # fmt: skip
+    shown = table[columns].copy()
+    for col in ("success_rate", "success_rate_all"):
+        shown[col] = shown[col].map(lambda v: "-" if v != v else f"{100 * v:.1f}%")
+    shown = shown.rename(
+        columns={"success_rate": "success (no coll.)", "success_rate_all": "success (all)"}
+    )
+    click.echo(shown.to_string(index=False))
+
+
+# ------------------------------------------------------------------------------------------ demo
+@cli.command()
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=Path("demo-out"),
+              show_default=True, help="Output folder: databases and report.html.")  # fmt: skip
+@click.option("--hypotheses", type=click.IntRange(min=1), default=300, show_default=True)
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
+@click.option("--workers", type=click.IntRange(min=1), default=None,
+              help="Worker processes (default: number of cores).")  # fmt: skip
+@click.option("--progress/--no-progress", default=True, show_default=True)
+def demo(out: Path, hypotheses: int, seed: int, workers: int | None, progress: bool) -> None:
+    """Simulate the built-in mug and box in free_float, table:0 and table:1; write a report.
+
+    Writes OUT/mug and OUT/box (grasp databases) and OUT/report.html (success rates per
+    context and the successful grasp positions per context, like seed 001 Fig. 7).
+    Rerunning resumes.
+
+    \b
+    Examples:
+      grasplens demo --out demo-out
+      grasplens demo --out demo-out --hypotheses 1000 --workers 2
+    """
+    from grasplens.demo import run_demo
+
+    report = run_demo(out, hypotheses=hypotheses, seed=seed, workers=workers,
+                      progress_factory=lambda name: _Progress(name, enabled=progress))  # fmt: skip
+    click.echo(f"report: {report}")
+
+
+# ------------------------------------------------------------------------------------------ main
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the console script; returns the exit status."""
+    try:
+        cli.main(args=argv, prog_name="grasplens", standalone_mode=False)
+    except click.exceptions.Exit as exc:
+        return exc.exit_code
+    except click.Abort:
+        click.echo("aborted", err=True)
+        return EXIT_ERROR
+    except click.ClickException as exc:
+        click.echo(f"error: {exc.format_message()}", err=True)
+        return EXIT_USAGE
+    except GraspLensError as exc:
+        click.echo(f"error: {exc}", err=True)
+        return EXIT_ERROR
+    except KeyboardInterrupt:
+        click.echo("interrupted; rerun the same command to resume", err=True)
+        return 130
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

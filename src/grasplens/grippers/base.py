@@ -1,0 +1,90 @@
+"""The interface every gripper implements: how to build it, its preshapes, how to open and close it.
+
+A gripper is configuration (a frozen dataclass) plus a builder that adds its bodies to an
+``MjSpec`` under a kinematic (mocap) base whose frame is the TCP: +z is the approach direction,
+the fingers close along ±x. Simulation logic lives in ``grasplens.sim``, not here.
+"""
+
+from __future__ import annotations
+
+import abc
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+__all__ = ["Gripper", "GripperBuild", "GRIPPER_GROUP", "OBJECT_GROUP", "ENV_GROUP"]
+
+# Collision bitmasks: gripper geoms never collide with each other; everything else collides.
+GRIPPER_CONTYPE, GRIPPER_CONAFFINITY = 2, 1
+OBJECT_CONTYPE, OBJECT_CONAFFINITY = 1, 3
+ENV_CONTYPE, ENV_CONAFFINITY = 1, 3
+
+# Geom groups (for rendering and for telling parts apart in a compiled model).
+OBJECT_GROUP, GRIPPER_GROUP, ENV_GROUP = 0, 1, 2
+
+
+@dataclass(frozen=True)
+class GripperBuild:
+    """Names, inside a compiled scene, of what a trial needs to drive and watch a gripper.
+
+    finger_geoms[i] lists the geoms of finger i (contacts on them count as finger i).
+    """
+
+    actuators: tuple[str, ...]
+    joints: tuple[str, ...]
+    finger_geoms: tuple[tuple[str, ...], ...]
+
+
+class Gripper(abc.ABC):
+    """A gripper model usable in every context.
+
+    Subclasses are frozen dataclasses holding the gripper's parameters.
+    """
+
+    name: str
+
+    @property
+    @abc.abstractmethod
+    def preshapes(self) -> tuple[str, ...]:
+        """Names of the preshapes; the first is the default."""
+
+    @abc.abstractmethod
+    def build(self, spec: mujoco.MjSpec, base: mujoco.MjsBody) -> GripperBuild:
+        """Add the gripper's geoms and finger bodies to ``base`` (the TCP frame)."""
+
+    @abc.abstractmethod
+    def open_qpos(self, preshape: str) -> np.ndarray:
+        """Joint positions of the open preshape, ordered as ``GripperBuild.joints``."""
+
+    @abc.abstractmethod
+    def open_ctrl(self, preshape: str) -> np.ndarray:
+        """Actuator controls that hold the preshape open, ordered as ``GripperBuild.actuators``."""
+
+    @abc.abstractmethod
+    def close_ctrl(self, preshape: str) -> np.ndarray:
+        """Actuator controls of the closing target, ordered as ``GripperBuild.actuators``."""
+
+    @abc.abstractmethod
+    def closed_qpos(self, preshape: str) -> np.ndarray:
+        """Joint positions the closing command drives towards (``GripperBuild.joints`` order)."""
+
+    @abc.abstractmethod
+    def opening(self, qpos: np.ndarray) -> float:
+        """A scalar summary of how open the hand is (m) from its joint positions."""
+
+    def config(self) -> dict:
+        """JSON-friendly parameters, stored in run.json."""
+        from dataclasses import asdict
+
+        return {"name": self.name, **asdict(self)}  # type: ignore[call-overload]
+
+    def check_preshape(self, preshape: str) -> str:
+        from grasplens.errors import GripperError
+
+        if preshape not in self.preshapes:
+            raise GripperError(
+                f"gripper {self.name!r} has no preshape {preshape!r}; "
+                f"expected one of {', '.join(self.preshapes)}"
+            )
+        return preshape

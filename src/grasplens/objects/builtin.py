@@ -1,0 +1,263 @@
+"""Built-in objects generated in code: box, cylinder, sphere and a mug with a handle.
+
+Each built-in is a watertight mesh plus collision geometry made of MuJoCo primitives (boxes,
+cylinders, spheres, capsules), which collide much faster than convex meshes. Specs are a name
+(``"mug"``) or a name with sizes in metres (``"box:0.12x0.12x0.12"`` full extents,
+``"cylinder:0.03x0.10"`` radius x height, ``"sphere:0.035"`` radius). The origin of every
+built-in is the centre of its axis-aligned bounding box (for the box, cylinder and sphere this
+is also the centre of mass); cylinders and the mug stand along +z, the mug's handle points +x.
+Not for loading files (see :mod:`grasplens.objects.loading`).
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable
+from dataclasses import dataclass
+from types import MappingProxyType
+
+import numpy as np
+import trimesh
+
+from grasplens.errors import ConfigError, MeshError
+from grasplens.geometry.se3 import matrix_to_quat
+from grasplens.objects.model import CollisionPart
+
+__all__ = [
+    "BUILTIN_DESCRIPTIONS",
+    "BUILTIN_OBJECTS",
+    "BuiltinGeometry",
+    "MUG",
+    "MugSize",
+    "builtin_geometry",
+    "is_builtin_spec",
+    "mug_mesh",
+    "mug_parts",
+]
+
+#: Default full extents of the box, metres: 5 cm across its thinnest side fits a 6.8 cm jaw.
+BOX_EXTENTS = (0.05, 0.15, 0.20)
+#: Default cylinder (a soup can): radius, height in metres.
+CYLINDER_SIZE = (0.033, 0.12)
+#: Default sphere (a tomato): radius in metres.
+SPHERE_RADIUS = 0.035
+
+
+@dataclass(frozen=True)
+class MugSize:
+    """Dimensions of the built-in mug, metres.
+
+    The handle is a half torus in the xz plane on the +x side: ``handle_radius`` is the radius
+    of its centre line, ``handle_tube`` the radius of its cross-section.
+    """
+
+    radius: float = 0.04
+    height: float = 0.095
+    wall: float = 0.005
+    bottom: float = 0.006
+    handle_radius: float = 0.028
+    handle_tube: float = 0.006
+
+
+MUG = MugSize()
+
+
+@dataclass(frozen=True, eq=False)
+class BuiltinGeometry:
+    """A built-in's mesh and primitive collision parts, object frame, metres."""
+
+    name: str
+    spec: str
+    mesh: trimesh.Trimesh
+    parts: tuple[CollisionPart, ...]
+
+
+def _quat_z_to(direction: np.ndarray) -> tuple[float, float, float, float]:
+    """wxyz quaternion rotating +z onto ``direction`` (3,)."""
+    z = np.asarray(direction, float) / np.linalg.norm(direction)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x)
+    rot = np.column_stack([x, np.cross(z, x), z])
+    return tuple(float(v) for v in matrix_to_quat(rot))
+
+
+def _centred(
+    name: str, spec: str, mesh: trimesh.Trimesh, parts: list[CollisionPart]
+) -> BuiltinGeometry:
+    """Shift mesh and parts so the bounding-box centre is the origin."""
+    shift = -mesh.bounds.mean(axis=0)
+    mesh.apply_translation(shift)
+    moved = tuple(
+        CollisionPart(p.kind, p.size, tuple(np.add(p.pos, shift)), p.quat, p.vertices, p.faces)
+        for p in parts
+    )
+    return BuiltinGeometry(name, spec, mesh, moved)
+
+
+def _box(spec: str, extents: tuple[float, ...]) -> BuiltinGeometry:
+    mesh = trimesh.creation.box(extents=extents)
+    part = CollisionPart("box", tuple(e / 2 for e in extents))
+    return _centred("box", spec, mesh, [part])
+
+
+def _cylinder(spec: str, size: tuple[float, ...]) -> BuiltinGeometry:
+    radius, height = size
+    mesh = trimesh.creation.cylinder(radius=radius, height=height, sections=64)
+    return _centred("cylinder", spec, mesh, [CollisionPart("cylinder", (radius, height / 2))])
+
+
+def _sphere(spec: str, size: tuple[float, ...]) -> BuiltinGeometry:
+    (radius,) = size
+    mesh = trimesh.creation.icosphere(subdivisions=3, radius=radius)
+    return _centred("sphere", spec, mesh, [CollisionPart("sphere", (radius,))])
+
+
+def mug_mesh(size: MugSize = MUG) -> trimesh.Trimesh:
+    """Watertight mug mesh (cup axis = z through the origin, z from -height/2 to +height/2)."""
+    outer = trimesh.creation.cylinder(radius=size.radius, height=size.height, sections=64)
+    cavity_height = size.height - size.bottom + 0.01  # pokes out of the rim: clean boolean
+    cavity = trimesh.creation.cylinder(
+        radius=size.radius - size.wall, height=cavity_height, sections=64
+    )
+    cavity.apply_translation((0.0, 0.0, -size.height / 2 + size.bottom + cavity_height / 2))
+    handle = trimesh.creation.torus(
+        size.handle_radius, size.handle_tube, major_sections=48, minor_sections=16
+    )
+    handle.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, (1, 0, 0)))
+    handle.apply_translation((size.radius, 0.0, 0.0))
+    try:
+        body = trimesh.boolean.union([outer, handle], engine="manifold")
+        mesh = trimesh.boolean.difference([body, cavity], engine="manifold")
+    except Exception as exc:  # manifold3d missing or failing: say which
+        raise MeshError(f"cannot build the built-in mug with manifold3d: {exc}") from exc
+    return mesh
+
+
+def mug_parts(size: MugSize = MUG, *, n_wall: int = 18, n_handle: int = 5) -> list[CollisionPart]:
+    """Primitives approximating :func:`mug_mesh`: wall boxes, a bottom cylinder, handle capsules."""
+    parts = []
+    wall_height = size.height - size.bottom
+    mid_radius = size.radius - size.wall / 2
+    # Slightly wider than the polygon side so neighbouring boxes overlap and leave no gap.
+    half_chord = mid_radius * np.tan(np.pi / n_wall) * 1.05
+    z_wall = -size.height / 2 + size.bottom + wall_height / 2
+    for angle in 2 * np.pi * np.arange(n_wall) / n_wall:
+        half = np.array([np.cos(angle / 2), 0.0, 0.0, np.sin(angle / 2)])
+        parts.append(
+            CollisionPart(
+                "box",
+                (size.wall / 2, half_chord, wall_height / 2),
+                (mid_radius * np.cos(angle), mid_radius * np.sin(angle), z_wall),
+                tuple(half),
+            )
+        )
+    parts.append(
+        CollisionPart(
+            "cylinder",
+            (size.radius, size.bottom / 2),
+            (0.0, 0.0, -size.height / 2 + size.bottom / 2),
+        )
+    )
+    # The handle's outer half-circle, from the bottom joint (-90 deg) to the top one (+90 deg).
+    angles = np.linspace(-np.pi / 2, np.pi / 2, n_handle + 1)
+    points = np.stack(
+        [
+            size.radius + size.handle_radius * np.cos(angles),
+            np.zeros_like(angles),
+            size.handle_radius * np.sin(angles),
+        ],
+        axis=1,
+    )
+    for a, b in zip(points[:-1], points[1:], strict=True):
+        parts.append(
+            CollisionPart(
+                "capsule",
+                (size.handle_tube, float(np.linalg.norm(b - a)) / 2),
+                tuple((a + b) / 2),
+                _quat_z_to(b - a),
+            )
+        )
+    return parts
+
+
+def _mug(spec: str, size: tuple[float, ...]) -> BuiltinGeometry:
+    return _centred("mug", spec, mug_mesh(MUG), mug_parts(MUG))
+
+
+@dataclass(frozen=True)
+class _Builder:
+    build: Callable[[str, tuple[float, ...]], BuiltinGeometry]
+    default: tuple[float, ...]
+    syntax: str  # the size part of the spec, e.g. "<x>x<y>x<z>"
+    description: str
+
+
+_BUILDERS: dict[str, _Builder] = {
+    "box": _Builder(
+        _box, BOX_EXTENTS, "<x>x<y>x<z> (full extents, m)", "cereal-box-like box 5 x 15 x 20 cm"
+    ),
+    "cylinder": _Builder(
+        _cylinder, CYLINDER_SIZE, "<radius>x<height> (m)", "soup can, radius 3.3 cm, height 12 cm"
+    ),
+    "sphere": _Builder(_sphere, (SPHERE_RADIUS,), "<radius> (m)", "tomato, radius 3.5 cm"),
+    "mug": _Builder(
+        _mug, (), "", "mug, radius 4 cm, height 9.5 cm, 5 mm wall, handle on +x (no size syntax)"
+    ),
+}
+
+#: Names of the built-in objects.
+BUILTIN_OBJECTS: tuple[str, ...] = tuple(_BUILDERS)
+#: One-line description of each built-in (for ``grasplens objects list``).
+BUILTIN_DESCRIPTIONS = MappingProxyType({k: b.description for k, b in _BUILDERS.items()})
+
+_NUMBER = r"[0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?"
+
+
+def is_builtin_spec(spec: str) -> bool:
+    """Whether ``spec`` names a built-in (``"box"``, ``"box:..."``), valid or not."""
+    return str(spec).split(":", 1)[0].strip().lower() in _BUILDERS
+
+
+def _format(values: tuple[float, ...]) -> str:
+    return "x".join(f"{v:g}" for v in values)
+
+
+def builtin_geometry(spec: str) -> BuiltinGeometry:
+    """Mesh and primitive parts of a built-in.
+
+    Parameters
+    ----------
+    spec : ``"box"``, ``"cylinder"``, ``"sphere"``, ``"mug"`` or, except for the mug, a name with
+        sizes in metres: ``"box:<x>x<y>x<z>"`` full extents, ``"cylinder:<radius>x<height>"``,
+        ``"sphere:<radius>"``.
+
+    Raises
+    ------
+    ConfigError
+        Unknown name or a size that does not match the expected form or is not positive.
+    """
+    name, _, sizes = str(spec).strip().partition(":")
+    key = name.strip().lower()
+    if key not in _BUILDERS:
+        raise ConfigError(
+            f"object {spec!r} is not a built-in; expected one of {', '.join(BUILTIN_OBJECTS)}"
+        )
+    builder = _BUILDERS[key]
+    if not sizes:
+        values = builder.default
+    else:
+        n = len(builder.default)
+        pattern = rf"\s*{_NUMBER}" + rf"\s*x\s*{_NUMBER}" * (n - 1) + r"\s*"
+        if n == 0 or not re.fullmatch(pattern, sizes):
+            expected = f"'{key}:{builder.syntax}'" if n else f"'{key}' (it takes no size)"
+            example = f", e.g. '{key}:{_format(builder.default)}'" if n else ""
+            raise ConfigError(f"object spec {spec!r} is not valid; expected {expected}{example}")
+        values = tuple(float(v) for v in re.split(r"\s*x\s*", sizes.strip()))
+        if not all(np.isfinite(v) and v > 0 for v in values):
+            raise ConfigError(
+                f"object spec {spec!r} has a size that is not positive; "
+                f"expected '{key}:{builder.syntax}' with sizes > 0"
+            )
+    canonical = f"{key}:{_format(values)}" if values else key
+    return builder.build(canonical, values)

@@ -1,0 +1,174 @@
+"""The object data model: a watertight mesh with its mass properties and collision parts.
+
+An :class:`ObjectModel` is what the simulator, the grasp sampler and the reports receive: the
+visual/sampling mesh, mass, centre of mass, inertia and the collision geometry
+(:class:`CollisionPart`, MuJoCo primitives or convex mesh pieces), all in the object frame.
+This module holds the values and their summary (:func:`describe`); it does not load, repair or
+decompose meshes (see :mod:`grasplens.objects.loading` and
+:mod:`grasplens.objects.decomposition`).
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import trimesh
+
+from grasplens.errors import ConfigError
+from grasplens.geometry.se3 import quat_canonical
+
+__all__ = ["PART_KINDS", "CollisionPart", "ObjectModel", "describe", "mesh_hash"]
+
+#: Collision part kinds and the length of their ``size`` tuple (MuJoCo's geom convention).
+PART_KINDS: dict[str, int] = {"box": 3, "sphere": 1, "cylinder": 2, "capsule": 2, "mesh": 0}
+
+
+def mesh_hash(vertices: np.ndarray, faces: np.ndarray) -> str:
+    """Hex sha256 of a mesh's geometry.
+
+    vertices : (n, 3) float, hashed as little-endian float64.
+    faces : (m, 3) int, hashed as little-endian int64.
+    """
+    digest = hashlib.sha256()
+    digest.update(np.ascontiguousarray(vertices, dtype="<f8").tobytes())
+    digest.update(np.ascontiguousarray(faces, dtype="<i8").tobytes())
+    return digest.hexdigest()
+
+
+def _readonly(array: np.ndarray, dtype: Any) -> np.ndarray:
+    out = np.array(array, dtype=dtype)
+    out.flags.writeable = False
+    return out
+
+
+@dataclass(frozen=True)
+class CollisionPart:
+    """One collision geom of an object, in the object frame.
+
+    kind : one of ``PART_KINDS`` ("box", "sphere", "cylinder", "capsule", "mesh").
+    size : MuJoCo's size convention, metres: box half-extents (3,), sphere (radius,),
+        cylinder/capsule (radius, half-length along the part's z axis); () for "mesh".
+    pos : (3,) float, metres, object frame.
+    quat : (4,) float, unit quaternion wxyz (w >= 0), object frame.
+    vertices : (n, 3) float, metres, in the part frame; only for "mesh" (a convex piece).
+    faces : (m, 3) int, indices into ``vertices``; only for "mesh".
+    """
+
+    kind: str
+    size: tuple[float, ...] = ()
+    pos: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    quat: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
+    vertices: np.ndarray | None = field(default=None, compare=False, repr=False)
+    faces: np.ndarray | None = field(default=None, compare=False, repr=False)
+
+    def __post_init__(self) -> None:
+        if self.kind not in PART_KINDS:
+            raise ConfigError(
+                f"collision part kind {self.kind!r} is unknown; "
+                f"expected one of {sorted(PART_KINDS)}"
+            )
+        size = tuple(float(s) for s in self.size)
+        if len(size) != PART_KINDS[self.kind] or not all(np.isfinite(s) and s > 0 for s in size):
+            raise ConfigError(
+                f"collision part {self.kind!r} has size {size}; expected "
+                f"{PART_KINDS[self.kind]} positive values (MuJoCo's convention)"
+            )
+        if (self.kind == "mesh") != (self.vertices is not None and self.faces is not None):
+            raise ConfigError(
+                f"collision part {self.kind!r}: vertices and faces are required for 'mesh' "
+                "parts and not allowed for primitives"
+            )
+        object.__setattr__(self, "size", size)
+        object.__setattr__(self, "pos", tuple(float(v) for v in np.reshape(self.pos, 3)))
+        quat = quat_canonical(np.reshape(np.asarray(self.quat, dtype=float), 4))
+        object.__setattr__(self, "quat", tuple(float(v) for v in quat))
+        if self.vertices is not None and self.faces is not None:
+            object.__setattr__(self, "vertices", _readonly(self.vertices, float).reshape(-1, 3))
+            object.__setattr__(self, "faces", _readonly(self.faces, np.int64).reshape(-1, 3))
+
+
+@dataclass(frozen=True, eq=False)
+class ObjectModel:
+    """An object ready to be simulated and sampled.
+
+    name : short identifier (built-in name or file stem).
+    mesh : watertight, consistently wound mesh; metres, object frame. Used for rendering,
+        surface sampling and stable poses.
+    mass : kg.
+    com : (3,) float, metres, object frame.
+    inertia : (3, 3) float, kg m^2, about ``com``, object-frame axes.
+    parts : collision geometry, object frame.
+    source : the built-in spec (e.g. ``"box:0.05x0.15x0.2"``) or the mesh's absolute path.
+    mesh_hash : sha256 of the mesh's vertices and faces (see :func:`mesh_hash`).
+    """
+
+    name: str
+    mesh: trimesh.Trimesh
+    mass: float
+    com: np.ndarray
+    inertia: np.ndarray
+    parts: tuple[CollisionPart, ...]
+    source: str
+    mesh_hash: str
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "mass", float(self.mass))
+        object.__setattr__(self, "com", _readonly(self.com, float).reshape(3))
+        object.__setattr__(self, "inertia", _readonly(self.inertia, float).reshape(3, 3))
+        object.__setattr__(self, "parts", tuple(self.parts))
+
+    @property
+    def extents(self) -> np.ndarray:
+        """(3,) float, metres: axis-aligned bounding-box size in the object frame."""
+        return np.asarray(self.mesh.extents, dtype=float)
+
+    @property
+    def volume(self) -> float:
+        """Enclosed volume of the mesh, m^3."""
+        return float(self.mesh.volume)
+
+    def __repr__(self) -> str:
+        ext = "x".join(f"{e:.3f}" for e in self.extents)
+        return (
+            f"ObjectModel(name={self.name!r}, extents_m={ext}, mass_kg={self.mass:.4g}, "
+            f"parts={len(self.parts)}, source={self.source!r})"
+        )
+
+
+def describe(obj: ObjectModel, *, max_poses: int = 8) -> dict[str, Any]:
+    """A JSON-friendly summary of an object (for ``grasplens objects show``).
+
+    Every number is a plain ``float``/``int``; lengths in metres, mass in kg, poses as
+    ``T_world_obj`` resting on the plane z = 0 (position metres, quaternion wxyz).
+    """
+    from grasplens.objects.stable_poses import stable_poses
+
+    kinds: dict[str, int] = {}
+    for part in obj.parts:
+        kinds[part.kind] = kinds.get(part.kind, 0) + 1
+    return {
+        "name": obj.name,
+        "source": obj.source,
+        "mass_kg": float(obj.mass),
+        "volume_m3": float(obj.volume),
+        "extents_m": [float(v) for v in obj.extents],
+        "com_m": [float(v) for v in obj.com],
+        "inertia_kg_m2": [[float(v) for v in row] for row in obj.inertia],
+        "n_faces": int(len(obj.mesh.faces)),
+        "n_collision_parts": len(obj.parts),
+        "n_convex_parts": kinds.get("mesh", 0),
+        "collision_part_kinds": kinds,
+        "mesh_hash": obj.mesh_hash,
+        "stable_poses": [
+            {
+                "index": pose.index,
+                "probability": float(pose.probability),
+                "pos_m": [float(v) for v in pose.transform.pos],
+                "quat_wxyz": [float(v) for v in pose.transform.quat],
+            }
+            for pose in stable_poses(obj, max_poses=max_poses)
+        ],
+    }

@@ -1,0 +1,313 @@
+"""Report sections for simulated grasp databases: success rates (seed 001 Table 2) and the
+successful TCP positions per context (seed 001 Fig. 7), and the HTML file that holds them.
+
+Reads one or several output folders of ``grasplens simulate`` (for instance one per object)
+through :mod:`grasplens.database`; draws each object's mesh when
+:func:`grasplens.objects.load_object` can rebuild it from the run configuration, and says so
+in the report when it cannot. Not for cross-context transfer statistics (a later section).
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import os
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+import grasplens
+from grasplens.database import read, read_run_config, summary
+from grasplens.database.layout import RUN_FILE, read_run_file
+from grasplens.report.html import (
+    Section,
+    escape,
+    image_html,
+    paragraph_html,
+    table_html,
+    write_report,
+)
+from grasplens.report.plots import (
+    POSITION_COLUMNS,
+    MeshLike,
+    figure_to_png,
+    grasp_positions_figure,
+    success_rate_figure,
+)
+
+__all__ = [
+    "load_meshes",
+    "simulation_meta",
+    "simulation_sections",
+    "success_table",
+    "write_simulation_report",
+]
+
+_KEYS = ["object", "gripper", "preshape", "context"]
+_FIG7_COLUMNS = ["hypothesis_id", *_KEYS, "outcome", *POSITION_COLUMNS]
+
+Outs = str | os.PathLike[str] | Sequence[str | os.PathLike[str]]
+
+
+@dataclass(frozen=True)
+class _Database:
+    name: str
+    out: Path
+    config: dict[str, Any]
+    run: dict[str, Any]
+
+
+def _as_list(outs: Outs) -> list[Path]:
+    if isinstance(outs, (str, os.PathLike)):
+        return [Path(outs)]
+    return [Path(o) for o in outs]
+
+
+def _open(outs: Outs) -> list[_Database]:
+    paths = _as_list(outs)
+    names: list[str] = []
+    for p in paths:
+        name = p.name or str(p)
+        # Two folders with the same last component are told apart by their position.
+        names.append(name if name not in names else f"{name} ({len(names) + 1})")
+    databases = []
+    for name, path in zip(names, paths, strict=True):
+        config = read_run_config(path)  # checks the folder, raises DatabaseError
+        databases.append(_Database(name, path, config, read_run_file(path / RUN_FILE)))
+    return databases
+
+
+def _context_order(databases: Sequence[_Database], present: Sequence[str]) -> list[str]:
+    """Contexts in run-configuration order, then any others found in the data, sorted."""
+    order: list[str] = []
+    for db in databases:
+        for c in db.config.get("contexts", []):
+            if c not in order:
+                order.append(str(c))
+    return [c for c in order if c in set(present)] + sorted(set(present) - set(order))
+
+
+def _percent(rate: float) -> str:
+    return "n/a" if pd.isna(rate) else f"{100.0 * rate:.1f} %"
+
+
+def success_table(
+    summary_df: pd.DataFrame, *, contexts: Sequence[str] | None = None
+) -> pd.DataFrame:
+    """Seed 001 Table 2 as a frame of strings: rows (object, context), columns (gripper,
+    preshape, field).
+
+    Two fields per gripper and preshape: ``"success %"`` is ``"<without collisions> /
+    <with collisions>"`` (``success_rate`` / ``success_rate_all`` of
+    :func:`grasplens.database.summary`), ``"successes / simulated / all"`` the counts behind
+    them. A ``database`` column in ``summary_df`` becomes the first row level.
+    """
+    rows = ["database", "object", "context"] if "database" in summary_df else ["object", "context"]
+    frame = summary_df.copy()
+    frame["success %"] = [
+        f"{_percent(a)} / {_percent(b)}"
+        for a, b in zip(frame["success_rate"], frame["success_rate_all"], strict=True)
+    ]
+    frame["successes / simulated / all"] = [
+        f"{s} / {m} / {n}"
+        for s, m, n in zip(frame["n_success"], frame["n_simulated"], frame["n"], strict=True)
+    ]
+    table = frame.set_index([*rows, "gripper", "preshape"])[
+        ["success %", "successes / simulated / all"]
+    ].unstack(["gripper", "preshape"])
+    table.columns = table.columns.reorder_levels([1, 2, 0])
+    table = table.sort_index(axis=1, level=[0, 1], sort_remaining=False)
+    if contexts is not None:
+        rank = {c: i for i, c in enumerate(contexts)}
+        keys = [(*k[:-1], rank.get(k[-1], len(rank)), k[-1]) for k in table.index]
+        table = table.iloc[sorted(range(len(keys)), key=lambda i: keys[i])]
+    table.columns.names = ["gripper", "preshape", ""]
+    return table.fillna("–")
+
+
+def load_meshes(
+    databases: Sequence[tuple[str, Mapping[str, Any]]],
+) -> tuple[dict[str, MeshLike], list[str]]:
+    """Meshes of the objects of the given run configurations, by object name, and notes on
+    the objects that could not be loaded.
+
+    databases : ``(label, run configuration)`` pairs; each configuration's ``"objects"`` specs
+        are rebuilt with :func:`grasplens.objects.load_object`.
+    """
+    meshes: dict[str, MeshLike] = {}
+    notes: list[str] = []
+    try:
+        from grasplens.objects import load_object
+    except Exception as exc:  # the objects package may be mid-change; the report still renders
+        return meshes, [f"object meshes not drawn: grasplens.objects cannot be imported ({exc})"]
+    seen: set[str] = set()
+    for label, config in databases:
+        for spec in config.get("objects", []):
+            if str(spec) in seen:
+                continue
+            seen.add(str(spec))
+            try:
+                # "hull" skips the convex decomposition the simulation needed: only the surface
+                # mesh is drawn, and a mesh file loads in milliseconds.
+                model = load_object(str(spec), decomposition="hull")
+            except Exception as exc:  # any failure only costs the drawing of this mesh
+                notes.append(f"mesh of object {spec!r} ({label}) not drawn: {exc}")
+                continue
+            meshes.setdefault(model.name, model.mesh)
+    return meshes, notes
+
+
+def _summary(databases: Sequence[_Database]) -> pd.DataFrame:
+    frames = [summary(db.out).assign(database=db.name) for db in databases]
+    frame = pd.concat(frames, ignore_index=True)
+    if not frame.duplicated(_KEYS).any():
+        frame = frame.drop(columns="database")
+    return frame
+
+
+def simulation_sections(
+    outs: Outs,
+    *,
+    meshes: Mapping[str, MeshLike] | None = None,
+    load_object_meshes: bool = True,
+    max_points: int = 2000,
+) -> list[Section]:
+    """The "Success rates" and "Successful grasp positions" sections of one or several
+    database folders.
+
+    Parameters
+    ----------
+    outs : one output folder of a simulation run, or several (e.g. one per object).
+    meshes : object meshes by object name (a trimesh or ``(vertices, faces)``, object frame);
+        they take precedence over the ones rebuilt from the run configuration.
+    load_object_meshes : rebuild the other meshes with :func:`grasplens.objects.load_object`;
+        objects it cannot rebuild are drawn without a mesh and listed in a note.
+    max_points : the most points per panel of a grasp positions figure.
+
+    Raises
+    ------
+    DatabaseError
+        A folder is not a readable grasplens database.
+    """
+    databases = _open(outs)
+    table = _summary(databases)
+    if table.empty:
+        empty = paragraph_html("The database holds no trials.", note=True)
+        return [Section("Success rates", empty), Section("Successful grasp positions", empty)]
+    contexts = _context_order(databases, table["context"].unique())
+
+    rates = [
+        paragraph_html(
+            "Success rate without colliding grasps (successes / simulated, collisions never "
+            "simulated) / with colliding grasps (successes / all trials), as in seed 001 "
+            "Table 2; counts are successes / simulated / all trials."
+        ),
+        table_html(success_table(table, contexts=contexts), index=True, caption="Success rates"),
+        image_html(
+            figure_to_png(success_rate_figure(table, contexts=contexts)),
+            alt="Success rate per context",
+            caption="Success rate per context, without (left) and with (right) colliding grasps.",
+        ),
+    ]
+    counts = table.copy()
+    counts["success_rate"] = counts["success_rate"].map(_percent)
+    counts["success_rate_all"] = counts["success_rate_all"].map(_percent)
+    counts.columns = [c.removeprefix("n_outcome_") for c in counts.columns]
+    rates.append(table_html(counts, caption="Outcome counts"))
+
+    all_meshes: dict[str, MeshLike] = {}
+    notes: list[str] = []
+    if load_object_meshes:
+        all_meshes, notes = load_meshes([(db.name, db.config) for db in databases])
+    all_meshes.update(meshes or {})
+    positions: list[str] = [
+        paragraph_html(
+            "TCP positions (object frame) of the successful grasps; the same hypotheses in "
+            "every context, side by side, as in seed 001 Fig. 7."
+        )
+    ]
+    positions.extend(paragraph_html(n, note=True) for n in notes)
+    many = len(databases) > 1
+    missing_mesh: set[str] = set()
+    for db in databases:
+        trials = read(db.out, columns=_FIG7_COLUMNS)
+        groups = trials[["object", "gripper", "preshape"]].drop_duplicates()
+        for obj, gripper, preshape in groups.itertuples(index=False, name=None):
+            mesh = all_meshes.get(obj)
+            if mesh is None:
+                missing_mesh.add(obj)
+            fig = grasp_positions_figure(
+                trials,
+                object_name=obj,
+                gripper=gripper,
+                preshape=preshape,
+                contexts=[c for c in contexts if c in set(trials["context"])],
+                mesh=mesh,
+                max_points=max_points,
+            )
+            label = f"{obj} · {gripper} · {preshape}" + (f" ({db.name})" if many else "")
+            positions.append(f"<h3>{escape(label)}</h3>")
+            positions.append(
+                image_html(
+                    figure_to_png(fig),
+                    alt=f"Successful grasp positions of {label}",
+                    caption="Green: TCP positions of successful grasps; grey: the object mesh."
+                    if mesh is not None
+                    else "Green: TCP positions of successful grasps (object mesh unavailable).",
+                )
+            )
+    if missing_mesh and load_object_meshes:
+        names = ", ".join(sorted(missing_mesh))
+        positions.insert(1, paragraph_html(f"drawn without a mesh: {names}", note=True))
+    return [
+        Section("Success rates", "".join(rates)),
+        Section("Successful grasp positions", "".join(positions)),
+    ]
+
+
+def simulation_meta(outs: Outs) -> dict[str, Any]:
+    """Report metadata: grasplens version, generation time and each run's configuration."""
+    meta: dict[str, Any] = {
+        "grasplens version": grasplens.__version__,
+        "generated": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+    }
+    for db in _open(outs):
+        c = db.config
+        gripper = c.get("gripper")
+        gripper = gripper.get("name", gripper) if isinstance(gripper, Mapping) else gripper
+        meta[f"run {db.name}"] = (
+            f"{db.out} · seed {c.get('seed', '?')} · {c.get('hypotheses', '?')} hypotheses · "
+            f"contexts {', '.join(map(str, c.get('contexts', []))) or '?'} · gripper "
+            f"{gripper or '?'} · objects {', '.join(map(str, c.get('objects', []))) or '?'} · "
+            f"created {db.run.get('created', '?')}"
+        )
+        meta[f"configuration {db.name}"] = {"config": c, "versions": db.run.get("versions", {})}
+    return meta
+
+
+def write_simulation_report(
+    outs: Outs,
+    path: str | os.PathLike[str],
+    title: str = "grasplens report",
+    *,
+    meshes: Mapping[str, MeshLike] | None = None,
+    load_object_meshes: bool = True,
+    max_points: int = 2000,
+) -> Path:
+    """Write the HTML report of one or several database folders to ``path``; its path.
+
+    See :func:`simulation_sections` for the arguments.
+
+    Raises
+    ------
+    DatabaseError
+        A folder is not a readable grasplens database.
+    ReportError
+        The file cannot be written.
+    """
+    sections = simulation_sections(
+        outs, meshes=meshes, load_object_meshes=load_object_meshes, max_points=max_points
+    )
+    return write_report(path, title, sections, simulation_meta(outs))

@@ -1,0 +1,148 @@
+"""Running a whole simulation: plan the batches still missing, execute them, write as they finish.
+
+The local backend runs batches in worker processes (or in this process for one worker). Results
+do not depend on the number of workers: each hypothesis is drawn from (seed, id) and each trial
+starts from a reset state. Finished batches are buffered briefly and written atomically, so a
+run killed at any moment keeps every batch written before and resumes where it stopped.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing as mp
+import os
+import time
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import pyarrow as pa
+
+from grasplens.runner.config import RunConfig
+from grasplens.runner.worker import execute, load_run_objects
+from grasplens.sim.batch import BatchTask
+
+__all__ = ["RunStats", "plan_batches", "simulate", "default_workers"]
+
+BATCH_SIZE = 64  # hypotheses per task: small enough to balance, large enough to amortise
+FLUSH_ROWS = 2048  # rows buffered before a write...
+FLUSH_SECONDS = 5.0  # ...or seconds since the last write, whichever comes first
+
+
+def default_workers() -> int:
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+
+
+@dataclass
+class RunStats:
+    """What a run did: trials planned (missing before the run), done now, skipped as stored."""
+
+    planned: int
+    done: int
+    skipped: int
+    wall_time: float
+    outcomes: dict
+
+
+def plan_batches(config: RunConfig, names: list[str], stored: dict) -> list[BatchTask]:
+    """Batches of the hypothesis ids not yet stored, for every object, context and preshape.
+
+    names : object names as stored in the database, in ``config.objects`` order.
+    stored : {(object, gripper, preshape, context): set of ids} already in the database.
+    """
+    tasks = []
+    gripper = config.make_gripper().name
+    for index, name in enumerate(names):
+        for context in config.contexts:
+            for preshape in config.resolved_preshapes():
+                done = stored.get((name, gripper, preshape, context), set())
+                todo = [i for i in range(config.hypotheses) if i not in done]
+                for start in range(0, len(todo), BATCH_SIZE):
+                    tasks.append(
+                        BatchTask(index, context, preshape, tuple(todo[start : start + BATCH_SIZE]))
+                    )
+    return tasks
+
+
+def _die_with_parent() -> None:
+    """Linux: a worker gets SIGTERM when the main process dies (even by SIGKILL)."""
+    try:
+        import ctypes
+        import signal
+
+        ctypes.CDLL("libc.so.6").prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except OSError:  # not Linux: workers end when their pipe closes
+        pass
+
+
+def _execute_star(args: tuple[str, BatchTask]) -> pa.Table:
+    return execute(*args)
+
+
+def _run_tasks(config_json: str, tasks: list[BatchTask], workers: int) -> Iterator[pa.Table]:
+    if workers <= 1 or len(tasks) <= 1:
+        for task in tasks:
+            yield execute(config_json, task)
+        return
+    ctx = mp.get_context("spawn")  # fork would copy pyarrow's and MuJoCo's threads' state
+    with ctx.Pool(min(workers, len(tasks)), initializer=_die_with_parent) as pool:
+        yield from pool.imap_unordered(_execute_star, [(config_json, t) for t in tasks])
+
+
+def simulate(
+    config: RunConfig,
+    out: str | Path,
+    *,
+    workers: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    execute_tasks: Callable[[str, list[BatchTask], int], Iterable[pa.Table]] = _run_tasks,
+) -> RunStats:
+    """Run (or resume) the simulation of ``config`` into the database folder ``out``.
+
+    progress : called as progress(done, total) after each finished batch.
+    execute_tasks : the backend; the default runs a local process pool.
+    """
+    from grasplens.database import open_run, stored_ids, write_batch
+
+    out = Path(out)
+    start = time.perf_counter()
+    workers = default_workers() if workers is None else workers
+    objects = load_run_objects(config)  # validates every object before anything starts
+    names = [o.name for o in objects]
+    open_run(out, config.to_dict())
+    stored = stored_ids(out)
+    tasks = plan_batches(config, names, stored)
+    total = sum(len(t.ids) for t in tasks)
+    skipped = (
+        len(names) * len(config.contexts) * len(config.resolved_preshapes()) * config.hypotheses
+        - total
+    )
+    config_json = json.dumps(config.to_dict(), sort_keys=True)
+    outcomes: dict[str, int] = {}
+    done = 0
+    buffer: list[pa.Table] = []
+    last_write = time.monotonic()
+
+    def flush() -> None:
+        nonlocal last_write
+        if buffer:
+            write_batch(out, pa.concat_tables(buffer))
+            buffer.clear()
+        last_write = time.monotonic()
+
+    if progress:
+        progress(0, total)
+    for table in execute_tasks(config_json, tasks, workers):
+        buffer.append(table)
+        done += table.num_rows
+        for outcome in table.column("outcome").to_pylist():
+            outcomes[outcome] = outcomes.get(outcome, 0) + 1
+        if (
+            sum(t.num_rows for t in buffer) >= FLUSH_ROWS
+            or time.monotonic() - last_write > FLUSH_SECONDS
+        ):
+            flush()
+        if progress:
+            progress(done, total)
+    flush()
+    return RunStats(total, done, skipped, time.perf_counter() - start, outcomes)

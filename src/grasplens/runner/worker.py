@@ -1,0 +1,71 @@
+"""What a worker process (or the main process) does with a batch: compile once, run, return rows.
+
+Compiled scenes and loaded objects are cached per process, keyed by the run configuration, so a
+worker that gets many batches compiles each (object, context) once. Backends call
+:func:`execute`; it never writes to disk.
+"""
+
+from __future__ import annotations
+
+import json
+from functools import lru_cache
+
+import numpy as np
+import pyarrow as pa
+
+from grasplens.runner.config import RunConfig
+from grasplens.sim.batch import BatchTask, run_batch
+from grasplens.sim.scene import Scene, build_scene
+
+__all__ = ["execute", "load_run_objects"]
+
+
+@lru_cache(maxsize=8)
+def _config(config_json: str) -> RunConfig:
+    from grasplens.sim.scene import SimOptions
+
+    d = json.loads(config_json)
+    d["sim"] = SimOptions(**d["sim"])
+    d["gripper_params"] = {
+        k: tuple(v) if isinstance(v, list) else v
+        for k, v in d["gripper_params"].items()
+        if k != "name"
+    }
+    for key in ("objects", "contexts", "preshapes"):
+        d[key] = tuple(d[key])
+    return RunConfig(**d)
+
+
+def load_run_objects(config: RunConfig) -> list:
+    """The run's objects, loaded as the configuration says (mass, density, decomposition)."""
+    from grasplens.objects import load_object
+
+    return [
+        load_object(
+            spec, mass=config.mass, density=config.density, decomposition=config.decomposition
+        )
+        for spec in config.objects
+    ]
+
+
+@lru_cache(maxsize=4)
+def _objects(config_json: str) -> list:
+    return load_run_objects(_config(config_json))
+
+
+@lru_cache(maxsize=32)
+def _scene(config_json: str, object_index: int, context: str) -> Scene:
+    config = _config(config_json)
+    obj = _objects(config_json)[object_index]
+    return build_scene(obj, config.make_gripper(), config.context(context), config.sim)
+
+
+def execute(config_json: str, task: BatchTask) -> pa.Table:
+    """Run one batch; rows as an Arrow table in the database schema."""
+    from grasplens.database import rows_to_table
+
+    config = _config(config_json)
+    obj = _objects(config_json)[task.object_index]
+    scene = _scene(config_json, task.object_index, task.context)
+    rows = run_batch(scene, obj.mesh, obj.name, task.preshape, config.seed, np.array(task.ids))
+    return rows_to_table(rows)

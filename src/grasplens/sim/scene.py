@@ -1,0 +1,268 @@
+"""Building and compiling the MuJoCo scene of one (object, gripper, context).
+
+A scene is compiled once per worker and reused for every hypothesis: a trial resets ``MjData``
+and moves the kinematic gripper base, it never rebuilds the model. What a trial needs to find in
+the compiled model (ids, address ranges, which geom belongs to which finger) is resolved here.
+
+Friction: MuJoCo mixes two geoms' friction by their maximum unless their ``priority`` differs, in
+which case the higher-priority geom's parameters are used. The object outranks the fingers and
+the table outranks the object, so object-finger contacts use the object's friction and
+object-table contacts use the table's, exactly as the user sets them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from grasplens.errors import SimulationError
+from grasplens.geometry.se3 import SE3
+from grasplens.grippers.base import (
+    ENV_CONAFFINITY,
+    ENV_CONTYPE,
+    ENV_GROUP,
+    OBJECT_CONAFFINITY,
+    OBJECT_CONTYPE,
+    OBJECT_GROUP,
+    Gripper,
+)
+from grasplens.sim.contexts import Context
+
+__all__ = ["Scene", "SimOptions", "build_scene", "object_pose_in_context", "DEFAULT_FRICTION"]
+
+DEFAULT_FRICTION = 0.8  # object-finger sliding friction: rubber pads on cardboard/ceramic
+TORSIONAL_FRICTION = 0.005  # m; stands in for the pad's contact patch (condim 4)
+
+# The lift joint: heavy and stiff, so the gripper follows its trajectory within a fraction of a
+# millimetre whatever the object weighs (armature kg, kp N/m, kv N s/m).
+LIFT_ARMATURE = 5.0
+LIFT_KP = 2.0e5
+LIFT_KV = 2.0e3
+# Contacts stiffer than MuJoCo's default, so an 80 N squeeze sinks the pads < 1 mm.
+CONTACT_SOLREF = (0.005, 1.0)
+CONTACT_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
+
+_PRIMITIVES = {
+    "box": mujoco.mjtGeom.mjGEOM_BOX,
+    "sphere": mujoco.mjtGeom.mjGEOM_SPHERE,
+    "cylinder": mujoco.mjtGeom.mjGEOM_CYLINDER,
+    "capsule": mujoco.mjtGeom.mjGEOM_CAPSULE,
+}
+
+
+@dataclass(frozen=True)
+class SimOptions:
+    """Physics and trial-timing settings (SI units). Part of a run's configuration."""
+
+    timestep: float = 0.002
+    friction: float = DEFAULT_FRICTION
+    close_time_max: float = 0.5  # s; closing ends earlier once the fingers stop
+    lift_time: float = 0.4  # s; duration of the minimum-jerk lift
+    hold_time: float = 0.2  # s; held still at the top before judging
+    drop_tolerance: float = 0.02  # m; object motion relative to the gripper counted as a drop
+    collision_tolerance: float = 1e-4  # m; penetration below this is not a collision
+
+
+@dataclass(eq=False)
+class Scene:
+    """A compiled scene and the indices a trial needs. One per worker and configuration."""
+
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    gripper: Gripper
+    context: Context
+    options: SimOptions
+    pose_world_obj: SE3
+    object_body: int
+    object_qpos: int  # address of the object's free joint in qpos (7 values)
+    object_dof: int  # address in qvel (6 values)
+    tcp_body: int
+    lift_qpos: int
+    lift_actuator: int
+    joint_qpos: np.ndarray  # (j,) qpos addresses of the gripper joints
+    joint_dof: np.ndarray  # (j,) qvel addresses of the gripper joints
+    actuators: np.ndarray  # (a,) actuator ids
+    geom_role: np.ndarray  # (ngeom,) 0 object, 1 gripper, 2 environment, -1 other
+    geom_finger: np.ndarray  # (ngeom,) finger index of gripper geoms, -1 otherwise
+    n_fingers: int
+    extra: dict = field(default_factory=dict)
+
+
+def object_pose_in_context(obj, context: Context) -> SE3:
+    """T_world_obj: where the object rests in ``context``."""
+    if context.stable_pose is None:
+        return SE3()
+    from grasplens.objects import stable_poses
+
+    poses = stable_poses(obj)
+    if context.stable_pose >= len(poses):
+        from grasplens.errors import ConfigError
+
+        raise ConfigError(
+            f"context {context.name!r}: object {obj.name!r} has {len(poses)} stable poses; "
+            f"expected an index from 0 to {len(poses) - 1}"
+        )
+    return poses[context.stable_pose].transform
+
+
+def _add_object(spec: mujoco.MjSpec, obj, friction: float) -> mujoco.MjsBody:
+    body = spec.worldbody.add_body(name="object")
+    body.add_freejoint(name="object_free")
+    body.explicitinertial = True
+    body.mass = float(obj.mass)
+    body.ipos = np.asarray(obj.com, dtype=float)
+    inertia = np.asarray(obj.inertia, dtype=float)
+    body.fullinertia = [
+        inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1], inertia[0, 2], inertia[1, 2]
+    ]  # fmt: skip
+    common = dict(
+        contype=OBJECT_CONTYPE,
+        conaffinity=OBJECT_CONAFFINITY,
+        group=OBJECT_GROUP,
+        priority=1,
+        condim=4,
+        friction=[friction, TORSIONAL_FRICTION, 0.0001],
+        solref=CONTACT_SOLREF,
+        solimp=CONTACT_SOLIMP,
+        rgba=[0.8, 0.55, 0.3, 1],
+    )
+    for k, part in enumerate(obj.parts):
+        if part.kind == "mesh":
+            mesh = spec.add_mesh(name=f"object_part{k}")
+            mesh.uservert = np.asarray(part.vertices, dtype=float).reshape(-1)
+            mesh.userface = np.asarray(part.faces, dtype=np.int32).reshape(-1)
+            body.add_geom(
+                name=f"object_geom{k}",
+                type=mujoco.mjtGeom.mjGEOM_MESH,
+                meshname=mesh.name,
+                pos=part.pos,
+                quat=part.quat,
+                **common,
+            )
+        elif part.kind in _PRIMITIVES:
+            size = list(part.size) + [0.0] * (3 - len(part.size))
+            body.add_geom(
+                name=f"object_geom{k}",
+                type=_PRIMITIVES[part.kind],
+                size=size,
+                pos=part.pos,
+                quat=part.quat,
+                **common,
+            )
+        else:
+            raise SimulationError(
+                f"object {obj.name!r} part {k} has kind {part.kind!r}; expected one of "
+                f"mesh, {', '.join(_PRIMITIVES)}"
+            )
+    return body
+
+
+def build_scene(
+    obj, gripper: Gripper, context: Context, options: SimOptions = SimOptions()
+) -> Scene:
+    """Build and compile the scene: object on its free joint, gripper on a mocap base, table."""
+    spec = mujoco.MjSpec()
+    spec.modelname = f"{obj.name}-{gripper.name}-{context.name}"
+    spec.option.timestep = options.timestep
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.gravity = [0.0, 0.0, -context.gravity]
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    pose_world_obj = object_pose_in_context(obj, context)
+
+    if context.table:
+        spec.worldbody.add_geom(
+            name="table",
+            type=mujoco.mjtGeom.mjGEOM_PLANE,
+            size=[0, 0, 1],
+            pos=[0, 0, 0],
+            contype=ENV_CONTYPE,
+            conaffinity=ENV_CONAFFINITY,
+            group=ENV_GROUP,
+            priority=2,
+            condim=3,
+            friction=[context.table_friction, 0.005, 0.0001],
+            solref=CONTACT_SOLREF,
+            solimp=CONTACT_SOLIMP,
+            rgba=[0.7, 0.7, 0.7, 1],
+        )
+    _add_object(spec, obj, options.friction)
+    # The gripper hangs from a "lift" body on a vertical slide joint. A mocap base would move by
+    # teleporting, with zero velocity, so friction could not carry the object along; an
+    # actuated joint moves it with a real velocity. The TCP body's pose in the lift frame is
+    # set per hypothesis in the compiled model (model.body_pos / body_quat).
+    lift = spec.worldbody.add_body(name="lift", gravcomp=1.0)
+    lift.add_joint(
+        name="lift_z",
+        type=mujoco.mjtJoint.mjJNT_SLIDE,
+        axis=[0, 0, 1],
+        armature=LIFT_ARMATURE,
+        limited=mujoco.mjtLimited.mjLIMITED_FALSE,
+    )
+    lift.add_geom(
+        name="lift_mass", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.01, 0, 0],
+        contype=0, conaffinity=0, group=3, mass=0.1,
+    )  # fmt: skip
+    spec.add_actuator(
+        name="lift",
+        target="lift_z",
+        trntype=mujoco.mjtTrn.mjTRN_JOINT,
+        gaintype=mujoco.mjtGain.mjGAIN_FIXED,
+        biastype=mujoco.mjtBias.mjBIAS_AFFINE,
+        gainprm=[LIFT_KP] + [0] * 9,
+        biasprm=[0, -LIFT_KP, -LIFT_KV] + [0] * 7,
+    )
+    base = lift.add_body(name="tcp", gravcomp=1.0)
+    build = gripper.build(spec, base)
+    try:
+        model = spec.compile()
+    except Exception as exc:  # MuJoCo raises ValueError with its compiler message
+        raise SimulationError(
+            f"cannot compile scene of object {obj.name!r}, gripper {gripper.name!r}, "
+            f"context {context.name!r}: {exc}"
+        ) from exc
+    data = mujoco.MjData(model)
+
+    def _id(kind: mujoco.mjtObj, name: str) -> int:
+        idx = mujoco.mj_name2id(model, kind, name)
+        if idx < 0:
+            raise SimulationError(f"gripper {gripper.name!r} did not create {name!r}")
+        return idx
+
+    obj_body = _id(mujoco.mjtObj.mjOBJ_BODY, "object")
+    free = _id(mujoco.mjtObj.mjOBJ_JOINT, "object_free")
+    joints = np.array([_id(mujoco.mjtObj.mjOBJ_JOINT, j) for j in build.joints], dtype=int)
+    geom_role = np.full(model.ngeom, -1, dtype=int)
+    geom_role[model.geom_bodyid == obj_body] = 0
+    geom_finger = np.full(model.ngeom, -1, dtype=int)
+    tcp_body = _id(mujoco.mjtObj.mjOBJ_BODY, "tcp")
+    # Every geom of the gripper's subtree is gripper; finger geoms are named by the gripper.
+    root = model.body_rootid[model.geom_bodyid]
+    lift_body = _id(mujoco.mjtObj.mjOBJ_BODY, "lift")
+    geom_role[(root == lift_body) & (model.geom_contype > 0)] = 1
+    for finger, names in enumerate(build.finger_geoms):
+        for name in names:
+            geom_finger[_id(mujoco.mjtObj.mjOBJ_GEOM, name)] = finger
+    if context.table:
+        geom_role[_id(mujoco.mjtObj.mjOBJ_GEOM, "table")] = 2
+    return Scene(
+        model=model,
+        data=data,
+        gripper=gripper,
+        context=context,
+        options=options,
+        pose_world_obj=pose_world_obj,
+        object_body=obj_body,
+        object_qpos=int(model.jnt_qposadr[free]),
+        object_dof=int(model.jnt_dofadr[free]),
+        tcp_body=tcp_body,
+        lift_qpos=int(model.jnt_qposadr[_id(mujoco.mjtObj.mjOBJ_JOINT, "lift_z")]),
+        lift_actuator=_id(mujoco.mjtObj.mjOBJ_ACTUATOR, "lift"),
+        joint_qpos=model.jnt_qposadr[joints].astype(int),
+        joint_dof=model.jnt_dofadr[joints].astype(int),
+        actuators=np.array([_id(mujoco.mjtObj.mjOBJ_ACTUATOR, a) for a in build.actuators]),
+        geom_role=geom_role,
+        geom_finger=geom_finger,
+        n_fingers=len(build.finger_geoms),
+    )

@@ -1,0 +1,243 @@
+"""One grasp trial in a compiled scene: collision filter, close, lift, hold, classify.
+
+The trial ends as soon as its outcome is decided (nothing touched after closing → no lift;
+object left behind during the lift → stop), because the cheapest MuJoCo step is the one not
+taken. MuJoCo problems (warnings, NaN, divergence) become a ``sim_failure`` outcome with a
+reason; a trial never raises for them. Everything recorded is in the object frame.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from grasplens.geometry.se3 import SE3
+from grasplens.sim.scene import Scene
+
+__all__ = ["TrialResult", "run_trial", "minimum_jerk", "OUTCOMES"]
+
+OUTCOMES = (
+    "success",
+    "failure_missed",
+    "failure_dropped",
+    "collision",
+    "object_collision",
+    "sim_failure",
+)
+
+_CHECK_EVERY = 10  # steps between checks of the stop conditions
+_STOP_SPEED = 0.005  # m/s (or rad/s): fingers slower than this have stopped
+_MIN_CLOSE_TIME = 0.05  # s: let the actuator build up before judging that fingers stopped
+_DIVERGED_SPEED = 50.0  # m/s: faster than anything a grasp does
+
+
+def minimum_jerk(s: np.ndarray | float) -> np.ndarray | float:
+    """Minimum-jerk profile 10s³ - 15s⁴ + 6s⁵ of normalised time s in [0, 1] (0 → 0, 1 → 1)."""
+    s = np.clip(s, 0.0, 1.0)
+    return s**3 * (10 - 15 * s + 6 * s**2)
+
+
+@dataclass
+class TrialResult:
+    """The outcome of one hypothesis in one context, and what was measured on the way.
+
+    contact_pos, contact_normal : (c, 3) float, object frame (m; unit, from finger into object).
+    contact_force : (c,) float, N, normal force. contact_finger : (c,) int, finger index.
+    """
+
+    outcome: str
+    reason: str | None = None
+    contact_pos: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    contact_normal: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    contact_force: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    contact_finger: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int16))
+    finger_opening_cmd: float = float("nan")
+    finger_opening: float = float("nan")
+    disp_close: float = float("nan")
+    disp_lift: float = float("nan")
+    sim_time: float = 0.0
+    wall_time: float = 0.0
+    steps: int = 0
+
+
+class _SimFailure(Exception):
+    """Internal: the physics went wrong; becomes a sim_failure outcome."""
+
+
+def _check_physics(scene: Scene) -> None:
+    d = scene.data
+    warnings = [mujoco.mjtWarning(i).name for i in range(len(d.warning)) if d.warning[i].number > 0]
+    if warnings:
+        raise _SimFailure("MuJoCo warning: " + ", ".join(warnings))
+    if not np.all(np.isfinite(d.qpos)) or not np.all(np.isfinite(d.qvel)):
+        raise _SimFailure("NaN or infinite state")
+    if np.max(np.abs(d.qvel), initial=0.0) > _DIVERGED_SPEED:
+        raise _SimFailure(f"diverged: speed {np.max(np.abs(d.qvel)):.3g} > {_DIVERGED_SPEED}")
+
+
+def _penetrations(scene: Scene) -> tuple[bool, bool]:
+    """(gripper overlaps object, gripper overlaps environment) in the current configuration."""
+    d = scene.data
+    n = d.ncon
+    if n == 0:
+        return False, False
+    geoms = d.contact.geom[:n]
+    deep = d.contact.dist[:n] < -scene.options.collision_tolerance
+    roles = scene.geom_role[geoms]
+    has_gripper = (roles == 1).any(axis=1)
+    with_object = deep & has_gripper & (roles == 0).any(axis=1)
+    with_env = deep & has_gripper & (roles == 2).any(axis=1)
+    return bool(with_object.any()), bool(with_env.any())
+
+
+def _finger_contacts(scene: Scene, pose_world_obj: SE3):
+    """Contacts between finger geoms and the object, in the object frame."""
+    m, d = scene.model, scene.data
+    n = d.ncon
+    pos, normal, force, finger = [], [], [], []
+    rot_obj_world = pose_world_obj.rotation.T
+    wrench = np.zeros(6)
+    for i in range(n):
+        g1, g2 = d.contact.geom[i]
+        f1, f2 = scene.geom_finger[g1], scene.geom_finger[g2]
+        r1, r2 = scene.geom_role[g1], scene.geom_role[g2]
+        if not ((f1 >= 0 and r2 == 0) or (f2 >= 0 and r1 == 0)):
+            continue
+        mujoco.mj_contactForce(m, d, i, wrench)
+        frame_normal = d.contact.frame[i][:3]  # points from geom1 to geom2
+        # Normals point from the finger into the object.
+        direction = frame_normal if f1 >= 0 else -frame_normal
+        pos.append(rot_obj_world @ (d.contact.pos[i] - pose_world_obj.translation))
+        normal.append(rot_obj_world @ direction)
+        force.append(wrench[0])
+        finger.append(f1 if f1 >= 0 else f2)
+    if not pos:
+        return np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), np.zeros(0, dtype=np.int16)
+    return (
+        np.array(pos),
+        np.array(normal),
+        np.array(force),
+        np.array(finger, dtype=np.int16),
+    )
+
+
+def _object_pose(scene: Scene) -> SE3:
+    q = scene.data.qpos[scene.object_qpos : scene.object_qpos + 7]
+    return SE3(tuple(q[:3]), tuple(q[3:]))
+
+
+def _object_in_tcp(scene: Scene) -> np.ndarray:
+    """Object origin expressed in the TCP frame (m)."""
+    d = scene.data
+    rot = d.xmat[scene.tcp_body].reshape(3, 3)
+    return rot.T @ (d.qpos[scene.object_qpos : scene.object_qpos + 3] - d.xpos[scene.tcp_body])
+
+
+def run_trial(scene: Scene, pose_obj_tcp: SE3, preshape: str) -> TrialResult:
+    """Try one grasp hypothesis: TCP pose in the object frame, gripper preshape."""
+    start = time.perf_counter()
+    try:
+        result = _run(scene, pose_obj_tcp, preshape)
+    except _SimFailure as exc:
+        result = TrialResult("sim_failure", reason=str(exc), sim_time=scene.data.time)
+    except mujoco.FatalError as exc:  # pragma: no cover - MuJoCo aborts on corrupt models only
+        result = TrialResult("sim_failure", reason=f"MuJoCo error: {exc}", sim_time=scene.data.time)
+    result.wall_time = time.perf_counter() - start
+    return result
+
+
+def _run(scene: Scene, pose_obj_tcp: SE3, preshape: str) -> TrialResult:
+    m, d, opts, gripper = scene.model, scene.data, scene.options, scene.gripper
+    mujoco.mj_resetData(m, d)
+    pose_world_obj = scene.pose_world_obj
+    pose_world_tcp = pose_world_obj @ pose_obj_tcp
+    oq = scene.object_qpos
+    d.qpos[oq : oq + 3] = pose_world_obj.pos
+    d.qpos[oq + 3 : oq + 7] = pose_world_obj.quat
+    m.body_pos[scene.tcp_body] = pose_world_tcp.pos
+    m.body_quat[scene.tcp_body] = pose_world_tcp.quat
+    d.qpos[scene.joint_qpos] = gripper.open_qpos(preshape)
+    d.ctrl[scene.actuators] = gripper.open_ctrl(preshape)
+    mujoco.mj_forward(m, d)
+
+    hits_object, hits_env = _penetrations(scene)
+    if hits_object:
+        return TrialResult("object_collision", reason="open gripper overlaps the object")
+    if hits_env:
+        return TrialResult("collision", reason="open gripper overlaps the environment")
+
+    # Close until the fingers stop (or time runs out).
+    start_obj = d.qpos[oq : oq + 3].copy()
+    d.ctrl[scene.actuators] = gripper.close_ctrl(preshape)
+    steps = 0
+    max_close = int(round(opts.close_time_max / opts.timestep))
+    min_close = int(round(_MIN_CLOSE_TIME / opts.timestep))
+    while steps < max_close:
+        mujoco.mj_step(m, d, _CHECK_EVERY)
+        steps += _CHECK_EVERY
+        _check_physics(scene)
+        if steps >= min_close and np.max(np.abs(d.qvel[scene.joint_dof])) < _STOP_SPEED:
+            break
+    disp_close = float(np.linalg.norm(d.qpos[oq : oq + 3] - start_obj))
+    qpos_closed = d.qpos[scene.joint_qpos]
+    opening = gripper.opening(qpos_closed)
+    opening_cmd = gripper.opening(gripper.closed_qpos(preshape))
+    contacts = _finger_contacts(scene, _object_pose(scene))
+    base = dict(
+        contact_pos=contacts[0],
+        contact_normal=contacts[1],
+        contact_force=contacts[2],
+        contact_finger=contacts[3],
+        finger_opening_cmd=opening_cmd,
+        finger_opening=opening,
+        disp_close=disp_close,
+    )
+    if len(np.unique(contacts[3])) == 0:
+        return TrialResult(
+            "failure_missed",
+            reason="no finger touches the object after closing",
+            sim_time=d.time,
+            steps=steps,
+            **base,
+        )
+
+    # Lift along world +z on a minimum-jerk profile, then hold.
+    rel0 = _object_in_tcp(scene)
+    lift_steps = int(round(opts.lift_time / opts.timestep))
+    hold_steps = int(round(opts.hold_time / opts.timestep))
+    height = scene.context.lift_height
+    ctrl = d.ctrl
+    lift = scene.lift_actuator
+    profile = height * minimum_jerk(np.arange(1, lift_steps + 1) / lift_steps)
+    for k in range(lift_steps):
+        ctrl[lift] = profile[k]
+        mujoco.mj_step(m, d)
+        if (k + 1) % _CHECK_EVERY == 0:
+            _check_physics(scene)
+            if np.linalg.norm(_object_in_tcp(scene) - rel0) > 2 * opts.drop_tolerance:
+                return TrialResult(
+                    "failure_dropped",
+                    reason="object left behind during the lift",
+                    sim_time=d.time,
+                    steps=steps + k + 1,
+                    disp_lift=float(np.linalg.norm(_object_in_tcp(scene) - rel0)),
+                    **base,
+                )
+    mujoco.mj_step(m, d, hold_steps)
+    steps += lift_steps + hold_steps
+    _check_physics(scene)
+    disp_lift = float(np.linalg.norm(_object_in_tcp(scene) - rel0))
+    held = _finger_contacts(scene, _object_pose(scene))[3]
+    n_touching = len(np.unique(held))
+    base["disp_lift"] = disp_lift
+    if n_touching >= min(2, scene.n_fingers) and disp_lift < opts.drop_tolerance:
+        return TrialResult("success", sim_time=d.time, steps=steps, **base)
+    reason = (
+        f"object moved {disp_lift * 1000:.0f} mm relative to the gripper"
+        if disp_lift >= opts.drop_tolerance
+        else f"only {n_touching} finger(s) touch the object after the lift"
+    )
+    return TrialResult("failure_dropped", reason=reason, sim_time=d.time, steps=steps, **base)

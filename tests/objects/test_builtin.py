@@ -1,0 +1,173 @@
+"""Built-in objects: shapes, sizes, primitive collision parts, spec errors."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from grasplens.errors import ConfigError
+from grasplens.geometry.se3 import quat_to_matrix
+from grasplens.objects import (
+    BUILTIN_DESCRIPTIONS,
+    BUILTIN_OBJECTS,
+    CollisionPart,
+    describe,
+    load_object,
+)
+from grasplens.objects.builtin import MUG
+
+JAW_OPENING_M = 0.068  # the parallel jaw's largest opening (PG 70-like)
+
+
+@pytest.fixture(scope="module")
+def mug():
+    return load_object("mug")
+
+
+def _distance_to_part(points, part):
+    """Distance (m) from points (n, 3), object frame, to the solid of a primitive part."""
+    local = (points - np.array(part.pos)) @ quat_to_matrix(np.array(part.quat))
+    if part.kind == "box":
+        return np.linalg.norm(np.maximum(np.abs(local) - np.array(part.size), 0.0), axis=1)
+    if part.kind == "sphere":
+        return np.maximum(np.linalg.norm(local, axis=1) - part.size[0], 0.0)
+    radius, half = part.size
+    if part.kind == "capsule":
+        axial = np.clip(local[:, 2], -half, half)
+        return np.maximum(np.linalg.norm(local - np.outer(axial, [0, 0, 1]), axis=1) - radius, 0)
+    radial = np.maximum(np.linalg.norm(local[:, :2], axis=1) - radius, 0.0)
+    return np.hypot(radial, np.maximum(np.abs(local[:, 2]) - half, 0.0))
+
+
+def _distance_to_parts(points, parts):
+    return np.min([_distance_to_part(points, p) for p in parts], axis=0)
+
+
+@pytest.mark.parametrize("name", BUILTIN_OBJECTS)
+def test_every_builtin_is_a_closed_solid_centred_on_its_bounding_box(name):
+    obj = load_object(name)
+    assert obj.mesh.is_watertight and obj.volume > 0
+    assert_allclose(obj.mesh.bounds.mean(axis=0), 0.0, atol=1e-6)
+    assert obj.name == name and BUILTIN_DESCRIPTIONS[name]
+    assert all(p.kind != "mesh" for p in obj.parts)  # primitives only: fast collisions
+
+
+@pytest.mark.parametrize(
+    ("name", "kind", "size", "extents"),
+    [
+        ("box", "box", (0.025, 0.075, 0.1), (0.05, 0.15, 0.2)),
+        ("cylinder", "cylinder", (0.033, 0.06), (0.066, 0.066, 0.12)),
+        ("sphere", "sphere", (0.035,), (0.07, 0.07, 0.07)),
+    ],
+)
+def test_simple_builtins_collide_as_one_matching_primitive(name, kind, size, extents):
+    obj = load_object(name)
+    assert [(p.kind, p.size, p.pos) for p in obj.parts] == [(kind, size, (0.0, 0.0, 0.0))]
+    assert_allclose(obj.extents, extents, atol=1e-3)
+    assert_allclose(obj.com, 0.0, atol=1e-9)
+
+
+def test_default_box_fits_the_jaw_across_its_thinnest_side():
+    assert load_object("box").extents.min() < JAW_OPENING_M - 0.01
+
+
+@pytest.mark.parametrize(
+    ("spec", "extents", "source"),
+    [
+        ("box:0.12x0.12x0.12", (0.12, 0.12, 0.12), "box:0.12x0.12x0.12"),
+        ("Box: 0.1 x 0.2 x 0.3", (0.1, 0.2, 0.3), "box:0.1x0.2x0.3"),
+        ("cylinder:0.03x0.10", (0.06, 0.06, 0.1), "cylinder:0.03x0.1"),
+        ("sphere:0.02", (0.04, 0.04, 0.04), "sphere:0.02"),
+    ],
+)
+def test_size_syntax_sets_the_dimensions(spec, extents, source):
+    obj = load_object(spec)
+    assert_allclose(obj.extents, extents, atol=2e-4)
+    assert obj.source == source
+
+
+@pytest.mark.parametrize(
+    ("spec", "expected"),
+    [
+        ("box:0.1x0.2", r"'box:0\.1x0\.2' is not valid; expected 'box:<x>x<y>x<z>.*0\.05x0\.15"),
+        ("cylinder:abc", r"'cylinder:abc' is not valid; expected 'cylinder:<radius>x<height>"),
+        ("sphere:-0.1", r"'sphere:-0\.1' is not valid; expected 'sphere:<radius>"),
+        ("mug:0.1", r"'mug:0\.1' is not valid; expected 'mug' \(it takes no size\)"),
+    ],
+)
+def test_bad_size_syntax_shows_the_expected_form(spec, expected):
+    with pytest.raises(ConfigError, match=expected):
+        load_object(spec)
+
+
+def test_zero_size_is_refused():
+    with pytest.raises(ConfigError, match=r"'sphere:0' has a size that is not positive"):
+        load_object("sphere:0")
+
+
+def test_unknown_name_lists_the_builtins():
+    with pytest.raises(
+        ConfigError, match=r"'teapot' is neither a built-in \(box, cylinder"
+    ) as info:
+        load_object("teapot")
+    assert all(name in str(info.value) for name in BUILTIN_OBJECTS)
+
+
+def test_mug_is_hollow_with_a_closed_bottom_and_a_handle(mug):
+    # The cup's axis is one radius in from the bounding box's -x side.
+    shift = np.array([mug.mesh.bounds[0, 0] + MUG.radius, 0.0, 0.0])
+    inside_cup = np.array([0.0, 0.0, 0.0]) + shift
+    bottom = np.array([0.0, 0.0, -MUG.height / 2 + MUG.bottom / 2]) + shift
+    wall = np.array([MUG.radius - MUG.wall / 2, 0.0, 0.0]) + shift
+    handle = np.array([MUG.radius + MUG.handle_radius, 0.0, 0.0]) + shift
+    hole = np.array([MUG.radius + MUG.handle_radius / 2, 0.0, 0.0]) + shift
+    contains = mug.mesh.contains(np.array([inside_cup, bottom, wall, handle, hole]))
+    assert contains.tolist() == [False, True, True, True, False]
+    assert_allclose(mug.extents, (0.114, 0.08, 0.095), atol=1e-4)
+
+
+def test_mug_primitives_follow_its_surface(mug):
+    points, _ = mug.mesh.sample(2000, return_index=True, seed=0)
+    # Every surface point lies on or within 2 mm of a primitive (the wall is a polygon of boxes).
+    assert _distance_to_parts(points, mug.parts).max() < 2e-3
+    # And primitives do not fill the cavity.
+    axis_x = mug.mesh.bounds[0, 0] + MUG.radius
+    cavity = np.array([[axis_x, 0.0, z] for z in (0.0, 0.03)])
+    assert _distance_to_parts(cavity, mug.parts).min() > 0.03
+    assert {p.kind for p in mug.parts} == {"box", "cylinder", "capsule"}
+
+
+def test_describe_is_json_with_plain_numbers(mug):
+    summary = describe(mug)
+    text = json.dumps(summary)
+    assert json.loads(text) == summary
+    assert summary["name"] == "mug" and summary["n_convex_parts"] == 0
+    assert summary["n_collision_parts"] == len(mug.parts)
+    assert 1 <= len(summary["stable_poses"]) <= 8
+    assert summary["stable_poses"][0]["index"] == 0
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "expected"),
+    [
+        ({"kind": "cone", "size": (1.0,)}, r"kind 'cone' is unknown; expected one of \['box'"),
+        (
+            {"kind": "box", "size": (0.1, 0.1)},
+            r"'box' has size \(0\.1, 0\.1\); expected 3 positive",
+        ),
+        ({"kind": "mesh"}, r"'mesh': vertices and faces are required"),
+    ],
+)
+def test_collision_part_checks_its_fields(kwargs, expected):
+    with pytest.raises(ConfigError, match=expected):
+        CollisionPart(**kwargs)
+
+
+def test_collision_parts_are_hashable_values():
+    a = CollisionPart("sphere", (0.01,), (0, 0, 0), (-1, 0, 0, 0))
+    assert a == CollisionPart("sphere", (0.01,)) and hash(a) == hash(
+        CollisionPart("sphere", (0.01,))
+    )
