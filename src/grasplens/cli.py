@@ -105,6 +105,7 @@ SIZE_SYNTAX = {
     "sphere:R": "sphere of radius R in metres (sphere:0.035)",
 }
 
+
 @cli.group()
 def objects() -> None:
     """Built-in objects and user meshes: list them, inspect one.

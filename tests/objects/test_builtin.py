@@ -59,8 +59,8 @@ def test_every_builtin_is_a_closed_solid_centred_on_its_bounding_box(name):
     ("name", "kind", "size", "extents"),
     [
         ("box", "box", (0.025, 0.075, 0.1), (0.05, 0.15, 0.2)),
-        ("cylinder", "cylinder", (0.033, 0.06), (0.066, 0.066, 0.12)),
-        ("sphere", "sphere", (0.035,), (0.07, 0.07, 0.07)),
+        ("cylinder", "cylinder", (0.03, 0.06), (0.06, 0.06, 0.12)),
+        ("sphere", "sphere", (0.03,), (0.06, 0.06, 0.06)),
     ],
 )
 def test_simple_builtins_collide_as_one_matching_primitive(name, kind, size, extents):

@@ -11,10 +11,9 @@ from __future__ import annotations
 import os
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 import pyarrow as pa
 import pyarrow.dataset as ds
 import pyarrow.parquet as pq
@@ -22,6 +21,9 @@ import pyarrow.parquet as pq
 from grasplens.database.layout import RUN_FILE, read_run_file, trials_dataset
 from grasplens.database.schema import KEY_COLUMNS, OUTCOMES, TRIAL_SCHEMA
 from grasplens.errors import DatabaseError
+
+if TYPE_CHECKING:  # pandas is imported on use: workers that only write never pay for it
+    import pandas as pd
 
 __all__ = ["read", "read_run_config", "read_table", "summary"]
 
@@ -137,6 +139,8 @@ def summary(out: str | os.PathLike[str], *, filters: Filters = None) -> pd.DataF
         As :func:`read_table`.
     """
     keys = list(KEY_COLUMNS[:4])
+    import pandas as pd
+
     frame = read_table(out, columns=[*keys, "outcome"], filters=filters).to_pandas()
     outcome_columns = [f"n_outcome_{o}" for o in OUTCOMES]
     # One indicator column per outcome, summed per group: no cartesian product of the keys, and

@@ -10,7 +10,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["SE3", "quat_canonical", "quat_to_matrix", "matrix_to_quat", "random_quaternion"]
+__all__ = [
+    "SE3",
+    "matrix_to_quat",
+    "quat_canonical",
+    "quat_multiply",
+    "quat_to_matrix",
+    "quaternions_from_uniforms",
+    "random_quaternion",
+]
 
 
 def quat_canonical(quat: np.ndarray) -> np.ndarray:
@@ -57,12 +65,34 @@ def matrix_to_quat(rot: np.ndarray) -> np.ndarray:
     return quat_canonical(np.array(q))
 
 
-def random_quaternion(rng: np.random.Generator, n: int | None = None) -> np.ndarray:
-    """Quaternions uniform on SO(3) (Shoemake's subgroup method), wxyz with w >= 0.
+def quat_multiply(q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
+    """Hamilton products q1 * q2 (rotation q2 then q1). q1, q2 : (..., 4) wxyz, broadcast."""
+    w1, x1, y1, z1 = np.moveaxis(np.asarray(q1, dtype=float), -1, 0)
+    w2, x2, y2, z2 = np.moveaxis(np.asarray(q2, dtype=float), -1, 0)
+    return np.stack(
+        [
+            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+        ],
+        axis=-1,
+    )
 
-    Returns (4,) when ``n`` is None, else (n, 4).
+
+def random_quaternion(rng: np.random.Generator, n: int | None = None) -> np.ndarray:
+    """Quaternions uniform on SO(3), wxyz with w >= 0. Returns (4,) for n None, else (n, 4)."""
+    u = rng.random(3 if n is None else (n, 3))
+    return quaternions_from_uniforms(u)
+
+
+def quaternions_from_uniforms(u: np.ndarray) -> np.ndarray:
+    """Shoemake's map from three U[0, 1) numbers to a quaternion uniform on SO(3).
+
+    u : (..., 3) float in [0, 1). Returns (..., 4) wxyz with w >= 0.
     """
-    u1, u2, u3 = rng.random((3,) if n is None else (3, n))
+    u = np.asarray(u, dtype=float)
+    u1, u2, u3 = u[..., 0], u[..., 1], u[..., 2]
     a, b = np.sqrt(1.0 - u1), np.sqrt(u1)
     q = np.stack(
         [

@@ -38,9 +38,9 @@ __all__ = [
 #: Default full extents of the box, metres: 5 cm across its thinnest side fits a 6.8 cm jaw.
 BOX_EXTENTS = (0.05, 0.15, 0.20)
 #: Default cylinder (a soup can): radius, height in metres.
-CYLINDER_SIZE = (0.033, 0.12)
+CYLINDER_SIZE = (0.03, 0.12)  # fits the 6.8 cm parallel jaw with 8 mm to spare
 #: Default sphere (a tomato): radius in metres.
-SPHERE_RADIUS = 0.035
+SPHERE_RADIUS = 0.03  # a small tomato; graspable by the 6.8 cm jaw
 
 
 @dataclass(frozen=True)
@@ -198,9 +198,9 @@ _BUILDERS: dict[str, _Builder] = {
         _box, BOX_EXTENTS, "<x>x<y>x<z> (full extents, m)", "cereal-box-like box 5 x 15 x 20 cm"
     ),
     "cylinder": _Builder(
-        _cylinder, CYLINDER_SIZE, "<radius>x<height> (m)", "soup can, radius 3.3 cm, height 12 cm"
+        _cylinder, CYLINDER_SIZE, "<radius>x<height> (m)", "can, radius 3 cm, height 12 cm"
     ),
-    "sphere": _Builder(_sphere, (SPHERE_RADIUS,), "<radius> (m)", "tomato, radius 3.5 cm"),
+    "sphere": _Builder(_sphere, (SPHERE_RADIUS,), "<radius> (m)", "tomato, radius 3 cm"),
     "mug": _Builder(
         _mug, (), "", "mug, radius 4 cm, height 9.5 cm, 5 mm wall, handle on +x (no size syntax)"
     ),

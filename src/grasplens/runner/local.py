@@ -16,6 +16,7 @@ from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import pyarrow as pa
 
 from grasplens.runner.config import RunConfig
@@ -24,7 +25,9 @@ from grasplens.sim.batch import BatchTask
 
 __all__ = ["RunStats", "plan_batches", "simulate", "default_workers"]
 
-BATCH_SIZE = 64  # hypotheses per task: small enough to balance, large enough to amortise
+# Hypotheses per task: about 8 tasks per worker balance the load; never so few that per-task
+# overhead shows, never so many that a kill loses much. Batching never changes a result.
+MIN_BATCH, MAX_BATCH, TASKS_PER_WORKER = 64, 1024, 8
 FLUSH_ROWS = 2048  # rows buffered before a write...
 FLUSH_SECONDS = 5.0  # ...or seconds since the last write, whichever comes first
 
@@ -44,24 +47,30 @@ class RunStats:
     outcomes: dict
 
 
-def plan_batches(config: RunConfig, names: list[str], stored: dict) -> list[BatchTask]:
+def plan_batches(
+    config: RunConfig, names: list[str], stored: dict, workers: int = 1
+) -> list[BatchTask]:
     """Batches of the hypothesis ids not yet stored, for every object, context and preshape.
 
     names : object names as stored in the database, in ``config.objects`` order.
     stored : {(object, gripper, preshape, context): set of ids} already in the database.
     """
-    tasks = []
     gripper = config.make_gripper().name
+    todo = {}
     for index, name in enumerate(names):
         for context in config.contexts:
             for preshape in config.resolved_preshapes():
                 done = stored.get((name, gripper, preshape, context), set())
-                todo = [i for i in range(config.hypotheses) if i not in done]
-                for start in range(0, len(todo), BATCH_SIZE):
-                    tasks.append(
-                        BatchTask(index, context, preshape, tuple(todo[start : start + BATCH_SIZE]))
-                    )
-    return tasks
+                todo[index, context, preshape] = [
+                    i for i in range(config.hypotheses) if i not in done
+                ]
+    total = sum(len(ids) for ids in todo.values())
+    size = int(np.clip(total // max(1, workers * TASKS_PER_WORKER), MIN_BATCH, MAX_BATCH))
+    return [
+        BatchTask(index, context, preshape, tuple(ids[start : start + size]))
+        for (index, context, preshape), ids in todo.items()
+        for start in range(0, len(ids), size)
+    ]
 
 
 def _die_with_parent() -> None:
@@ -84,7 +93,9 @@ def _run_tasks(config_json: str, tasks: list[BatchTask], workers: int) -> Iterat
         for task in tasks:
             yield execute(config_json, task)
         return
-    ctx = mp.get_context("spawn")  # fork would copy pyarrow's and MuJoCo's threads' state
+    # fork would copy the state of pyarrow's threads. A spawned worker pays about 1 s of
+    # imports (trimesh, pyarrow, MuJoCo) once; a fork server measured no faster.
+    ctx = mp.get_context("spawn")
     with ctx.Pool(min(workers, len(tasks)), initializer=_die_with_parent) as pool:
         yield from pool.imap_unordered(_execute_star, [(config_json, t) for t in tasks])
 
@@ -96,11 +107,15 @@ def simulate(
     workers: int | None = None,
     progress: Callable[[int, int], None] | None = None,
     execute_tasks: Callable[[str, list[BatchTask], int], Iterable[pa.Table]] = _run_tasks,
+    flush_rows: int = FLUSH_ROWS,
+    flush_seconds: float = FLUSH_SECONDS,
 ) -> RunStats:
     """Run (or resume) the simulation of ``config`` into the database folder ``out``.
 
     progress : called as progress(done, total) after each finished batch.
     execute_tasks : the backend; the default runs a local process pool.
+    flush_rows, flush_seconds : finished rows are written once this many are buffered or this
+        long after the last write; a kill loses at most those (they are rerun on resume).
     """
     from grasplens.database import open_run, stored_ids, write_batch
 
@@ -111,7 +126,7 @@ def simulate(
     names = [o.name for o in objects]
     open_run(out, config.to_dict())
     stored = stored_ids(out)
-    tasks = plan_batches(config, names, stored)
+    tasks = plan_batches(config, names, stored, workers)
     total = sum(len(t.ids) for t in tasks)
     skipped = (
         len(names) * len(config.contexts) * len(config.resolved_preshapes()) * config.hypotheses
@@ -137,10 +152,8 @@ def simulate(
         done += table.num_rows
         for outcome in table.column("outcome").to_pylist():
             outcomes[outcome] = outcomes.get(outcome, 0) + 1
-        if (
-            sum(t.num_rows for t in buffer) >= FLUSH_ROWS
-            or time.monotonic() - last_write > FLUSH_SECONDS
-        ):
+        buffered = sum(t.num_rows for t in buffer)
+        if buffered >= flush_rows or time.monotonic() - last_write > flush_seconds:
             flush()
         if progress:
             progress(done, total)

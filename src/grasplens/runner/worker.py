@@ -62,10 +62,7 @@ def _scene(config_json: str, object_index: int, context: str) -> Scene:
 
 def execute(config_json: str, task: BatchTask) -> pa.Table:
     """Run one batch; rows as an Arrow table in the database schema."""
-    from grasplens.database import rows_to_table
-
     config = _config(config_json)
     obj = _objects(config_json)[task.object_index]
     scene = _scene(config_json, task.object_index, task.context)
-    rows = run_batch(scene, obj.mesh, obj.name, task.preshape, config.seed, np.array(task.ids))
-    return rows_to_table(rows)
+    return run_batch(scene, obj.mesh, obj.name, task.preshape, config.seed, np.array(task.ids))

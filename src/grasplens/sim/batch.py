@@ -11,13 +11,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import pyarrow as pa
 
-from grasplens.geometry.se3 import SE3
-from grasplens.sim.sampler import SurfaceSampler
+from grasplens.geometry.se3 import quat_multiply
+from grasplens.sim.sampler import Hypotheses, SurfaceSampler
 from grasplens.sim.scene import Scene
-from grasplens.sim.trial import TrialResult, run_trial
+from grasplens.sim.trial import TrialResult, run_trial_world
 
-__all__ = ["BatchTask", "trial_rows", "run_batch"]
+__all__ = ["BatchTask", "run_batch", "trial_table"]
 
 
 @dataclass(frozen=True)
@@ -30,53 +31,63 @@ class BatchTask:
     ids: tuple[int, ...]
 
 
-def trial_rows(
+def trial_table(
     scene: Scene,
     object_name: str,
     preshape: str,
     seed: int,
-    hypotheses,
+    hypotheses: Hypotheses,
     results: list[TrialResult],
-) -> list[dict]:
-    """Database rows (see ``grasplens.database.schema``) of a batch of finished trials."""
-    rows = []
-    for k, res in enumerate(results):
-        rows.append(
-            {
-                "hypothesis_id": int(hypotheses.ids[k]),
-                "object": object_name,
-                "gripper": scene.gripper.name,
-                "preshape": preshape,
-                "context": scene.context.name,
-                "outcome": res.outcome,
-                "reason": res.reason,
-                "pos_x": float(hypotheses.pos[k, 0]),
-                "pos_y": float(hypotheses.pos[k, 1]),
-                "pos_z": float(hypotheses.pos[k, 2]),
-                "quat_w": float(hypotheses.quat[k, 0]),
-                "quat_x": float(hypotheses.quat[k, 1]),
-                "quat_y": float(hypotheses.quat[k, 2]),
-                "quat_z": float(hypotheses.quat[k, 3]),
-                "offset_d": float(hypotheses.offset[k]),
-                "surface_x": float(hypotheses.surface[k, 0]),
-                "surface_y": float(hypotheses.surface[k, 1]),
-                "surface_z": float(hypotheses.surface[k, 2]),
-                "contact_pos": res.contact_pos.tolist(),
-                "contact_normal": res.contact_normal.tolist(),
-                "contact_force": res.contact_force.tolist(),
-                "contact_finger": res.contact_finger.tolist(),
-                "n_contacts": len(res.contact_force),
-                "finger_opening_cmd": res.finger_opening_cmd,
-                "finger_opening": res.finger_opening,
-                "disp_close": res.disp_close,
-                "disp_lift": res.disp_lift,
-                "sim_time": res.sim_time,
-                "wall_time": res.wall_time,
-                "steps": res.steps,
-                "seed": int(seed),
-            }
-        )
-    return rows
+) -> pa.Table:
+    """The database rows (``grasplens.database.TRIAL_SCHEMA``) of a batch of finished trials.
+
+    Built column by column: one Arrow array per column is much cheaper than one dict per row.
+    """
+    from grasplens.database.schema import TRIAL_SCHEMA, conform_table
+
+    n = len(results)
+
+    def each(attr: str) -> list:
+        return [getattr(r, attr) for r in results]
+
+    columns = {
+        "hypothesis_id": hypotheses.ids,
+        "object": [object_name] * n,
+        "gripper": [scene.gripper.name] * n,
+        "preshape": [preshape] * n,
+        "context": [scene.context.name] * n,
+        "outcome": each("outcome"),
+        "reason": each("reason"),
+        "pos_x": hypotheses.pos[:, 0],
+        "pos_y": hypotheses.pos[:, 1],
+        "pos_z": hypotheses.pos[:, 2],
+        "quat_w": hypotheses.quat[:, 0],
+        "quat_x": hypotheses.quat[:, 1],
+        "quat_y": hypotheses.quat[:, 2],
+        "quat_z": hypotheses.quat[:, 3],
+        "offset_d": hypotheses.offset,
+        "surface_x": hypotheses.surface[:, 0],
+        "surface_y": hypotheses.surface[:, 1],
+        "surface_z": hypotheses.surface[:, 2],
+        "contact_pos": [r.contact_pos.tolist() for r in results],
+        "contact_normal": [r.contact_normal.tolist() for r in results],
+        "contact_force": [r.contact_force.tolist() for r in results],
+        "contact_finger": [r.contact_finger.tolist() for r in results],
+        "n_contacts": [len(r.contact_force) for r in results],
+        "finger_opening_cmd": each("finger_opening_cmd"),
+        "finger_opening": each("finger_opening"),
+        "disp_close": each("disp_close"),
+        "disp_lift": each("disp_lift"),
+        "sim_time": each("sim_time"),
+        "wall_time": each("wall_time"),
+        "steps": each("steps"),
+        "seed": [int(seed)] * n,
+    }
+    arrays = {
+        name: pa.array(values, type=TRIAL_SCHEMA.field(name).type)
+        for name, values in columns.items()
+    }
+    return conform_table(pa.table(arrays))
 
 
 def run_batch(
@@ -87,11 +98,14 @@ def run_batch(
     seed: int,
     ids: np.ndarray,
     sampler: SurfaceSampler | None = None,
-) -> list[dict]:
+) -> pa.Table:
     """Sample and simulate hypotheses ``ids`` in ``scene``; rows in the database schema."""
     hypotheses = (sampler or SurfaceSampler()).sample(mesh, seed, np.asarray(ids, dtype=np.int64))
+    world = scene.pose_world_obj
+    pos_world = hypotheses.pos @ world.rotation.T + world.translation
+    quat_world = quat_multiply(np.array(world.quat), hypotheses.quat)
     results = [
-        run_trial(scene, SE3(tuple(hypotheses.pos[k]), tuple(hypotheses.quat[k])), preshape)
+        run_trial_world(scene, pos_world[k], quat_world[k], preshape)
         for k in range(len(hypotheses))
     ]
-    return trial_rows(scene, object_name, preshape, seed, hypotheses, results)
+    return trial_table(scene, object_name, preshape, seed, hypotheses, results)

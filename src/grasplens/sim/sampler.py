@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import trimesh
 
-from grasplens.geometry.se3 import quat_to_matrix, random_quaternion
+from grasplens.geometry.se3 import quat_to_matrix, quaternions_from_uniforms
 
 __all__ = ["Hypotheses", "SurfaceSampler", "hypothesis_rng"]
 
@@ -51,18 +51,15 @@ class SurfaceSampler:
         """Hypotheses for ``ids`` on ``mesh`` (object frame).
 
         ids : (n,) int. The draws of hypothesis i come from ``hypothesis_rng(seed, i)`` in a
-        fixed order (face, barycentric pair, rotation, offset), so a batch never shifts them.
+        fixed order (face, barycentric pair, rotation (3), offset), so a batch never shifts them.
         """
         ids = np.asarray(ids, dtype=np.int64).reshape(-1)
-        n = len(ids)
-        uniforms = np.empty((n, 3))
-        quat = np.empty((n, 4))
-        offset = np.empty(n)
-        for k, hid in enumerate(ids):
-            rng = hypothesis_rng(seed, int(hid))
-            uniforms[k] = rng.random(3)
-            quat[k] = random_quaternion(rng)
-            offset[k] = rng.uniform(*self.offset_range)
+        # Seven uniforms per hypothesis from its own generator; the maths below is vectorised.
+        draws = [hypothesis_rng(seed, int(hid)).random(7) for hid in ids]
+        uniforms = np.array(draws).reshape(-1, 7)
+        quat = quaternions_from_uniforms(uniforms[:, 3:6])
+        low, high = self.offset_range
+        offset = low + (high - low) * uniforms[:, 6]
         cum_area = np.cumsum(mesh.area_faces)
         faces = np.searchsorted(cum_area, uniforms[:, 0] * cum_area[-1], side="right")
         faces = np.minimum(faces, len(cum_area) - 1)

@@ -17,7 +17,7 @@ import numpy as np
 from grasplens.geometry.se3 import SE3
 from grasplens.sim.scene import Scene
 
-__all__ = ["TrialResult", "run_trial", "minimum_jerk", "OUTCOMES"]
+__all__ = ["OUTCOMES", "TrialResult", "minimum_jerk", "run_trial", "run_trial_world"]
 
 OUTCOMES = (
     "success",
@@ -138,9 +138,22 @@ def _object_in_tcp(scene: Scene) -> np.ndarray:
 
 def run_trial(scene: Scene, pose_obj_tcp: SE3, preshape: str) -> TrialResult:
     """Try one grasp hypothesis: TCP pose in the object frame, gripper preshape."""
+    pose_world_tcp = scene.pose_world_obj @ pose_obj_tcp
+    return run_trial_world(
+        scene, np.array(pose_world_tcp.pos), np.array(pose_world_tcp.quat), preshape
+    )
+
+
+def run_trial_world(
+    scene: Scene, pos_world_tcp: np.ndarray, quat_world_tcp: np.ndarray, preshape: str
+) -> TrialResult:
+    """Like :func:`run_trial` with the TCP pose already in the world frame (batches use this).
+
+    pos_world_tcp : (3,) float, m. quat_world_tcp : (4,) float, wxyz.
+    """
     start = time.perf_counter()
     try:
-        result = _run(scene, pose_obj_tcp, preshape)
+        result = _run(scene, pos_world_tcp, quat_world_tcp, preshape)
     except _SimFailure as exc:
         result = TrialResult("sim_failure", reason=str(exc), sim_time=scene.data.time)
     except mujoco.FatalError as exc:  # pragma: no cover - MuJoCo aborts on corrupt models only
@@ -149,19 +162,21 @@ def run_trial(scene: Scene, pose_obj_tcp: SE3, preshape: str) -> TrialResult:
     return result
 
 
-def _run(scene: Scene, pose_obj_tcp: SE3, preshape: str) -> TrialResult:
+def _run(
+    scene: Scene, pos_world_tcp: np.ndarray, quat_world_tcp: np.ndarray, preshape: str
+) -> TrialResult:
     m, d, opts, gripper = scene.model, scene.data, scene.options, scene.gripper
     mujoco.mj_resetData(m, d)
-    pose_world_obj = scene.pose_world_obj
-    pose_world_tcp = pose_world_obj @ pose_obj_tcp
     oq = scene.object_qpos
-    d.qpos[oq : oq + 3] = pose_world_obj.pos
-    d.qpos[oq + 3 : oq + 7] = pose_world_obj.quat
-    m.body_pos[scene.tcp_body] = pose_world_tcp.pos
-    m.body_quat[scene.tcp_body] = pose_world_tcp.quat
+    d.qpos[oq : oq + 3] = scene.pose_world_obj.pos
+    d.qpos[oq + 3 : oq + 7] = scene.pose_world_obj.quat
+    m.body_pos[scene.tcp_body] = pos_world_tcp
+    m.body_quat[scene.tcp_body] = quat_world_tcp
     d.qpos[scene.joint_qpos] = gripper.open_qpos(preshape)
     d.ctrl[scene.actuators] = gripper.open_ctrl(preshape)
-    mujoco.mj_forward(m, d)
+    # The collision filter needs only positions and contacts, not dynamics.
+    mujoco.mj_kinematics(m, d)
+    mujoco.mj_collision(m, d)
 
     hits_object, hits_env = _penetrations(scene)
     if hits_object:
