@@ -345,7 +345,7 @@ def db_summary(out: Path, as_json: bool) -> None:
 @cli.command()
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=Path("demo-out"),
               show_default=True, help="Output folder: databases and report.html.")  # fmt: skip
-@click.option("--hypotheses", type=click.IntRange(min=1), default=300, show_default=True)
+@click.option("--hypotheses", type=click.IntRange(min=1), default=2000, show_default=True)
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
 @click.option("--workers", type=click.IntRange(min=1), default=None,
               help="Worker processes (default: number of cores).")  # fmt: skip
@@ -360,7 +360,7 @@ def demo(out: Path, hypotheses: int, seed: int, workers: int | None, progress: b
     \b
     Examples:
       grasplens demo --out demo-out
-      grasplens demo --out demo-out --hypotheses 1000 --workers 2
+      grasplens demo --out demo-out --hypotheses 5000 --workers 2
     """
     from grasplens.demo import run_demo
 

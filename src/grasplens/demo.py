@@ -21,7 +21,7 @@ DEMO_CONTEXTS = ("free_float", "table:0", "table:1")
 def run_demo(
     out: str | Path,
     *,
-    hypotheses: int = 300,
+    hypotheses: int = 2000,
     seed: int = 0,
     workers: int | None = None,
     progress_factory: Callable[[str], object] | None = None,

@@ -22,13 +22,19 @@ __all__ = [
 
 
 def quat_canonical(quat: np.ndarray) -> np.ndarray:
-    """Normalise quaternions and flip their sign so that w >= 0.
+    """Normalise quaternions and pick the sign of q or -q so that identical rotations are equal.
 
-    quat : (..., 4) float, wxyz.
+    The first non-zero component (in w, x, y, z order) is made positive: w >= 0, and for half
+    turns (w == 0) the next component decides. quat : (..., 4) float, wxyz.
     """
     q = np.asarray(quat, dtype=float)
     q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    return np.where(q[..., :1] < 0.0, -q, q)
+    # Components within rounding of zero are zero, so their sign cannot flip the choice.
+    q = np.where(np.abs(q) < 1e-12, 0.0, q)
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    first = np.argmax(q != 0.0, axis=-1)[..., None]
+    sign = np.where(np.take_along_axis(q, first, axis=-1) < 0.0, -1.0, 1.0)
+    return q * sign
 
 
 def quat_to_matrix(quat: np.ndarray) -> np.ndarray:

@@ -141,7 +141,7 @@ def _add_object(spec: mujoco.MjSpec, obj, friction: float) -> mujoco.MjsBody:
                 quat=part.quat,
                 **common,
             )
-        elif part.kind in _PRIMITIVES:
+        else:  # CollisionPart admits only mesh and MuJoCo's primitives
             size = list(part.size) + [0.0] * (3 - len(part.size))
             body.add_geom(
                 name=f"object_geom{k}",
@@ -150,11 +150,6 @@ def _add_object(spec: mujoco.MjSpec, obj, friction: float) -> mujoco.MjsBody:
                 pos=part.pos,
                 quat=part.quat,
                 **common,
-            )
-        else:
-            raise SimulationError(
-                f"object {obj.name!r} part {k} has kind {part.kind!r}; expected one of "
-                f"mesh, {', '.join(_PRIMITIVES)}"
             )
     return body
 

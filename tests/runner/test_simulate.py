@@ -1,0 +1,158 @@
+"""Whole runs: same seed → same database, any number of workers, resume after a kill."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from grasplens.database import read, read_run_config
+from grasplens.errors import ConfigError, DatabaseError
+from grasplens.runner import RunConfig, plan_batches, simulate
+
+CONTEXTS = ("free_float", "table:0")
+YCB = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "ycb"
+# Everything a trial records except how long the machine took.
+VOLATILE = ["wall_time"]
+
+
+def _frame(out: Path) -> pd.DataFrame:
+    return read(out).drop(columns=VOLATILE).reset_index(drop=True)
+
+
+def _config(**kw) -> RunConfig:
+    return RunConfig(**{"objects": ("mug",), "contexts": CONTEXTS, "hypotheses": 150, **kw})
+
+
+def test_same_seed_gives_the_same_database(tmp_path):
+    simulate(_config(), tmp_path / "a", workers=1)
+    simulate(_config(), tmp_path / "b", workers=1)
+    a, b = _frame(tmp_path / "a"), _frame(tmp_path / "b")
+    assert len(a) == 2 * 150
+    pd.testing.assert_frame_equal(a, b)
+    c = _frame_of(tmp_path / "c", _config(seed=1))
+    assert not np.array_equal(a.pos_x.to_numpy(), c.pos_x.to_numpy())
+
+
+def _frame_of(out, config):
+    simulate(config, out, workers=1)
+    return _frame(out)
+
+
+def test_results_do_not_depend_on_the_number_of_workers(tmp_path):
+    simulate(_config(), tmp_path / "one", workers=1)
+    stats = simulate(_config(), tmp_path / "two", workers=2)
+    assert stats.done == 300
+    pd.testing.assert_frame_equal(_frame(tmp_path / "one"), _frame(tmp_path / "two"))
+
+
+def test_rerun_resumes_without_duplicates(tmp_path):
+    out = tmp_path / "db"
+    first = simulate(_config(hypotheses=60), out, workers=1)
+    again = simulate(_config(hypotheses=60), out, workers=1)
+    assert (first.done, first.skipped) == (120, 0)
+    assert (again.planned, again.done, again.skipped) == (0, 0, 120)
+    df = read(out)
+    assert len(df) == 120
+    assert not df.duplicated(["context", "hypothesis_id"]).any()
+    assert read_run_config(out)["seed"] == 0
+
+
+def test_a_different_configuration_on_the_same_folder_is_refused(tmp_path):
+    out = tmp_path / "db"
+    simulate(_config(hypotheses=20), out, workers=1)
+    with pytest.raises(DatabaseError, match="seed"):
+        simulate(_config(hypotheses=20, seed=5), out, workers=1)
+    with pytest.raises(DatabaseError, match="friction"):
+        simulate(_config(hypotheses=20, friction=0.2), out, workers=1)
+    assert len(read(out)) == 40  # what was stored is untouched
+
+
+def test_plan_skips_stored_ids_and_covers_the_rest_once():
+    config = _config(hypotheses=300)
+    stored = {("mug", "parallel_jaw", "c0", "free_float"): set(range(0, 300, 2))}
+    tasks = plan_batches(config, ["mug"], stored, workers=2)
+    ids = {}
+    for t in tasks:
+        ids.setdefault(t.context, []).extend(t.ids)
+    assert sorted(ids["free_float"]) == list(range(1, 300, 2))
+    assert sorted(ids["table:0"]) == list(range(300))
+
+
+_KILLED_RUN = textwrap.dedent(
+    """
+    import sys
+    from grasplens.runner import RunConfig, simulate
+    if __name__ == "__main__":
+        config = RunConfig(objects=("mug",), contexts=("free_float", "table:0"), hypotheses=1500)
+        simulate(config, sys.argv[1], workers=1, flush_rows=1, flush_seconds=0.0)
+    """
+)
+
+
+def test_sigkill_mid_run_then_rerun_gives_the_uninterrupted_rows(tmp_path):
+    script = tmp_path / "run.py"
+    script.write_text(_KILLED_RUN)
+    out = tmp_path / "killed"
+    proc = subprocess.Popen([sys.executable, str(script), str(out)])
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            parts = list((out / "trials").rglob("part-*.parquet")) if out.exists() else []
+            if len(parts) >= 3:
+                break
+            time.sleep(0.02)
+        else:
+            pytest.fail("the run wrote nothing within 60 s")
+        os.kill(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait()
+    assert proc.returncode == -signal.SIGKILL
+    partial = read(out)  # the dataset still opens after the kill
+    assert 0 < len(partial) < 3000
+    assert not partial.duplicated(["context", "hypothesis_id"]).any()
+
+    config = RunConfig(objects=("mug",), contexts=("free_float", "table:0"), hypotheses=1500)
+    stats = simulate(config, out, workers=1)
+    assert stats.skipped == len(partial)
+    simulate(config, tmp_path / "clean", workers=1)
+    pd.testing.assert_frame_equal(_frame(out), _frame(tmp_path / "clean"))
+
+
+def test_bad_configuration_values_are_refused_before_anything_runs():
+    with pytest.raises(ConfigError, match="hypotheses=0"):
+        _config(hypotheses=0)
+    with pytest.raises(ConfigError, match="repeat"):
+        _config(contexts=("table:0", "table:0"))
+    with pytest.raises(ConfigError, match="unknown context 'wall'"):
+        _config(contexts=("wall",))
+    with pytest.raises(ConfigError, match="friction=-1"):
+        _config(friction=-1.0)
+    with pytest.raises(ConfigError, match="mass=0"):
+        _config(mass=0.0)
+    with pytest.raises(ConfigError, match="seed=-3"):
+        _config(seed=-3)
+    with pytest.raises(ConfigError, match="at least one object"):
+        _config(objects=())
+
+
+def test_ycb_mesh_loads_as_stored_and_simulates(tmp_path):
+    mesh = YCB / "YcbCrackerBox" / "textured_simple_reoriented.obj"
+    if not mesh.exists():
+        pytest.skip(f"YCB test meshes not found at {YCB} (shared/ folder absent)")
+    config = RunConfig(objects=(str(mesh),), contexts=CONTEXTS, hypotheses=300, seed=2)
+    simulate(config, tmp_path / "ycb", workers=1)
+    df = read(tmp_path / "ycb")
+    assert set(df.object) == {"YcbCrackerBox"}
+    assert len(df) == 600
+    simulated = df[~df.outcome.isin(["collision", "object_collision"])]
+    assert len(simulated) > 0
+    assert (df.outcome == "sim_failure").sum() == 0

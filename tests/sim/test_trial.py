@@ -1,0 +1,163 @@
+"""Physical behaviour of one grasp trial: what a user relies on when trusting an outcome."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from grasplens.geometry import SE3
+from grasplens.grippers import PG70
+from grasplens.objects import load_object
+from grasplens.sim import SimOptions, build_scene, parse_context, run_batch, run_trial
+from grasplens.sim.trial import minimum_jerk
+
+STANDING = "table:4"  # the box standing on its 5 x 15 cm face: 5 cm across, 20 cm tall
+
+
+@pytest.fixture(scope="module")
+def box():
+    return load_object("box")
+
+
+def _scene(obj, context="free_float", friction=0.8, **gripper):
+    g = dataclasses.replace(PG70, **gripper) if gripper else PG70
+    return build_scene(obj, g, parse_context(context), SimOptions(friction=friction))
+
+
+def test_minimum_jerk_profile_values():
+    np.testing.assert_allclose(minimum_jerk(np.array([0.0, 0.5, 1.0])), [0.0, 0.5, 1.0])
+    # 10 s^3 - 15 s^4 + 6 s^5 at s = 0.25, by hand: 0.15625 - 0.05859375 + 0.005859375
+    np.testing.assert_allclose(minimum_jerk(0.25), 0.103515625, rtol=1e-12)
+    assert minimum_jerk(-1.0) == 0.0 and minimum_jerk(2.0) == 1.0
+
+
+def test_top_grasp_of_standing_box_lifts_it(box, top_grasp):
+    scene = _scene(box, STANDING)
+    result = run_trial(scene, top_grasp(scene, box), "c0")
+    assert result.outcome == "success", result.reason
+    assert set(result.contact_finger.tolist()) == {0, 1}
+    # The squeeze is the configured per-pad force, shared by the contact points of each pad.
+    for finger in (0, 1):
+        total = result.contact_force[result.contact_finger == finger].sum()
+        np.testing.assert_allclose(total, PG70.grip_force, rtol=0.1)
+    # The pads stop on the 5 cm faces (soft contacts sink well under a millimetre).
+    np.testing.assert_allclose(result.finger_opening, 0.05, atol=1e-3)
+    assert result.finger_opening_cmd == pytest.approx(0.0)
+    # Normals point from the finger into the object: towards the box's centre plane.
+    inward = -np.sign(result.contact_pos[:, 0])
+    assert np.all(result.contact_normal[:, 0] * inward > 0.9)
+    assert result.disp_lift < scene.options.drop_tolerance
+    assert result.sim_time > scene.options.lift_time
+
+
+def test_without_friction_a_box_on_the_table_is_never_lifted(box, top_grasp):
+    scene = _scene(box, STANDING, friction=0.0)
+    result = run_trial(scene, top_grasp(scene, box), "c0")
+    assert result.outcome == "failure_dropped"
+    assert result.disp_lift > scene.options.drop_tolerance
+
+
+def test_friction_given_is_the_friction_in_the_contacts(box, top_grasp):
+    import mujoco
+
+    scene = _scene(box, STANDING, friction=0.37)
+    result = run_trial(scene, top_grasp(scene, box), "c0")
+    assert result.outcome == "success"
+    m, d = scene.model, scene.data
+    pad_contacts = [
+        i for i in range(d.ncon) if (scene.geom_finger[d.contact.geom[i]] >= 0).any()
+    ]
+    assert pad_contacts
+    np.testing.assert_allclose(d.contact.friction[pad_contacts, 0], 0.37)
+    # Object resting on the table: the contact uses the table friction, not the larger one.
+    table_scene = build_scene(
+        box, PG70, parse_context(STANDING, table_friction=0.21), SimOptions(friction=0.9)
+    )
+    m, d = table_scene.model, table_scene.data
+    mujoco.mj_resetData(m, d)
+    q = table_scene.object_qpos
+    d.qpos[q : q + 3] = np.array(table_scene.pose_world_obj.pos) - [0, 0, 1e-4]
+    d.qpos[q + 3 : q + 7] = table_scene.pose_world_obj.quat
+    m.body_pos[table_scene.tcp_body] = [0.0, 0.0, 1.0]  # gripper well away
+    mujoco.mj_forward(m, d)
+    roles = table_scene.geom_role[d.contact.geom[: d.ncon]]
+    on_table = np.flatnonzero((roles == 2).any(axis=1) & (roles == 0).any(axis=1))
+    assert len(on_table) > 0
+    np.testing.assert_allclose(d.contact.friction[on_table, 0], 0.21)
+
+
+def test_grasp_above_the_object_misses_without_lifting(box, top_grasp):
+    scene = _scene(box, STANDING)
+    pose = top_grasp(scene, box, depth=-0.05)  # pads 5 cm above the top
+    result = run_trial(scene, pose, "c0")
+    assert result.outcome == "failure_missed"
+    assert len(result.contact_force) == 0
+    # Closed on nothing: the fingers travel their whole stroke, and no lift is simulated.
+    assert result.finger_opening < 0.005
+    assert result.sim_time < scene.options.close_time_max + 1e-9
+
+
+def test_open_gripper_inside_the_object_is_object_collision(box, top_grasp):
+    scene = _scene(box, STANDING)
+    result = run_trial(scene, top_grasp(scene, box, depth=0.1), "c0")  # palm inside the box
+    assert result.outcome == "object_collision"
+    assert result.sim_time == 0.0
+
+
+def test_gripper_under_the_table_is_collision(box):
+    scene = _scene(box, STANDING)
+    world = scene.pose_world_obj
+    pose_world_tcp = SE3((0.3, 0.0, -0.02), (1.0, 0.0, 0.0, 0.0))  # beside the box, in the table
+    result = run_trial(scene, world.inverse() @ pose_world_tcp, "c0")
+    assert result.outcome == "collision"
+
+
+def test_physics_blow_up_is_a_recorded_outcome_not_an_exception(box, top_grasp):
+    scene = _scene(box, STANDING, grip_force=1e6)
+    result = run_trial(scene, top_grasp(scene, box), "c0")
+    assert result.outcome == "sim_failure"
+    assert result.reason
+
+
+def test_a_sphere_wider_than_the_jaw_never_succeeds():
+    sphere = load_object("sphere:0.05")  # 10 cm across; the jaw opens 6.8 cm
+    outcomes = []
+    for context in ("free_float", "table:0"):
+        scene = _scene(sphere, context)
+        table = run_batch(scene, sphere.mesh, sphere.name, "c0", 3, np.arange(400))
+        outcomes += table.column("outcome").to_pylist()
+    simulated = [o for o in outcomes if o not in ("collision", "object_collision")]
+    assert len(simulated) > 20  # the claim is about simulated grasps, so there must be some
+    assert "success" not in outcomes
+
+
+def test_mug_free_float_success_rate_is_neither_zero_nor_one():
+    mug = load_object("mug")
+    scene = _scene(mug, "free_float")
+    outcomes = run_batch(scene, mug.mesh, mug.name, "c0", 0, np.arange(600))
+    outcomes = outcomes.column("outcome").to_pylist()
+    simulated = [o for o in outcomes if o not in ("collision", "object_collision")]
+    rate = simulated.count("success") / len(simulated)
+    assert 0.0 < rate < 1.0
+
+
+def test_table_contexts_produce_collisions_with_the_table():
+    mug = load_object("mug")
+    for context in ("table:0", "table:2"):
+        scene = _scene(mug, context)
+        outcomes = run_batch(scene, mug.mesh, mug.name, "c0", 0, np.arange(300))
+        assert "collision" in outcomes.column("outcome").to_pylist()
+
+
+def test_same_hypothesis_same_result_whatever_ran_before(box, top_grasp):
+    scene = _scene(box, STANDING)
+    pose = top_grasp(scene, box)
+    first = run_trial(scene, pose, "c0")
+    run_trial(scene, top_grasp(scene, box, depth=0.1), "c0")
+    run_batch(scene, box.mesh, box.name, "c0", 1, np.arange(30))
+    again = run_trial(scene, pose, "c0")
+    assert again.outcome == first.outcome
+    np.testing.assert_array_equal(again.contact_pos, first.contact_pos)
+    assert again.finger_opening == first.finger_opening

@@ -1,0 +1,225 @@
+"""The ``grasplens`` command: help with examples, one-line errors, simulate/resume/summary, demo."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from grasplens import database
+from grasplens.cli import main
+from grasplens.objects import load_object
+from grasplens.sim.sampler import SurfaceSampler
+
+N_HYP = 20
+SIMULATE = ["simulate", "box", "--context", "free_float", "--hypotheses", str(N_HYP), "--seed",
+            "0", "--workers", "1", "--no-progress"]  # fmt: skip
+
+
+def run(capsys, argv: list[str]) -> tuple[int, str, str]:
+    capsys.readouterr()  # drop anything printed before
+    code = main(argv)
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def run_error(capsys, argv: list[str]) -> str:
+    """Run a command that must fail as a user error; return its single stderr line."""
+    code, _, err = run(capsys, argv)
+    assert code != 0
+    assert "Traceback" not in err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("error: ")
+    return lines[0]
+
+
+@pytest.fixture(scope="module")
+def simulated(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("cli") / "box-db"
+    assert main([*SIMULATE, "--out", str(out)]) == 0
+    return out
+
+
+# ------------------------------------------------------------------------------------------ help
+@pytest.mark.parametrize(
+    "argv",
+    [
+        [],
+        ["objects"],
+        ["objects", "list"],
+        ["objects", "show"],
+        ["simulate"],
+        ["db"],
+        ["db", "summary"],
+        ["demo"],
+    ],
+    ids=lambda argv: " ".join(argv) or "grasplens",
+)
+def test_every_command_has_help_with_an_example(capsys, argv):
+    code, out, err = run(capsys, [*argv, "--help"])
+    assert code == 0, err
+    assert "Example" in out
+    assert "Usage: grasplens" in out
+
+
+def test_console_script_entry_point_works():
+    script = Path(sys.executable).with_name("grasplens")
+    assert script.is_file(), f"console script {script} is not installed (pip install -e .)"
+    result = subprocess.run(
+        [str(script), "--help"], capture_output=True, text=True, timeout=60, check=False
+    )
+    assert result.returncode == 0, result.stderr
+    for command in ("objects", "simulate", "db", "demo"):
+        assert command in result.stdout
+
+
+# --------------------------------------------------------------------------------------- objects
+def test_objects_list_names_every_builtin(capsys):
+    code, out, _ = run(capsys, ["objects", "list"])
+    assert code == 0
+    listed = {line.split()[0] for line in out.splitlines() if line.startswith("  ")}
+    assert {"box", "cylinder", "sphere", "mug"} <= listed
+
+
+def test_objects_list_json(capsys):
+    code, out, _ = run(capsys, ["objects", "list", "--json"])
+    assert code == 0
+    assert set(json.loads(out)["builtin"]) == {"box", "cylinder", "sphere", "mug"}
+
+
+def test_objects_show_mug_json(capsys):
+    code, out, _ = run(capsys, ["objects", "show", "mug", "--json"])
+    assert code == 0
+    info = json.loads(out)
+    assert info["name"] == "mug"
+    assert info["mass_kg"] > 0
+    probabilities = [pose["probability"] for pose in info["stable_poses"]]
+    assert len(probabilities) >= 2
+    assert probabilities == sorted(probabilities, reverse=True)
+    # At most 8 poses are shown, so the probabilities are a share of all orientations.
+    assert all(0 < p <= 1 for p in probabilities)
+    assert sum(probabilities) <= 1 + 1e-9
+    assert [pose["index"] for pose in info["stable_poses"]] == list(range(len(probabilities)))
+
+
+def test_objects_show_table(capsys):
+    code, out, _ = run(capsys, ["objects", "show", "box"])
+    assert code == 0
+    assert "0.0500 x 0.1500 x 0.2000 m" in out
+    assert "table:0" in out
+
+
+# ---------------------------------------------------------------------------------- user errors
+def test_unknown_object_name(capsys):
+    line = run_error(capsys, ["objects", "show", "teapot"])
+    assert "'teapot'" in line
+
+
+def test_missing_mesh_path(capsys, tmp_path):
+    missing = tmp_path / "nowhere" / "part.obj"
+    line = run_error(capsys, ["objects", "show", str(missing)])
+    assert str(missing) in line
+    assert "does not exist" in line
+
+
+def test_context_with_bad_index(capsys, tmp_path):
+    line = run_error(capsys, [*SIMULATE, "--context", "table:x", "--out", str(tmp_path / "o")])
+    assert "'table:x'" in line
+
+
+def test_unknown_context(capsys, tmp_path):
+    argv = ["simulate", "box", "--context", "nowhere", "--hypotheses", "2", "--no-progress"]
+    line = run_error(capsys, [*argv, "--out", str(tmp_path / "o")])
+    assert "'nowhere'" in line
+
+
+def test_zero_hypotheses(capsys, tmp_path):
+    argv = ["simulate", "box", "--hypotheses", "0", "--no-progress", "--out", str(tmp_path / "o")]
+    line = run_error(capsys, argv)
+    assert "--hypotheses" in line
+    assert "0" in line
+    assert not (tmp_path / "o").exists()
+
+
+def test_db_summary_of_a_missing_folder(capsys, tmp_path):
+    missing = tmp_path / "no-db"
+    line = run_error(capsys, ["db", "summary", str(missing)])
+    assert str(missing) in line
+
+
+def test_simulate_into_an_existing_run_with_another_seed_is_refused(capsys, simulated):
+    argv = [*SIMULATE, "--out", str(simulated)]
+    argv[argv.index("--seed") + 1] = "1"
+    line = run_error(capsys, argv)
+    assert "seed" in line
+    assert "different configuration" in line
+    assert len(database.read(simulated)) == N_HYP  # nothing was added
+
+
+# ------------------------------------------------------------------------------ simulate and db
+def test_summary_counts_agree_with_the_database(capsys, simulated):
+    code, out, _ = run(capsys, ["db", "summary", str(simulated), "--json"])
+    assert code == 0
+    records = json.loads(out)
+    trials = database.read(simulated)
+    assert [r["context"] for r in records] == ["free_float"]
+    (record,) = records
+    assert record["object"] == "box"
+    assert record["n"] == N_HYP == len(trials)
+    assert record["n_collision"] + record["n_simulated"] == record["n"]
+    outcome_counts = trials["outcome"].value_counts()
+    outcome_total = 0
+    for key, value in record.items():
+        if key.startswith("n_outcome_"):
+            assert value == outcome_counts.get(key.removeprefix("n_outcome_"), 0), key
+            outcome_total += value
+    assert outcome_total == N_HYP
+    assert record["n_success"] == outcome_counts.get("success", 0)
+
+
+def test_summary_table_names_the_context(capsys, simulated):
+    code, out, _ = run(capsys, ["db", "summary", str(simulated)])
+    assert code == 0
+    assert "free_float" in out
+    assert "box" in out
+
+
+def test_stored_poses_are_reproducible_from_seed_and_id(simulated):
+    trials = database.read(simulated).sort_values("hypothesis_id")
+    ids = trials["hypothesis_id"].to_numpy()
+    assert_allclose(ids, np.arange(N_HYP), atol=0)
+    expected = SurfaceSampler().sample(load_object("box").mesh, 0, ids)
+    assert_allclose(trials[["pos_x", "pos_y", "pos_z"]].to_numpy(), expected.pos, atol=1e-12)
+    stored_quat = trials[["quat_w", "quat_x", "quat_y", "quat_z"]].to_numpy()
+    assert_allclose(stored_quat, expected.quat, atol=1e-12)
+
+
+def test_rerunning_the_same_command_resumes(capsys, simulated):
+    code, _, err = run(capsys, [*SIMULATE, "--out", str(simulated)])
+    assert code == 0, err
+    assert f"0 trials simulated, {N_HYP} already stored" in err
+    trials = database.read(simulated)
+    assert len(trials) == N_HYP
+    assert not trials.duplicated(["context", "hypothesis_id"]).any()
+
+
+# ------------------------------------------------------------------------------------------ demo
+def test_demo_writes_a_report_of_both_objects_and_three_contexts(capsys, tmp_path):
+    argv = ["demo", "--out", str(tmp_path), "--hypotheses", str(N_HYP), "--workers", "1"]
+    code, out, err = run(capsys, [*argv, "--no-progress"])
+    assert code == 0, err
+    report = tmp_path / "report.html"
+    assert str(report) in out
+    html = report.read_text(encoding="utf-8")
+    for text in ("free_float", "table:0", "table:1", "mug", "box"):
+        assert text in html, text
+    for name in ("mug", "box"):
+        trials = database.read(tmp_path / name)
+        assert len(trials) == 3 * N_HYP
+        assert set(trials["context"]) == {"free_float", "table:0", "table:1"}
