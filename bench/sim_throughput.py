@@ -54,9 +54,7 @@ def raw_step_rate(config: RunConfig, df, steps: int = 2000, repeats: int = 5) ->
     if held.empty:
         raise SystemExit("no successful trial to hold the object; raise --hypotheses")
     row = held.iloc[0]
-    pose = SE3(
-        (row.pos_x, row.pos_y, row.pos_z), (row.quat_w, row.quat_x, row.quat_y, row.quat_z)
-    )
+    pose = SE3((row.pos_x, row.pos_y, row.pos_z), (row.quat_w, row.quat_x, row.quat_y, row.quat_z))
     run_trial(scene, pose, row.preshape)  # leaves the object held in the closed gripper
     m, d = scene.model, scene.data
     spec = mujoco.mjtState.mjSTATE_INTEGRATION

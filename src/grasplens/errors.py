@@ -9,6 +9,7 @@ from __future__ import annotations
 __all__ = [
     "ConfigError",
     "DatabaseError",
+    "GeometryError",
     "GraspLensError",
     "GripperError",
     "MeshError",
@@ -18,6 +19,10 @@ __all__ = [
 
 class GraspLensError(Exception):
     """Root of every error grasplens raises on purpose."""
+
+
+class GeometryError(GraspLensError, ValueError):
+    """A pose or rotation value is invalid (wrong shape, not finite, zero quaternion)."""
 
 
 class MeshError(GraspLensError):

@@ -8,6 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
+from grasplens.errors import GeometryError
 from grasplens.geometry.se3 import (
     SE3,
     matrix_to_quat,
@@ -186,7 +187,7 @@ def test_random_rotation_angles_follow_the_haar_distribution(uniform_rotations):
     ],
 )
 def test_wrong_shapes_are_refused_naming_the_shape(pos, quat, shown):
-    with pytest.raises(ValueError, match="SE3 needs pos \\(3,\\) and quat \\(4,\\)") as info:
+    with pytest.raises(GeometryError, match="SE3 needs pos \\(3,\\) and quat \\(4,\\)") as info:
         SE3(pos, quat)
     assert shown in str(info.value)
 
@@ -200,6 +201,11 @@ def test_wrong_shapes_are_refused_naming_the_shape(pos, quat, shown):
     ],
 )
 def test_non_finite_values_and_zero_quaternion_are_refused(pos, quat, shown):
-    with pytest.raises(ValueError, match="finite values and a non-zero quaternion") as info:
+    with pytest.raises(GeometryError, match="finite values and a non-zero quaternion") as info:
         SE3(pos, quat)
     assert shown in str(info.value)
+
+
+def test_from_matrix_needs_a_4x4_matrix():
+    with pytest.raises(GeometryError, match=r"needs a \(4, 4\) matrix, got shape \(3, 3\)"):
+        SE3.from_matrix(np.eye(3))

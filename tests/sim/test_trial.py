@@ -66,9 +66,7 @@ def test_friction_given_is_the_friction_in_the_contacts(box, top_grasp):
     result = run_trial(scene, top_grasp(scene, box), "c0")
     assert result.outcome == "success"
     m, d = scene.model, scene.data
-    pad_contacts = [
-        i for i in range(d.ncon) if (scene.geom_finger[d.contact.geom[i]] >= 0).any()
-    ]
+    pad_contacts = [i for i in range(d.ncon) if (scene.geom_finger[d.contact.geom[i]] >= 0).any()]
     assert pad_contacts
     np.testing.assert_allclose(d.contact.friction[pad_contacts, 0], 0.37)
     # Object resting on the table: the contact uses the table friction, not the larger one.

@@ -10,6 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from grasplens.errors import GeometryError
+
 __all__ = [
     "SE3",
     "matrix_to_quat",
@@ -30,7 +32,7 @@ def quat_canonical(quat: np.ndarray) -> np.ndarray:
     q = np.asarray(quat, dtype=float)
     q = q / np.linalg.norm(q, axis=-1, keepdims=True)
     # Components within rounding of zero are zero, so their sign cannot flip the choice.
-    q = np.where(np.abs(q) < 1e-12, 0.0, q)
+    q = np.where(np.abs(q) < 1e-15, 0.0, q)
     q = q / np.linalg.norm(q, axis=-1, keepdims=True)
     first = np.argmax(q != 0.0, axis=-1)[..., None]
     sign = np.where(np.take_along_axis(q, first, axis=-1) < 0.0, -1.0, 1.0)
@@ -127,9 +129,11 @@ class SE3:
         pos = np.asarray(self.pos, dtype=float).reshape(-1)
         quat = np.asarray(self.quat, dtype=float).reshape(-1)
         if pos.shape != (3,) or quat.shape != (4,):
-            raise ValueError(f"SE3 needs pos (3,) and quat (4,), got {pos.shape} and {quat.shape}")
+            raise GeometryError(
+                f"SE3 needs pos (3,) and quat (4,), got {pos.shape} and {quat.shape}"
+            )
         if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(quat))) or not np.any(quat):
-            raise ValueError(
+            raise GeometryError(
                 f"SE3 needs finite values and a non-zero quaternion, got {pos}, {quat}"
             )
         object.__setattr__(self, "pos", tuple(float(v) for v in pos))
@@ -139,6 +143,8 @@ class SE3:
     def from_matrix(cls, matrix: np.ndarray) -> SE3:
         """From a (4, 4) homogeneous matrix."""
         m = np.asarray(matrix, dtype=float)
+        if m.shape != (4, 4):
+            raise GeometryError(f"SE3.from_matrix needs a (4, 4) matrix, got shape {m.shape}")
         return cls(tuple(m[:3, 3]), tuple(matrix_to_quat(m[:3, :3])))
 
     @property

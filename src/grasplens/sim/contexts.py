@@ -59,8 +59,9 @@ def _free_float(arg: str | None, table_friction: float) -> Context:
 
 def _table(arg: str | None, table_friction: float) -> Context:
     if arg is None or not re.fullmatch(r"\d+", arg):
+        shown = "table" if arg is None else f"table:{arg}"
         raise ConfigError(
-            f"context 'table:{arg or ''}' needs a stable-pose index; expected e.g. 'table:0' "
+            f"context {shown!r} needs a stable-pose index; expected e.g. 'table:0' "
             "(0 = most probable resting pose)"
         )
     return Context(
