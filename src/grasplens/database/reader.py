@@ -21,6 +21,7 @@ import pyarrow.parquet as pq
 from grasplens.database.layout import RUN_FILE, read_run_file, trials_dataset
 from grasplens.database.schema import KEY_COLUMNS, OUTCOMES, TRIAL_SCHEMA
 from grasplens.errors import DatabaseError
+from grasplens.outcomes import COLLISION_OUTCOMES
 
 if TYPE_CHECKING:  # pandas is imported on use: workers that only write never pay for it
     import pandas as pd
@@ -28,7 +29,6 @@ if TYPE_CHECKING:  # pandas is imported on use: workers that only write never pa
 __all__ = ["read", "read_run_config", "read_table", "summary"]
 
 #: Outcomes that were never simulated because the gripper started in collision.
-COLLISION_OUTCOMES: tuple[str, ...] = ("collision", "object_collision")
 
 Filters = ds.Expression | Sequence[Any] | None
 

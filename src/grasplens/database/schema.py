@@ -15,6 +15,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 
 from grasplens.errors import DatabaseError
+from grasplens.outcomes import OUTCOMES
 
 __all__ = [
     "COLUMN_DOCS",
@@ -29,14 +30,6 @@ __all__ = [
     "rows_to_table",
 ]
 
-OUTCOMES: tuple[str, ...] = (
-    "success",
-    "failure_missed",
-    "failure_dropped",
-    "collision",
-    "object_collision",
-    "sim_failure",
-)
 
 #: The hive partition columns, in directory order: ``object=.../gripper=.../context=...``.
 PARTITION_COLUMNS: tuple[str, ...] = ("object", "gripper", "context")

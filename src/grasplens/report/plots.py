@@ -22,7 +22,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-from grasplens.database.reader import COLLISION_OUTCOMES
+from grasplens.outcomes import COLLISION_OUTCOMES
 from grasplens.report.errors import ReportError
 
 __all__ = [

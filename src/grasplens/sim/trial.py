@@ -15,18 +15,11 @@ import mujoco
 import numpy as np
 
 from grasplens.geometry.se3 import SE3
+from grasplens.outcomes import OUTCOMES
 from grasplens.sim.scene import Scene
 
 __all__ = ["OUTCOMES", "TrialResult", "minimum_jerk", "run_trial", "run_trial_world"]
 
-OUTCOMES = (
-    "success",
-    "failure_missed",
-    "failure_dropped",
-    "collision",
-    "object_collision",
-    "sim_failure",
-)
 
 _CHECK_EVERY = 10  # steps between checks of the stop conditions
 _STOP_SPEED = 0.005  # m/s (or rad/s): fingers slower than this have stopped
