@@ -23,7 +23,6 @@ import time
 from pathlib import Path
 
 import mujoco
-import numpy as np
 
 from grasplens.database import read
 from grasplens.geometry import SE3
@@ -46,23 +45,24 @@ def pipeline_rate(config: RunConfig, workers: int) -> tuple[float, float, int, o
     return len(simulated) / wall, float(simulated.steps.mean()), len(simulated), df
 
 
-def raw_step_rate(config: RunConfig, df, steps: int = 2000, repeats: int = 5) -> float:
-    """Median raw mj_step steps/s of the scene with the gripper closed on the object."""
+def raw_step_rate(config: RunConfig, df, steps: int = 2000, grasps: int = 10) -> float:
+    """Raw mj_step steps/s of the scene with the gripper closed on the object.
+
+    The median over up to ``grasps`` successful hypotheses (how many contacts a grasp has
+    changes the cost of a step), each timed once over ``steps`` steps in one C loop.
+    """
     obj = load_run_objects(config)[0]
     scene = build_scene(obj, config.make_gripper(), config.context(config.contexts[0]), config.sim)
-    held = df[df.outcome == "success"]
+    held = df[df.outcome == "success"].head(grasps)
     if held.empty:
         raise SystemExit("no successful trial to hold the object; raise --hypotheses")
-    row = held.iloc[0]
-    pose = SE3((row.pos_x, row.pos_y, row.pos_z), (row.quat_w, row.quat_x, row.quat_y, row.quat_z))
-    run_trial(scene, pose, row.preshape)  # leaves the object held in the closed gripper
     m, d = scene.model, scene.data
-    spec = mujoco.mjtState.mjSTATE_INTEGRATION
-    state = np.empty(mujoco.mj_stateSize(m, spec))
-    mujoco.mj_getState(m, d, state, spec)
     rates = []
-    for _ in range(repeats):
-        mujoco.mj_setState(m, d, state, spec)
+    for row in held.itertuples():
+        pose = SE3(
+            (row.pos_x, row.pos_y, row.pos_z), (row.quat_w, row.quat_x, row.quat_y, row.quat_z)
+        )
+        run_trial(scene, pose, row.preshape)  # leaves the object held in the closed gripper
         start = time.perf_counter()
         mujoco.mj_step(m, d, steps)
         rates.append(steps / (time.perf_counter() - start))

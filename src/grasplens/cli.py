@@ -230,6 +230,11 @@ def _simulation_options(func):
         click.option("--decomposition", type=click.Choice(["coacd", "vhacd", "hull"]),
                      default="coacd", show_default=True,
                      help="Convex decomposition of mesh files for collisions."),
+        click.option("--backend", type=click.Choice(["local", "ray"]), default="local",
+                     show_default=True,
+                     help="local: processes here; ray: Ray tasks (pip install grasplens[ray])."),
+        click.option("--address", default=None,
+                     help="Ray cluster address (e.g. auto); default: a local Ray instance."),
         click.option("--progress/--no-progress", default=True, show_default=True),
     ]  # fmt: skip
     for option in reversed(options):
@@ -278,7 +283,8 @@ def _print_stats(stats, out: Path) -> None:
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), required=True,
               help="Database folder (created; rerunning the same command resumes).")  # fmt: skip
 def simulate(objects, gripper, preshapes, contexts, hypotheses, seed, workers, friction,
-             table_friction, mass, density, grip_force, decomposition, progress, out):  # fmt: skip
+             table_friction, mass, density, grip_force, decomposition, backend, address,
+             progress, out):  # fmt: skip
     """Simulate grasp hypotheses around OBJECT(s) in one or more contexts into a database.
 
     Hypothesis i is the same pose in every context (drawn from seed and i), so contexts can be
@@ -290,13 +296,17 @@ def simulate(objects, gripper, preshapes, contexts, hypotheses, seed, workers, f
       grasplens simulate mug --context free_float --context table:0 --hypotheses 500 --out mug-db
       grasplens simulate box:0.05x0.15x0.2 --context table:0 --friction 0.5 --out box-db
       grasplens simulate my_part.obj --mass 0.25 --context table:1 --workers 2 --out part-db
+      grasplens simulate mug --context free_float --hypotheses 1000000 --backend ray \\
+          --address auto --out mug-big
     """
     from grasplens.runner import simulate as run_simulation
 
     config = _run_config(objects, gripper, preshapes, contexts, hypotheses, seed, friction,
                          table_friction, mass, density, grip_force, decomposition)  # fmt: skip
     with _Progress("simulate", enabled=progress) as bar:
-        stats = run_simulation(config, out, workers=workers, progress=bar)
+        stats = run_simulation(
+            config, out, workers=workers, backend=backend, address=address, progress=bar
+        )
     _print_stats(stats, out)
 
 

@@ -19,11 +19,12 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 
+from grasplens.errors import ConfigError
 from grasplens.runner.config import RunConfig
 from grasplens.runner.worker import execute, load_run_objects
 from grasplens.sim.batch import BatchTask
 
-__all__ = ["RunStats", "plan_batches", "simulate", "default_workers"]
+__all__ = ["BACKENDS", "RunStats", "default_workers", "plan_batches", "simulate"]
 
 # Hypotheses per task: about 8 tasks per worker balance the load; never so few that per-task
 # overhead shows, never so many that a kill loses much. Batching never changes a result.
@@ -100,26 +101,50 @@ def _run_tasks(config_json: str, tasks: list[BatchTask], workers: int) -> Iterat
         yield from pool.imap_unordered(_execute_star, [(config_json, t) for t in tasks])
 
 
+def _ray_backend(address: str | None):
+    from grasplens.runner.ray_backend import RayBackend
+
+    return RayBackend(address)
+
+
+def _local_backend(address: str | None):
+    if address is not None:
+        raise ConfigError(f"--address {address!r} needs --backend ray; the local backend has none")
+    return _run_tasks
+
+
+BACKENDS = {"local": _local_backend, "ray": _ray_backend}
+
+
 def simulate(
     config: RunConfig,
     out: str | Path,
     *,
     workers: int | None = None,
+    backend: str = "local",
+    address: str | None = None,
     progress: Callable[[int, int], None] | None = None,
-    execute_tasks: Callable[[str, list[BatchTask], int], Iterable[pa.Table]] = _run_tasks,
+    execute_tasks: Callable[[str, list[BatchTask], int], Iterable[pa.Table]] | None = None,
     flush_rows: int = FLUSH_ROWS,
     flush_seconds: float = FLUSH_SECONDS,
 ) -> RunStats:
     """Run (or resume) the simulation of ``config`` into the database folder ``out``.
 
+    workers : processes (local) or CPUs of a local Ray instance; default: the cores here.
+    backend : "local" (process pool) or "ray" (tasks on the Ray cluster at ``address``, or on
+        a local Ray instance when ``address`` is None). Results are the same with either.
     progress : called as progress(done, total) after each finished batch.
-    execute_tasks : the backend; the default runs a local process pool.
+    execute_tasks : a backend object to use instead of ``backend`` (same call signature).
     flush_rows, flush_seconds : finished rows are written once this many are buffered or this
         long after the last write; a kill loses at most those (they are rerun on resume).
     """
     from grasplens.database import open_run, stored_ids, write_batch
 
     out = Path(out)
+    if execute_tasks is None:
+        if backend not in BACKENDS:
+            raise ConfigError(f"unknown backend {backend!r}; expected one of {', '.join(BACKENDS)}")
+        execute_tasks = BACKENDS[backend](address)
     start = time.perf_counter()
     workers = default_workers() if workers is None else workers
     objects = load_run_objects(config)  # validates every object before anything starts

@@ -69,10 +69,6 @@ def trial_table(
         "surface_x": hypotheses.surface[:, 0],
         "surface_y": hypotheses.surface[:, 1],
         "surface_z": hypotheses.surface[:, 2],
-        "contact_pos": [r.contact_pos.tolist() for r in results],
-        "contact_normal": [r.contact_normal.tolist() for r in results],
-        "contact_force": [r.contact_force.tolist() for r in results],
-        "contact_finger": [r.contact_finger.tolist() for r in results],
         "n_contacts": [len(r.contact_force) for r in results],
         "finger_opening_cmd": each("finger_opening_cmd"),
         "finger_opening": each("finger_opening"),
@@ -87,7 +83,29 @@ def trial_table(
         name: pa.array(values, type=TRIAL_SCHEMA.field(name).type)
         for name, values in columns.items()
     }
+    arrays.update(_contact_arrays(results))
     return conform_table(pa.table(arrays))
+
+
+def _contact_arrays(results: list[TrialResult]) -> dict[str, pa.Array]:
+    """The per-trial contact lists as Arrow list arrays, from one concatenation per column."""
+    counts = np.array([len(r.contact_force) for r in results], dtype=np.int32)
+    offsets = pa.array(np.concatenate([[0], np.cumsum(counts)]).astype(np.int32))
+
+    def nested(attr: str, width: int | None, dtype) -> pa.Array:
+        parts = [getattr(r, attr) for r in results]
+        flat = np.concatenate(parts).astype(dtype) if parts else np.zeros(0, dtype)
+        values = pa.array(flat.reshape(-1))
+        if width is not None:
+            values = pa.FixedSizeListArray.from_arrays(values, width)
+        return pa.ListArray.from_arrays(offsets, values)
+
+    return {
+        "contact_pos": nested("contact_pos", 3, np.float64),
+        "contact_normal": nested("contact_normal", 3, np.float64),
+        "contact_force": nested("contact_force", None, np.float64),
+        "contact_finger": nested("contact_finger", None, np.int16),
+    }
 
 
 def run_batch(

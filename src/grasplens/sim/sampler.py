@@ -2,8 +2,9 @@
 
 A hypothesis is a TCP pose in the object frame, T = (p - R·[0,0,1]ᵀ·d, R) with p a surface point
 (area-weighted), R uniform on SO(3) and d ~ U[-0.04, 0.04] m. Each hypothesis has an integer id
-and is drawn from its own generator seeded by (seed, id), so it is reproducible from those two
-numbers alone, on any worker, in any order. Other samplers implement the same ``sample`` call.
+and is drawn from its own block of the seed's counter-based (Philox) stream, so it is
+reproducible from (seed, id) alone, on any worker, in any order. Other samplers implement the
+same ``sample`` call.
 """
 
 from __future__ import annotations
@@ -15,12 +16,50 @@ import trimesh
 
 from grasplens.geometry.se3 import quat_to_matrix, quaternions_from_uniforms
 
-__all__ = ["Hypotheses", "SurfaceSampler", "hypothesis_rng"]
+__all__ = ["Hypotheses", "SurfaceSampler", "hypothesis_rng", "hypothesis_uniforms"]
+
+
+def _stream_state(seed: int, hypothesis_id: int) -> dict:
+    """Philox state whose counter starts at the hypothesis's own block of the seed's stream."""
+    if not 0 <= int(hypothesis_id) < 2**64:
+        raise ValueError(f"hypothesis id {hypothesis_id} outside 0 .. 2**64 - 1")
+    return {
+        "bit_generator": "Philox",
+        "state": {
+            "counter": np.array([0, 0, int(hypothesis_id), 0], dtype=np.uint64),
+            "key": np.array([int(seed) % 2**64, int(seed) // 2**64 % 2**64], dtype=np.uint64),
+        },
+        "buffer": np.zeros(4, dtype=np.uint64),
+        "buffer_pos": 4,
+        "has_uint32": 0,
+        "uinteger": 0,
+    }
 
 
 def hypothesis_rng(seed: int, hypothesis_id: int) -> np.random.Generator:
-    """The generator of one hypothesis: a child of the user seed, keyed by the id."""
-    return np.random.default_rng(np.random.SeedSequence([int(seed), int(hypothesis_id)]))
+    """The generator of one hypothesis: the user seed's Philox stream, at the id's own block.
+
+    Philox is counter-based: the seed is its key and the id picks a block of 2**128 draws of
+    the counter, so hypothesis streams never overlap and any id is reached in O(1).
+    """
+    bitgen = np.random.Philox(key=int(seed) % 2**64)
+    bitgen.state = _stream_state(seed, hypothesis_id)
+    return np.random.Generator(bitgen)
+
+
+def hypothesis_uniforms(seed: int, ids: np.ndarray, n: int) -> np.ndarray:
+    """The first ``n`` U[0, 1) draws of each hypothesis's stream. Returns (len(ids), n).
+
+    Equal to ``hypothesis_rng(seed, i).random(n)`` for every id i, but one generator serves
+    the whole batch (only its counter moves), which is several times faster.
+    """
+    bitgen = np.random.Philox(key=int(seed) % 2**64)
+    generator = np.random.Generator(bitgen)
+    out = np.empty((len(ids), n))
+    for k, hid in enumerate(ids):
+        bitgen.state = _stream_state(seed, int(hid))
+        out[k] = generator.random(n)
+    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -54,9 +93,8 @@ class SurfaceSampler:
         fixed order (face, barycentric pair, rotation (3), offset), so a batch never shifts them.
         """
         ids = np.asarray(ids, dtype=np.int64).reshape(-1)
-        # Seven uniforms per hypothesis from its own generator; the maths below is vectorised.
-        draws = [hypothesis_rng(seed, int(hid)).random(7) for hid in ids]
-        uniforms = np.array(draws).reshape(-1, 7)
+        # Seven uniforms per hypothesis from its own stream; the maths below is vectorised.
+        uniforms = hypothesis_uniforms(seed, ids, 7)
         quat = quaternions_from_uniforms(uniforms[:, 3:6])
         low, high = self.offset_range
         offset = low + (high - low) * uniforms[:, 6]

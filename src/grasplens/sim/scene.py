@@ -30,7 +30,15 @@ from grasplens.grippers.base import (
 )
 from grasplens.sim.contexts import Context
 
-__all__ = ["Scene", "SimOptions", "build_scene", "object_pose_in_context", "DEFAULT_FRICTION"]
+__all__ = [
+    "DEFAULT_FRICTION",
+    "PAIR_GRIPPER_ENV",
+    "PAIR_GRIPPER_OBJECT",
+    "Scene",
+    "SimOptions",
+    "build_scene",
+    "object_pose_in_context",
+]
 
 DEFAULT_FRICTION = 0.8  # object-finger sliding friction: rubber pads on cardboard/ceramic
 TORSIONAL_FRICTION = 0.005  # m; stands in for the pad's contact patch (condim 4)
@@ -43,6 +51,9 @@ LIFT_KV = 2.0e3
 # Contacts stiffer than MuJoCo's default, so an 80 N squeeze sinks the pads < 1 mm.
 CONTACT_SOLREF = (0.005, 1.0)
 CONTACT_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
+
+# What a contact between two geoms means for the collision filter (higher codes win).
+PAIR_OTHER, PAIR_GRIPPER_ENV, PAIR_GRIPPER_OBJECT = 0, 1, 2
 
 _PRIMITIVES = {
     "box": mujoco.mjtGeom.mjGEOM_BOX,
@@ -86,8 +97,19 @@ class Scene:
     actuators: np.ndarray  # (a,) actuator ids
     geom_role: np.ndarray  # (ngeom,) 0 object, 1 gripper, 2 environment, -1 other
     geom_finger: np.ndarray  # (ngeom,) finger index of gripper geoms, -1 otherwise
+    pair_kind: np.ndarray  # (ngeom, ngeom) PAIR_* code of a contact between two geoms
     n_fingers: int
     extra: dict = field(default_factory=dict)
+
+
+def _pair_kinds(geom_role: np.ndarray) -> np.ndarray:
+    """(ngeom, ngeom) lookup: gripper-object, gripper-environment or other, either order."""
+    a, b = geom_role[:, None], geom_role[None, :]
+    gripper = (a == 1) | (b == 1)
+    kinds = np.full((len(geom_role), len(geom_role)), PAIR_OTHER, dtype=np.int8)
+    kinds[gripper & ((a == 2) | (b == 2))] = PAIR_GRIPPER_ENV
+    kinds[gripper & ((a == 0) | (b == 0))] = PAIR_GRIPPER_OBJECT
+    return kinds
 
 
 def object_pose_in_context(obj, context: Context) -> SE3:
@@ -242,6 +264,7 @@ def build_scene(
     if context.table:
         geom_role[_id(mujoco.mjtObj.mjOBJ_GEOM, "table")] = 2
     return Scene(
+        pair_kind=_pair_kinds(geom_role),
         model=model,
         data=data,
         gripper=gripper,

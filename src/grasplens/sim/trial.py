@@ -16,7 +16,7 @@ import numpy as np
 
 from grasplens.geometry.se3 import SE3
 from grasplens.outcomes import OUTCOMES
-from grasplens.sim.scene import Scene
+from grasplens.sim.scene import PAIR_GRIPPER_ENV, PAIR_GRIPPER_OBJECT, Scene
 
 __all__ = ["OUTCOMES", "TrialResult", "minimum_jerk", "run_trial", "run_trial_world"]
 
@@ -25,6 +25,12 @@ _CHECK_EVERY = 10  # steps between checks of the stop conditions
 _STOP_SPEED = 0.005  # m/s (or rad/s): fingers slower than this have stopped
 _MIN_CLOSE_TIME = 0.05  # s: let the actuator build up before judging that fingers stopped
 _DIVERGED_SPEED = 50.0  # m/s: faster than anything a grasp does
+_BADQACC = int(mujoco.mjtWarning.mjWARN_BADQACC)
+_NO_POINTS = np.zeros((0, 3))
+_NO_VALUES = np.zeros(0)
+_NO_FINGERS = np.zeros(0, dtype=np.int16)
+for _empty in (_NO_POINTS, _NO_VALUES, _NO_FINGERS):
+    _empty.flags.writeable = False  # shared by every result without contacts
 
 
 def minimum_jerk(s: np.ndarray | float) -> np.ndarray | float:
@@ -43,10 +49,10 @@ class TrialResult:
 
     outcome: str
     reason: str | None = None
-    contact_pos: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
-    contact_normal: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
-    contact_force: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    contact_finger: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int16))
+    contact_pos: np.ndarray = field(default_factory=lambda: _NO_POINTS)
+    contact_normal: np.ndarray = field(default_factory=lambda: _NO_POINTS)
+    contact_force: np.ndarray = field(default_factory=lambda: _NO_VALUES)
+    contact_finger: np.ndarray = field(default_factory=lambda: _NO_FINGERS)
     finger_opening_cmd: float = float("nan")
     finger_opening: float = float("nan")
     disp_close: float = float("nan")
@@ -61,14 +67,28 @@ class _SimFailure(Exception):
 
 
 def _check_physics(scene: Scene) -> None:
+    """Raise _SimFailure on any MuJoCo warning, non-finite state or runaway speed."""
     d = scene.data
     warnings = [mujoco.mjtWarning(i).name for i in range(len(d.warning)) if d.warning[i].number > 0]
     if warnings:
         raise _SimFailure("MuJoCo warning: " + ", ".join(warnings))
-    if not np.all(np.isfinite(d.qpos)) or not np.all(np.isfinite(d.qvel)):
+    if not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
         raise _SimFailure("NaN or infinite state")
-    if np.max(np.abs(d.qvel), initial=0.0) > _DIVERGED_SPEED:
-        raise _SimFailure(f"diverged: speed {np.max(np.abs(d.qvel)):.3g} > {_DIVERGED_SPEED}")
+    _check_speed(scene)
+
+
+def _check_speed(scene: Scene) -> None:
+    """The cheap check run every few steps; the full one runs at the end of each phase.
+
+    MuJoCo resets the state itself on a bad acceleration (and counts a BADQACC warning), so a
+    blow-up shows here as that warning or as a runaway speed, never as NaN that persists.
+    """
+    d = scene.data
+    if d.warning[_BADQACC].number:
+        raise _SimFailure("MuJoCo warning: mjWARN_BADQACC (unstable simulation, state reset)")
+    speed = np.abs(d.qvel).max()
+    if speed > _DIVERGED_SPEED:
+        raise _SimFailure(f"diverged: speed {speed:.3g} > {_DIVERGED_SPEED}")
 
 
 def _penetrations(scene: Scene) -> tuple[bool, bool]:
@@ -77,13 +97,26 @@ def _penetrations(scene: Scene) -> tuple[bool, bool]:
     n = d.ncon
     if n == 0:
         return False, False
-    geoms = d.contact.geom[:n]
-    deep = d.contact.dist[:n] < -scene.options.collision_tolerance
-    roles = scene.geom_role[geoms]
-    has_gripper = (roles == 1).any(axis=1)
-    with_object = deep & has_gripper & (roles == 0).any(axis=1)
-    with_env = deep & has_gripper & (roles == 2).any(axis=1)
-    return bool(with_object.any()), bool(with_env.any())
+    geom = d.contact.geom[:n]
+    kind = scene.pair_kind[geom[:, 0], geom[:, 1]]
+    kind = kind[d.contact.dist[:n] < -scene.options.collision_tolerance]
+    if len(kind) == 0:
+        return False, False
+    worst = kind.max()
+    return bool(worst == PAIR_GRIPPER_OBJECT), bool(worst == PAIR_GRIPPER_ENV)
+
+
+def _initial_qpos(scene: Scene, preshape: str) -> np.ndarray:
+    """qpos of a trial's start: object in its context pose, gripper open, lift at 0. Cached."""
+    key = ("qpos0", preshape)
+    if key not in scene.extra:
+        qpos = scene.model.qpos0.copy()
+        oq = scene.object_qpos
+        qpos[oq : oq + 3] = scene.pose_world_obj.pos
+        qpos[oq + 3 : oq + 7] = scene.pose_world_obj.quat
+        qpos[scene.joint_qpos] = scene.gripper.open_qpos(preshape)
+        scene.extra[key] = qpos
+    return scene.extra[key]
 
 
 def _finger_contacts(scene: Scene, pose_world_obj: SE3):
@@ -108,7 +141,7 @@ def _finger_contacts(scene: Scene, pose_world_obj: SE3):
         force.append(wrench[0])
         finger.append(f1 if f1 >= 0 else f2)
     if not pos:
-        return np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), np.zeros(0, dtype=np.int16)
+        return _NO_POINTS, _NO_POINTS, _NO_VALUES, _NO_FINGERS
     return (
         np.array(pos),
         np.array(normal),
@@ -159,23 +192,24 @@ def _run(
     scene: Scene, pos_world_tcp: np.ndarray, quat_world_tcp: np.ndarray, preshape: str
 ) -> TrialResult:
     m, d, opts, gripper = scene.model, scene.data, scene.options, scene.gripper
-    mujoco.mj_resetData(m, d)
-    oq = scene.object_qpos
-    d.qpos[oq : oq + 3] = scene.pose_world_obj.pos
-    d.qpos[oq + 3 : oq + 7] = scene.pose_world_obj.quat
+    qpos0 = _initial_qpos(scene, preshape)
     m.body_pos[scene.tcp_body] = pos_world_tcp
     m.body_quat[scene.tcp_body] = quat_world_tcp
-    d.qpos[scene.joint_qpos] = gripper.open_qpos(preshape)
-    d.ctrl[scene.actuators] = gripper.open_ctrl(preshape)
-    # The collision filter needs only positions and contacts, not dynamics.
+    # The collision filter needs only positions and contacts: no reset, no dynamics. Most
+    # hypotheses end here, so this is the hot path of a database run.
+    d.qpos[:] = qpos0
     mujoco.mj_kinematics(m, d)
     mujoco.mj_collision(m, d)
-
     hits_object, hits_env = _penetrations(scene)
     if hits_object:
         return TrialResult("object_collision", reason="open gripper overlaps the object")
     if hits_env:
         return TrialResult("collision", reason="open gripper overlaps the environment")
+
+    mujoco.mj_resetData(m, d)
+    d.qpos[:] = qpos0
+    d.ctrl[scene.actuators] = gripper.open_ctrl(preshape)
+    oq = scene.object_qpos
 
     # Close until the fingers stop (or time runs out).
     start_obj = d.qpos[oq : oq + 3].copy()
@@ -186,9 +220,10 @@ def _run(
     while steps < max_close:
         mujoco.mj_step(m, d, _CHECK_EVERY)
         steps += _CHECK_EVERY
-        _check_physics(scene)
+        _check_speed(scene)
         if steps >= min_close and np.max(np.abs(d.qvel[scene.joint_dof])) < _STOP_SPEED:
             break
+    _check_physics(scene)
     disp_close = float(np.linalg.norm(d.qpos[oq : oq + 3] - start_obj))
     qpos_closed = d.qpos[scene.joint_qpos]
     opening = gripper.opening(qpos_closed)
@@ -224,7 +259,7 @@ def _run(
         ctrl[lift] = profile[k]
         mujoco.mj_step(m, d)
         if (k + 1) % _CHECK_EVERY == 0:
-            _check_physics(scene)
+            _check_speed(scene)
             if np.linalg.norm(_object_in_tcp(scene) - rel0) > 2 * opts.drop_tolerance:
                 return TrialResult(
                     "failure_dropped",

@@ -1,0 +1,90 @@
+"""The Ray backend: the same batches as the local pool, run as Ray tasks on a cluster.
+
+Each batch is one task running :func:`grasplens.runner.worker.execute`, so results are
+identical to the local backend. A task whose worker dies is retried by Ray; the driver receives
+each batch's table once and is the only writer, so nothing is lost or duplicated. Ray is an
+optional extra (``pip install grasplens[ray]``).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Iterator
+
+import pyarrow as pa
+
+from grasplens.errors import ConfigError, GraspLensError
+from grasplens.runner.worker import execute
+from grasplens.sim.batch import BatchTask
+
+__all__ = ["RayBackend", "import_ray"]
+
+TASK_RETRIES = 3  # attempts after a worker dies (node loss, OOM kill, segfault)
+
+
+def import_ray():
+    """The ray module, or a clear error saying how to install it."""
+    try:
+        import ray
+    except ImportError as exc:
+        raise ConfigError(
+            "the Ray backend needs the 'ray' package, which is not installed; "
+            "install it with: pip install 'grasplens[ray]'"
+        ) from exc
+    return ray
+
+
+class RayBackend:
+    """Runs batches as Ray tasks; pass an instance as ``simulate(..., execute_tasks=...)``.
+
+    address : a running cluster ("auto", "ray://host:10001", ...); None starts a local Ray
+        instance with ``workers`` CPUs (and shuts it down afterwards).
+    execute : the function a task runs (tests substitute one that dies once).
+    """
+
+    def __init__(
+        self,
+        address: str | None = None,
+        *,
+        execute: Callable[[str, BatchTask], pa.Table] = execute,
+        retries: int = TASK_RETRIES,
+    ) -> None:
+        self.address = address
+        self.execute = execute
+        self.retries = retries
+
+    def __call__(
+        self, config_json: str, tasks: list[BatchTask], workers: int
+    ) -> Iterator[pa.Table]:
+        ray = import_ray()
+        started_here = not ray.is_initialized()
+        if started_here:
+            self._init(ray, workers)
+        try:
+            remote = ray.remote(max_retries=self.retries, num_cpus=1)(self.execute)
+            config_ref = ray.put(config_json)
+            pending = [remote.remote(config_ref, task) for task in tasks]
+            while pending:
+                done, pending = ray.wait(pending, num_returns=1)
+                try:
+                    yield ray.get(done[0])
+                except ray.exceptions.RayError as exc:
+                    raise GraspLensError(
+                        f"a Ray task failed after {self.retries} retries: {exc}"
+                    ) from exc
+        finally:
+            if started_here:
+                ray.shutdown()
+
+    def _init(self, ray, workers: int) -> None:
+        if self.address is None:
+            # A local instance needs no authentication and no dashboard (offline machines).
+            os.environ.setdefault("RAY_AUTH_MODE", "disabled")
+            kwargs = {"num_cpus": workers}
+        else:
+            kwargs = {"address": self.address}
+        try:
+            ray.init(include_dashboard=False, log_to_driver=False, **kwargs)
+        except Exception as exc:  # ConnectionError, ValueError, RuntimeError from Ray
+            where = self.address or "a local instance"
+            raise GraspLensError(f"cannot start Ray on {where}: {exc}") from exc
