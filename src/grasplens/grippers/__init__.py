@@ -1,19 +1,52 @@
-"""Gripper models: the ``Gripper`` interface and the built-in grippers."""
+"""Gripper models: the ``Gripper`` interface, the built-in grippers and user MJCF/URDF models."""
+
+from typing import Any
 
 from grasplens.errors import GripperError
 from grasplens.grippers.base import Gripper, GripperBuild
+from grasplens.grippers.mjcf import (
+    MjcfGripper,
+    gripper_from_path,
+    is_model_path,
+    load_mjcf_gripper,
+)
 from grasplens.grippers.parallel_jaw import PG70, ParallelJaw
+from grasplens.grippers.three_finger import SDH2, ThreeFinger
 
-__all__ = ["GRIPPERS", "Gripper", "GripperBuild", "ParallelJaw", "PG70", "get_gripper"]
+__all__ = [
+    "GRIPPERS",
+    "PG70",
+    "SDH2",
+    "Gripper",
+    "GripperBuild",
+    "MjcfGripper",
+    "ParallelJaw",
+    "ThreeFinger",
+    "get_gripper",
+    "load_mjcf_gripper",
+]
 
-GRIPPERS: dict[str, Gripper] = {"parallel_jaw": PG70}
+GRIPPERS: dict[str, Gripper] = {"parallel_jaw": PG70, "sdh": SDH2}
 
 
-def get_gripper(name: str, **overrides: float) -> Gripper:
-    """A built-in gripper by name, with parameters replaced by ``overrides``."""
+def get_gripper(name: str, **overrides: Any) -> Gripper:
+    """A built-in gripper by name, or a user's MJCF/URDF model by file path (.xml, .mjcf or
+    .urdf, with its TOML adapter beside it), with parameters replaced by ``overrides``."""
     import dataclasses
 
+    if is_model_path(name):
+        return gripper_from_path(name, **overrides)
     if name not in GRIPPERS:
-        raise GripperError(f"unknown gripper {name!r}; expected one of {', '.join(GRIPPERS)}")
+        raise GripperError(
+            f"unknown gripper {name!r}; expected one of {', '.join(GRIPPERS)} "
+            "or a path to an MJCF/URDF model with a TOML adapter"
+        )
     base = GRIPPERS[name]
-    return dataclasses.replace(base, **overrides) if overrides else base
+    try:
+        return dataclasses.replace(base, **overrides) if overrides else base
+    except TypeError as exc:
+        fields = ", ".join(f.name for f in dataclasses.fields(base) if f.name != "name")
+        raise GripperError(
+            f"gripper {name!r} has no parameter among {sorted(overrides)}; expected some of "
+            f"{fields}"
+        ) from exc

@@ -69,10 +69,7 @@ class RunConfig:
         self.resolved_preshapes()
 
     def make_gripper(self) -> Gripper:
-        try:
-            return get_gripper(self.gripper, **self.gripper_params)
-        except TypeError as exc:
-            raise ConfigError(f"gripper {self.gripper!r}: bad parameter ({exc})") from exc
+        return get_gripper(self.gripper, **self.gripper_params)
 
     def resolved_preshapes(self) -> tuple[str, ...]:
         gripper = self.make_gripper()

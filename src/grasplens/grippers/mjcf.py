@@ -1,0 +1,781 @@
+"""A user's MJCF or URDF gripper, made usable in every context through a small TOML adapter.
+
+The adapter says what grasplens cannot guess from a model: where the TCP is, which bodies are
+fingers, and which actuator commands open and close the hand in each preshape. The model is
+attached, unchanged in its kinematics and dynamics, under the scene's TCP body; only what the
+scene needs is adjusted (collision bitmasks, gravity compensation, nothing left in the model's
+own world body). This module does not write grippers or tune their controllers.
+
+Adapter format (``my_gripper.toml`` beside ``my_gripper.xml`` unless given explicitly)::
+
+    name = "my_gripper"          # optional; default: the model file's stem
+    tcp_site = "tcp"             # a site of the model: its frame is the TCP (+z approach)
+    fingers = ["left_finger", "right_finger"]  # bodies; a finger is the body and its subtree
+    opening_joints = ["left_slide", "right_slide"]  # optional, see below
+    opening_offset = 0.0         # optional, metres
+
+    [preshapes.default]          # one table per preshape, the first is the default
+    open = { left_act = 0.0, right_act = 0.0 }      # actuator -> ctrl holding the hand open
+    close = { left_act = 0.04, right_act = 0.04 }   # actuator -> ctrl closing it
+    qpos = { left_slide = 0.0 }  # optional: joint -> initial position of the open preshape
+
+A model without a site (URDF has none) gives the TCP as a pose in one of its bodies instead of
+``tcp_site``; a model without actuators (URDF again) lets the adapter add position servos::
+
+    [tcp]
+    body = "palm"
+    pos = [0.0, 0.0, 0.1]        # m, in the body frame
+    quat = [1.0, 0.0, 0.0, 0.0]  # wxyz, optional
+
+    [actuators.left_act]
+    joint = "left_slide"
+    kp = 2000.0                  # N/m (or N m/rad)
+    kv = 0.0                     # optional damping, N s/m
+    forcerange = [-30.0, 30.0]   # optional force limit, N
+    ctrlrange = [0.0, 0.04]      # optional
+
+Rules. The actuators a preshape drives are the keys of the first preshape's ``close`` table, in
+that order; every ``open`` and ``close`` table names exactly those (other actuators of the model
+stay at ctrl 0). The gripper's joints are the joints those actuators drive plus every joint of
+the finger subtrees; their open positions come from ``qpos``, else from the open ctrl of a
+position actuator on that joint, else from the model's ``qpos0``. The TCP frame is read at
+``qpos0``, so put the site on the palm, not on a moving finger.
+
+``opening`` is the scalar grasplens records as ``finger_opening`` (it never decides an
+outcome): ``opening_offset + sum(w_j * q_j)`` over ``opening_joints``, a list (every ``w_j`` = 1)
+or a table ``{joint = w_j}``. For slides that close towards each other from an opening of 8 cm,
+``opening_offset = 0.08`` and ``opening_joints = {left = -1.0, right = -1.0}`` give the distance
+between the pads. Without ``opening_joints`` it is NaN.
+
+Every geom that collides in the model gets the gripper's collision bitmasks and group (so the
+hand never collides with itself but does with the object and the table) and priority 0 (so the
+object's friction rules its contacts with the fingers); geoms that collide with nothing in the
+model (visual meshes) stay visual. Every body gets gravity compensation, as the built-in hands.
+The sha256 of the model and of the adapter is part of :meth:`MjcfGripper.config`, so a run
+refuses to resume after either changed; files the model includes (meshes) are not hashed.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from grasplens.errors import GripperError
+from grasplens.geometry.se3 import SE3
+from grasplens.grippers.base import (
+    GRIPPER_CONAFFINITY,
+    GRIPPER_CONTYPE,
+    GRIPPER_GROUP,
+    Gripper,
+    GripperBuild,
+)
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib  # type: ignore[no-redef]
+
+__all__ = [
+    "MODEL_SUFFIXES",
+    "PREFIX",
+    "MjcfGripper",
+    "MjcfPreshape",
+    "gripper_from_path",
+    "is_model_path",
+    "load_mjcf_gripper",
+]
+
+MODEL_SUFFIXES = (".xml", ".mjcf", ".urdf")
+PREFIX = "gripper/"  # names of the attached model inside a scene
+_ADDED_TCP_SITE = "grasplens_tcp"
+_ADAPTER_KEYS = (
+    "name",
+    "tcp_site",
+    "tcp",
+    "fingers",
+    "opening_joints",
+    "opening_offset",
+    "actuators",
+    "preshapes",
+)
+_PRESHAPE_KEYS = ("open", "close", "qpos")
+_ACTUATOR_KEYS = ("joint", "kp", "kv", "forcerange", "ctrlrange")
+_TCP_KEYS = ("body", "pos", "quat")
+_EXAMPLE = """\
+    tcp_site = "tcp"
+    fingers = ["left_finger", "right_finger"]
+
+    [preshapes.default]
+    open = { left_act = 0.0, right_act = 0.0 }
+    close = { left_act = 0.04, right_act = 0.04 }"""
+
+
+@dataclass(frozen=True)
+class _AddedActuator:
+    """A position servo the adapter adds to a model that has none (URDF)."""
+
+    name: str
+    joint: str
+    kp: float
+    kv: float = 0.0
+    forcerange: tuple[float, float] | None = None
+    ctrlrange: tuple[float, float] | None = None
+
+
+@dataclass(frozen=True)
+class MjcfPreshape:
+    """One preshape, every vector ordered as the gripper's actuators or joints."""
+
+    name: str
+    open_ctrl: tuple[float, ...]
+    close_ctrl: tuple[float, ...]
+    open_qpos: tuple[float, ...]
+    closed_qpos: tuple[float, ...]  # NaN where no position actuator says where a joint goes
+
+
+@dataclass(frozen=True)
+class MjcfGripper(Gripper):
+    """A gripper read from a user's MJCF/URDF model and its adapter; see the module docstring.
+
+    Made by :func:`load_mjcf_gripper`, which resolves and checks every name. Names (actuators,
+    joints, finger geoms, fingers) are those of the model, without the scene's ``gripper/``
+    prefix. pose_model_tcp : T_model_tcp, the TCP frame in the model's world frame at qpos0.
+    """
+
+    name: str
+    model_path: str
+    adapter_path: str
+    model_sha256: str
+    adapter_sha256: str
+    tcp_site: str | None
+    tcp_body: str | None
+    tcp_pose: SE3 | None  # T_body_tcp when the adapter gives [tcp] instead of a site
+    fingers: tuple[str, ...]
+    actuators: tuple[str, ...]
+    joints: tuple[str, ...]
+    finger_geoms: tuple[tuple[str, ...], ...]
+    shapes: tuple[MjcfPreshape, ...]
+    opening_weights: tuple[float, ...]  # per joint; empty: opening is NaN
+    opening_offset: float
+    pose_model_tcp: SE3
+    added_actuators: tuple[_AddedActuator, ...] = ()
+
+    @property
+    def preshapes(self) -> tuple[str, ...]:
+        return tuple(s.name for s in self.shapes)
+
+    def _shape(self, preshape: str) -> MjcfPreshape:
+        self.check_preshape(preshape)
+        return self.shapes[self.preshapes.index(preshape)]
+
+    def build(self, spec: mujoco.MjSpec, base: mujoco.MjsBody) -> GripperBuild:
+        if _sha256(Path(self.model_path)) != self.model_sha256:
+            raise GripperError(
+                f"gripper model {self.model_path!r} changed after it was loaded; "
+                "load it again (a run started with the old file refuses to resume)"
+            )
+        child = _load_spec(Path(self.model_path))
+        _prepare(child, self)
+        # The model's world frame goes where T_tcp_model puts it, so its TCP is the base frame.
+        pose_tcp_model = self.pose_model_tcp.inverse()
+        frame = base.add_frame(pos=list(pose_tcp_model.pos), quat=list(pose_tcp_model.quat))
+        try:
+            spec.attach(child, frame=frame, prefix=PREFIX)
+        except Exception as exc:  # MuJoCo raises ValueError with its own message
+            raise GripperError(
+                f"cannot attach gripper model {self.model_path!r} to the scene: {exc}"
+            ) from exc
+        return GripperBuild(
+            actuators=tuple(PREFIX + a for a in self.actuators),
+            joints=tuple(PREFIX + j for j in self.joints),
+            finger_geoms=tuple(tuple(PREFIX + g for g in f) for f in self.finger_geoms),
+        )
+
+    def open_qpos(self, preshape: str) -> np.ndarray:
+        return np.array(self._shape(preshape).open_qpos)
+
+    def open_ctrl(self, preshape: str) -> np.ndarray:
+        return np.array(self._shape(preshape).open_ctrl)
+
+    def close_ctrl(self, preshape: str) -> np.ndarray:
+        return np.array(self._shape(preshape).close_ctrl)
+
+    def closed_qpos(self, preshape: str) -> np.ndarray:
+        return np.array(self._shape(preshape).closed_qpos)
+
+    def opening(self, qpos: np.ndarray) -> float:
+        """``opening_offset + sum(w_j q_j)`` (m, as the adapter defines it); NaN if undefined.
+
+        qpos : (j,) float, joint positions ordered as ``joints``.
+        """
+        if not self.opening_weights:
+            return float("nan")
+        return float(self.opening_offset + np.dot(self.opening_weights, qpos))
+
+    def config(self) -> dict:
+        """What run.json records, and exactly what :func:`gripper_from_path` accepts back."""
+        return {
+            "name": self.name,
+            "model_path": self.model_path,
+            "adapter_path": self.adapter_path,
+            "model_sha256": self.model_sha256,
+            "adapter_sha256": self.adapter_sha256,
+        }
+
+
+def is_model_path(name: str) -> bool:
+    """Whether a gripper name is a model file (by suffix) rather than a built-in's name."""
+    return Path(name).suffix.lower() in MODEL_SUFFIXES
+
+
+def gripper_from_path(path: str | Path, **params: Any) -> MjcfGripper:
+    """The gripper of a model file, as ``get_gripper(path, **params)`` returns it.
+
+    params : empty, ``adapter_path``, or what :meth:`MjcfGripper.config` returned (a worker
+        rebuilding a run's gripper from run.json): the recorded hashes must match the files.
+    """
+    accepted = ("adapter_path", "model_path", "model_sha256", "adapter_sha256", "name")
+    unknown = sorted(set(params) - set(accepted))
+    if unknown:
+        raise GripperError(
+            f"gripper model {str(path)!r} takes no parameter {', '.join(map(repr, unknown))}; "
+            f"expected only {', '.join(accepted)} (set everything else in its model or adapter)"
+        )
+    model = Path(path).expanduser().resolve()
+    recorded = params.get("model_path")
+    if recorded is not None and Path(recorded).resolve() != model:
+        raise GripperError(
+            f"gripper model {str(path)!r} resolves to {str(model)!r}, but the run recorded "
+            f"{recorded!r}; run from the same folder or give an absolute path"
+        )
+    gripper = load_mjcf_gripper(
+        model,
+        params.get("adapter_path"),
+        model_sha256=params.get("model_sha256"),
+        adapter_sha256=params.get("adapter_sha256"),
+    )
+    if params.get("name") not in (None, gripper.name):
+        raise GripperError(
+            f"gripper model {str(model)!r} is named {gripper.name!r} by its adapter, but the "
+            f"run recorded {params['name']!r}"
+        )
+    return gripper
+
+
+def load_mjcf_gripper(
+    model_path: str | Path,
+    adapter_path: str | Path | None = None,
+    *,
+    model_sha256: str | None = None,
+    adapter_sha256: str | None = None,
+) -> MjcfGripper:
+    """Read a gripper model (MJCF ``.xml`` or ``.urdf``) and its TOML adapter, check every name.
+
+    adapter_path : default, the model's path with the suffix ``.toml``.
+    model_sha256, adapter_sha256 : if given, the files must still have these hashes.
+
+    Raises
+    ------
+    GripperError
+        A file is missing, unreadable or changed; the adapter is not valid TOML, lacks a key or
+        names something the model does not have (the message lists what it has).
+    """
+    model = Path(model_path).expanduser().resolve()
+    if not model.is_file():
+        raise GripperError(f"gripper model {str(model)!r} not found; expected an MJCF or URDF file")
+    adapter = (
+        model.with_suffix(".toml")
+        if adapter_path is None
+        else Path(adapter_path).expanduser().resolve()
+    )
+    if not adapter.is_file():
+        raise GripperError(
+            f"gripper model {str(model)!r} needs an adapter; none at {str(adapter)!r}. "
+            f"Write one there, for example:\n{_EXAMPLE}"
+        )
+    hashes = {"model": _sha256(model), "adapter": _sha256(adapter)}
+    for kind, path, expected in (
+        ("model", model, model_sha256),
+        ("adapter", adapter, adapter_sha256),
+    ):
+        if expected is not None and hashes[kind] != expected:
+            raise GripperError(
+                f"gripper {kind} {str(path)!r} changed since the run was configured "
+                f"(sha256 {expected[:12]}... recorded, {hashes[kind][:12]}... now); "
+                "restore the file or simulate into a new database"
+            )
+    table = _read_toml(adapter)
+    return _resolve(model, adapter, table, hashes)
+
+
+# --- reading -------------------------------------------------------------------------------
+
+
+def _sha256(path: Path) -> str:
+    try:
+        return hashlib.sha256(path.read_bytes()).hexdigest()
+    except OSError as exc:
+        raise GripperError(f"cannot read gripper file {str(path)!r}: {exc}") from exc
+
+
+def _load_spec(model: Path) -> mujoco.MjSpec:
+    try:
+        return mujoco.MjSpec.from_file(str(model))
+    except Exception as exc:  # MuJoCo raises ValueError with its parser's message
+        raise GripperError(
+            f"cannot read gripper model {str(model)!r}: {exc}; expected an MJCF or URDF file"
+        ) from exc
+
+
+def _read_toml(adapter: Path) -> dict:
+    try:
+        return tomllib.loads(adapter.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:  # its message gives the line and column
+        raise GripperError(f"gripper adapter {str(adapter)!r} is not valid TOML: {exc}") from exc
+    except (OSError, UnicodeDecodeError) as exc:
+        raise GripperError(f"cannot read gripper adapter {str(adapter)!r}: {exc}") from exc
+
+
+def _listing(names) -> str:
+    names = sorted(n for n in names if n)
+    return ", ".join(names) if names else "(none)"
+
+
+class _Adapter:
+    """The adapter's table with errors that name its file."""
+
+    def __init__(self, path: Path, model: Path) -> None:
+        self.path, self.model = path, model
+
+    def error(self, message: str) -> GripperError:
+        return GripperError(f"gripper adapter {str(self.path)!r}: {message}")
+
+    def check_keys(self, table: dict, allowed: tuple[str, ...], where: str) -> None:
+        unknown = [k for k in table if k not in allowed]
+        if unknown:
+            raise self.error(
+                f"unknown key {unknown[0]!r} in {where}; expected one of {', '.join(allowed)}"
+            )
+
+    def number(self, value: Any, where: str) -> float:
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, (int, float))
+            or not math.isfinite(value)
+        ):
+            raise self.error(f"{where} = {value!r}; expected a finite number")
+        return float(value)
+
+    def vector(self, value: Any, n: int, where: str) -> tuple[float, ...]:
+        if not isinstance(value, list) or len(value) != n:
+            raise self.error(f"{where} = {value!r}; expected a list of {n} numbers")
+        return tuple(self.number(v, where) for v in value)
+
+    def names(self, value: Any, where: str) -> list[str]:
+        if not isinstance(value, list) or not value or not all(isinstance(v, str) for v in value):
+            raise self.error(f"{where} = {value!r}; expected a non-empty list of names")
+        return value
+
+    def table(self, value: Any, where: str) -> dict:
+        if not isinstance(value, dict):
+            raise self.error(f"{where} = {value!r}; expected a table")
+        return value
+
+    def unknown(self, kind: str, name: str, available, where: str) -> GripperError:
+        return self.error(
+            f"{where} names {kind} {name!r}, which model {str(self.model)!r} lacks; "
+            f"its {kind}s are: {_listing(available)}"
+        )
+
+
+# --- preparing the model -------------------------------------------------------------------
+
+
+def _prepare(spec: mujoco.MjSpec, gripper: _Prepared | MjcfGripper) -> None:
+    """Make a freshly loaded model attachable: identical for the loader's check and ``build``."""
+    # A URDF's fixed root link would otherwise be fused into the world body and lost.
+    spec.compiler.fusestatic = False
+    world = spec.worldbody
+    # What sits in the model's own world (a floor, lights, cameras) does not belong to a hand.
+    for kind in (mujoco.mjtObj.mjOBJ_GEOM, mujoco.mjtObj.mjOBJ_LIGHT, mujoco.mjtObj.mjOBJ_CAMERA):
+        for element in list(_direct(world, kind)):
+            spec.delete(element)
+    for element in list(_direct(world, mujoco.mjtObj.mjOBJ_SITE)):
+        if element.name != gripper.tcp_site:
+            spec.delete(element)
+    for key in list(spec.keys):  # sized for the model alone, wrong in a scene
+        spec.delete(key)
+    # Scenes find geoms and joints by name, and MuJoCo does not prefix empty names.
+    taken = {e.name for e in [*spec.bodies, *spec.geoms, *spec.joints] if e.name}
+    for i, body in enumerate(spec.bodies):
+        if body is not world and not body.name:
+            body.name = _fresh(f"body{i}", taken)
+    for body in spec.bodies:
+        for k, geom in enumerate(_direct(body, mujoco.mjtObj.mjOBJ_GEOM)):
+            if not geom.name:
+                geom.name = _fresh(f"{body.name}_geom{k}", taken)
+        for k, joint in enumerate(_direct(body, mujoco.mjtObj.mjOBJ_JOINT)):
+            if not joint.name:
+                joint.name = _fresh(f"{body.name}_joint{k}", taken)
+    for body in spec.bodies:
+        if body is world:
+            continue
+        body.gravcomp = 1.0
+        for geom in _direct(body, mujoco.mjtObj.mjOBJ_GEOM):
+            if geom.contype == 0 and geom.conaffinity == 0:
+                geom.group = GRIPPER_GROUP
+                continue  # visual only: making it collide would double the collision shape
+            geom.contype, geom.conaffinity = GRIPPER_CONTYPE, GRIPPER_CONAFFINITY
+            geom.group = GRIPPER_GROUP
+            geom.priority = 0
+    if gripper.tcp_body is not None:
+        pose = gripper.tcp_pose or SE3()
+        spec.body(gripper.tcp_body).add_site(
+            name=_ADDED_TCP_SITE, pos=list(pose.pos), quat=list(pose.quat)
+        )
+    for act in gripper.added_actuators:
+        kw: dict[str, Any] = {}
+        if act.forcerange is not None:
+            kw.update(forcerange=list(act.forcerange), forcelimited=True)
+        if act.ctrlrange is not None:
+            kw.update(ctrlrange=list(act.ctrlrange), ctrllimited=True)
+        spec.add_actuator(
+            name=act.name,
+            target=act.joint,
+            trntype=mujoco.mjtTrn.mjTRN_JOINT,
+            gaintype=mujoco.mjtGain.mjGAIN_FIXED,
+            biastype=mujoco.mjtBias.mjBIAS_AFFINE,
+            gainprm=[act.kp] + [0] * 9,
+            biasprm=[0, -act.kp, -act.kv] + [0] * 7,
+            **kw,
+        )
+
+
+_DIRECT = {
+    mujoco.mjtObj.mjOBJ_GEOM: "geoms",
+    mujoco.mjtObj.mjOBJ_LIGHT: "lights",
+    mujoco.mjtObj.mjOBJ_CAMERA: "cameras",
+    mujoco.mjtObj.mjOBJ_SITE: "sites",
+    mujoco.mjtObj.mjOBJ_JOINT: "joints",
+}
+
+
+def _direct(body: mujoco.MjsBody, kind: mujoco.mjtObj) -> list:
+    """Elements of ``kind`` that belong to ``body`` itself, not to its descendants."""
+    return list(getattr(body, _DIRECT[kind]))
+
+
+def _fresh(name: str, taken: set[str]) -> str:
+    candidate, k = name, 1
+    while candidate in taken:
+        candidate, k = f"{name}_{k}", k + 1
+    taken.add(candidate)
+    return candidate
+
+
+@dataclass(frozen=True)
+class _Prepared:
+    """The adapter settings ``_prepare`` needs, before the gripper exists."""
+
+    tcp_site: str | None
+    tcp_body: str | None
+    tcp_pose: SE3 | None
+    added_actuators: tuple[_AddedActuator, ...]
+
+
+# --- resolving the adapter against the model -----------------------------------------------
+
+
+def _resolve(model_path: Path, adapter_path: Path, raw: dict, hashes: dict) -> MjcfGripper:
+    a = _Adapter(adapter_path, model_path)
+    a.check_keys(raw, _ADAPTER_KEYS, "the adapter")
+    spec = _load_spec(model_path)
+    spec_bodies = {b.name for b in spec.bodies if b.name}
+    spec_joints = {j.name for j in spec.joints if j.name}
+
+    # TCP: a site of the model, or a pose in one of its bodies.
+    tcp_site = raw.get("tcp_site")
+    tcp_body, tcp_pose = None, None
+    if ("tcp_site" in raw) == ("tcp" in raw):
+        raise a.error(
+            'expected exactly one of tcp_site = "<site>" or a [tcp] table '
+            f"(body, pos, quat); its sites are: {_listing(s.name for s in spec.sites)}"
+        )
+    if tcp_site is not None:
+        if not isinstance(tcp_site, str):
+            raise a.error(f"tcp_site = {tcp_site!r}; expected a site name")
+        sites = {s.name for s in spec.sites}
+        if tcp_site not in sites:
+            raise a.unknown("site", tcp_site, sites, "tcp_site")
+    else:
+        tcp = a.table(raw["tcp"], "[tcp]")
+        a.check_keys(tcp, _TCP_KEYS, "[tcp]")
+        if "body" not in tcp:
+            raise a.error(f"[tcp] lacks body; its bodies are: {_listing(spec_bodies)}")
+        tcp_body = tcp["body"]
+        if tcp_body not in spec_bodies:
+            raise a.unknown("body", tcp_body, spec_bodies, "[tcp] body")
+        tcp_pose = SE3(
+            a.vector(tcp.get("pos", [0.0, 0.0, 0.0]), 3, "[tcp] pos"),
+            a.vector(tcp.get("quat", [1.0, 0.0, 0.0, 0.0]), 4, "[tcp] quat"),
+        )
+
+    added = []
+    existing_actuators = {act.name for act in spec.actuators}
+    for name, entry in a.table(raw.get("actuators", {}), "[actuators]").items():
+        where = f"[actuators.{name}]"
+        entry = a.table(entry, where)
+        a.check_keys(entry, _ACTUATOR_KEYS, where)
+        if name in existing_actuators:
+            raise a.error(f"{where}: the model already has an actuator {name!r}")
+        for key in ("joint", "kp"):
+            if key not in entry:
+                raise a.error(f"{where} lacks {key}")
+        if entry["joint"] not in spec_joints:
+            raise a.unknown("joint", entry["joint"], spec_joints, f"{where} joint")
+        added.append(
+            _AddedActuator(
+                name=name,
+                joint=entry["joint"],
+                kp=a.number(entry["kp"], f"{where} kp"),
+                kv=a.number(entry.get("kv", 0.0), f"{where} kv"),
+                forcerange=(
+                    a.vector(entry["forcerange"], 2, f"{where} forcerange")
+                    if "forcerange" in entry
+                    else None
+                ),
+                ctrlrange=(
+                    a.vector(entry["ctrlrange"], 2, f"{where} ctrlrange")
+                    if "ctrlrange" in entry
+                    else None
+                ),
+            )
+        )
+    prepared = _Prepared(tcp_site, tcp_body, tcp_pose, tuple(added))
+    for joint in spec.joints:
+        if joint.type == mujoco.mjtJoint.mjJNT_FREE:
+            raise GripperError(
+                f"gripper model {str(model_path)!r}: body {joint.parent.name!r} has a free joint "
+                f"{joint.name!r}; a gripper hangs from the scene's TCP, so remove the free joint"
+            )
+    _prepare(spec, prepared)
+    try:
+        m = spec.compile()
+    except Exception as exc:  # MuJoCo raises ValueError with its compiler message
+        raise GripperError(f"cannot compile gripper model {str(model_path)!r}: {exc}") from exc
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+
+    def name_of(kind: mujoco.mjtObj, i: int) -> str:
+        return mujoco.mj_id2name(m, kind, i) or ""
+
+    body_names = [name_of(mujoco.mjtObj.mjOBJ_BODY, i) for i in range(m.nbody)]
+    joint_names = [name_of(mujoco.mjtObj.mjOBJ_JOINT, i) for i in range(m.njnt)]
+    actuator_names = [name_of(mujoco.mjtObj.mjOBJ_ACTUATOR, i) for i in range(m.nu)]
+    site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, tcp_site or _ADDED_TCP_SITE)
+    pose_model_tcp = SE3.from_matrix(
+        np.block([[d.site_xmat[site].reshape(3, 3), d.site_xpos[site][:, None]], [0, 0, 0, 1]])
+    )
+
+    # Fingers: disjoint subtrees.
+    if "fingers" not in raw:
+        raise a.error(f"lacks fingers = [...]; its bodies are: {_listing(body_names[1:])}")
+    fingers = a.names(raw["fingers"], "fingers")
+    finger_bodies = []
+    for f in fingers:
+        if f not in body_names:
+            raise a.unknown("body", f, body_names[1:], "fingers")
+        finger_bodies.append(body_names.index(f))
+    subtree = [{b for b in range(m.nbody) if _is_descendant(m, b, root)} for root in finger_bodies]
+    for i in range(len(fingers)):
+        for j in range(i + 1, len(fingers)):
+            if subtree[i] & subtree[j]:
+                raise a.error(
+                    f"fingers {fingers[i]!r} and {fingers[j]!r} share bodies; "
+                    "list each finger's root body once"
+                )
+    finger_geoms = []
+    for f, bodies in zip(fingers, subtree, strict=True):
+        geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] in bodies]
+        if not geoms:
+            raise a.error(f"finger {f!r} has no geoms; a finger must be able to touch")
+        finger_geoms.append(tuple(name_of(mujoco.mjtObj.mjOBJ_GEOM, g) for g in geoms))
+
+    # Preshapes: the actuators of the first close table, in its order.
+    if "preshapes" not in raw or not raw["preshapes"]:
+        raise a.error(f"lacks [preshapes.<name>] tables; for example:\n{_EXAMPLE}")
+    preshapes = a.table(raw["preshapes"], "[preshapes]")
+    first_name, first = next(iter(preshapes.items()))
+    first = a.table(first, f"[preshapes.{first_name}]")
+    if "close" not in first:
+        raise a.error(f"[preshapes.{first_name}] lacks close = {{ actuator = ctrl, ... }}")
+    actuators = list(a.table(first["close"], f"[preshapes.{first_name}] close"))
+    if not actuators:
+        raise a.error(f"[preshapes.{first_name}] close names no actuator")
+    for act in actuators:
+        if act not in actuator_names:
+            raise a.unknown("actuator", act, actuator_names, f"[preshapes.{first_name}] close")
+    act_ids = [actuator_names.index(act) for act in actuators]
+
+    # Joints: those the actuators drive, then the finger subtrees' joints.
+    joint_ids: list[int] = []
+    for u in act_ids:
+        for j in _driven_joints(m, u):
+            if j not in joint_ids:
+                joint_ids.append(j)
+    for bodies in subtree:
+        for j in range(m.njnt):
+            if m.jnt_bodyid[j] in bodies and j not in joint_ids:
+                joint_ids.append(j)
+    for j in joint_ids:
+        if int(m.jnt_type[j]) not in (
+            mujoco.mjtJoint.mjJNT_SLIDE.value,
+            mujoco.mjtJoint.mjJNT_HINGE.value,
+        ):
+            raise a.error(
+                f"gripper joint {joint_names[j]!r} is a {mujoco.mjtJoint(m.jnt_type[j]).name}; "
+                "expected hinge or slide joints only"
+            )
+    joints = [joint_names[j] for j in joint_ids]
+
+    shapes = []
+    for name, entry in preshapes.items():
+        where = f"[preshapes.{name}]"
+        entry = a.table(entry, where)
+        a.check_keys(entry, _PRESHAPE_KEYS, where)
+        ctrls = {}
+        for key in ("open", "close"):
+            if key not in entry:
+                raise a.error(f"{where} lacks {key} = {{ {', '.join(actuators)} }}")
+            values = a.table(entry[key], f"{where} {key}")
+            for act in values:
+                if act not in actuator_names:
+                    raise a.unknown("actuator", act, actuator_names, f"{where} {key}")
+            missing = [act for act in actuators if act not in values]
+            extra = [act for act in values if act not in actuators]
+            if missing or extra:
+                raise a.error(
+                    f"{where} {key} must set exactly the actuators the gripper closes with "
+                    f"({', '.join(actuators)}); "
+                    + (f"it lacks {', '.join(missing)}" if missing else "")
+                    + ("; " if missing and extra else "")
+                    + (f"it adds {', '.join(extra)}" if extra else "")
+                )
+            ctrls[key] = np.array(
+                [a.number(values[act], f"{where} {key} {act}") for act in actuators]
+            )
+        open_q = _servo_targets(m, act_ids, ctrls["open"], joint_ids, default=m.qpos0)
+        closed_q = _servo_targets(m, act_ids, ctrls["close"], joint_ids, default=None)
+        for joint, value in a.table(entry.get("qpos", {}), f"{where} qpos").items():
+            if joint not in joints:
+                raise a.unknown("gripper joint", joint, joints, f"{where} qpos")
+            open_q[joints.index(joint)] = a.number(value, f"{where} qpos {joint}")
+        shapes.append(
+            MjcfPreshape(
+                name=name,
+                open_ctrl=tuple(map(float, ctrls["open"])),
+                close_ctrl=tuple(map(float, ctrls["close"])),
+                open_qpos=tuple(map(float, open_q)),
+                closed_qpos=tuple(map(float, closed_q)),
+            )
+        )
+
+    weights: tuple[float, ...] = ()
+    if "opening_joints" in raw:
+        spec_w = raw["opening_joints"]
+        if isinstance(spec_w, list):
+            spec_w = {j: 1.0 for j in a.names(spec_w, "opening_joints")}
+        spec_w = a.table(spec_w, "opening_joints")
+        w = np.zeros(len(joints))
+        for joint, value in spec_w.items():
+            if joint not in joints:
+                raise a.unknown("gripper joint", joint, joints, "opening_joints")
+            w[joints.index(joint)] = a.number(value, f"opening_joints {joint}")
+        weights = tuple(map(float, w))
+    name = raw.get("name", model_path.stem)
+    if not isinstance(name, str) or not name:
+        raise a.error(f"name = {name!r}; expected a non-empty string")
+    return MjcfGripper(
+        name=name,
+        model_path=str(model_path),
+        adapter_path=str(adapter_path),
+        model_sha256=hashes["model"],
+        adapter_sha256=hashes["adapter"],
+        tcp_site=tcp_site,
+        tcp_body=tcp_body,
+        tcp_pose=tcp_pose,
+        fingers=tuple(fingers),
+        actuators=tuple(actuators),
+        joints=tuple(joints),
+        finger_geoms=tuple(finger_geoms),
+        shapes=tuple(shapes),
+        opening_weights=weights,
+        opening_offset=a.number(raw.get("opening_offset", 0.0), "opening_offset"),
+        pose_model_tcp=pose_model_tcp,
+        added_actuators=tuple(added),
+    )
+
+
+def _is_descendant(m: mujoco.MjModel, body: int, root: int) -> bool:
+    while body > 0:
+        if body == root:
+            return True
+        body = int(m.body_parentid[body])
+    return root == 0
+
+
+def _driven_joints(m: mujoco.MjModel, actuator: int) -> list[int]:
+    """Joints an actuator moves directly: its joint, or the joints its fixed tendon couples."""
+    trn = int(m.actuator_trntype[actuator])
+    target = int(m.actuator_trnid[actuator, 0])
+    if trn in (mujoco.mjtTrn.mjTRN_JOINT.value, mujoco.mjtTrn.mjTRN_JOINTINPARENT.value):
+        return [target]
+    if trn == mujoco.mjtTrn.mjTRN_TENDON.value:
+        adr, num = m.tendon_adr[target], m.tendon_num[target]
+        return [
+            int(m.wrap_objid[w])
+            for w in range(adr, adr + num)
+            if int(m.wrap_type[w]) == mujoco.mjtWrap.mjWRAP_JOINT.value
+        ]
+    return []
+
+
+def _servo_targets(
+    m: mujoco.MjModel,
+    act_ids: list[int],
+    ctrl: np.ndarray,
+    joint_ids: list[int],
+    default: np.ndarray | None,
+) -> np.ndarray:
+    """Where position servos on single joints settle for ``ctrl``; ``default`` elsewhere.
+
+    default : (nq,) qpos to read other joints from, or None for NaN.
+    """
+    q = np.array(
+        [np.nan if default is None else default[m.jnt_qposadr[j]] for j in joint_ids], dtype=float
+    )
+    for u, c in zip(act_ids, ctrl, strict=True):
+        kp, bias = m.actuator_gainprm[u, 0], m.actuator_biasprm[u, :2]
+        is_servo = (
+            int(m.actuator_gaintype[u]) == mujoco.mjtGain.mjGAIN_FIXED.value
+            and int(m.actuator_biastype[u]) == mujoco.mjtBias.mjBIAS_AFFINE.value
+            and kp > 0
+            and bias[0] == 0
+            and math.isclose(bias[1], -kp)
+        )
+        if not is_servo or int(m.actuator_trntype[u]) != mujoco.mjtTrn.mjTRN_JOINT.value:
+            continue
+        j = int(m.actuator_trnid[u, 0])
+        if m.actuator_ctrllimited[u]:
+            c = np.clip(c, *m.actuator_ctrlrange[u])
+        target = c / m.actuator_gear[u, 0]
+        if m.jnt_limited[j]:
+            target = np.clip(target, *m.jnt_range[j])
+        q[joint_ids.index(j)] = target
+    return q

@@ -1,0 +1,154 @@
+"""The SDH-2-like three-finger hand: model, closing without an object, grasps, parameter errors."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import mujoco
+import numpy as np
+import pytest
+
+from grasplens.errors import GripperError
+from grasplens.geometry import SE3
+from grasplens.grippers.three_finger import PRESHAPES, SDH2, pad_positions
+from grasplens.objects import load_object
+from grasplens.sim import build_scene, parse_context, run_batch, run_trial
+
+FROM_ABOVE = (0.0, 1.0, 0.0, 0.0)  # wxyz: TCP +z (the approach) along world -z
+
+
+@pytest.fixture(scope="module")
+def sphere():
+    return load_object("sphere")
+
+
+@pytest.fixture(scope="module")
+def scene(sphere):
+    return build_scene(sphere, SDH2, parse_context("free_float"))
+
+
+def _reset_far(scene, preshape: str):
+    m, d = scene.model, scene.data
+    mujoco.mj_resetData(m, d)
+    m.body_pos[scene.tcp_body] = [0.0, 0.0, 0.5]  # nowhere near the object
+    m.body_quat[scene.tcp_body] = [1.0, 0.0, 0.0, 0.0]
+    d.qpos[scene.joint_qpos] = SDH2.open_qpos(preshape)
+    d.ctrl[scene.actuators] = SDH2.open_ctrl(preshape)
+    mujoco.mj_forward(m, d)
+
+
+def test_model_has_seven_actuated_dof_and_steps(scene):
+    m, d = scene.model, scene.data
+    assert scene.n_fingers == 3
+    assert len(scene.joint_qpos) == 8  # 6 finger hinges + 2 base hinges coupled into one DOF
+    assert len(scene.actuators) == 7
+    _reset_far(scene, "cpar")
+    mujoco.mj_step(m, d, 50)
+    assert np.all(np.isfinite(d.qpos))
+    np.testing.assert_allclose(d.qpos[scene.joint_qpos], SDH2.open_qpos("cpar"), atol=2e-3)
+
+
+def test_pad_kinematics_match_the_compiled_model(scene):
+    m, d = scene.model, scene.data
+    pads = [
+        mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"finger{k}_distal_pad") for k in range(3)
+    ]
+    rot = d.xmat[scene.tcp_body].reshape(3, 3)
+    for preshape in SDH2.preshapes:
+        _reset_far(scene, preshape)
+        faces = [
+            rot.T
+            @ (
+                d.geom_xpos[g]
+                + d.geom_xmat[g].reshape(3, 3)[:, 0] * m.geom_size[g, 0]
+                - d.xpos[scene.tcp_body]
+            )
+            for g in pads
+        ]
+        np.testing.assert_allclose(faces, pad_positions(SDH2, d.qpos[scene.joint_qpos]), atol=1e-9)
+    # The TCP is where the closed cball pads meet: on the centre line, level with the pads.
+    closed = pad_positions(SDH2, SDH2.closed_qpos("cball"))
+    np.testing.assert_allclose(closed[:, 2], 0.0, atol=1e-9)
+    assert np.all(np.linalg.norm(closed[:, :2], axis=1) < 0.005)
+
+
+@pytest.mark.parametrize("preshape", ["cpar", "cparsmall", "cball", "ccyl"])
+def test_closing_on_nothing_reaches_the_target_with_symmetric_base(scene, preshape):
+    _reset_far(scene, preshape)
+    m, d = scene.model, scene.data
+    d.ctrl[scene.actuators] = SDH2.close_ctrl(preshape)
+    mujoco.mj_step(m, d, 200)  # 0.4 s; the fingers close in ~0.2-0.35 s
+    q = d.qpos[scene.joint_qpos]
+    np.testing.assert_allclose(q, SDH2.closed_qpos(preshape), atol=3e-3)
+    np.testing.assert_allclose(q[0], q[1], atol=1e-3)  # one DOF: the base joints are coupled
+    np.testing.assert_allclose(q[0], np.deg2rad(PRESHAPES[preshape].base_rotation), atol=1e-3)
+    assert np.max(np.abs(d.qvel[scene.joint_dof])) < 0.05  # settled, no chatter
+
+
+def test_opening_is_wide_open_and_near_zero_closed():
+    assert SDH2.opening(SDH2.open_qpos("cpar")) > 0.12
+    assert SDH2.opening(SDH2.open_qpos("cparsmall")) < 0.06  # too small for the 6 cm sphere
+    for preshape in ("cpar", "cparsmall", "cball"):
+        assert SDH2.opening(SDH2.closed_qpos(preshape)) < 0.005
+
+
+def test_pads_are_about_2_by_3_cm_with_rubber_friction(scene):
+    m = scene.model
+    pad = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "finger0_distal_pad")
+    np.testing.assert_allclose(2 * m.geom_size[pad, 1:], [0.02, 0.03])
+    assert m.geom_friction[pad, 0] >= 0.8 and m.geom_condim[pad] == 4
+
+
+@pytest.mark.parametrize("preshape", ["cpar", "cball"])
+def test_hand_placed_grasp_from_above_lifts_the_sphere(scene, preshape):
+    for depth in (0.0, 0.02):  # TCP at the centre, and 2 cm past it
+        result = run_trial(scene, SE3((0.0, 0.0, -depth), FROM_ABOVE), preshape)
+        assert result.outcome == "success", result.reason
+        assert set(result.contact_finger.tolist()) == {0, 1, 2}
+        assert result.disp_lift < scene.options.drop_tolerance
+        # Stopped on the 6 cm sphere, not at the closed target.
+        assert result.finger_opening > 0.03 > result.finger_opening_cmd
+
+
+def test_random_hypotheses_on_the_sphere_succeed_sometimes_and_never_fail_physics(scene, sphere):
+    table = run_batch(scene, sphere.mesh, sphere.name, "cball", 0, np.arange(300))
+    outcomes = table.column("outcome").to_pylist()
+    assert "sim_failure" not in outcomes
+    assert 0 < outcomes.count("success") < len(outcomes)
+
+
+def test_a_sphere_wider_than_the_open_hand_never_succeeds():
+    big = load_object("sphere:0.25")  # 50 cm across; the open hand spans ~15 cm
+    scene = build_scene(big, SDH2, parse_context("free_float"))
+    outcomes = []
+    for preshape in SDH2.preshapes:
+        table = run_batch(scene, big.mesh, big.name, preshape, 0, np.arange(400))
+        outcomes += table.column("outcome").to_pylist()
+    simulated = [o for o in outcomes if o not in ("collision", "object_collision")]
+    assert len(simulated) > 0  # the claim is about simulated grasps, so there must be some
+    assert "success" not in outcomes
+
+
+def test_unknown_preshape_lists_the_known_ones():
+    with pytest.raises(
+        GripperError, match="no preshape 'c0'; expected one of cpar, cparsmall, cball, ccyl"
+    ):
+        SDH2.close_ctrl("c0")
+
+
+@pytest.mark.parametrize(
+    "field", ["proximal_length", "distal_torque", "close_speed", "finger_armature", "torque_band"]
+)
+@pytest.mark.parametrize("value", [0.0, -1.0, float("nan")])
+def test_non_positive_parameters_are_refused(field, value):
+    with pytest.raises(GripperError, match=f"{field}="):
+        dataclasses.replace(SDH2, **{field: value})
+
+
+def test_bad_sizes_and_friction_are_refused():
+    with pytest.raises(GripperError, match="palm_size="):
+        dataclasses.replace(SDH2, palm_size=(0.09, 0.0, 0.04))
+    with pytest.raises(GripperError, match="pad_friction=-0.5"):
+        dataclasses.replace(SDH2, pad_friction=-0.5)
+    with pytest.raises(GripperError, match="longer than the distal link"):
+        dataclasses.replace(SDH2, distal_length=0.02)
