@@ -12,6 +12,7 @@ collision filter, trials, Parquet writes) with 1 and 2 workers and reports:
 Each figure is the median of ``--repeats`` runs (the machine is shared and noisy).
 
     python bench/sim_throughput.py [--hypotheses 20000] [--repeats 3]
+    python bench/sim_throughput.py --scale 100000     # the paper's scale, on demand
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ import mujoco
 
 from grasplens.database import read
 from grasplens.geometry import SE3
-from grasplens.runner import RunConfig, simulate
+from grasplens.runner import RunConfig, default_workers, simulate
 from grasplens.runner.worker import load_run_objects
 from grasplens.sim import build_scene, run_trial
 
@@ -69,13 +70,41 @@ def raw_step_rate(config: RunConfig, df, steps: int = 2000, grasps: int = 10) ->
     return statistics.median(rates)
 
 
+def scale(config: RunConfig, workers: int) -> None:
+    """One long run: wall time, trials/s, peak memory per worker, database size on disk."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "db"
+        stats = simulate(config, out, workers=workers)
+        files = list((out / "trials").rglob("*.parquet"))
+        size = sum(f.stat().st_size for f in files)
+        df = read(out, columns=["outcome"])
+    simulated = int((~df.outcome.isin(COLLIDING)).sum())
+    print(f"scale: {config.hypotheses} hypotheses x {config.contexts[0]}, {workers} workers")
+    print(f"wall time                             {stats.wall_time:10.1f} s")
+    print(f"all trials/s                          {stats.done / stats.wall_time:10.1f}")
+    print(f"non-colliding trials/s                {simulated / stats.wall_time:10.1f}"
+          f"  ({simulated} non-colliding)")  # fmt: skip
+    print(f"peak memory per worker                {stats.peak_worker_rss / 2**20:10.0f} MiB")
+    print(f"database on disk                      {size / 2**20:10.1f} MiB in {len(files)} files")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--object", default="mug")
     parser.add_argument("--context", default="table:0")
     parser.add_argument("--hypotheses", type=int, default=20000)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument(
+        "--scale",
+        type=int,
+        metavar="N",
+        help="instead: one run of N hypotheses (e.g. 100000) on all cores; wall time, memory, size",
+    )
     args = parser.parse_args()
+    if args.scale:
+        config = RunConfig(objects=(args.object,), contexts=(args.context,), hypotheses=args.scale)
+        scale(config, default_workers())
+        return
     config = RunConfig(objects=(args.object,), contexts=(args.context,), hypotheses=args.hypotheses)
 
     results = {}

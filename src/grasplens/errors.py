@@ -7,12 +7,15 @@ catch one type. Messages name the offending value, what was expected and, where 
 from __future__ import annotations
 
 __all__ = [
+    "AnalysisError",
     "ConfigError",
     "DatabaseError",
     "GeometryError",
     "GraspLensError",
     "GripperError",
     "MeshError",
+    "QualityError",
+    "ReportError",
     "SimulationError",
 ]
 
@@ -43,3 +46,15 @@ class DatabaseError(GraspLensError):
 
 class SimulationError(GraspLensError):
     """A scene cannot be built or compiled (trial-level failures are outcomes, not errors)."""
+
+
+class AnalysisError(GraspLensError, ValueError):
+    """Counts, contexts or a trials table given to an analysis are invalid."""
+
+
+class QualityError(GraspLensError, ValueError):
+    """Contact arrays or parameters given to a quality metric are invalid (shape, values)."""
+
+
+class ReportError(GraspLensError):
+    """A report cannot be built from the given databases or figures."""

@@ -50,6 +50,11 @@ def test_top_grasp_of_standing_box_lifts_it(box, top_grasp):
     assert np.all(result.contact_normal[:, 0] * inward > 0.9)
     assert result.disp_lift < scene.options.drop_tolerance
     assert result.sim_time > scene.options.lift_time
+    # The gripper went up 10 cm and took the box with it.
+    d = scene.data
+    np.testing.assert_allclose(d.qpos[scene.lift_qpos], scene.context.lift_height, atol=1e-3)
+    box_z = d.qpos[scene.object_qpos + 2]
+    np.testing.assert_allclose(box_z - scene.pose_world_obj.pos[2], 0.10, atol=3e-3)
 
 
 def test_without_friction_a_box_on_the_table_is_never_lifted(box, top_grasp):

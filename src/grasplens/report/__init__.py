@@ -7,7 +7,7 @@ analyses add their own sections. Not for computing statistics; those come from
 :mod:`grasplens.database` and the analysis packages.
 """
 
-from grasplens.report.errors import ReportError
+from grasplens.errors import ReportError
 from grasplens.report.html import (
     Section,
     escape,

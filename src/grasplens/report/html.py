@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from grasplens.report.errors import ReportError
+from grasplens.errors import ReportError
 from grasplens.report.plots import PNG_SIGNATURE
 
 __all__ = [

@@ -22,8 +22,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
+from grasplens.errors import ReportError
 from grasplens.outcomes import COLLISION_OUTCOMES
-from grasplens.report.errors import ReportError
 
 __all__ = [
     "MAX_MESH_FACES",

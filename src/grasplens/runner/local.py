@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import multiprocessing as mp
 import os
+import sys
 import time
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
@@ -39,13 +40,30 @@ def default_workers() -> int:
 
 @dataclass
 class RunStats:
-    """What a run did: trials planned (missing before the run), done now, skipped as stored."""
+    """What a run did: trials planned (missing before the run), done now, skipped as stored.
+
+    peak_worker_rss : the largest resident memory a worker process reached (bytes); with one
+        worker the main process itself. Workers keep a few compiled scenes and one batch, so it
+        does not grow with the number of hypotheses.
+    """
 
     planned: int
     done: int
     skipped: int
     wall_time: float
     outcomes: dict
+    peak_worker_rss: int = 0
+
+
+def _peak_rss(children: bool) -> int:
+    """Peak resident set size (bytes) of this process or of its largest finished child."""
+    try:
+        import resource
+    except ImportError:  # not POSIX
+        return 0
+    who = resource.RUSAGE_CHILDREN if children else resource.RUSAGE_SELF
+    kib = resource.getrusage(who).ru_maxrss
+    return int(kib * (1 if sys.platform == "darwin" else 1024))
 
 
 def plan_batches(
@@ -183,4 +201,5 @@ def simulate(
         if progress:
             progress(done, total)
     flush()
-    return RunStats(total, done, skipped, time.perf_counter() - start, outcomes)
+    peak = _peak_rss(children=workers > 1 and execute_tasks is _run_tasks)
+    return RunStats(total, done, skipped, time.perf_counter() - start, outcomes, peak)

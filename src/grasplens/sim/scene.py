@@ -227,6 +227,10 @@ def build_scene(
         trntype=mujoco.mjtTrn.mjTRN_JOINT,
         gaintype=mujoco.mjtGain.mjGAIN_FIXED,
         biastype=mujoco.mjtBias.mjBIAS_AFFINE,
+        # Integrated velocity: ctrl is the target's speed, its integral (act) the target
+        # height, so a piecewise-constant ctrl gives a continuous trajectory and the lift runs
+        # in MuJoCo's own multi-step loop.
+        dyntype=mujoco.mjtDyn.mjDYN_INTEGRATOR,
         gainprm=[LIFT_KP] + [0] * 9,
         biasprm=[0, -LIFT_KP, -LIFT_KV] + [0] * 7,
     )

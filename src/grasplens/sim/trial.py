@@ -252,23 +252,28 @@ def _run(
     lift_steps = int(round(opts.lift_time / opts.timestep))
     hold_steps = int(round(opts.hold_time / opts.timestep))
     height = scene.context.lift_height
-    ctrl = d.ctrl
+    # The lift actuator integrates its ctrl (a speed): holding each chunk's mean speed of the
+    # minimum-jerk profile puts the target exactly on the profile at every chunk's end.
     lift = scene.lift_actuator
-    profile = height * minimum_jerk(np.arange(1, lift_steps + 1) / lift_steps)
-    for k in range(lift_steps):
-        ctrl[lift] = profile[k]
-        mujoco.mj_step(m, d)
-        if (k + 1) % _CHECK_EVERY == 0:
-            _check_speed(scene)
-            if np.linalg.norm(_object_in_tcp(scene) - rel0) > 2 * opts.drop_tolerance:
-                return TrialResult(
-                    "failure_dropped",
-                    reason="object left behind during the lift",
-                    sim_time=d.time,
-                    steps=steps + k + 1,
-                    disp_lift=float(np.linalg.norm(_object_in_tcp(scene) - rel0)),
-                    **base,
-                )
+    chunks = max(1, lift_steps // _CHECK_EVERY)
+    lift_steps = chunks * _CHECK_EVERY
+    chunk_time = _CHECK_EVERY * opts.timestep
+    heights = height * minimum_jerk(np.arange(chunks + 1) / chunks)
+    for k in range(chunks):
+        d.ctrl[lift] = (heights[k + 1] - heights[k]) / chunk_time
+        mujoco.mj_step(m, d, _CHECK_EVERY)
+        _check_speed(scene)
+        drift = float(np.linalg.norm(_object_in_tcp(scene) - rel0))
+        if drift > 2 * opts.drop_tolerance:
+            return TrialResult(
+                "failure_dropped",
+                reason="object left behind during the lift",
+                sim_time=d.time,
+                steps=steps + (k + 1) * _CHECK_EVERY,
+                disp_lift=drift,
+                **base,
+            )
+    d.ctrl[lift] = 0.0
     mujoco.mj_step(m, d, hold_steps)
     steps += lift_steps + hold_steps
     _check_physics(scene)

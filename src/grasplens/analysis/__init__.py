@@ -1,0 +1,52 @@
+"""Analyses of a grasp database: transfer between contexts (seed 001), result tables, metric AUCs.
+
+:mod:`~grasplens.analysis.transfer` counts the confusion matrices and their MCC,
+:mod:`~grasplens.analysis.tables` lays them out and renders seed 001's Tables 2-4,
+:mod:`~grasplens.analysis.metrics` scores analytic metrics against simulated outcomes.
+"""
+
+from grasplens.analysis.metrics import DEFAULT_METRICS, auc, metric_auc
+from grasplens.analysis.tables import (
+    TABLE_KINDS,
+    confusion_table,
+    mcc_table,
+    precision_table,
+    success_table,
+    to_csv,
+    to_json_dict,
+    to_markdown,
+    to_text,
+)
+from grasplens.analysis.transfer import (
+    GROUP_COLUMNS,
+    SIM_FAILURE_POLICIES,
+    Confusion,
+    confusion,
+    mcc,
+    precision,
+    transfer_table,
+)
+from grasplens.errors import AnalysisError
+
+__all__ = [
+    "DEFAULT_METRICS",
+    "GROUP_COLUMNS",
+    "SIM_FAILURE_POLICIES",
+    "TABLE_KINDS",
+    "AnalysisError",
+    "Confusion",
+    "auc",
+    "confusion",
+    "confusion_table",
+    "mcc",
+    "mcc_table",
+    "metric_auc",
+    "precision",
+    "precision_table",
+    "success_table",
+    "to_csv",
+    "to_json_dict",
+    "to_markdown",
+    "to_text",
+    "transfer_table",
+]
