@@ -28,7 +28,7 @@ import mujoco
 from grasplens.database import read
 from grasplens.geometry import SE3
 from grasplens.runner import RunConfig, default_workers, simulate
-from grasplens.runner.worker import load_run_objects
+from grasplens.runner.config import load_run_objects
 from grasplens.sim import build_scene, run_trial
 
 COLLIDING = ("collision", "object_collision")

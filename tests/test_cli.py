@@ -57,6 +57,8 @@ def simulated(tmp_path_factory) -> Path:
         ["simulate"],
         ["db"],
         ["db", "summary"],
+        ["transfer"],
+        ["report"],
         ["demo"],
     ],
     ids=lambda argv: " ".join(argv) or "grasplens",
@@ -223,3 +225,65 @@ def test_demo_writes_a_report_of_both_objects_and_three_contexts(capsys, tmp_pat
         trials = database.read(tmp_path / name)
         assert len(trials) == 3 * N_HYP
         assert set(trials["context"]) == {"free_float", "table:0", "table:1"}
+
+
+# -------------------------------------------------------------------------------------- transfer
+@pytest.fixture(scope="module")
+def two_contexts(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("cli") / "mug-db"
+    argv = ["simulate", "mug", "--context", "free_float", "--context", "table:0",
+            "--hypotheses", "400", "--workers", "1", "--no-progress",
+            "--out", str(out)]  # fmt: skip
+    assert main(argv) == 0
+    return out
+
+
+def test_transfer_prints_tables_2_3_4_and_json_holds_the_same_mcc(capsys, two_contexts):
+    from grasplens.analysis import confusion
+    from grasplens.database import read
+
+    code, out, err = run(capsys, ["transfer", str(two_contexts), "--source", "free_float"])
+    assert code == 0, err
+    for title in ("Table 2", "Table 3", "Table 4", "TP/(TP+FP)"):
+        assert title in out
+    expected = confusion(read(two_contexts), "free_float", "table:0").iloc[0]
+    code, js, err = run(capsys, ["transfer", str(two_contexts), "--json"])
+    data = json.loads(js)
+    (cell,) = data["mcc"]["cells"]
+    if expected.mcc != expected.mcc:  # undefined
+        assert cell["value"] is None and " -" in out
+    else:
+        assert cell["value"] == pytest.approx(expected.mcc)
+        assert f"{expected.mcc:.2f}" in out
+    counts = {c["outcome in target"] + "/" + c["outcome in source"]: c["value"]
+              for c in data["confusion"]["cells"]}  # fmt: skip
+    assert counts["target success/source success"] == expected.tp
+    assert counts["target failure/source success"] == expected.fp
+
+
+def test_transfer_markdown_and_csv(capsys, two_contexts):
+    code, md, _ = run(capsys, ["transfer", str(two_contexts), "--markdown"])
+    assert code == 0 and md.count("| --- |") >= 4
+    code, csv, _ = run(capsys, ["transfer", str(two_contexts), "--csv"])
+    assert code == 0 and "# mcc" in csv and "# confusion" in csv
+
+
+def test_transfer_metrics_gives_an_auc_per_metric_and_context(capsys, two_contexts):
+    code, out, err = run(capsys, ["transfer", str(two_contexts), "--metrics", "--json"])
+    assert code == 0, err
+    rows = json.loads(out)
+    assert {r["context"] for r in rows} == {"free_float", "table:0"}
+    assert {r["metric"] for r in rows} >= {"epsilon", "gws_volume"}
+
+
+def test_transfer_with_an_unknown_source_context(capsys, two_contexts):
+    line = run_error(capsys, ["transfer", str(two_contexts), "--source", "table:7"])
+    assert "table:7" in line
+
+
+def test_report_writes_a_self_contained_html(capsys, two_contexts, tmp_path):
+    path = tmp_path / "r.html"
+    code, out, err = run(capsys, ["report", str(two_contexts), "--html", str(path)])
+    assert code == 0, err
+    text = path.read_text()
+    assert "Transfer between contexts" in text and "MCC" in text

@@ -35,6 +35,15 @@ def _json_default(value):
     raise TypeError(f"not JSON serialisable: {type(value).__name__}")
 
 
+def _markdown(frame) -> str:
+    """A flat DataFrame as a Markdown table (no tabulate dependency)."""
+    cells = [[str(v).replace("|", "\\|") for v in row] for row in frame.itertuples(index=False)]
+    lines = ["| " + " | ".join(map(str, frame.columns)) + " |"]
+    lines.append("|" + "---|" * len(frame.columns))
+    lines += ["| " + " | ".join(row) + " |" for row in cells]
+    return "\n".join(lines)
+
+
 class _Progress:
     """A rich progress bar with trials/s and ETA, on stderr."""
 
@@ -349,6 +358,113 @@ def db_summary(out: Path, as_json: bool) -> None:
         columns={"success_rate": "success (no coll.)", "success_rate_all": "success (all)"}
     )
     click.echo(shown.to_string(index=False))
+
+
+# -------------------------------------------------------------------------------------- transfer
+@cli.command()
+@click.argument("outs", nargs=-1, required=True, metavar="OUT...")
+@click.option(
+    "--source",
+    default="free_float",
+    show_default=True,
+    help="The context whose outcomes are taken to predict the others.",
+)
+@click.option(
+    "--target",
+    "targets",
+    multiple=True,
+    help="Target context (repeatable). Default: every other context.",
+)
+@click.option("--json", "fmt", flag_value="json", help="Print JSON (undefined MCC is null).")
+@click.option("--markdown", "fmt", flag_value="markdown", help="Print Markdown tables.")
+@click.option("--csv", "fmt", flag_value="csv", help="Print CSV blocks, one per table.")
+@click.option(
+    "--metrics",
+    is_flag=True,
+    help="Instead: AUC of analytic quality metrics computed from the source contacts "
+    "against the outcome in each context.",
+)
+def transfer(outs, source, targets, fmt, metrics):  # fmt: skip
+    """How well outcomes in --source predict outcomes in other contexts (seed 001).
+
+    Prints Table 2 (success % without / with colliding hypotheses), Table 3 (confusion
+    matrices: rows target success / failure, columns source success / failure), Table 4 (the
+    Matthews correlation coefficient; "-" where undefined) and TP/(TP+FP), the chance that a
+    source success also succeeds in the target. Hypotheses colliding in either context are
+    left out. Several OUT folders (e.g. one per object) are analysed together.
+
+    \b
+    Examples:
+      grasplens transfer mug-db --source free_float
+      grasplens transfer demo-out/mug demo-out/box --markdown
+      grasplens transfer mug-db --json > transfer.json
+      grasplens transfer mug-db --metrics
+    """
+    from grasplens.analysis import TRANSFER_TABLES, to_csv, to_json_dict, to_markdown, to_text
+    from grasplens.analysis.pipeline import load_trials, source_metric_auc
+
+    if metrics:
+        table = source_metric_auc(list(outs), source)
+        if fmt == "json":
+            _echo_json(json.loads(table.to_json(orient="records")))
+        elif fmt == "csv":
+            click.echo(table.to_csv(index=False), nl=False)
+        else:
+            shown = table.copy()
+            shown["auc"] = shown["auc"].map(lambda v: "-" if v != v else f"{v:.3f}")
+            shown = shown.fillna("")
+            click.echo(_markdown(shown) if fmt == "markdown" else shown.to_string(index=False))
+        return
+    from grasplens.analysis import transfer_tables
+
+    tables = transfer_tables(load_trials(list(outs)), source, list(targets) or None)
+    if fmt == "json":
+        _echo_json({"source": source, **{k: to_json_dict(tables[k]) for k in TRANSFER_TABLES}})
+        return
+    render = {"markdown": to_markdown, "csv": None}.get(fmt, to_text)
+    for name in TRANSFER_TABLES:
+        if render is None:
+            click.echo(f"# {name}")
+            click.echo(to_csv(tables[name]), nl=False)
+        else:
+            click.echo(render(tables[name]))
+        click.echo()
+
+
+# ---------------------------------------------------------------------------------------- report
+@cli.command()
+@click.argument("outs", nargs=-1, required=True, metavar="OUT...")
+@click.option(
+    "--html",
+    "html_path",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=Path("report.html"),
+    show_default=True,
+    help="Where to write the report.",
+)
+@click.option(
+    "--source",
+    default="free_float",
+    show_default=True,
+    help="Source context of the transfer section.",
+)
+@click.option("--title", default="grasplens report", show_default=True)
+def report(outs, html_path, source, title):  # fmt: skip
+    """Write a self-contained HTML report (opens offline) of one or several databases.
+
+    Success rates per context, the successful grasp positions around each object per context
+    (seed 001 Fig. 7), and the transfer from --source to the other contexts (Tables 2-4, MCC
+    heat-map).
+
+    \b
+    Examples:
+      grasplens report mug-db --html mug.html
+      grasplens report demo-out/mug demo-out/box --source free_float --html both.html
+    """
+    from grasplens.report import write_simulation_report
+
+    path = write_simulation_report(list(outs), html_path, title=title, source=source)
+    click.echo(f"report: {path}")
 
 
 # ------------------------------------------------------------------------------------------ demo

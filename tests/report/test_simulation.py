@@ -27,7 +27,7 @@ def report(database: Path, tmp_path_factory: pytest.TempPathFactory) -> str:
 def test_report_is_self_contained(report: str) -> None:
     assert not re.search(r"""(src|href)\s*=\s*["']?\s*(https?:)?//""", report)
     sources = re.findall(r'src="([^"]*)"', report)
-    assert len(sources) == 2  # the bar chart and one Fig. 7 figure
+    assert len(sources) == 3  # the bar chart, one Fig. 7 figure and the MCC heat-map
     assert all(s.startswith("data:image/png;base64,") for s in sources)
     assert "<script" not in report.lower()
 
@@ -77,7 +77,7 @@ def test_several_databases_go_into_one_report(tmp_path: Path) -> None:
     assert "box · parallel_jaw · default" in text
     assert "cylinder · parallel_jaw · default" in text
     assert "run a" in text and "run b" in text
-    assert len(re.findall(r'src="data:image/png;base64,', text)) == 3
+    assert len(re.findall(r'src="data:image/png;base64,', text)) == 4  # + MCC heat-map
 
 
 def test_same_object_in_two_databases_is_told_apart(tmp_path: Path) -> None:

@@ -5,9 +5,10 @@
 :mod:`~grasplens.analysis.metrics` scores analytic metrics against simulated outcomes.
 """
 
-from grasplens.analysis.metrics import DEFAULT_METRICS, auc, metric_auc
+from grasplens.analysis.metrics import DEFAULT_METRICS, auc, cross_context_auc, metric_auc
 from grasplens.analysis.tables import (
     TABLE_KINDS,
+    TRANSFER_TABLES,
     confusion_table,
     mcc_table,
     precision_table,
@@ -16,6 +17,7 @@ from grasplens.analysis.tables import (
     to_json_dict,
     to_markdown,
     to_text,
+    transfer_tables,
 )
 from grasplens.analysis.transfer import (
     GROUP_COLUMNS,
@@ -33,9 +35,11 @@ __all__ = [
     "GROUP_COLUMNS",
     "SIM_FAILURE_POLICIES",
     "TABLE_KINDS",
+    "TRANSFER_TABLES",
     "AnalysisError",
     "Confusion",
     "auc",
+    "cross_context_auc",
     "confusion",
     "confusion_table",
     "mcc",
@@ -49,4 +53,5 @@ __all__ = [
     "to_markdown",
     "to_text",
     "transfer_table",
+    "transfer_tables",
 ]

@@ -16,14 +16,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.stats import rankdata
 
-from grasplens.analysis.transfer import SIM_FAILURE_POLICIES
+from grasplens.analysis.transfer import GROUP_COLUMNS, SIM_FAILURE_POLICIES
 from grasplens.errors import AnalysisError
 from grasplens.outcomes import COLLISION_OUTCOMES
 
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["DEFAULT_METRICS", "auc", "metric_auc"]
+__all__ = ["cross_context_auc", "DEFAULT_METRICS", "auc", "metric_auc"]
 
 DEFAULT_METRICS: tuple[str, ...] = ("epsilon", "gws_volume", "sigma_min", "isotropy")
 
@@ -110,3 +110,44 @@ def metric_auc(
             rows.append((*key, name, n1 + n0, n1, n0, int((~finite).sum()), value, reason))
     columns = [*keys, "metric", "n", "n_success", "n_failure", "n_nan", "auc", "reason"]
     return pd.DataFrame.from_records(rows, columns=columns)
+
+
+def cross_context_auc(
+    quality: pd.DataFrame,
+    trials: pd.DataFrame,
+    source: str,
+    metrics: Sequence[str] = DEFAULT_METRICS,
+    *,
+    sim_failure: str = "failure",
+) -> pd.DataFrame:
+    """AUC of metrics computed from the ``source`` context's contacts against the outcome of
+    the same hypotheses in every context: does a free-floating metric mean anything on a table?
+
+    quality : one row per source trial with (object, gripper, preshape, hypothesis_id) and the
+        metric columns (e.g. :func:`grasplens.quality.quality_table` of the source rows).
+    trials : the database (all contexts). A hypothesis colliding in the source or the target
+        is left out of that pair, as in the transfer analysis.
+
+    Returns :func:`metric_auc`'s columns grouped by (object, gripper, preshape, context), where
+    ``context`` is the context whose outcome is predicted (the source itself included).
+    """
+    import pandas as pd
+
+    keys = [*GROUP_COLUMNS, "hypothesis_id"]
+    missing = [c for c in [*keys, *metrics] if c not in quality.columns]
+    if missing:
+        raise AnalysisError(
+            f"quality table lacks column(s) {missing}; expected {keys + list(metrics)}"
+        )
+    source_rows = trials[trials["context"] == source]
+    if source_rows.empty:
+        raise AnalysisError(
+            f"no trials in source context {source!r}; contexts present: "
+            f"{sorted(trials['context'].unique())}"
+        )
+    simulated = source_rows[~source_rows["outcome"].isin(COLLISION_OUTCOMES)][keys]
+    scored = quality[[*keys, *metrics]].merge(simulated, on=keys)
+    joined = scored.merge(trials[[*keys, "context", "outcome"]], on=keys)
+    if joined.empty:
+        return pd.DataFrame(columns=[*GROUP_COLUMNS, "context", "metric", "auc", "reason"])
+    return metric_auc(joined, metrics, by=[*GROUP_COLUMNS, "context"], sim_failure=sim_failure)

@@ -30,6 +30,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "TABLE_KINDS",
+    "TRANSFER_TABLES",
     "confusion_table",
     "mcc_table",
     "precision_table",
@@ -38,6 +39,7 @@ __all__ = [
     "to_json_dict",
     "to_markdown",
     "to_text",
+    "transfer_tables",
 ]
 
 UNDEFINED = "-"
@@ -391,4 +393,21 @@ def to_json_dict(frame: pd.DataFrame, *, kind: str | None = None) -> dict[str, A
         "row_names": row_names,
         "column_names": column_names,
         "cells": cells,
+    }
+
+
+#: The tables of ``grasplens transfer``, in the order they are printed.
+TRANSFER_TABLES: tuple[str, ...] = ("success", "confusion", "mcc", "precision")
+
+
+def transfer_tables(
+    df: pd.DataFrame, source: str, targets: Sequence[str] | None = None
+) -> dict[str, pd.DataFrame]:
+    """Seed 001's Tables 2, 3 and 4 and the TP/(TP+FP) table for ``source`` against the
+    ``targets`` (default: every other context), keyed as :data:`TRANSFER_TABLES`."""
+    return {
+        "success": success_table(df, source),
+        "confusion": confusion_table(df, source, targets),
+        "mcc": mcc_table(df, source, targets),
+        "precision": precision_table(df, source, targets),
     }

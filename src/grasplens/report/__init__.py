@@ -23,6 +23,7 @@ from grasplens.report.plots import (
     MeshLike,
     figure_to_png,
     grasp_positions_figure,
+    mcc_heatmap_figure,
     mesh_arrays,
     save_png,
     success_rate_figure,
@@ -34,6 +35,7 @@ from grasplens.report.simulation import (
     success_table,
     write_simulation_report,
 )
+from grasplens.report.transfer import transfer_sections
 
 __all__ = [
     "MAX_MESH_FACES",
@@ -46,6 +48,7 @@ __all__ = [
     "grasp_positions_figure",
     "image_html",
     "load_meshes",
+    "mcc_heatmap_figure",
     "mesh_arrays",
     "paragraph_html",
     "render_report",
@@ -55,6 +58,7 @@ __all__ = [
     "success_rate_figure",
     "success_table",
     "table_html",
+    "transfer_sections",
     "write_report",
     "write_simulation_report",
 ]

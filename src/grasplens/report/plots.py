@@ -15,6 +15,7 @@ import uuid
 from collections.abc import Sequence
 from pathlib import Path
 
+import matplotlib
 import numpy as np
 import pandas as pd
 import trimesh
@@ -363,3 +364,33 @@ def save_png(fig: Figure, path: str | os.PathLike[str], *, dpi: float = 100) -> 
         tmp.unlink(missing_ok=True)
         raise ReportError(f"cannot write PNG {str(path)!r}: {exc}") from exc
     return path
+
+
+def mcc_heatmap_figure(mcc_df: pd.DataFrame) -> Figure:
+    """Heat-map of seed 001's Table 4: MCC per (object, target context) x (gripper, preshape).
+
+    mcc_df : as from :func:`grasplens.analysis.mcc_table` (rows (object, target), columns
+        (gripper, preshape)); NaN (undefined MCC) is drawn grey and labelled "-".
+    The colour scale is fixed to [-1, 1] so that figures of different runs compare.
+    """
+    if mcc_df.empty:
+        raise ReportError("the MCC table is empty; there are no pairs of contexts to show")
+    values = mcc_df.to_numpy(dtype=float)
+    rows = [" / ".join(map(str, r if isinstance(r, tuple) else (r,))) for r in mcc_df.index]
+    cols = [" / ".join(map(str, c if isinstance(c, tuple) else (c,))) for c in mcc_df.columns]
+    fig = _new_figure(3.5 + 1.3 * len(cols), 1.5 + 0.45 * len(rows))
+    ax = fig.add_subplot(1, 1, 1)
+    shown = np.ma.masked_invalid(values)
+    cmap = matplotlib.colormaps["RdBu"].with_extremes(bad="#dddddd")
+    image = ax.imshow(shown, cmap=cmap, vmin=-1.0, vmax=1.0, aspect="auto")
+    for (i, j), v in np.ndenumerate(values):
+        text = "-" if np.isnan(v) else f"{v:.2f}"
+        colour = "white" if not np.isnan(v) and abs(v) > 0.6 else "black"
+        ax.text(j, i, text, ha="center", va="center", color=colour, fontsize=9)
+    ax.set_xticks(range(len(cols)), cols, rotation=30, ha="right", fontsize=8)
+    ax.set_yticks(range(len(rows)), rows, fontsize=8)
+    source = mcc_df.attrs.get("source")
+    ax.set_title(f"MCC, transfer from {source}" if source else "MCC", fontsize=10)
+    fig.colorbar(image, ax=ax, fraction=0.05, pad=0.03, label="MCC")
+    fig.tight_layout()
+    return fig

@@ -295,10 +295,13 @@ def write_simulation_report(
     meshes: Mapping[str, MeshLike] | None = None,
     load_object_meshes: bool = True,
     max_points: int = 2000,
+    source: str = "free_float",
 ) -> Path:
     """Write the HTML report of one or several database folders to ``path``; its path.
 
-    See :func:`simulation_sections` for the arguments.
+    Sections: success rates and grasp positions (see :func:`simulation_sections` for the
+    arguments), then the transfer from the ``source`` context to the others
+    (:func:`grasplens.report.transfer.transfer_sections`).
 
     Raises
     ------
@@ -307,7 +310,10 @@ def write_simulation_report(
     ReportError
         The file cannot be written.
     """
+    from grasplens.report.transfer import transfer_sections
+
     sections = simulation_sections(
         outs, meshes=meshes, load_object_meshes=load_object_meshes, max_points=max_points
     )
+    sections += transfer_sections(outs, source)
     return write_report(path, title, sections, simulation_meta(outs))

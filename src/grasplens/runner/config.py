@@ -17,7 +17,7 @@ from grasplens.grippers import Gripper, get_gripper
 from grasplens.sim.contexts import DEFAULT_TABLE_FRICTION, Context, parse_context
 from grasplens.sim.scene import SimOptions
 
-__all__ = ["RunConfig"]
+__all__ = ["RunConfig", "load_run_objects"]
 
 
 @dataclass(frozen=True)
@@ -84,6 +84,20 @@ class RunConfig:
     def context(self, name: str) -> Context:
         return parse_context(name, table_friction=self.table_friction)
 
+    @classmethod
+    def from_dict(cls, d: dict) -> RunConfig:
+        """The configuration :meth:`to_dict` wrote (e.g. ``read_run_config(out)``)."""
+        d = dict(d)
+        d["sim"] = SimOptions(**d["sim"])
+        d["gripper_params"] = {
+            k: tuple(v) if isinstance(v, list) else v
+            for k, v in d["gripper_params"].items()
+            if k != "name"
+        }
+        for key in ("objects", "contexts", "preshapes"):
+            d[key] = tuple(d[key])
+        return cls(**d)
+
     def to_dict(self) -> dict:
         """JSON-friendly form, stored in run.json and compared on resume."""
         d = dataclasses.asdict(self)
@@ -92,3 +106,15 @@ class RunConfig:
         d["preshapes"] = list(self.resolved_preshapes())
         d["gripper_params"] = self.make_gripper().config()
         return d
+
+
+def load_run_objects(config: RunConfig) -> list:
+    """The run's objects, loaded as the configuration says (mass, density, decomposition)."""
+    from grasplens.objects import load_object
+
+    return [
+        load_object(
+            spec, mass=config.mass, density=config.density, decomposition=config.decomposition
+        )
+        for spec in config.objects
+    ]

@@ -21,8 +21,8 @@ import numpy as np
 import pyarrow as pa
 
 from grasplens.errors import ConfigError
-from grasplens.runner.config import RunConfig
-from grasplens.runner.worker import execute, load_run_objects
+from grasplens.runner.config import RunConfig, load_run_objects
+from grasplens.runner.worker import execute
 from grasplens.sim.batch import BatchTask
 
 __all__ = ["BACKENDS", "RunStats", "default_workers", "plan_batches", "simulate"]

@@ -13,39 +13,16 @@ from functools import lru_cache
 import numpy as np
 import pyarrow as pa
 
-from grasplens.runner.config import RunConfig
+from grasplens.runner.config import RunConfig, load_run_objects
 from grasplens.sim.batch import BatchTask, run_batch
 from grasplens.sim.scene import Scene, build_scene
 
-__all__ = ["execute", "load_run_objects"]
+__all__ = ["execute"]
 
 
 @lru_cache(maxsize=8)
 def _config(config_json: str) -> RunConfig:
-    from grasplens.sim.scene import SimOptions
-
-    d = json.loads(config_json)
-    d["sim"] = SimOptions(**d["sim"])
-    d["gripper_params"] = {
-        k: tuple(v) if isinstance(v, list) else v
-        for k, v in d["gripper_params"].items()
-        if k != "name"
-    }
-    for key in ("objects", "contexts", "preshapes"):
-        d[key] = tuple(d[key])
-    return RunConfig(**d)
-
-
-def load_run_objects(config: RunConfig) -> list:
-    """The run's objects, loaded as the configuration says (mass, density, decomposition)."""
-    from grasplens.objects import load_object
-
-    return [
-        load_object(
-            spec, mass=config.mass, density=config.density, decomposition=config.decomposition
-        )
-        for spec in config.objects
-    ]
+    return RunConfig.from_dict(json.loads(config_json))
 
 
 @lru_cache(maxsize=4)

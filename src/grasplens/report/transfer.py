@@ -1,0 +1,79 @@
+"""Report sections of the transfer analysis: seed 001's Tables 2-4 and the MCC heat-map.
+
+Numbers come from :mod:`grasplens.analysis`; this module only lays them out as HTML.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+
+import numpy as np
+import pandas as pd
+
+from grasplens.report.html import Section, image_html, paragraph_html, table_html
+from grasplens.report.plots import figure_to_png, mcc_heatmap_figure
+
+__all__ = ["transfer_sections"]
+
+Outs = str | os.PathLike[str] | Sequence[str | os.PathLike[str]]
+
+
+def _flat_columns(frame: pd.DataFrame) -> pd.DataFrame:
+    shown = frame.copy()
+    shown.columns = [" / ".join(map(str, c)) if isinstance(c, tuple) else c for c in frame.columns]
+    return shown.reset_index()
+
+
+def _format_mcc(value: float) -> str:
+    return "-" if value is None or np.isnan(value) else f"{value:.2f}"
+
+
+def transfer_sections(outs: Outs, source: str = "free_float") -> list[Section]:
+    """The "Transfer between contexts" section for one or several databases.
+
+    Shows Table 3 (confusion matrices), Table 4 (MCC, as a table and a heat-map) and
+    TP/(TP+FP). A database with only the source context gets a note instead of tables.
+    """
+    from grasplens.analysis import transfer_tables
+    from grasplens.analysis.pipeline import load_trials
+
+    trials = load_trials(outs)
+    contexts = sorted(trials["context"].unique())
+    if source not in contexts or len(contexts) < 2:
+        note = paragraph_html(
+            f"No transfer analysis: it needs the source context {source!r} and at least one "
+            f"other; the databases hold {contexts}.",
+            note=True,
+        )
+        return [Section("Transfer between contexts", note)]
+    tables = transfer_tables(trials, source)
+    heatmap = mcc_heatmap_figure(tables["mcc"])
+    html = "".join(
+        [
+            paragraph_html(
+                f"Outcomes of the same hypotheses in {source} (source) and in each other "
+                "context (target). Hypotheses colliding in either are left out. MCC 1: the "
+                "source predicts the target perfectly, 0: no better than chance, '-': "
+                "undefined (a row or column of the confusion matrix is empty)."
+            ),
+            image_html(figure_to_png(heatmap), "MCC heat-map", "Seed 001 Table 4 as a heat-map"),
+            table_html(
+                _flat_columns(tables["mcc"]),
+                float_format=_format_mcc,
+                caption="Matthews correlation coefficient (seed 001, Table 4)",
+            ),
+            table_html(
+                _flat_columns(tables["precision"]),
+                float_format=_format_mcc,
+                caption="TP/(TP+FP): the chance that a source success also succeeds in the target",
+            ),
+            table_html(
+                _flat_columns(tables["confusion"]),
+                float_format="{:.0f}",
+                caption="Confusion matrices (seed 001, Table 3): rows target success / failure, "
+                "columns source success / failure",
+            ),
+        ]
+    )
+    return [Section("Transfer between contexts", html)]
