@@ -58,6 +58,7 @@ def simulated(tmp_path_factory) -> Path:
         ["db"],
         ["db", "summary"],
         ["transfer"],
+        ["robustness"],
         ["report"],
         ["demo"],
     ],
@@ -287,3 +288,26 @@ def test_report_writes_a_self_contained_html(capsys, two_contexts, tmp_path):
     assert code == 0, err
     text = path.read_text()
     assert "Transfer between contexts" in text and "MCC" in text
+
+
+def test_robustness_simulates_neighbours_of_successes(capsys, two_contexts, tmp_path):
+    nb = tmp_path / "nb"
+    argv = ["robustness", str(two_contexts), "--successes", "3", "--in", "free_float",
+            "--k", "4", "--out", str(nb), "--workers", "1", "--no-progress", "--json"]  # fmt: skip
+    code, out, err = run(capsys, argv)
+    assert code == 0, err
+    data = json.loads(out)
+    assert len(data["parents"]) == 3
+    assert {r["context"] for r in data["per_context"]} == {"free_float", "table:0"}
+    for row in data["per_parent"]:
+        assert row["n"] == 4
+        assert row["robustness"] is None or 0.0 <= row["robustness"] <= 1.0
+
+
+def test_robustness_needs_ids_or_successes(capsys, two_contexts, tmp_path):
+    line = run_error(capsys, ["robustness", str(two_contexts), "--out", str(tmp_path / "nb")])
+    assert "--ids" in line and "--successes" in line
+    line = run_error(
+        capsys, ["robustness", str(two_contexts), "--ids", "1,x", "--out", str(tmp_path / "nb")]
+    )
+    assert "'1,x'" in line

@@ -431,6 +431,128 @@ def transfer(outs, source, targets, fmt, metrics):  # fmt: skip
         click.echo()
 
 
+# ------------------------------------------------------------------------------------ robustness
+def _parent_ids(db: Path, ids: str | None, successes: int | None, in_context: str | None):
+    from grasplens.database import read
+
+    if (ids is None) == (successes is None):
+        raise click.UsageError("give exactly one of --ids and --successes")
+    if ids is not None:
+        try:
+            return tuple(int(v) for v in ids.split(","))
+        except ValueError:
+            raise click.BadParameter(
+                f"{ids!r}; expected ids like 3,17,42", param_hint="--ids"
+            ) from None
+    trials = read(db, columns=["context", "hypothesis_id", "outcome"])
+    context = in_context or trials["context"].iloc[0]
+    chosen = trials[(trials["context"] == context) & (trials["outcome"] == "success")]
+    if chosen.empty:
+        raise click.UsageError(f"no successful hypothesis in context {context!r} of {db}")
+    return tuple(sorted(int(i) for i in chosen["hypothesis_id"].unique())[:successes])
+
+
+@cli.command()
+@click.argument("db", metavar="OUT", type=click.Path(path_type=Path))
+@click.option("--ids", default=None, help="Parent hypothesis ids, comma-separated.")
+@click.option(
+    "--successes",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Use the first N hypotheses that succeeded in --in as parents.",
+)
+@click.option(
+    "--in",
+    "in_context",
+    default=None,
+    help="Context whose successes --successes picks (default: the run's first).",
+)
+@click.option(
+    "--k",
+    type=click.IntRange(min=1),
+    default=10,
+    show_default=True,
+    help="Perturbed neighbours per parent.",
+)
+@click.option(
+    "--translation",
+    type=click.FloatRange(min=0),
+    default=0.005,
+    show_default=True,
+    help="Translation noise, standard deviation per axis, metres.",
+)
+@click.option(
+    "--rotation",
+    type=click.FloatRange(min=0),
+    default=0.05,
+    show_default=True,
+    help="Rotation noise, standard deviation per axis, radians.",
+)
+@click.option(
+    "--source",
+    default=None,
+    help="Context the transfer compares from (default: free_float if simulated, else the first).",
+)
+@click.option(
+    "--out",
+    "nb_out",
+    type=click.Path(file_okay=False, path_type=Path),
+    required=True,
+    help="Neighbourhood database folder (rerun resumes).",
+)
+@click.option("--workers", type=click.IntRange(min=1), default=None)
+@click.option("--json", "as_json", is_flag=True, help="Print JSON.")
+@click.option("--progress/--no-progress", default=True, show_default=True)
+def robustness(db, ids, successes, in_context, k, translation, rotation, source, nb_out,
+               workers, as_json, progress):  # fmt: skip
+    """Neighbourhood robustness: simulate k small perturbations of chosen hypotheses of OUT
+    in the same contexts, and report their mean success per context and its transfer.
+
+    The neighbours are stored in their own database (--out), each linked to its parent by
+    parent_id; the object, gripper, contexts, seed and physics are those of OUT's run.
+
+    \b
+    Examples:
+      grasplens robustness mug-db --successes 20 --in free_float --out mug-nb
+      grasplens robustness mug-db --ids 3,17,42 --k 25 --translation 0.003 --out mug-nb3 --json
+    """
+    from grasplens.analysis import neighbourhood_robustness, robustness_transfer
+    from grasplens.database import read, read_run_config
+    from grasplens.runner import Neighbourhood, RunConfig
+    from grasplens.runner import simulate as run_simulation
+
+    base = RunConfig.from_dict(read_run_config(db))
+    parents = _parent_ids(db, ids, successes, in_context)
+    config = base.with_neighbourhood(Neighbourhood(parents, k, translation, rotation))
+    with _Progress("neighbourhood", enabled=progress) as bar:
+        stats = run_simulation(config, nb_out, workers=workers, progress=bar)
+    _print_stats(stats, nb_out)
+    rob = neighbourhood_robustness(read(nb_out))
+    contexts = list(config.contexts)
+    source = source or ("free_float" if "free_float" in contexts else contexts[0])
+    change = robustness_transfer(rob, source)
+    per_context = (
+        rob.groupby(["object", "gripper", "preshape", "context"], sort=True)["robustness"]
+        .agg(parents="count", mean_robustness="mean")
+        .reset_index()
+    )
+    if as_json:
+        _echo_json(
+            {
+                "parents": list(parents),
+                "per_parent": json.loads(rob.to_json(orient="records")),
+                "per_context": json.loads(per_context.to_json(orient="records")),
+                "transfer": json.loads(change.to_json(orient="records")),
+            }
+        )
+        return
+    click.echo("Mean neighbourhood robustness per context (successes / non-colliding neighbours)")
+    click.echo(per_context.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+    click.echo()
+    click.echo(f"Robustness transfer from {source}")
+    click.echo(change.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+
+
 # ---------------------------------------------------------------------------------------- report
 @cli.command()
 @click.argument("outs", nargs=-1, required=True, metavar="OUT...")

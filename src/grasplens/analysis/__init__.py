@@ -6,6 +6,7 @@
 """
 
 from grasplens.analysis.metrics import DEFAULT_METRICS, auc, cross_context_auc, metric_auc
+from grasplens.analysis.robustness import neighbourhood_robustness, robustness_transfer
 from grasplens.analysis.tables import (
     TABLE_KINDS,
     TRANSFER_TABLES,
@@ -44,10 +45,12 @@ __all__ = [
     "confusion_table",
     "mcc",
     "mcc_table",
+    "neighbourhood_robustness",
     "metric_auc",
     "precision",
     "precision_table",
     "success_table",
+    "robustness_transfer",
     "to_csv",
     "to_json_dict",
     "to_markdown",

@@ -94,6 +94,7 @@ _COLUMNS: tuple[tuple[str, pa.DataType, str], ...] = (
     ("wall_time", pa.float64(), "wall-clock time of the trial, seconds"),
     ("steps", pa.int32(), "MuJoCo steps the trial took"),
     ("seed", pa.int64(), "random seed of the trial"),
+    ("parent_id", pa.int64(), "hypothesis a neighbourhood trial perturbs; null otherwise"),
 )
 
 COLUMN_DOCS: dict[str, str] = {name: doc for name, _, doc in _COLUMNS}

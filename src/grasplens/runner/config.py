@@ -15,9 +15,40 @@ import numpy as np
 from grasplens.errors import ConfigError
 from grasplens.grippers import Gripper, get_gripper
 from grasplens.sim.contexts import DEFAULT_TABLE_FRICTION, Context, parse_context
+from grasplens.sim.sampler import SAMPLER_VERSION, NeighbourhoodSampler, SurfaceSampler
 from grasplens.sim.scene import SimOptions
 
-__all__ = ["RunConfig", "load_run_objects"]
+__all__ = ["Neighbourhood", "RunConfig", "load_run_objects"]
+
+
+@dataclass(frozen=True)
+class Neighbourhood:
+    """Which hypotheses to perturb, how many times and how much (SI units: m, rad).
+
+    See :class:`grasplens.sim.sampler.NeighbourhoodSampler`.
+    """
+
+    parents: tuple[int, ...]
+    k: int = 10
+    translation: float = 0.005
+    rotation: float = 0.05
+
+    def __post_init__(self) -> None:
+        if not self.parents:
+            raise ConfigError("a neighbourhood run needs at least one parent hypothesis id")
+        if any(int(p) != p or p < 0 for p in self.parents):
+            raise ConfigError(f"parent ids {list(self.parents)}; expected non-negative integers")
+        if len(set(self.parents)) != len(self.parents):
+            raise ConfigError(f"parent ids {list(self.parents)} repeat an id; give each once")
+        if int(self.k) != self.k or self.k < 1:
+            raise ConfigError(f"k={self.k!r} neighbours; expected a positive integer")
+        for name in ("translation", "rotation"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value >= 0):
+                raise ConfigError(f"{name} noise {value!r}; expected a number >= 0")
+
+    def sampler(self) -> NeighbourhoodSampler:
+        return NeighbourhoodSampler(k=self.k, translation=self.translation, rotation=self.rotation)
 
 
 @dataclass(frozen=True)
@@ -29,6 +60,8 @@ class RunConfig:
     contexts : context names (``free_float``, ``table:K``).
     hypotheses : hypothesis ids 0 .. hypotheses-1 are run in every context and preshape.
     gripper_params : overrides of the gripper's parameters (e.g. ``grip_force``).
+    neighbourhood : instead of ids 0 .. hypotheses-1, the perturbed neighbours of these parent
+        hypotheses (then ``hypotheses`` = parents x k); see :meth:`with_neighbourhood`.
     """
 
     objects: tuple[str, ...]
@@ -44,6 +77,7 @@ class RunConfig:
     density: float = 500.0
     decomposition: str = "coacd"
     sim: SimOptions = SimOptions()
+    neighbourhood: Neighbourhood | None = None
 
     def __post_init__(self) -> None:
         if not self.objects:
@@ -63,10 +97,34 @@ class RunConfig:
         if not (np.isfinite(self.density) and self.density > 0):
             raise ConfigError(f"density={self.density!r} kg/m^3; expected a positive number")
         object.__setattr__(self, "sim", dataclasses.replace(self.sim, friction=self.friction))
+        nb = self.neighbourhood
+        if nb is not None and self.hypotheses != len(nb.parents) * nb.k:
+            raise ConfigError(
+                f"hypotheses={self.hypotheses} but the neighbourhood has {len(nb.parents)} "
+                f"parents x {nb.k} neighbours; build it with RunConfig.with_neighbourhood"
+            )
         # Fail early, at the boundary, on names that would only fail inside a worker.
         for name in self.contexts:
             self.context(name)
         self.resolved_preshapes()
+
+    def with_neighbourhood(self, neighbourhood: Neighbourhood) -> RunConfig:
+        """The same run (objects, gripper, contexts, seed, physics) on the neighbours of
+        ``neighbourhood.parents`` instead of its own hypotheses."""
+        return dataclasses.replace(
+            self,
+            neighbourhood=neighbourhood,
+            hypotheses=len(neighbourhood.parents) * neighbourhood.k,
+        )
+
+    def hypothesis_ids(self) -> list[int]:
+        """The ids this run simulates in every context and preshape."""
+        if self.neighbourhood is None:
+            return list(range(self.hypotheses))
+        return self.neighbourhood.sampler().neighbour_ids(self.neighbourhood.parents).tolist()
+
+    def sampler(self) -> SurfaceSampler | NeighbourhoodSampler:
+        return SurfaceSampler() if self.neighbourhood is None else self.neighbourhood.sampler()
 
     def make_gripper(self) -> Gripper:
         return get_gripper(self.gripper, **self.gripper_params)
@@ -88,6 +146,7 @@ class RunConfig:
     def from_dict(cls, d: dict) -> RunConfig:
         """The configuration :meth:`to_dict` wrote (e.g. ``read_run_config(out)``)."""
         d = dict(d)
+        d.pop("sampler_version", None)  # checked by the resume comparison, not a field
         d["sim"] = SimOptions(**d["sim"])
         d["gripper_params"] = {
             k: tuple(v) if isinstance(v, list) else v
@@ -96,6 +155,10 @@ class RunConfig:
         }
         for key in ("objects", "contexts", "preshapes"):
             d[key] = tuple(d[key])
+        if d.get("neighbourhood") is not None:
+            nb = dict(d["neighbourhood"])
+            nb["parents"] = tuple(nb["parents"])
+            d["neighbourhood"] = Neighbourhood(**nb)
         return cls(**d)
 
     def to_dict(self) -> dict:
@@ -105,6 +168,9 @@ class RunConfig:
         d["contexts"] = list(self.contexts)
         d["preshapes"] = list(self.resolved_preshapes())
         d["gripper_params"] = self.make_gripper().config()
+        if self.neighbourhood is not None:
+            d["neighbourhood"]["parents"] = list(self.neighbourhood.parents)
+        d["sampler_version"] = SAMPLER_VERSION
         return d
 
 

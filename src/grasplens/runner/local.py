@@ -75,14 +75,13 @@ def plan_batches(
     stored : {(object, gripper, preshape, context): set of ids} already in the database.
     """
     gripper = config.make_gripper().name
+    ids = config.hypothesis_ids()
     todo = {}
     for index, name in enumerate(names):
         for context in config.contexts:
             for preshape in config.resolved_preshapes():
                 done = stored.get((name, gripper, preshape, context), set())
-                todo[index, context, preshape] = [
-                    i for i in range(config.hypotheses) if i not in done
-                ]
+                todo[index, context, preshape] = [i for i in ids if i not in done]
     total = sum(len(ids) for ids in todo.values())
     size = int(np.clip(total // max(1, workers * TASKS_PER_WORKER), MIN_BATCH, MAX_BATCH))
     return [

@@ -42,4 +42,12 @@ def execute(config_json: str, task: BatchTask) -> pa.Table:
     config = _config(config_json)
     obj = _objects(config_json)[task.object_index]
     scene = _scene(config_json, task.object_index, task.context)
-    return run_batch(scene, obj.mesh, obj.name, task.preshape, config.seed, np.array(task.ids))
+    return run_batch(
+        scene,
+        obj.mesh,
+        obj.name,
+        task.preshape,
+        config.seed,
+        np.array(task.ids),
+        sampler=config.sampler(),
+    )

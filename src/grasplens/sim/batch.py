@@ -14,7 +14,7 @@ import numpy as np
 import pyarrow as pa
 
 from grasplens.geometry.se3 import quat_multiply
-from grasplens.sim.sampler import Hypotheses, SurfaceSampler
+from grasplens.sim.sampler import Hypotheses, NeighbourhoodSampler, SurfaceSampler
 from grasplens.sim.scene import Scene
 from grasplens.sim.trial import TrialResult, run_trial_world
 
@@ -78,6 +78,7 @@ def trial_table(
         "wall_time": each("wall_time"),
         "steps": each("steps"),
         "seed": [int(seed)] * n,
+        "parent_id": hypotheses.parent_ids if hypotheses.parent_ids is not None else [None] * n,
     }
     arrays = {
         name: pa.array(values, type=TRIAL_SCHEMA.field(name).type)
@@ -115,7 +116,7 @@ def run_batch(
     preshape: str,
     seed: int,
     ids: np.ndarray,
-    sampler: SurfaceSampler | None = None,
+    sampler: SurfaceSampler | NeighbourhoodSampler | None = None,
 ) -> pa.Table:
     """Sample and simulate hypotheses ``ids`` in ``scene``; rows in the database schema."""
     hypotheses = (sampler or SurfaceSampler()).sample(mesh, seed, np.asarray(ids, dtype=np.int64))

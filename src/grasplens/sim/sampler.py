@@ -14,19 +14,34 @@ from dataclasses import dataclass
 import numpy as np
 import trimesh
 
-from grasplens.geometry.se3 import quat_to_matrix, quaternions_from_uniforms
+from grasplens.geometry.se3 import quat_canonical, quat_to_matrix, quaternions_from_uniforms
 
-__all__ = ["Hypotheses", "SurfaceSampler", "hypothesis_rng", "hypothesis_uniforms"]
+__all__ = [
+    "SAMPLER_VERSION",
+    "Hypotheses",
+    "NeighbourhoodSampler",
+    "SurfaceSampler",
+    "hypothesis_rng",
+    "hypothesis_uniforms",
+]
 
 
-def _stream_state(seed: int, hypothesis_id: int) -> dict:
+#: Bumped whenever the same (seed, id) would give a different pose; stored in run.json, so a
+#: database is never resumed with hypotheses drawn another way.
+SAMPLER_VERSION = 2
+
+#: Counter words that keep independent uses of one seed apart.
+STREAM_HYPOTHESES, STREAM_NEIGHBOURHOOD = 0, 1
+
+
+def _stream_state(seed: int, hypothesis_id: int, stream: int = STREAM_HYPOTHESES) -> dict:
     """Philox state whose counter starts at the hypothesis's own block of the seed's stream."""
     if not 0 <= int(hypothesis_id) < 2**64:
         raise ValueError(f"hypothesis id {hypothesis_id} outside 0 .. 2**64 - 1")
     return {
         "bit_generator": "Philox",
         "state": {
-            "counter": np.array([0, 0, int(hypothesis_id), 0], dtype=np.uint64),
+            "counter": np.array([0, 0, int(hypothesis_id), stream], dtype=np.uint64),
             "key": np.array([int(seed) % 2**64, int(seed) // 2**64 % 2**64], dtype=np.uint64),
         },
         "buffer": np.zeros(4, dtype=np.uint64),
@@ -36,18 +51,22 @@ def _stream_state(seed: int, hypothesis_id: int) -> dict:
     }
 
 
-def hypothesis_rng(seed: int, hypothesis_id: int) -> np.random.Generator:
+def hypothesis_rng(
+    seed: int, hypothesis_id: int, stream: int = STREAM_HYPOTHESES
+) -> np.random.Generator:
     """The generator of one hypothesis: the user seed's Philox stream, at the id's own block.
 
     Philox is counter-based: the seed is its key and the id picks a block of 2**128 draws of
     the counter, so hypothesis streams never overlap and any id is reached in O(1).
     """
     bitgen = np.random.Philox(key=int(seed) % 2**64)
-    bitgen.state = _stream_state(seed, hypothesis_id)
+    bitgen.state = _stream_state(seed, hypothesis_id, stream)
     return np.random.Generator(bitgen)
 
 
-def hypothesis_uniforms(seed: int, ids: np.ndarray, n: int) -> np.ndarray:
+def hypothesis_uniforms(
+    seed: int, ids: np.ndarray, n: int, stream: int = STREAM_HYPOTHESES
+) -> np.ndarray:
     """The first ``n`` U[0, 1) draws of each hypothesis's stream. Returns (len(ids), n).
 
     Equal to ``hypothesis_rng(seed, i).random(n)`` for every id i, but one generator serves
@@ -57,7 +76,7 @@ def hypothesis_uniforms(seed: int, ids: np.ndarray, n: int) -> np.ndarray:
     generator = np.random.Generator(bitgen)
     out = np.empty((len(ids), n))
     for k, hid in enumerate(ids):
-        bitgen.state = _stream_state(seed, int(hid))
+        bitgen.state = _stream_state(seed, int(hid), stream)
         out[k] = generator.random(n)
     return out
 
@@ -68,6 +87,7 @@ class Hypotheses:
 
     ids : (n,) int64. pos : (n, 3) float, m, TCP position. quat : (n, 4) float, wxyz, TCP
     orientation. surface : (n, 3) float, m, the sampled surface point p. offset : (n,) float, m, d.
+    parent_ids : (n,) int64 or None, the hypothesis each one perturbs (neighbourhoods only).
     """
 
     ids: np.ndarray
@@ -75,6 +95,7 @@ class Hypotheses:
     quat: np.ndarray
     surface: np.ndarray
     offset: np.ndarray
+    parent_ids: np.ndarray | None = None  # (n,) int64, for perturbed neighbours
 
     def __len__(self) -> int:
         return len(self.ids)
@@ -112,3 +133,52 @@ class SurfaceSampler:
         approach = quat_to_matrix(quat)[:, :, 2]
         pos = surface - approach * offset[:, None]
         return Hypotheses(ids=ids, pos=pos, quat=quat, surface=surface, offset=offset)
+
+
+@dataclass(frozen=True)
+class NeighbourhoodSampler:
+    """Small perturbations of parent hypotheses: their neighbourhood (seed 001, introduction).
+
+    Neighbour j of parent hypothesis p has id ``p * k + j`` (j < k). Its pose is the parent's
+    (from ``base``, reproducible from the seed) moved by a translation ~ N(0, translation²) per
+    axis and turned by a rotation vector ~ N(0, rotation²) per axis, both in the object frame,
+    drawn from the seed's neighbourhood stream at the neighbour's id — as if the object had
+    been displaced a little before the same grasp.
+
+    translation : standard deviation, metres. rotation : standard deviation, radians.
+    """
+
+    k: int = 10
+    translation: float = 0.005
+    rotation: float = 0.05
+    base: SurfaceSampler = SurfaceSampler()
+
+    def neighbour_ids(self, parents) -> np.ndarray:
+        """(len(parents) * k,) ids of the neighbours of ``parents``."""
+        parents = np.asarray(parents, dtype=np.int64).reshape(-1, 1)
+        return (parents * self.k + np.arange(self.k)).reshape(-1)
+
+    def sample(self, mesh: trimesh.Trimesh, seed: int, ids: np.ndarray) -> Hypotheses:
+        from scipy.spatial.transform import Rotation
+
+        ids = np.asarray(ids, dtype=np.int64).reshape(-1)
+        parent_ids = ids // self.k
+        parents = self.base.sample(mesh, seed, parent_ids)
+        # Six uniforms per neighbour → six standard normals (Box-Muller on pairs).
+        u = hypothesis_uniforms(seed, ids, 6, STREAM_NEIGHBOURHOOD)
+        radius = np.sqrt(-2.0 * np.log1p(-u[:, 0::2]))
+        angle = 2.0 * np.pi * u[:, 1::2]
+        normals = np.concatenate([radius * np.cos(angle), radius * np.sin(angle)], axis=1)
+        shift = self.translation * normals[:, :3]
+        turn = Rotation.from_rotvec(self.rotation * normals[:, 3:])
+        parent_rot = Rotation.from_quat(parents.quat[:, [1, 2, 3, 0]])  # scipy is xyzw
+        quat_xyzw = (turn * parent_rot).as_quat()
+        quat = quat_canonical(quat_xyzw[:, [3, 0, 1, 2]])
+        return Hypotheses(
+            ids=ids,
+            pos=parents.pos + shift,
+            quat=quat,
+            surface=parents.surface,
+            offset=parents.offset,
+            parent_ids=parent_ids,
+        )
