@@ -8,11 +8,14 @@ from __future__ import annotations
 
 __all__ = [
     "AnalysisError",
+    "AnnotationError",
     "ConfigError",
     "DatabaseError",
+    "ExplainError",
     "GeometryError",
     "GraspLensError",
     "GripperError",
+    "LearnError",
     "MeshError",
     "QualityError",
     "ReportError",
@@ -58,3 +61,15 @@ class QualityError(GraspLensError, ValueError):
 
 class ReportError(GraspLensError):
     """A report cannot be built from the given databases or figures."""
+
+
+class AnnotationError(GraspLensError, ValueError):
+    """An image annotation file (contacts, contour or mask) cannot be read or is invalid."""
+
+
+class LearnError(GraspLensError, ValueError):
+    """A training table, model name or saved model is invalid."""
+
+
+class ExplainError(GraspLensError, ValueError):
+    """An explanation cannot be made (e.g. no example with the opposite prediction)."""

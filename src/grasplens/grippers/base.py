@@ -44,6 +44,9 @@ class Gripper(abc.ABC):
 
     name: str
 
+    #: Fingers that must still touch the object after the lift for a success.
+    min_contact_fingers: int = 2
+
     @property
     @abc.abstractmethod
     def preshapes(self) -> tuple[str, ...]:

@@ -281,7 +281,7 @@ def _run(
     held = _finger_contacts(scene, _object_pose(scene))[3]
     n_touching = len(np.unique(held))
     base["disp_lift"] = disp_lift
-    if n_touching >= min(2, scene.n_fingers) and disp_lift < opts.drop_tolerance:
+    if n_touching >= min(gripper.min_contact_fingers, scene.n_fingers) and disp_lift < opts.drop_tolerance:
         return TrialResult("success", sim_time=d.time, steps=steps, **base)
     reason = (
         f"object moved {disp_lift * 1000:.0f} mm relative to the gripper"
