@@ -16,7 +16,7 @@ EXPECTED_COLUMNS = [
     "surface_x", "surface_y", "surface_z",
     "contact_pos", "contact_normal", "contact_force", "contact_finger",
     "n_contacts", "finger_opening_cmd", "finger_opening", "disp_close", "disp_lift",
-    "sim_time", "wall_time", "steps", "seed", "parent_id",
+    "q1", "q2", "q3", "sim_time", "wall_time", "steps", "seed", "parent_id",
 ]  # fmt: skip
 
 

@@ -1,7 +1,9 @@
 """Grasp quality metrics computed from a grasp's contacts (not from simulated outcomes).
 
 :mod:`grasplens.quality.analytic`: grasp matrix, its singular values and isotropy, the grasp
-wrench space volume and the Ferrari-Canny epsilon.
+wrench space volume and the Ferrari-Canny epsilon. :mod:`grasplens.quality.visual`: seed 000's
+Q1 (regularity), Q2 (centroid to centre of mass) and Q3 (area) of the grasp polygon seen by a
+camera. :mod:`grasplens.quality.annotations`: the same from annotated real images.
 """
 
 from grasplens.quality.analytic import (
@@ -17,8 +19,44 @@ from grasplens.quality.analytic import (
     gws_metrics,
     quality_table,
 )
+from grasplens.quality.annotations import (
+    ANNOTATION_COLUMNS,
+    AnnotationEntry,
+    AnnotationProblem,
+    annotation_metrics,
+    annotation_schema,
+    load_annotations,
+    write_metrics_table,
+)
+from grasplens.quality.visual import (
+    VISUAL_COLUMNS,
+    VisualQuality,
+    finger_centroids,
+    grasp_polygon,
+    q1_regularity,
+    q2_centroid_distance,
+    q3_area,
+    visual_metrics,
+    visual_quality,
+)
 
 __all__ = [
+    "ANNOTATION_COLUMNS",
+    "VISUAL_COLUMNS",
+    "AnnotationEntry",
+    "AnnotationProblem",
+    "VisualQuality",
+    "annotation_metrics",
+    "annotation_schema",
+    "finger_centroids",
+    "grasp_polygon",
+    "load_annotations",
+    "q1_regularity",
+    "q2_centroid_distance",
+    "q3_area",
+    "visual_metrics",
+    "visual_quality",
+    "write_metrics_table",
     "DEFAULT_FRICTION",
     "DEFAULT_N_EDGES",
     "METRIC_COLUMNS",

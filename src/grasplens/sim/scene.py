@@ -99,6 +99,7 @@ class Scene:
     geom_finger: np.ndarray  # (ngeom,) finger index of gripper geoms, -1 otherwise
     pair_kind: np.ndarray  # (ngeom, ngeom) PAIR_* code of a contact between two geoms
     n_fingers: int
+    hull_obj: np.ndarray  # (h, 3) vertices of the object's convex hull, m, object frame
     extra: dict = field(default_factory=dict)
 
 
@@ -287,4 +288,5 @@ def build_scene(
         geom_role=geom_role,
         geom_finger=geom_finger,
         n_fingers=len(build.finger_geoms),
+        hull_obj=np.asarray(obj.mesh.convex_hull.vertices, dtype=float),
     )

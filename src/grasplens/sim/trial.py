@@ -57,6 +57,9 @@ class TrialResult:
     finger_opening: float = float("nan")
     disp_close: float = float("nan")
     disp_lift: float = float("nan")
+    q1: float = float("nan")
+    q2: float = float("nan")
+    q3: float = float("nan")
     sim_time: float = 0.0
     wall_time: float = 0.0
     steps: int = 0
@@ -150,6 +153,33 @@ def _finger_contacts(scene: Scene, pose_world_obj: SE3):
     )
 
 
+def _visual_metrics(scene: Scene, contacts, pose_world_obj: SE3) -> dict:
+    """Q1-Q3 of the grasp after closing, as a camera under a clear table would see it.
+
+    One point per finger (the force-weighted centroid of its contacts), the object's centre of
+    mass and outline (its convex-hull vertices: the farthest outline point from the centre of
+    mass, which Q2 needs, is always one of them), all projected on the world x-y plane.
+    """
+    from grasplens.quality.visual import (
+        finger_centroids,
+        q1_regularity,
+        q2_centroid_distance,
+        q3_area,
+    )
+
+    pos_obj, _, force, finger = contacts
+    if len(pos_obj) == 0:
+        return {}
+    points = finger_centroids(pose_world_obj.apply(pos_obj)[:, :2], force, finger)
+    com = scene.data.xipos[scene.object_body][:2]
+    outline = pose_world_obj.apply(scene.hull_obj)[:, :2]
+    return {
+        "q1": q1_regularity(points),
+        "q2": q2_centroid_distance(points, com, outline),
+        "q3": q3_area(points),
+    }
+
+
 def _object_pose(scene: Scene) -> SE3:
     q = scene.data.qpos[scene.object_qpos : scene.object_qpos + 7]
     return SE3(tuple(q[:3]), tuple(q[3:]))
@@ -228,8 +258,10 @@ def _run(
     qpos_closed = d.qpos[scene.joint_qpos]
     opening = gripper.opening(qpos_closed)
     opening_cmd = gripper.opening(gripper.closed_qpos(preshape))
-    contacts = _finger_contacts(scene, _object_pose(scene))
+    pose_now = _object_pose(scene)
+    contacts = _finger_contacts(scene, pose_now)
     base = dict(
+        **_visual_metrics(scene, contacts, pose_now),
         contact_pos=contacts[0],
         contact_normal=contacts[1],
         contact_force=contacts[2],
@@ -281,7 +313,10 @@ def _run(
     held = _finger_contacts(scene, _object_pose(scene))[3]
     n_touching = len(np.unique(held))
     base["disp_lift"] = disp_lift
-    if n_touching >= min(gripper.min_contact_fingers, scene.n_fingers) and disp_lift < opts.drop_tolerance:
+    if (
+        n_touching >= min(gripper.min_contact_fingers, scene.n_fingers)
+        and disp_lift < opts.drop_tolerance
+    ):
         return TrialResult("success", sim_time=d.time, steps=steps, **base)
     reason = (
         f"object moved {disp_lift * 1000:.0f} mm relative to the gripper"

@@ -1,0 +1,191 @@
+"""End-to-end explanations: feature, alternative, sentence, JSON, figure."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+from matplotlib.image import AxesImage
+
+from grasplens.errors import ExplainError
+from grasplens.explain import (
+    Explanation,
+    explain,
+    explain_all_failures,
+    explanation_figure,
+    explanation_sentence,
+    values_sentence,
+)
+from grasplens.learn.threshold import MetricSumClassifier
+
+FIG5 = (
+    "The query grasp has a smaller regularity of the grasp polygon metric than the alternative; "
+    "this implies the query grasp is likely to be unsuccessful compared to the alternative."
+)
+FIG4_COUNTERPART = (
+    "The query grasp has a larger centroid-to-centre-of-mass distance score metric than the "
+    "alternative; this implies the query grasp is predicted to successfully grasp the object "
+    "compared to the alternative."
+)
+
+
+class SumAbove:
+    """A fixed rule, so the expected answers can be worked out by hand: success iff sum >= 0.85."""
+
+    classes_ = np.array([0, 1])
+
+    def predict(self, X):
+        return (np.asarray(X).sum(axis=1) >= 0.85).astype(int)
+
+    def predict_proba(self, X):
+        p = np.clip(np.asarray(X).sum(axis=1) / 2.0, 0.0, 1.0)
+        return np.column_stack([1 - p, p])
+
+
+# g0 fails (0.7); g1, g2, g3 succeed. q1 z-scores: g0 is 1.67 std below the mean, q2 at it.
+TABLE = pd.DataFrame(
+    {"q1": [0.2, 0.9, 0.7, 0.8], "q2": [0.5, 0.9, 0.5, 0.1]}, index=["g0", "g1", "g2", "g3"]
+)
+
+
+def test_predicted_failure_is_explained_by_regularity_against_the_closest_better_grasp():
+    e = explain(SumAbove(), TABLE, None, "g0", ["q1", "q2"])
+    # q1 gains: g1 0.7 - 0.4 = 0.3, g2 0.5 - 0 = 0.5, g3 0.6 - 0.4 = 0.2.
+    assert (e.feature, e.alternative_id, e.prediction) == ("q1", "g2", 0)
+    assert e.sentence == FIG5
+    assert e.probability == pytest.approx(0.35)
+    assert e.query_values == {"q1": 0.2, "q2": 0.5}
+    assert e.alternative_values == {"q1": 0.7, "q2": 0.5}
+
+
+def test_predicted_success_is_explained_against_a_worse_grasp():
+    # g1: z(q1) = 0.93, z(q2) = 1.41 -> q2; the only predicted failure is g0.
+    e = explain(SumAbove(), TABLE, None, "g1", ["q1", "q2"])
+    assert (e.feature, e.alternative_id, e.prediction) == ("q2", "g0", 1)
+    assert e.sentence == FIG4_COUNTERPART
+
+
+def test_array_input_with_ids():
+    e = explain(SumAbove(), TABLE.to_numpy(), [10, 11, 12, 13], 10, ["q1", "q2"])
+    assert e.alternative_id == 12
+
+
+def test_explain_all_failures_covers_every_predicted_failure():
+    table = pd.concat([TABLE, pd.DataFrame({"q1": [0.1], "q2": [0.1]}, index=["g4"])])
+    explanations = explain_all_failures(SumAbove(), table, None, ["q1", "q2"])
+    assert [e.query_id for e in explanations] == ["g0", "g4"]
+    assert all(e.prediction == 0 for e in explanations)
+
+
+def test_with_a_fitted_metric_sum_model_the_alternative_has_the_opposite_prediction():
+    rng = np.random.default_rng(0)
+    df = pd.DataFrame(rng.random((30, 2)), columns=["q1", "q2"])
+    model = MetricSumClassifier().fit(df, (df.sum(axis=1) > 1.0).astype(int))
+    predicted = dict(zip(df.index, model.predict(df), strict=True))
+    for e in explain_all_failures(model, df, None, ["q1", "q2"]):
+        assert predicted[e.alternative_id] == 1
+        assert e.alternative_values[e.feature] > e.query_values[e.feature]
+
+
+def test_sentence_wording_for_both_predictions():
+    assert explanation_sentence("q1", 0, 0.2, 0.7) == FIG5
+    assert explanation_sentence("q1", 1, 0.9, 0.2).startswith(
+        "The query grasp has a larger regularity of the grasp polygon metric than"
+    )
+    assert "the same area of the grasp polygon metric as" in explanation_sentence("q3", 1, 1, 1)
+    assert "a smaller my_metric metric" in explanation_sentence("my_metric", 0, 0, 1)
+
+
+def test_values_sentence_has_the_numbers():
+    text = values_sentence({"q1": 0.2}, {"q1": 0.7})
+    assert text == "regularity of the grasp polygon (q1): query 0.2, alternative 0.7."
+
+
+def test_json_round_trip():
+    e = explain(SumAbove(), TABLE, None, "g0", ["q1", "q2"])
+    assert Explanation.from_json(e.to_json()) == e
+
+
+def test_bad_json_raises():
+    with pytest.raises(ExplainError, match="not an explanation document"):
+        Explanation.from_json('{"query_id": 1}')
+
+
+def test_unknown_query_raises():
+    with pytest.raises(ExplainError, match="query_id 'g9'"):
+        explain(SumAbove(), TABLE, None, "g9", ["q1", "q2"])
+
+
+def test_no_opposite_prediction_raises():
+    with pytest.raises(ExplainError, match="no example is predicted failure"):
+        explain(SumAbove(), TABLE.iloc[1:], None, "g1", ["q1", "q2"])
+
+
+def test_duplicate_ids_raise():
+    with pytest.raises(ExplainError, match="unique"):
+        explain(SumAbove(), TABLE, ["a", "a", "b", "c"], "a", ["q1", "q2"])
+
+
+def test_missing_column_raises():
+    with pytest.raises(ExplainError, match=r"\['q3'\]"):
+        explain(SumAbove(), TABLE, None, "g0", ["q1", "q3"])
+
+
+def test_non_finite_values_raise():
+    table = TABLE.copy()
+    table.loc["g3", "q2"] = np.nan
+    with pytest.raises(ExplainError, match=r"\['g3'\]"):
+        explain(SumAbove(), table, None, "g0", ["q1", "q2"])
+
+
+def test_non_binary_predictions_raise():
+    class Three(SumAbove):
+        def predict(self, X):
+            return np.full(len(X), 2)
+
+    with pytest.raises(ExplainError, match="0 \\(failure\\) or 1"):
+        explain(Three(), TABLE, None, "g0", ["q1", "q2"])
+
+
+@pytest.fixture(scope="module")
+def failure_explanation():
+    return explain(SumAbove(), TABLE, None, "g0", ["q1", "q2"])
+
+
+def test_figure_has_two_image_panels_caption_and_values(failure_explanation):
+    image = np.zeros((20, 30, 3), dtype=np.uint8)
+    fig = explanation_figure(failure_explanation, query_image=image, alternative_image=image)
+    assert len(fig.axes) == 2
+    assert all(any(isinstance(a, AxesImage) for a in ax.get_children()) for ax in fig.axes)
+    captions = " ".join(t.get_text() for t in fig.texts).replace("\n", " ")
+    assert captions == FIG5
+    assert "0.200" in fig.axes[0].get_xlabel() and "0.700" in fig.axes[1].get_xlabel()
+    assert "g0" in fig.axes[0].get_title() and "g2" in fig.axes[1].get_title()
+
+
+def test_figure_falls_back_to_drawings(failure_explanation):
+    drawing = {
+        "contour": np.array([[0, 0], [4, 0], [4, 3], [0, 3]], dtype=float),
+        "contacts": np.array([[1, 0], [4, 2], [0, 2]], dtype=float),
+        "com": np.array([2.0, 1.5]),
+    }
+    fig = explanation_figure(
+        failure_explanation, query_drawing=drawing, alternative_drawing=drawing
+    )
+    for ax in fig.axes:
+        assert len(ax.patches) == 2  # contour and grasp polygon
+        assert len(ax.collections) == 2  # contacts and centre of mass
+    fig.canvas.draw()
+
+
+def test_figure_rejects_a_bad_image(failure_explanation):
+    with pytest.raises(ExplainError, match=r"\(H, W, 3\) uint8"):
+        explanation_figure(failure_explanation, query_image=np.zeros((5, 5), dtype=np.uint8))
+
+
+def test_figure_rejects_a_bad_drawing(failure_explanation):
+    with pytest.raises(ExplainError, match="no 'com'"):
+        explanation_figure(
+            failure_explanation,
+            query_drawing={"contour": np.zeros((3, 2)), "contacts": np.zeros((3, 2))},
+        )

@@ -1,0 +1,212 @@
+"""Annotation files: schema, per-entry errors that name entry and field, masks, tables."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import cv2
+import numpy as np
+import pandas as pd
+import pytest
+from jsonschema import Draft202012Validator
+from numpy.testing import assert_allclose
+
+from grasplens.errors import AnnotationError
+from grasplens.quality.annotations import (
+    ANNOTATION_COLUMNS,
+    annotation_metrics,
+    annotation_schema,
+    load_annotations,
+    mask_geometry,
+    read_mask,
+    write_metrics_table,
+)
+
+SQUARE = [[-5, -5], [15, -5], [15, 15], [-5, 15]]
+# Filled right triangle: pixels x, y ≥ 20 with x + y ≤ 100; centroid exactly (40, 40).
+TRIANGLE = np.array([[20, 20], [80, 20], [20, 80]], dtype=np.int32)
+
+
+def write_json(path, doc):
+    path.write_text(json.dumps(doc), encoding="utf-8")
+    return path
+
+
+@pytest.fixture
+def triangle_mask(tmp_path):
+    mask = np.zeros((100, 120), dtype=np.uint8)
+    cv2.fillPoly(mask, [TRIANGLE], 255)
+    assert cv2.imwrite(str(tmp_path / "mask.png"), mask)
+    return tmp_path / "mask.png"
+
+
+@pytest.fixture
+def mixed_file(tmp_path):
+    (tmp_path / "img_00.png").write_bytes(b"")  # only its existence is checked
+    entries = [
+        {
+            "id": "img_00",
+            "image": "img_00.png",
+            "contacts": [[0, 0], [10, 0], [0, 10]],
+            "contour": SQUARE,
+            "label": "success",
+        },
+        {"id": "img_01", "image": "img_01.png", "contour": SQUARE},  # no contacts
+        {"id": "img_02", "image": "x.png", "contacts": [[1, 1]], "contour": [[0, 0], [1, 1]]},
+        {"id": "img_03", "image": "x.png", "contacts": [[1, "a"]], "contour": SQUARE},
+        {"image": "x.png", "contacts": [[1, 1]], "contour": SQUARE, "com": [5, 5], "label": False},
+        {"id": "img_05", "image": "x.png", "contacts": [[1, 1]], "mask": "missing.png"},
+        {"id": "img_06", "image": "x.png", "contacts": [], "contour": SQUARE},
+    ]
+    return write_json(tmp_path / "ann.json", {"units": "px", "version": 1, "entries": entries})
+
+
+def test_schema_is_valid_draft_2020_12_and_accepts_a_good_file(mixed_file):
+    schema = annotation_schema()
+    Draft202012Validator.check_schema(schema)
+    assert schema["$schema"] == "https://json-schema.org/draft/2020-12/schema"
+    doc = json.loads(mixed_file.read_text())
+    doc["entries"] = [doc["entries"][0], doc["entries"][4]]
+    assert list(Draft202012Validator(schema).iter_errors(doc)) == []
+
+
+def test_bad_entries_name_entry_and_field_and_good_ones_get_metrics(mixed_file):
+    df = annotation_metrics(mixed_file)
+    assert list(df.columns) == list(ANNOTATION_COLUMNS)
+    assert list(df["id"]) == ["img_00", "img_01", "img_02", "img_03", "4", "img_05", "img_06"]
+    err = dict(zip(df["id"], df["error"], strict=True))
+    assert err["img_01"] == "entry 1 ('img_01'): field 'contacts': is required"
+    assert err["img_02"].startswith("entry 2 ('img_02'): field 'contour': ")
+    assert "has 2 item(s); expected at least 3" in err["img_02"]
+    assert err["img_03"].startswith("entry 3 ('img_03'): field 'contacts[0][1]': ")
+    assert "not of type 'number'" in err["img_03"]
+    assert err["img_06"] == "entry 6 ('img_06'): field 'contacts': [] should be non-empty"
+    assert "entry 5 ('img_05'): field 'mask': mask file not found" in err["img_05"]
+    assert "missing.png" in err["img_05"]
+    bad = df["error"].notna()
+    assert list(bad) == [False, True, True, True, False, True, True]
+    assert df.loc[bad, ["q1", "q2", "q3"]].isna().all().all()
+
+    good = df.iloc[0]
+    assert good["q1"] == pytest.approx(0.75)  # right isosceles, 10 px legs
+    assert good["q3"] == pytest.approx(50.0)  # px²
+    # com from the square contour's area centroid (5, 5); contacts' mean (10/3, 10/3).
+    assert (good["com_x"], good["com_y"], good["com_source"]) == (5.0, 5.0, "contour")
+    d_max = math.hypot(10, 10)
+    assert good["q2"] == pytest.approx(1 - math.hypot(5 / 3, 5 / 3) / d_max)
+    assert bool(good["label"]) is True and good["warning"] is None
+    single = df.iloc[4]
+    assert single["error"] is None and single["com_source"] == "given"
+    assert single["q1"] != single["q1"] and "distinct contact" in single["reason"]
+    assert bool(single["label"]) is False
+    assert "image file not found" in single["warning"] and "x.png" in single["warning"]
+    assert df["label"].isna().tolist() == [False, True, True, True, False, True, True]
+
+
+def test_load_annotations_reports_problems_without_stopping(mixed_file):
+    entries, problems = load_annotations(mixed_file)
+    assert [e.index for e in entries] == [0, 4, 5]
+    assert [p.index for p in problems] == [1, 2, 3, 6]
+    assert entries[0].contacts.shape == (3, 2) and entries[0].label is True
+    assert entries[2].mask_path == mixed_file.parent / "missing.png"
+
+
+def test_entry_level_messages_for_types_unknown_fields_and_contour_or_mask(tmp_path):
+    entries = [
+        "not an entry",
+        {"image": "a.png", "contacts": [[1, 1]]},
+        {"image": "a.png", "contacts": [[1, 1]], "contour": SQUARE, "mask": "m.png"},
+        {"image": "a.png", "contacts": [[1, 1]], "contour": SQUARE, "colour": "red", "x-n": 1},
+        {"image": "a.png", "contacts": [[1, 1]], "contour": SQUARE, "label": "maybe"},
+        {"id": "dup", "image": "a.png", "contacts": [[1, 1]], "contour": SQUARE},
+        {"id": "dup", "image": "a.png", "contacts": [[1, 1]], "contour": SQUARE},
+    ]
+    _, problems = load_annotations(write_json(tmp_path / "a.json", {"entries": entries}))
+    msg = {p.index: p.message for p in problems}
+    assert msg[0] == "entry 0: \"not an entry\" is not of type 'object'"
+    assert msg[1] == (
+        "entry 1: field 'contour/mask': give exactly one of 'contour' (polygon) or 'mask' "
+        "(image path); got neither"
+    )
+    assert msg[2].endswith("got both")
+    assert msg[3].startswith("entry 3: field 'colour': unknown field") and "x-n" not in msg[3]
+    assert msg[4].startswith("entry 4: field 'label': \"maybe\" is not one of")
+    assert msg[6] == "entry 6 ('dup'): field 'id': duplicate of entry 5; ids must be unique"
+    assert sorted(msg) == [0, 1, 2, 3, 4, 6]
+
+
+def test_mask_geometry_of_a_filled_triangle(triangle_mask):
+    contour, com = mask_geometry(read_mask(triangle_mask))
+    assert_allclose(com, [40.0, 40.0], atol=1e-9)
+    x, y = contour[:, 0], contour[:, 1]
+    area = 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+    assert area == pytest.approx(1800.0, abs=1e-9)  # boundary pixel centres: legs of 60 px
+    assert_allclose(np.linalg.norm(contour - com, axis=1).max(), math.sqrt(2000), atol=1e-9)
+
+
+def test_mask_entry_metrics(tmp_path, triangle_mask):
+    on_com = [[30, 30], [50, 30], [40, 60]]  # mean (40, 40), the mask centroid
+    shifted = [[40, 30], [60, 30], [50, 60]]  # mean (50, 40)
+    doc = {
+        "entries": [
+            {"id": "a", "image": "grasp.png", "contacts": on_com, "mask": "mask.png"},
+            {"id": "b", "image": "grasp.png", "contacts": shifted, "mask": "mask.png"},
+            {
+                "id": "c",
+                "image": "grasp.png",
+                "contacts": on_com,
+                "mask": "mask.png",
+                "com": [0, 0],
+            },
+        ]
+    }
+    df = annotation_metrics(write_json(tmp_path / "ann.json", doc))
+    assert df["error"].isna().all()
+    assert_allclose(df[["com_x", "com_y"]].iloc[0], [40, 40], atol=1e-9)
+    assert df["com_source"].tolist() == ["mask", "mask", "given"]
+    assert df["q2"].iloc[0] == pytest.approx(1.0, abs=1e-9)
+    assert df["q2"].iloc[1] == pytest.approx(1 - 10 / math.sqrt(2000), abs=1e-9)
+    # With the given com (0, 0) d_max is the far corner (80, 20) or (20, 80): √6800.
+    assert df["q2"].iloc[2] == pytest.approx(1 - math.hypot(40, 40) / math.sqrt(6800))
+    assert df["q3"].iloc[0] == pytest.approx(0.5 * 20 * 30)
+
+
+def test_unreadable_mask_and_empty_mask_are_entry_errors(tmp_path):
+    (tmp_path / "junk.png").write_bytes(b"not an image")
+    cv2.imwrite(str(tmp_path / "blank.png"), np.zeros((10, 10), np.uint8))
+    doc = {
+        "entries": [
+            {"image": "i.png", "contacts": [[1, 1]], "mask": "junk.png"},
+            {"image": "i.png", "contacts": [[1, 1]], "mask": "blank.png"},
+        ]
+    }
+    df = annotation_metrics(write_json(tmp_path / "a.json", doc))
+    assert df["error"].iloc[0].startswith("entry 0: field 'mask': cannot decode mask image")
+    assert "no non-zero pixel" in df["error"].iloc[1]
+
+
+def test_whole_file_errors_name_the_file(tmp_path):
+    with pytest.raises(AnnotationError, match="cannot read annotation file .*nope.json"):
+        load_annotations(tmp_path / "nope.json")
+    broken = tmp_path / "broken.json"
+    broken.write_text('{"entries": [\n  {"image": "a.png",,}\n]}')
+    with pytest.raises(AnnotationError, match=r"broken.json' is not valid JSON: .* line 2"):
+        load_annotations(broken)
+    with pytest.raises(AnnotationError, match=r"top.json' is invalid: .*not of type 'object'"):
+        load_annotations(write_json(tmp_path / "top.json", [1, 2]))
+    with pytest.raises(AnnotationError, match=r"field 'entries': is required"):
+        load_annotations(write_json(tmp_path / "empty.json", {}))
+    with pytest.raises(AnnotationError, match=r"field 'units': \"mm\" should be \"px\""):
+        load_annotations(write_json(tmp_path / "mm.json", {"units": "mm", "entries": []}))
+
+
+def test_write_metrics_table_round_trips(tmp_path, mixed_file):
+    df = annotation_metrics(mixed_file)
+    back = pd.read_parquet(write_metrics_table(df, tmp_path / "out" / "m.parquet"))
+    assert back["id"].tolist() == df["id"].tolist()
+    assert_allclose(back["q1"], df["q1"])
+    csv = pd.read_csv(write_metrics_table(df, tmp_path / "m.CSV"))
+    assert_allclose(csv["q3"], df["q3"])
+    with pytest.raises(AnnotationError, match=r"suffix '.xlsx' is not one of"):
+        write_metrics_table(df, tmp_path / "m.xlsx")
