@@ -93,7 +93,16 @@ def test_objects_list_names_every_builtin(capsys):
 def test_objects_list_json(capsys):
     code, out, _ = run(capsys, ["objects", "list", "--json"])
     assert code == 0
-    assert set(json.loads(out)["builtin"]) == {"box", "cylinder", "sphere", "mug"}
+    assert set(json.loads(out)["builtin"]) == {
+        "box",
+        "cylinder",
+        "sphere",
+        "mug",
+        "triangle",
+        "star",
+        "blob",
+        "zigzag",
+    }
 
 
 def test_objects_show_mug_json(capsys):

@@ -92,7 +92,7 @@ _KILLED_RUN = textwrap.dedent(
     import sys
     from grasplens.runner import RunConfig, simulate
     if __name__ == "__main__":
-        config = RunConfig(objects=("mug",), contexts=("free_float", "table:0"), hypotheses=1500)
+        config = RunConfig(objects=("mug",), contexts=("free_float", "table:0"), hypotheses=4000)
         simulate(config, sys.argv[1], workers=1, flush_rows=1, flush_seconds=0.0)
     """
 )
@@ -107,9 +107,9 @@ def test_sigkill_mid_run_then_rerun_gives_the_uninterrupted_rows(tmp_path):
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline:
             parts = list((out / "trials").rglob("part-*.parquet")) if out.exists() else []
-            if len(parts) >= 3:
+            if len(parts) >= 2:  # of 8 batches: the kill lands mid-run
                 break
-            time.sleep(0.02)
+            time.sleep(0.005)
         else:
             pytest.fail("the run wrote nothing within 60 s")
         os.kill(proc.pid, signal.SIGKILL)
@@ -117,10 +117,10 @@ def test_sigkill_mid_run_then_rerun_gives_the_uninterrupted_rows(tmp_path):
         proc.wait()
     assert proc.returncode == -signal.SIGKILL
     partial = read(out)  # the dataset still opens after the kill
-    assert 0 < len(partial) < 3000
+    assert 0 < len(partial) < 8000
     assert not partial.duplicated(["context", "hypothesis_id"]).any()
 
-    config = RunConfig(objects=("mug",), contexts=("free_float", "table:0"), hypotheses=1500)
+    config = RunConfig(objects=("mug",), contexts=("free_float", "table:0"), hypotheses=4000)
     stats = simulate(config, out, workers=1)
     assert stats.skipped == len(partial)
     simulate(config, tmp_path / "clean", workers=1)

@@ -11,22 +11,25 @@ from grasplens.grippers.mjcf import (
     load_mjcf_gripper,
 )
 from grasplens.grippers.parallel_jaw import PG70, ParallelJaw
+from grasplens.grippers.soft_hand import SOFT_HAND, SoftHand
 from grasplens.grippers.three_finger import SDH2, ThreeFinger
 
 __all__ = [
     "GRIPPERS",
     "PG70",
     "SDH2",
+    "SOFT_HAND",
     "Gripper",
     "GripperBuild",
     "MjcfGripper",
     "ParallelJaw",
+    "SoftHand",
     "ThreeFinger",
     "get_gripper",
     "load_mjcf_gripper",
 ]
 
-GRIPPERS: dict[str, Gripper] = {"parallel_jaw": PG70, "sdh": SDH2}
+GRIPPERS: dict[str, Gripper] = {"parallel_jaw": PG70, "sdh": SDH2, "soft_hand": SOFT_HAND}
 
 
 def get_gripper(name: str, **overrides: Any) -> Gripper:

@@ -16,6 +16,7 @@ from grasplens.errors import ConfigError
 from grasplens.objects.builtin import (
     BUILTIN_DESCRIPTIONS,
     BUILTIN_OBJECTS,
+    PLANAR_OBJECTS,
     builtin_geometry,
     is_builtin_spec,
 )
@@ -34,6 +35,7 @@ __all__ = [
     "SUPPORTED_EXTENSIONS",
     "CollisionPart",
     "MassProperties",
+    "PLANAR_OBJECTS",
     "ObjectModel",
     "StablePose",
     "convex_decomposition",

@@ -1,7 +1,11 @@
-"""Built-in objects generated in code: box, cylinder, sphere and a mug with a handle.
+"""Built-in objects generated in code: box, cylinder, sphere, a mug and thin planar shapes.
 
-Each built-in is a watertight mesh plus collision geometry made of MuJoCo primitives (boxes,
-cylinders, spheres, capsules), which collide much faster than convex meshes. Specs are a name
+Each solid built-in (``BUILTIN_OBJECTS``) is a watertight mesh plus collision geometry made of
+MuJoCo primitives (boxes, cylinders, spheres, capsules), which collide much faster than convex
+meshes. The planar shapes of seed 000 (``PLANAR_OBJECTS``: a right triangle, a star and two
+irregular polygons) are polygons extruded to a 12 mm plate lying in the xy plane; they collide
+through the polygon's convex pieces, each extruded into a convex mesh part, because no
+primitive fits a triangle or a star point. Specs are a name
 (``"mug"``) or a name with sizes in metres (``"box:0.12x0.12x0.12"`` full extents,
 ``"cylinder:0.03x0.10"`` radius x height, ``"sphere:0.035"`` radius). The origin of every
 built-in is the centre of its axis-aligned bounding box (for the box, cylinder and sphere this
@@ -28,6 +32,10 @@ __all__ = [
     "BUILTIN_OBJECTS",
     "BuiltinGeometry",
     "MUG",
+    "PLANAR_OBJECTS",
+    "PLANAR_THICKNESS",
+    "convex_pieces",
+    "planar_polygon",
     "MugSize",
     "builtin_geometry",
     "is_builtin_spec",
@@ -185,6 +193,100 @@ def _mug(spec: str, size: tuple[float, ...]) -> BuiltinGeometry:
     return _centred("mug", spec, mug_mesh(MUG), mug_parts(MUG))
 
 
+#: Thickness of the 3D-printed planar shapes, metres.
+PLANAR_THICKNESS = 0.012
+
+
+def _star_outline(points: int, outer: float, inner: float) -> list[tuple[float, float]]:
+    angles = np.pi / 2 + np.pi * np.arange(2 * points) / points
+    radii = np.where(np.arange(2 * points) % 2 == 0, outer, inner)
+    return [
+        (float(r * np.cos(a)), float(r * np.sin(a))) for r, a in zip(radii, angles, strict=True)
+    ]
+
+
+#: Outlines (x, y in metres, counter-clockwise) of the planar shapes. "blob" and "zigzag" are
+#: chosen so three fingers meet them in very different polygons: a concave heptagon with one
+#: deep bay, and a bent bar (boomerang) whose arms are narrower than its elbow.
+_OUTLINES: dict[str, list[tuple[float, float]]] = {
+    "triangle": [(0.0, 0.0), (0.10, 0.0), (0.0, 0.07)],
+    "star": _star_outline(5, 0.06, 0.025),
+    "blob": [
+        (0.0, 0.0),
+        (0.055, -0.01),
+        (0.10, 0.02),
+        (0.085, 0.065),
+        (0.05, 0.035),  # the bay
+        (0.03, 0.085),
+        (-0.005, 0.055),
+    ],
+    "zigzag": [
+        (0.0, 0.0),
+        (0.10, 0.0),
+        (0.10, 0.028),
+        (0.038, 0.035),
+        (0.045, 0.095),
+        (0.015, 0.10),
+        (-0.002, 0.03),
+    ],
+}
+
+
+def planar_polygon(name: str):
+    """The outline of planar built-in ``name`` as a shapely Polygon (m, not yet centred)."""
+    from shapely.geometry import Polygon
+
+    if name not in _OUTLINES:
+        raise ConfigError(f"{name!r} is not a planar shape; expected one of {', '.join(_OUTLINES)}")
+    return Polygon(_OUTLINES[name])
+
+
+def convex_pieces(polygon) -> list:
+    """Split a simple polygon into a few convex polygons (shapely Polygons covering it).
+
+    A constrained Delaunay triangulation, then greedy merging of neighbours whose union stays
+    convex (Hertel-Mehlhorn style): not minimal, but a handful of pieces for these outlines.
+    """
+    import shapely
+
+    pieces = [t for t in shapely.constrained_delaunay_triangles(polygon).geoms if t.area > 0]
+    merged = True
+    while merged:
+        merged = False
+        for i in range(len(pieces)):
+            for j in range(i + 1, len(pieces)):
+                shared = pieces[i].intersection(pieces[j])
+                if shared.length <= 1e-9:  # not neighbours across an edge
+                    continue
+                union = pieces[i].union(pieces[j])
+                if union.geom_type == "Polygon" and union.convex_hull.area - union.area < 1e-12:
+                    pieces[i] = shapely.simplify(union, 0.0)
+                    del pieces[j]
+                    merged = True
+                    break
+            if merged:
+                break
+    return pieces
+
+
+def _prism_part(piece, thickness: float) -> CollisionPart:
+    """A convex polygon extruded from z = 0 to ``thickness`` as a convex mesh part."""
+    xy = np.asarray(piece.exterior.coords)[:-1]
+    corners = np.concatenate([np.column_stack([xy, np.full(len(xy), z)]) for z in (0, thickness)])
+    prism = trimesh.convex.convex_hull(corners)
+    return CollisionPart("mesh", vertices=prism.vertices, faces=prism.faces)
+
+
+def _planar(name: str):
+    def build(spec: str, size: tuple[float, ...]) -> BuiltinGeometry:
+        polygon = planar_polygon(name)
+        mesh = trimesh.creation.extrude_polygon(polygon, PLANAR_THICKNESS)
+        parts = [_prism_part(p, PLANAR_THICKNESS) for p in convex_pieces(polygon)]
+        return _centred(name, spec, mesh, parts)
+
+    return build
+
+
 @dataclass(frozen=True)
 class _Builder:
     build: Callable[[str, tuple[float, ...]], BuiltinGeometry]
@@ -204,11 +306,25 @@ _BUILDERS: dict[str, _Builder] = {
     "mug": _Builder(
         _mug, (), "", "mug, radius 4 cm, height 9.5 cm, 5 mm wall, handle on +x (no size syntax)"
     ),
+    "triangle": _Builder(
+        _planar("triangle"), (), "", "flat right triangle, legs 10 x 7 cm, 12 mm thick (seed 000)"
+    ),
+    "star": _Builder(
+        _planar("star"), (), "", "flat five-pointed star, 12 cm across, 12 mm thick (seed 000)"
+    ),
+    "blob": _Builder(
+        _planar("blob"), (), "", "flat concave heptagon with a deep bay, ~10 cm, 12 mm thick"
+    ),
+    "zigzag": _Builder(
+        _planar("zigzag"), (), "", "flat bent bar (boomerang), ~10 x 10 cm, 12 mm thick"
+    ),
 }
 
-#: Names of the built-in objects.
-BUILTIN_OBJECTS: tuple[str, ...] = tuple(_BUILDERS)
-#: One-line description of each built-in (for ``grasplens objects list``).
+#: Names of the planar shapes of seed 000 (thin plates; convex mesh collision parts).
+PLANAR_OBJECTS: tuple[str, ...] = tuple(_OUTLINES)
+#: Names of the solid built-ins, which collide through primitives only.
+BUILTIN_OBJECTS: tuple[str, ...] = tuple(k for k in _BUILDERS if k not in PLANAR_OBJECTS)
+#: One-line description of every built-in, solid or planar (for ``grasplens objects list``).
 BUILTIN_DESCRIPTIONS = MappingProxyType({k: b.description for k, b in _BUILDERS.items()})
 
 _NUMBER = r"[0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?"
@@ -228,9 +344,10 @@ def builtin_geometry(spec: str) -> BuiltinGeometry:
 
     Parameters
     ----------
-    spec : ``"box"``, ``"cylinder"``, ``"sphere"``, ``"mug"`` or, except for the mug, a name with
-        sizes in metres: ``"box:<x>x<y>x<z>"`` full extents, ``"cylinder:<radius>x<height>"``,
-        ``"sphere:<radius>"``.
+    spec : ``"box"``, ``"cylinder"``, ``"sphere"``, ``"mug"``, a planar shape (``"triangle"``,
+        ``"star"``, ``"blob"``, ``"zigzag"``) or, except for the mug and the planar shapes, a
+        name with sizes in metres: ``"box:<x>x<y>x<z>"`` full extents,
+        ``"cylinder:<radius>x<height>"``, ``"sphere:<radius>"``.
 
     Raises
     ------
@@ -241,7 +358,7 @@ def builtin_geometry(spec: str) -> BuiltinGeometry:
     key = name.strip().lower()
     if key not in _BUILDERS:
         raise ConfigError(
-            f"object {spec!r} is not a built-in; expected one of {', '.join(BUILTIN_OBJECTS)}"
+            f"object {spec!r} is not a built-in; expected one of {', '.join(_BUILDERS)}"
         )
     builder = _BUILDERS[key]
     if not sizes:

@@ -13,12 +13,22 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from grasplens.errors import ConfigError
+from grasplens.geometry.se3 import SE3
 from grasplens.grippers import Gripper, get_gripper
 from grasplens.sim.contexts import DEFAULT_TABLE_FRICTION, Context, parse_context
 from grasplens.sim.sampler import SAMPLER_VERSION, NeighbourhoodSampler, SurfaceSampler
 from grasplens.sim.scene import SimOptions
 
 __all__ = ["Neighbourhood", "RunConfig", "load_run_objects"]
+
+
+def _top_down(pose_world_obj: SE3):
+    from grasplens.sim.top_down import TopDownSampler
+
+    return TopDownSampler(pose_world_obj=pose_world_obj)
+
+
+SAMPLERS = {"surface": lambda pose_world_obj: SurfaceSampler(), "top_down": _top_down}
 
 
 @dataclass(frozen=True)
@@ -62,6 +72,9 @@ class RunConfig:
     gripper_params : overrides of the gripper's parameters (e.g. ``grip_force``).
     neighbourhood : instead of ids 0 .. hypotheses-1, the perturbed neighbours of these parent
         hypotheses (then ``hypotheses`` = parents x k); see :meth:`with_neighbourhood`.
+    sampler : "surface" (seed 001 eq. 2, the same object-frame pose in every context) or
+        "top_down" (straight down onto the object as it rests in each context, for flat
+        objects on a table; the same world-relative grasp in every context).
     """
 
     objects: tuple[str, ...]
@@ -78,6 +91,7 @@ class RunConfig:
     decomposition: str = "coacd"
     sim: SimOptions = SimOptions()
     neighbourhood: Neighbourhood | None = None
+    sampler: str = "surface"
 
     def __post_init__(self) -> None:
         if not self.objects:
@@ -97,6 +111,10 @@ class RunConfig:
         if not (np.isfinite(self.density) and self.density > 0):
             raise ConfigError(f"density={self.density!r} kg/m^3; expected a positive number")
         object.__setattr__(self, "sim", dataclasses.replace(self.sim, friction=self.friction))
+        if self.sampler not in SAMPLERS:
+            raise ConfigError(
+                f"unknown sampler {self.sampler!r}; expected one of {', '.join(SAMPLERS)}"
+            )
         nb = self.neighbourhood
         if nb is not None and self.hypotheses != len(nb.parents) * nb.k:
             raise ConfigError(
@@ -123,8 +141,12 @@ class RunConfig:
             return list(range(self.hypotheses))
         return self.neighbourhood.sampler().neighbour_ids(self.neighbourhood.parents).tolist()
 
-    def sampler(self) -> SurfaceSampler | NeighbourhoodSampler:
-        return SurfaceSampler() if self.neighbourhood is None else self.neighbourhood.sampler()
+    def make_sampler(self, pose_world_obj: SE3):
+        """The sampler of this run in a context where the object rests at ``pose_world_obj``."""
+        base = SAMPLERS[self.sampler](pose_world_obj)
+        if self.neighbourhood is None:
+            return base
+        return dataclasses.replace(self.neighbourhood.sampler(), base=base)
 
     def make_gripper(self) -> Gripper:
         return get_gripper(self.gripper, **self.gripper_params)

@@ -49,5 +49,5 @@ def execute(config_json: str, task: BatchTask) -> pa.Table:
         task.preshape,
         config.seed,
         np.array(task.ids),
-        sampler=config.sampler(),
+        sampler=config.make_sampler(scene.pose_world_obj),
     )

@@ -2,9 +2,11 @@
 
 from grasplens.sim.batch import BatchTask, run_batch
 from grasplens.sim.contexts import Context, parse_context
+from grasplens.sim.render import bottom_view, render_bottom_view
 from grasplens.sim.sampler import Hypotheses, SurfaceSampler, hypothesis_rng
 from grasplens.sim.scene import Scene, SimOptions, build_scene
-from grasplens.sim.trial import OUTCOMES, TrialResult, run_trial
+from grasplens.sim.top_down import TopDownSampler
+from grasplens.sim.trial import OUTCOMES, TrialResult, close_grasp, run_trial
 
 __all__ = [
     "OUTCOMES",
@@ -14,10 +16,14 @@ __all__ = [
     "Scene",
     "SimOptions",
     "SurfaceSampler",
+    "TopDownSampler",
     "TrialResult",
+    "bottom_view",
     "build_scene",
+    "close_grasp",
     "hypothesis_rng",
     "parse_context",
+    "render_bottom_view",
     "run_batch",
     "run_trial",
 ]

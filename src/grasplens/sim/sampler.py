@@ -151,7 +151,7 @@ class NeighbourhoodSampler:
     k: int = 10
     translation: float = 0.005
     rotation: float = 0.05
-    base: SurfaceSampler = SurfaceSampler()
+    base: object = SurfaceSampler()  # any sampler with the same ``sample`` call
 
     def neighbour_ids(self, parents) -> np.ndarray:
         """(len(parents) * k,) ids of the neighbours of ``parents``."""

@@ -18,7 +18,14 @@ from grasplens.geometry.se3 import SE3
 from grasplens.outcomes import OUTCOMES
 from grasplens.sim.scene import PAIR_GRIPPER_ENV, PAIR_GRIPPER_OBJECT, Scene
 
-__all__ = ["OUTCOMES", "TrialResult", "minimum_jerk", "run_trial", "run_trial_world"]
+__all__ = [
+    "OUTCOMES",
+    "TrialResult",
+    "close_grasp",
+    "minimum_jerk",
+    "run_trial",
+    "run_trial_world",
+]
 
 
 _CHECK_EVERY = 10  # steps between checks of the stop conditions
@@ -218,8 +225,26 @@ def run_trial_world(
     return result
 
 
+def close_grasp(scene: Scene, pose_obj_tcp: SE3, preshape: str) -> str | None:
+    """Place the open gripper and close it, and stop there: the scene is left in the state a
+    trial lifts from (for pictures of the grasp). Returns the collision outcome, or None.
+    """
+    pose_world_tcp = scene.pose_world_obj @ pose_obj_tcp
+    try:
+        result = _run(
+            scene, np.array(pose_world_tcp.pos), np.array(pose_world_tcp.quat), preshape, False
+        )
+    except _SimFailure:
+        return "sim_failure"
+    return result.outcome if result.outcome in ("collision", "object_collision") else None
+
+
 def _run(
-    scene: Scene, pos_world_tcp: np.ndarray, quat_world_tcp: np.ndarray, preshape: str
+    scene: Scene,
+    pos_world_tcp: np.ndarray,
+    quat_world_tcp: np.ndarray,
+    preshape: str,
+    lift: bool = True,
 ) -> TrialResult:
     m, d, opts, gripper = scene.model, scene.data, scene.options, scene.gripper
     qpos0 = _initial_qpos(scene, preshape)
@@ -270,6 +295,8 @@ def _run(
         finger_opening=opening,
         disp_close=disp_close,
     )
+    if not lift:
+        return TrialResult("closed", sim_time=d.time, steps=steps, **base)
     if len(np.unique(contacts[3])) == 0:
         return TrialResult(
             "failure_missed",

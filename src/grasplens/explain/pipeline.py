@@ -1,0 +1,113 @@
+"""Explanations of simulated grasps, with pictures: what ``grasplens explain`` writes.
+
+The metrics come from the database; the pictures come from simulating the same hypothesis
+again up to the end of closing (trials are deterministic) and rendering it from below the
+table, as seed 000's camera saw its grasps.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from grasplens.errors import ExplainError
+from grasplens.explain.explanation import Explanation, explain, explain_all_failures
+from grasplens.explain.images import explanation_figure
+
+__all__ = ["grasp_picture", "explain_to_folder"]
+
+
+def _database_of(key: str, outs: Sequence[Path]) -> Path:
+    """The database holding the grasp ``object/gripper/preshape/context/id``."""
+    from grasplens.database import read
+
+    obj, gripper, preshape, context, hid = key.split("/")
+    for out in outs:
+        rows = read(
+            out,
+            columns=["hypothesis_id"],
+            filters=[("object", "=", obj), ("gripper", "=", gripper), ("context", "=", context),
+                     ("preshape", "=", preshape), ("hypothesis_id", "=", int(hid))],
+        )  # fmt: skip
+        if len(rows):
+            return out
+    raise ExplainError(f"grasp {key!r} is in none of the databases {[str(o) for o in outs]}")
+
+
+def grasp_picture(outs: Sequence[str | os.PathLike[str]], key: str, size: int = 320):
+    """(H, W, 3) uint8 bottom view of the simulated grasp ``key`` (see
+    :func:`grasplens.learn.pipeline.grasp_key`), re-simulated up to the end of closing."""
+    from grasplens.database import read_run_config
+    from grasplens.geometry import SE3
+    from grasplens.runner.config import RunConfig, load_run_objects
+    from grasplens.sim import build_scene
+    from grasplens.sim.render import render_bottom_view
+    from grasplens.sim.trial import close_grasp
+
+    outs = [Path(o) for o in outs]
+    out = _database_of(key, outs)
+    config = RunConfig.from_dict(read_run_config(out))
+    obj_name, _, preshape, context, hid = key.split("/")
+    objects = {o.name: o for o in load_run_objects(config)}
+    obj = objects[obj_name]
+    scene = build_scene(obj, config.make_gripper(), config.context(context), config.sim)
+    hyp = config.make_sampler(scene.pose_world_obj).sample(obj.mesh, config.seed, [int(hid)])
+    close_grasp(scene, SE3(tuple(hyp.pos[0]), tuple(hyp.quat[0])), preshape)
+    return render_bottom_view(scene, width=size, height=size)
+
+
+def explain_to_folder(
+    model,
+    table: pd.DataFrame,
+    features: Sequence[str],
+    out: str | os.PathLike[str],
+    *,
+    grasps: Sequence[str] = (),
+    all_failures: bool = False,
+    limit: int | None = None,
+    databases: Sequence[str | os.PathLike[str]] = (),
+) -> list[Explanation]:
+    """Explain ``grasps`` (ids from ``table``'s index) or every predicted failure; write
+    ``out/<n>.json`` and ``out/<n>.png`` per explanation and ``out/explanations.json``.
+
+    table : the grasps' metrics (rows with non-finite features are left out: they cannot be
+        explained by those metrics). databases : where simulated grasps come from, for their
+        pictures; without them (or for photos) the pictures are left empty.
+    """
+    usable = table[np.isfinite(table[list(features)].to_numpy(dtype=float)).all(axis=1)]
+    ids = [str(i) for i in usable.index]
+    if all_failures:
+        explanations = explain_all_failures(model, usable[list(features)], ids, features)
+    else:
+        unknown = [g for g in grasps if g not in ids]
+        if unknown:
+            raise ExplainError(
+                f"grasp(s) {unknown} not among the {len(ids)} grasps with finite "
+                f"{list(features)} (ids look like {ids[0]!r})"
+            )
+        explanations = [explain(model, usable[list(features)], ids, g, features) for g in grasps]
+    if limit is not None:
+        explanations = explanations[:limit]
+    folder = Path(out)
+    folder.mkdir(parents=True, exist_ok=True)
+    from grasplens.report.plots import save_png
+
+    records = []
+    for n, exp in enumerate(explanations):
+        images = {}
+        if databases:
+            for which, key in (("query", exp.query_id), ("alternative", exp.alternative_id)):
+                images[which] = grasp_picture(databases, key)
+        fig = explanation_figure(
+            exp, query_image=images.get("query"), alternative_image=images.get("alternative")
+        )
+        save_png(fig, folder / f"{n:03d}.png")
+        (folder / f"{n:03d}.json").write_text(exp.to_json())
+        records.append({"png": f"{n:03d}.png", **json.loads(exp.to_json())})
+    (folder / "explanations.json").write_text(json.dumps(records, indent=2))
+    return explanations

@@ -1,0 +1,251 @@
+"""The view from below through a clear table (seed 000, III): what the camera under the table sees.
+
+:func:`bottom_view` renders the scene's current state (typically right after a trial) with
+MuJoCo's offscreen renderer from below the table looking up (+z), with the table hidden and
+shadows and reflections off, and marks the finger-object contacts (a dot per contact, coloured
+by finger) and the object's centre of mass (a cross), drawn just below the object's lowest
+point (on the table or lifted) so the object never hides them. Seen from below, the picture is
+the mirror image of a top view: world +x to the right, +y down. When no OpenGL context can be
+made (no EGL/OSMesa, no display), it falls back to :func:`fallback_bottom_view`, a matplotlib
+drawing of the same things: the object's footprint (its collision geoms projected on the
+table), contacts and centre of mass.
+Which path was used is returned with the image. Not for annotating real photographs (see
+``grasplens.quality``).
+
+``MUJOCO_GL`` defaults to ``egl`` here; MuJoCo reads it when it is first imported, so it takes
+effect only when this module is imported before ``mujoco`` (otherwise set it in the shell).
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from typing import NamedTuple  # noqa: E402
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+from grasplens.sim.scene import Scene  # noqa: E402
+
+__all__ = [
+    "FINGER_COLOURS",
+    "BottomView",
+    "bottom_view",
+    "fallback_bottom_view",
+    "render_bottom_view",
+]
+
+#: RGBA of the contact dots of fingers 0, 1, 2, ... (cycled); the centre of mass is white.
+FINGER_COLOURS = (
+    (0.90, 0.10, 0.10, 1.0),
+    (0.10, 0.70, 0.10, 1.0),
+    (0.10, 0.30, 0.95, 1.0),
+    (0.95, 0.75, 0.05, 1.0),
+)
+_COM_COLOUR = (1.0, 1.0, 1.0, 1.0)
+_MARK_GAP = 0.002  # m: markers this far below the object's lowest point, in front of it
+_DOT_RADIUS = 0.004  # m
+_CROSS_HALF = 0.012  # m, half-length of each bar of the centre-of-mass cross
+_VIEW_MARGIN = 1.3  # field of view / footprint size
+
+
+class BottomView(NamedTuple):
+    """An image from below and how it was made.
+
+    image : (H, W, 3) uint8. backend : ``"mujoco"`` (offscreen OpenGL) or ``"matplotlib"``
+    (the fallback). reason : why the fallback was used, None for ``"mujoco"``.
+    """
+
+    image: np.ndarray
+    backend: str
+    reason: str | None = None
+
+
+def render_bottom_view(
+    scene: Scene, *, width: int = 320, height: int = 320, marks: bool = True
+) -> np.ndarray:
+    """The current scene seen from below the table: (height, width, 3) uint8.
+
+    Like :func:`bottom_view` without saying which backend drew it.
+    """
+    return bottom_view(scene, width=width, height=height, marks=marks).image
+
+
+def bottom_view(
+    scene: Scene, *, width: int = 320, height: int = 320, marks: bool = True
+) -> BottomView:
+    """Render the current state of ``scene`` from below; fall back to matplotlib without GL.
+
+    marks : draw the finger-object contacts (dots) and the centre of mass (cross).
+    """
+    try:
+        renderer = mujoco.Renderer(scene.model, height=height, width=width)
+    except Exception as exc:  # no GL context: EGL/OSMesa missing, no display, bad size
+        reason = f"{type(exc).__name__}: {exc}"
+        return BottomView(
+            fallback_bottom_view(scene, width=width, height=height, marks=marks),
+            "matplotlib",
+            reason,
+        )
+    try:
+        image = _render_gl(renderer, scene, marks)
+    finally:
+        renderer.close()
+    return BottomView(image, "mujoco")
+
+
+def _finger_contacts_world(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
+    """Finger-object contacts now: positions (c, 3) float, m, world frame; fingers (c,) int."""
+    d = scene.data
+    pos, finger = [], []
+    for i in range(d.ncon):
+        g1, g2 = d.contact.geom[i]
+        f1, f2 = scene.geom_finger[g1], scene.geom_finger[g2]
+        r1, r2 = scene.geom_role[g1], scene.geom_role[g2]
+        if (f1 >= 0 and r2 == 0) or (f2 >= 0 and r1 == 0):
+            pos.append(d.contact.pos[i].copy())
+            finger.append(int(f1 if f1 >= 0 else f2))
+    if not pos:
+        return np.zeros((0, 3)), np.zeros(0, dtype=int)
+    return np.array(pos), np.array(finger, dtype=int)
+
+
+def _object_points_world(scene: Scene) -> list[np.ndarray]:
+    """Points outlining each collision geom of the object, world frame (list of (k, 3), m)."""
+    m, d = scene.model, scene.data
+    out = []
+    for g in np.flatnonzero(scene.geom_role == 0):
+        size = m.geom_size[g]
+        kind = m.geom_type[g]
+        if kind == mujoco.mjtGeom.mjGEOM_MESH:
+            mesh = m.geom_dataid[g]
+            start, count = m.mesh_vertadr[mesh], m.mesh_vertnum[mesh]
+            local = m.mesh_vert[start : start + count].astype(float)
+        elif kind == mujoco.mjtGeom.mjGEOM_BOX:
+            local = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T * size
+        else:  # sphere, cylinder, capsule: rings about the geom's z axis
+            radius = size[0]
+            half = 0.0 if kind == mujoco.mjtGeom.mjGEOM_SPHERE else size[1]
+            angle = np.linspace(0, 2 * np.pi, 32, endpoint=False)
+            ring = np.column_stack([radius * np.cos(angle), radius * np.sin(angle)])
+            local = np.concatenate(
+                [np.column_stack([ring, np.full(len(ring), z)]) for z in (-half, half)]
+            )
+        out.append(local @ d.geom_xmat[g].reshape(3, 3).T + d.geom_xpos[g])
+    return out
+
+
+def _look_up_camera(scene: Scene) -> mujoco.MjvCamera:
+    """A free camera under the object, looking straight up, framing its footprint."""
+    points = np.concatenate(_object_points_world(scene))
+    centre = (points.min(axis=0) + points.max(axis=0)) / 2
+    span = float(np.max(points.max(axis=0)[:2] - points.min(axis=0)[:2]))
+    fovy = float(scene.model.vis.global_.fovy)
+    camera = mujoco.MjvCamera()
+    camera.type = mujoco.mjtCamera.mjCAMERA_FREE
+    camera.lookat[:] = [centre[0], centre[1], points[:, 2].min()]
+    camera.distance = max(_VIEW_MARGIN * span, 0.05) / (2 * np.tan(np.deg2rad(fovy) / 2))
+    camera.azimuth = 90.0
+    camera.elevation = 89.9  # positive elevation looks up; exactly 90 leaves "up" undefined
+    return camera
+
+
+def _add_marker(scene: mujoco.MjvScene, kind, size, pos, mat, rgba) -> None:
+    if scene.ngeom >= scene.maxgeom:
+        return  # a full scene drops markers rather than failing the picture
+    mujoco.mjv_initGeom(
+        scene.geoms[scene.ngeom],
+        kind,
+        np.asarray(size, dtype=float),
+        np.asarray(pos, dtype=float),
+        np.asarray(mat, dtype=float).reshape(-1),
+        np.asarray(rgba, dtype=np.float32),
+    )
+    scene.ngeom += 1
+
+
+def _render_gl(renderer: mujoco.Renderer, scene: Scene, marks: bool) -> np.ndarray:
+    m = scene.model
+    table = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "table")
+    saved = m.geom_rgba[table].copy() if table >= 0 else None
+    try:
+        if table >= 0:
+            m.geom_rgba[table, 3] = 0.0  # the clear table
+        renderer.update_scene(scene.data, camera=_look_up_camera(scene))
+    finally:
+        if saved is not None:
+            m.geom_rgba[table] = saved
+    view = renderer.scene
+    view.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
+    view.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
+    if marks:
+        contacts, fingers = _finger_contacts_world(scene)
+        eye = np.eye(3)
+        # Below the object wherever it is now (on the table or lifted), so nothing hides them.
+        mark_z = np.concatenate(_object_points_world(scene))[:, 2].min() - _MARK_GAP
+        for point, finger in zip(contacts, fingers, strict=True):
+            _add_marker(
+                view,
+                mujoco.mjtGeom.mjGEOM_SPHERE,
+                [_DOT_RADIUS, 0, 0],
+                [point[0], point[1], mark_z],
+                eye,
+                FINGER_COLOURS[finger % len(FINGER_COLOURS)],
+            )
+        com = scene.data.xipos[scene.object_body]
+        for bar in ([_CROSS_HALF, 0.0015, 0.0005], [0.0015, _CROSS_HALF, 0.0005]):
+            _add_marker(
+                view, mujoco.mjtGeom.mjGEOM_BOX, bar, [com[0], com[1], mark_z], eye, _COM_COLOUR
+            )
+    return renderer.render().copy()
+
+
+def fallback_bottom_view(
+    scene: Scene, *, width: int = 320, height: int = 320, marks: bool = True
+) -> np.ndarray:
+    """A matplotlib drawing of the view from below: (height, width, 3) uint8.
+
+    The object's footprint (each collision geom's convex outline projected on the table),
+    the finger-object contacts (dots coloured as :data:`FINGER_COLOURS`) and the centre of mass
+    (a cross). Oriented as the rendered view: world +x to the right, +y down.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Polygon
+    from scipy.spatial import ConvexHull, QhullError
+
+    dpi = 100
+    figure = Figure(figsize=(width / dpi, height / dpi), dpi=dpi, facecolor="black")
+    canvas = FigureCanvasAgg(figure)
+    axes = figure.add_axes((0, 0, 1, 1))
+    axes.set_facecolor("black")
+    points = _object_points_world(scene)
+    for outline in points:
+        xy = outline[:, :2]
+        try:
+            xy = xy[ConvexHull(xy).vertices]
+        except QhullError:  # a degenerate (flat-on-edge) geom: draw nothing for it
+            continue
+        axes.add_patch(Polygon(xy, closed=True, facecolor=(0.8, 0.55, 0.3), edgecolor="none"))
+    everything = np.concatenate(points)[:, :2]
+    centre = (everything.min(axis=0) + everything.max(axis=0)) / 2
+    half = max(_VIEW_MARGIN * float(np.max(np.ptp(everything, axis=0))) / 2, 0.025)
+    if marks:
+        contacts, fingers = _finger_contacts_world(scene)
+        for point, finger in zip(contacts, fingers, strict=True):
+            colour = FINGER_COLOURS[finger % len(FINGER_COLOURS)]
+            axes.plot(point[0], point[1], "o", color=colour, markersize=5)
+        com = scene.data.xipos[scene.object_body]
+        axes.plot(com[0], com[1], "+", color="white", markersize=12, markeredgewidth=2)
+    axes.set_xlim(centre[0] - half, centre[0] + half)
+    axes.set_ylim(centre[1] + half * height / width, centre[1] - half * height / width)  # +y down
+    axes.set_aspect("equal", adjustable="datalim")
+    axes.axis("off")
+    canvas.draw()
+    rgba = np.asarray(canvas.buffer_rgba())
+    return np.ascontiguousarray(rgba[:height, :width, :3], dtype=np.uint8)

@@ -1,0 +1,107 @@
+"""The view from below: an image of the requested size, a fallback without GL, no leaked context."""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")  # effective only if mujoco is not imported yet
+
+import mujoco  # noqa: E402
+import numpy as np
+import pytest
+
+from grasplens.geometry.se3 import SE3
+from grasplens.grippers.soft_hand import SOFT_HAND
+from grasplens.objects import load_object
+from grasplens.sim import build_scene, parse_context, render, run_trial
+from grasplens.sim.render import bottom_view, fallback_bottom_view, render_bottom_view
+
+
+@pytest.fixture(scope="module")
+def grasped():
+    """A star held by the soft hand after a successful trial (the state a picture is taken of)."""
+    obj = load_object("star")
+    scene = build_scene(obj, SOFT_HAND, parse_context("table:0"))
+    result = run_trial(scene, SE3((0.0, 0.0, -0.0024), (0.0, 1.0, 0.0, 0.0)), "open")
+    assert result.outcome == "success"
+    return scene
+
+
+def _gl_available() -> bool:
+    try:
+        mujoco.Renderer(mujoco.MjModel.from_xml_string("<mujoco/>"), 8, 8).close()
+    except Exception:
+        return False
+    return True
+
+
+def _not_blank(image: np.ndarray) -> bool:
+    return image.std() > 5 and len(np.unique(image.reshape(-1, 3), axis=0)) > 10
+
+
+def test_fallback_draws_footprint_contacts_and_centre(grasped):
+    image = fallback_bottom_view(grasped, width=200, height=160)
+    assert image.shape == (160, 200, 3) and image.dtype == np.uint8
+    assert _not_blank(image)
+    for colour in render.FINGER_COLOURS[:3]:  # one dot colour per finger
+        target = np.round(np.array(colour[:3]) * 255)
+        assert (np.abs(image.astype(int) - target).max(axis=2) < 30).any()
+    plain = fallback_bottom_view(grasped, width=200, height=160, marks=False)
+    assert not np.array_equal(plain, image)
+
+
+def test_without_gl_the_fallback_is_used(grasped, monkeypatch):
+    def no_gl(*args, **kwargs):
+        raise RuntimeError("no EGL display")
+
+    monkeypatch.setattr(render.mujoco, "Renderer", no_gl)
+    view = bottom_view(grasped, width=96, height=64)
+    assert view.backend == "matplotlib" and "no EGL display" in view.reason
+    assert view.image.shape == (64, 96, 3) and _not_blank(view.image)
+    assert render_bottom_view(grasped, width=96, height=64).shape == (64, 96, 3)
+
+
+@pytest.mark.skipif(not _gl_available(), reason="no OpenGL context (set MUJOCO_GL=egl)")
+def test_rendered_view_has_the_size_and_closes_its_context(grasped, monkeypatch):
+    closed = []
+    real_close = mujoco.Renderer.close
+
+    def counting_close(self):
+        closed.append(1)  # no reference kept: the renderer must die here
+        real_close(self)
+
+    monkeypatch.setattr(mujoco.Renderer, "close", counting_close)
+    table = mujoco.mj_name2id(grasped.model, mujoco.mjtObj.mjOBJ_GEOM, "table")
+    rgba = grasped.model.geom_rgba[table].copy()
+    view = bottom_view(grasped, width=160, height=120)
+    assert view.backend == "mujoco" and view.reason is None
+    assert view.image.shape == (120, 160, 3) and view.image.dtype == np.uint8
+    assert _not_blank(view.image)
+    assert closed  # closed by bottom_view (MuJoCo's __del__ may close it once more)
+    n_closed = len(closed)
+    np.testing.assert_array_equal(grasped.model.geom_rgba[table], rgba)  # table restored
+    plain = bottom_view(grasped, width=160, height=120, marks=False).image
+    assert not np.array_equal(plain, view.image)  # the marks are drawn
+    assert len(closed) > n_closed
+
+
+def test_renderer_is_closed_even_when_rendering_fails(grasped, monkeypatch):
+    closed = []
+
+    class Broken:
+        def __init__(self, *args, **kwargs):
+            pass
+
+        def update_scene(self, *args, **kwargs):
+            raise RuntimeError("render failed")
+
+        def close(self):
+            closed.append(True)
+
+    monkeypatch.setattr(render.mujoco, "Renderer", Broken)
+    table = mujoco.mj_name2id(grasped.model, mujoco.mjtObj.mjOBJ_GEOM, "table")
+    rgba = grasped.model.geom_rgba[table].copy()
+    with pytest.raises(RuntimeError, match="render failed"):
+        bottom_view(grasped)
+    assert closed == [True]
+    np.testing.assert_array_equal(grasped.model.geom_rgba[table], rgba)
