@@ -59,6 +59,9 @@ def simulated(tmp_path_factory) -> Path:
         ["db", "summary"],
         ["transfer"],
         ["robustness"],
+        ["metrics"],
+        ["train"],
+        ["explain"],
         ["report"],
         ["demo"],
     ],
@@ -223,7 +226,8 @@ def test_rerunning_the_same_command_resumes(capsys, simulated):
 
 # ------------------------------------------------------------------------------------------ demo
 def test_demo_writes_a_report_of_both_objects_and_three_contexts(capsys, tmp_path):
-    argv = ["demo", "--out", str(tmp_path), "--hypotheses", str(N_HYP), "--workers", "1"]
+    argv = ["demo", "--out", str(tmp_path), "--hypotheses", str(N_HYP), "--workers", "1",
+            "--soft-hypotheses", "40"]  # fmt: skip
     code, out, err = run(capsys, [*argv, "--no-progress"])
     assert code == 0, err
     report = tmp_path / "report.html"
@@ -235,6 +239,12 @@ def test_demo_writes_a_report_of_both_objects_and_three_contexts(capsys, tmp_pat
         trials = database.read(tmp_path / name)
         assert len(trials) == 3 * N_HYP
         assert set(trials["context"]) == {"free_float", "table:0", "table:1"}
+    # Seed 000's experiment: ROC curves, the confusion matrix, two explanations with pictures.
+    soft = database.read(tmp_path / "soft")
+    assert set(soft["object"]) == {"triangle", "star", "blob", "zigzag"}
+    assert "ROC curves" in html and "Confusion matrix" in html
+    assert html.count("this implies the query grasp") >= 2
+    assert html.count("data:image/png;base64,") >= 4 + 2 + 2
 
 
 # -------------------------------------------------------------------------------------- transfer
@@ -320,3 +330,70 @@ def test_robustness_needs_ids_or_successes(capsys, two_contexts, tmp_path):
         capsys, ["robustness", str(two_contexts), "--ids", "1,x", "--out", str(tmp_path / "nb")]
     )
     assert "'1,x'" in line
+
+
+# ------------------------------------------------------------------- metrics, train and explain
+def test_metrics_of_an_annotation_file_with_a_bad_entry(capsys, tmp_path):
+    entries = [
+        {"id": "a", "image": "a.png", "contacts": [[0, 0], [10, 0], [5, 8.66]],
+         "contour": [[-5, -5], [15, -5], [5, 15]], "label": "success"},
+        {"id": "b", "image": "b.png", "contacts": [], "contour": [[0, 0], [1, 0], [0, 1]]},
+        {"id": "c", "image": "c.png", "contacts": [[0, 0], [4, 0], [0, 4]],
+         "contour": [[-1, -1], [6, -1], [-1, 6]], "com": [1, 1], "label": False},
+    ]  # fmt: skip
+    path = tmp_path / "ann.json"
+    path.write_text(json.dumps({"entries": entries}))
+    table = tmp_path / "m.csv"
+    code, out, err = run(capsys, ["metrics", str(path), "--out", str(table)])
+    assert code == 0, err
+    assert "entry 1 ('b')" in err and "contacts" in err
+    assert "2 of 3 entries measured" in err
+    import pandas as pd
+
+    rows = pd.read_csv(table)
+    assert len(rows) == 3
+    assert rows.loc[0, "q1"] == pytest.approx(1.0, abs=1e-3)  # equilateral
+    assert rows["q1"].isna().tolist() == [False, True, False]
+
+
+@pytest.fixture(scope="module")
+def soft_db(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("cli") / "soft"
+    argv = ["simulate", "triangle", "star", "blob", "zigzag", "--gripper", "soft_hand",
+            "--sampler", "top_down", "--context", "table:0", "--hypotheses", "40",
+            "--workers", "1", "--no-progress", "--out", str(out)]  # fmt: skip
+    assert main(argv) == 0
+    return out
+
+
+def test_train_writes_models_plots_and_evaluation(capsys, soft_db, tmp_path):
+    models = tmp_path / "models"
+    code, out, err = run(capsys, ["train", str(soft_db), "--features", "q1,q2", "--out",
+                                  str(models), "--json"])  # fmt: skip
+    assert code == 0, err
+    evaluation = json.loads(out)
+    assert set(evaluation["models"]) == {"threshold", "svc", "rf", "dt"}
+    for name in ("threshold.json", "threshold.skops", "svc.skops", "rf.skops", "dt.skops",
+                 "roc.png", "confusion.png", "evaluation.json"):  # fmt: skip
+        assert (models / name).is_file(), name
+    assert (models / "roc.png").read_bytes().startswith(b"\x89PNG")
+
+
+def test_explain_writes_pictures_and_sentences(capsys, soft_db, tmp_path):
+    models = tmp_path / "models"
+    assert main(["train", str(soft_db), "--model", "threshold", "--out", str(models)]) == 0
+    why = tmp_path / "why"
+    argv = ["explain", str(soft_db), "--model", str(models / "threshold.json"),
+            "--all-failures", "--limit", "2", "--out", str(why), "--json"]  # fmt: skip
+    code, out, err = run(capsys, argv)
+    assert code == 0, err
+    explanations = json.loads(out)
+    assert len(explanations) == 2
+    assert all("this implies the query grasp" in e["sentence"] for e in explanations)
+    assert (why / "000.png").is_file() and (why / "001.json").is_file()
+    line = run_error(capsys, ["explain", str(soft_db), "--model", str(models / "threshold.json"),
+                              "--grasp", "nope/1", "--out", str(why)])  # fmt: skip
+    assert "nope/1" in line
+    line = run_error(capsys, ["explain", str(soft_db), "--model", str(models / "threshold.json"),
+                              "--out", str(why)])  # fmt: skip
+    assert "--all-failures" in line

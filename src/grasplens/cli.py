@@ -7,6 +7,7 @@ module only parses options, shows progress and prints results.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -239,6 +240,10 @@ def _simulation_options(func):
         click.option("--decomposition", type=click.Choice(["coacd", "vhacd", "hull"]),
                      default="coacd", show_default=True,
                      help="Convex decomposition of mesh files for collisions."),
+        click.option("--sampler", type=click.Choice(["surface", "top_down"]), default="surface",
+                     show_default=True,
+                     help="surface: seed 001 eq. 2 around the object; top_down: straight down "
+                          "onto a flat object on the table (the soft-hand experiment)."),
         click.option("--backend", type=click.Choice(["local", "ray"]), default="local",
                      show_default=True,
                      help="local: processes here; ray: Ray tasks (pip install grasplens[ray])."),
@@ -292,8 +297,8 @@ def _print_stats(stats, out: Path) -> None:
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), required=True,
               help="Database folder (created; rerunning the same command resumes).")  # fmt: skip
 def simulate(objects, gripper, preshapes, contexts, hypotheses, seed, workers, friction,
-             table_friction, mass, density, grip_force, decomposition, backend, address,
-             progress, out):  # fmt: skip
+             table_friction, mass, density, grip_force, decomposition, sampler, backend,
+             address, progress, out):  # fmt: skip
     """Simulate grasp hypotheses around OBJECT(s) in one or more contexts into a database.
 
     Hypothesis i is the same pose in every context (drawn from seed and i), so contexts can be
@@ -305,6 +310,8 @@ def simulate(objects, gripper, preshapes, contexts, hypotheses, seed, workers, f
       grasplens simulate mug --context free_float --context table:0 --hypotheses 500 --out mug-db
       grasplens simulate box:0.05x0.15x0.2 --context table:0 --friction 0.5 --out box-db
       grasplens simulate my_part.obj --mass 0.25 --context table:1 --workers 2 --out part-db
+      grasplens simulate triangle star blob zigzag --gripper soft_hand --sampler top_down \\
+          --context table:0 --hypotheses 200 --out soft-db
       grasplens simulate mug --context free_float --hypotheses 1000000 --backend ray \\
           --address auto --out mug-big
     """
@@ -312,6 +319,7 @@ def simulate(objects, gripper, preshapes, contexts, hypotheses, seed, workers, f
 
     config = _run_config(objects, gripper, preshapes, contexts, hypotheses, seed, friction,
                          table_friction, mass, density, grip_force, decomposition)  # fmt: skip
+    config = dataclasses.replace(config, sampler=sampler)
     with _Progress("simulate", enabled=progress) as bar:
         stats = run_simulation(
             config, out, workers=workers, backend=backend, address=address, progress=bar
@@ -768,16 +776,22 @@ def report(outs, html_path, source, title):  # fmt: skip
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=Path("demo-out"),
               show_default=True, help="Output folder: databases and report.html.")  # fmt: skip
 @click.option("--hypotheses", type=click.IntRange(min=1), default=2000, show_default=True)
+@click.option("--soft-hypotheses", type=click.IntRange(min=1), default=150, show_default=True,
+              help="Soft-hand grasps per planar shape.")
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
 @click.option("--workers", type=click.IntRange(min=1), default=None,
               help="Worker processes (default: number of cores).")  # fmt: skip
 @click.option("--progress/--no-progress", default=True, show_default=True)
-def demo(out: Path, hypotheses: int, seed: int, workers: int | None, progress: bool) -> None:
-    """Simulate the built-in mug and box in free_float, table:0 and table:1; write a report.
+def demo(out: Path, hypotheses: int, soft_hypotheses: int, seed: int, workers: int | None,
+         progress: bool) -> None:  # fmt: skip
+    """Run both papers' experiments on built-in objects and write one HTML report.
 
-    Writes OUT/mug and OUT/box (grasp databases) and OUT/report.html (success rates per
-    context and the successful grasp positions per context, like seed 001 Fig. 7).
-    Rerunning resumes.
+    Seed 001: the mug and the box with the parallel jaw in free_float, table:0 and table:1
+    (OUT/mug, OUT/box): success rates, successful grasp positions per context (Fig. 7), the
+    transfer tables and MCC heat-map. Seed 000: the soft hand lowered onto four planar shapes
+    (OUT/soft): which of Q1-Q3 predicts success next to the paper's finding, classifiers with
+    ROC curves and confusion matrix, and explanations with pictures from below the table.
+    Writes OUT/report.html. Rerunning resumes.
 
     \b
     Examples:
@@ -786,7 +800,8 @@ def demo(out: Path, hypotheses: int, seed: int, workers: int | None, progress: b
     """
     from grasplens.demo import run_demo
 
-    report = run_demo(out, hypotheses=hypotheses, seed=seed, workers=workers,
+    report = run_demo(out, hypotheses=hypotheses, soft_hypotheses=soft_hypotheses, seed=seed,
+                      workers=workers,
                       progress_factory=lambda name: _Progress(name, enabled=progress))  # fmt: skip
     click.echo(f"report: {report}")
 

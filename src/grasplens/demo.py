@@ -16,28 +16,50 @@ __all__ = ["DEMO_OBJECTS", "DEMO_CONTEXTS", "run_demo"]
 
 DEMO_OBJECTS = ("mug", "box")
 DEMO_CONTEXTS = ("free_float", "table:0", "table:1")
+#: Seed 000's experiment: the soft hand lowered onto four planar shapes on the table.
+SOFT_OBJECTS = ("triangle", "star", "blob", "zigzag")
 
 
 def run_demo(
     out: str | Path,
     *,
     hypotheses: int = 2000,
+    soft_hypotheses: int = 150,
     seed: int = 0,
     workers: int | None = None,
     progress_factory: Callable[[str], object] | None = None,
 ) -> Path:
-    """Simulate the demo objects into ``out/<object>`` and write ``out/report.html``."""
-    from grasplens.report import write_simulation_report
+    """Simulate the demo into ``out`` and write ``out/report.html``.
+
+    ``out/mug`` and ``out/box``: the parallel jaw in free float and on the table in two poses
+    (seed 001). ``out/soft``: the soft hand lowered onto the four planar shapes (seed 000),
+    ``soft_hypotheses`` grasps per shape.
+    """
+    from grasplens.report import (
+        simulation_meta,
+        simulation_sections,
+        transfer_sections,
+        visual_sections,
+        write_report,
+    )
 
     out = Path(out)
+    runs = [
+        (name, RunConfig(objects=(name,), contexts=DEMO_CONTEXTS, hypotheses=hypotheses, seed=seed))
+        for name in DEMO_OBJECTS
+    ]
+    soft = RunConfig(
+        objects=SOFT_OBJECTS, contexts=("table:0",), hypotheses=soft_hypotheses, seed=seed,
+        gripper="soft_hand", sampler="top_down",
+    )  # fmt: skip
     folders = []
-    for name in DEMO_OBJECTS:
-        config = RunConfig(
-            objects=(name,), contexts=DEMO_CONTEXTS, hypotheses=hypotheses, seed=seed
-        )
+    for name, config in [*runs, ("soft", soft)]:
         folder = out / name
         bar = progress_factory(f"demo {name}") if progress_factory else nullcontext()
         with bar as callback:
             simulate(config, folder, workers=workers, progress=callback)
         folders.append(folder)
-    return write_simulation_report(folders, out / "report.html", title="grasplens demo")
+    solid, soft_folder = folders[:-1], folders[-1]
+    sections = simulation_sections(solid) + transfer_sections(solid)
+    sections += visual_sections(soft_folder)
+    return write_report(out / "report.html", "grasplens demo", sections, simulation_meta(folders))

@@ -36,6 +36,7 @@ from grasplens.report.simulation import (
     write_simulation_report,
 )
 from grasplens.report.transfer import transfer_sections
+from grasplens.report.visual import visual_sections
 
 __all__ = [
     "MAX_MESH_FACES",
@@ -59,6 +60,7 @@ __all__ = [
     "success_table",
     "table_html",
     "transfer_sections",
+    "visual_sections",
     "write_report",
     "write_simulation_report",
 ]

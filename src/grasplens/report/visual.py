@@ -1,0 +1,111 @@
+"""Report section of seed 000's experiment: visual metrics, classifiers, explanations.
+
+For a database of grasps with Q1-Q3 (e.g. the soft hand on the planar shapes): which metric
+predicts success (AUC next to the paper's finding), the classifiers' ROC curves, confusion
+matrix and accuracy on held-out grasps, and contrastive explanations with pictures from below.
+The numbers come from :mod:`grasplens.analysis`, :mod:`grasplens.learn` and
+:mod:`grasplens.explain`; this module lays them out.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+
+import numpy as np
+import pandas as pd
+
+from grasplens.report.html import Section, image_html, paragraph_html, table_html
+from grasplens.report.plots import figure_to_png
+
+__all__ = ["PAPER_FINDING", "visual_sections"]
+
+#: Seed 000, section II.B and IV: which visual metrics predicted the real soft hand's success.
+PAPER_FINDING = {"q1": "predictive", "q2": "predictive", "q3": "not predictive"}
+
+Outs = str | os.PathLike[str] | Sequence[str | os.PathLike[str]]
+
+
+def _auc_table(table: pd.DataFrame) -> pd.DataFrame:
+    from grasplens.analysis import metric_auc
+
+    auc = metric_auc(table, ["q1", "q2", "q3"], by=None)
+    auc["paper (seed 000)"] = auc["metric"].map(PAPER_FINDING)
+    return auc[["metric", "n", "n_success", "n_failure", "auc", "paper (seed 000)"]]
+
+
+def _explanations(model, table, features, outs, n: int) -> list[str]:
+    """HTML of up to ``n`` explanations: predicted failures first, then predicted successes."""
+    from grasplens.explain import explain, explanation_figure
+    from grasplens.explain.pipeline import grasp_picture
+
+    X = table[list(features)]
+    ids = [str(i) for i in table.index]
+    predictions = np.asarray(model.predict(X))
+    chosen = [ids[i] for i in np.flatnonzero(predictions == 0)[: (n + 1) // 2]]
+    chosen += [ids[i] for i in np.flatnonzero(predictions == 1)[: n - len(chosen)]]
+    parts = []
+    for query in chosen:
+        exp = explain(model, X, ids, query, features)
+        fig = explanation_figure(
+            exp,
+            query_image=grasp_picture(outs, exp.query_id),
+            alternative_image=grasp_picture(outs, exp.alternative_id),
+        )
+        parts.append(image_html(figure_to_png(fig), f"explanation of {query}", exp.sentence))
+    return parts
+
+
+def visual_sections(
+    outs: Outs,
+    *,
+    features: Sequence[str] = ("q1", "q2"),
+    models: Sequence[str] = ("threshold", "svc", "rf", "dt"),
+    explanations: int = 2,
+    random_state: int = 0,
+) -> list[Section]:
+    """The "Visual metrics and explanations" section for databases whose trials have Q1-Q3."""
+    from grasplens.learn import confusion_figure, roc_figure, train_and_evaluate
+    from grasplens.learn.pipeline import training_table
+
+    outs = [outs] if isinstance(outs, (str, os.PathLike)) else list(outs)
+    table = training_table(outs, ["q1", "q2", "q3"])
+    table = table[np.isfinite(table[["q1", "q2", "q3"]].to_numpy(dtype=float)).all(axis=1)]
+    title = "Visual metrics and explanations (seed 000)"
+    html = [
+        paragraph_html(
+            f"{len(table)} simulated grasps with three finger contacts' metrics seen from "
+            "below the table: Q1 regularity of the grasp polygon, Q2 distance score of its "
+            "centroid to the centre of mass, Q3 its area. AUC of each metric alone against "
+            "the simulated outcome, next to what seed 000 found with a real soft hand."
+        ),
+        table_html(_auc_table(table), float_format="{:.3f}", caption="Which metric predicts"),
+    ]
+    try:
+        result = train_and_evaluate(
+            table, features, label="label", models=models, random_state=random_state
+        )
+    except Exception as exc:  # too few grasps of a class: say so instead of failing the report
+        html.append(paragraph_html(f"No classifiers: {exc}", note=True))
+        return [Section(title, "".join(html))]
+    scores = pd.DataFrame(
+        [(name, ev.auc, ev.accuracy) for name, ev in result.evaluations.items()],
+        columns=["model", "AUC", "accuracy"],
+    )
+    html += [
+        paragraph_html(
+            f"Classifiers on {', '.join(features)}, tested on {len(result.test_index)} held-out "
+            "grasps (seed 000 Fig. 3 and Table I)."
+        ),
+        table_html(scores, float_format="{:.3f}", caption="Held-out AUC and accuracy"),
+        image_html(figure_to_png(roc_figure(result)), "ROC curves", "ROC curves"),
+        image_html(
+            figure_to_png(confusion_figure(result, model="threshold")),
+            "confusion matrix",
+            "Confusion matrix of the metric-sum threshold classifier",
+        ),
+    ]
+    if explanations:
+        html.append(paragraph_html("Contrastive explanations (seed 000 Figs. 4-5):"))
+        html += _explanations(result.models["threshold"], table, features, outs, explanations)
+    return [Section(title, "".join(html))]

@@ -1,0 +1,41 @@
+"""The seed 000 section of the report: metric AUCs next to the paper, classifiers, explanations."""
+
+from __future__ import annotations
+
+import pytest
+
+from grasplens.report import visual_sections
+from grasplens.report.visual import PAPER_FINDING
+from grasplens.runner import RunConfig, simulate
+
+
+@pytest.fixture(scope="module")
+def soft(tmp_path_factory):
+    out = tmp_path_factory.mktemp("soft") / "db"
+    config = RunConfig(
+        objects=("triangle", "star", "blob", "zigzag"), contexts=("table:0",), hypotheses=30,
+        gripper="soft_hand", sampler="top_down",
+    )  # fmt: skip
+    simulate(config, out, workers=1)
+    return out
+
+
+def test_section_has_aucs_roc_confusion_and_two_explanations(soft):
+    (section,) = visual_sections(soft, explanations=2)
+    html = section.html
+    for metric, finding in PAPER_FINDING.items():
+        assert f"<td>{metric}</td>" in html and finding in html
+    assert "ROC curves" in html and "Confusion matrix" in html
+    assert html.count("this implies the query grasp") == 2
+    assert html.count("data:image/png;base64,") == 2 + 2
+
+
+def test_too_few_grasps_of_a_class_is_a_note_not_a_crash(tmp_path):
+    out = tmp_path / "db"
+    config = RunConfig(
+        objects=("star",), contexts=("table:0",), hypotheses=6, gripper="soft_hand",
+        sampler="top_down",
+    )  # fmt: skip
+    simulate(config, out, workers=1)
+    (section,) = visual_sections(out)
+    assert "No classifiers" in section.html
