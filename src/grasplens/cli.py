@@ -776,8 +776,13 @@ def report(outs, html_path, source, title):  # fmt: skip
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=Path("demo-out"),
               show_default=True, help="Output folder: databases and report.html.")  # fmt: skip
 @click.option("--hypotheses", type=click.IntRange(min=1), default=2000, show_default=True)
-@click.option("--soft-hypotheses", type=click.IntRange(min=1), default=150, show_default=True,
-              help="Soft-hand grasps per planar shape.")
+@click.option(
+    "--soft-hypotheses",
+    type=click.IntRange(min=1),
+    default=150,
+    show_default=True,
+    help="Soft-hand grasps per planar shape.",
+)
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
 @click.option("--workers", type=click.IntRange(min=1), default=None,
               help="Worker processes (default: number of cores).")  # fmt: skip
