@@ -13,7 +13,14 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-__all__ = ["Gripper", "GripperBuild", "GRIPPER_GROUP", "OBJECT_GROUP", "ENV_GROUP"]
+__all__ = [
+    "ENV_GROUP",
+    "GRIPPER_GROUP",
+    "OBJECT_GROUP",
+    "Gripper",
+    "GripperBuild",
+    "check_positive",
+]
 
 # Collision bitmasks: gripper geoms never collide with each other; everything else collides.
 GRIPPER_CONTYPE, GRIPPER_CONAFFINITY = 2, 1
@@ -22,6 +29,16 @@ ENV_CONTYPE, ENV_CONAFFINITY = 1, 3
 
 # Geom groups (for rendering and for telling parts apart in a compiled model).
 OBJECT_GROUP, GRIPPER_GROUP, ENV_GROUP = 0, 1, 2
+
+
+def check_positive(gripper: object, label: str, names: tuple[str, ...]) -> None:
+    """Raise GripperError naming the first of ``names`` that is not a finite positive number."""
+    from grasplens.errors import GripperError
+
+    for name in names:
+        value = getattr(gripper, name)
+        if not (np.isfinite(value) and value > 0):
+            raise GripperError(f"{label} {name}={value!r}; expected a positive number")
 
 
 @dataclass(frozen=True)

@@ -11,13 +11,13 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from grasplens.errors import GripperError
 from grasplens.grippers.base import (
     GRIPPER_CONAFFINITY,
     GRIPPER_CONTYPE,
     GRIPPER_GROUP,
     Gripper,
     GripperBuild,
+    check_positive,
 )
 
 __all__ = ["ParallelJaw", "PG70"]
@@ -50,18 +50,11 @@ class ParallelJaw(Gripper):
     palm_size: tuple[float, float, float] = (0.09, 0.06, 0.04)
 
     def __post_init__(self) -> None:
-        for field_name in (
-            "max_opening",
-            "grip_force",
-            "pad_thickness",
-            "finger_mass",
-            "close_speed",
-        ):
-            value = getattr(self, field_name)
-            if not (np.isfinite(value) and value > 0):
-                raise GripperError(
-                    f"parallel jaw {field_name}={value!r}; expected a positive number"
-                )
+        check_positive(
+            self,
+            "parallel jaw",
+            ("max_opening", "grip_force", "pad_thickness", "finger_mass", "close_speed"),
+        )
 
     @property
     def preshapes(self) -> tuple[str, ...]:

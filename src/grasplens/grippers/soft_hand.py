@@ -25,6 +25,7 @@ from grasplens.grippers.base import (
     GRIPPER_GROUP,
     Gripper,
     GripperBuild,
+    check_positive,
 )
 
 __all__ = ["SOFT_HAND", "SoftHand", "fingertip_positions"]
@@ -93,10 +94,7 @@ class SoftHand(Gripper):
             "armature",
             "link_mass",
         )
-        for field_name in positive:
-            value = getattr(self, field_name)
-            if not (np.isfinite(value) and value > 0):
-                raise GripperError(f"soft hand {field_name}={value!r}; expected a positive number")
+        check_positive(self, "soft hand", positive)
         if int(self.n_links) != self.n_links or self.n_links < 1:
             raise GripperError(f"soft hand n_links={self.n_links!r}; expected an integer >= 1")
         if not (np.isfinite(self.rest_angle) and abs(self.rest_angle) < np.pi / 4):

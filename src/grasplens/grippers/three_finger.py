@@ -23,6 +23,7 @@ from grasplens.grippers.base import (
     GRIPPER_GROUP,
     Gripper,
     GripperBuild,
+    check_positive,
 )
 
 __all__ = ["Preshape", "PRESHAPES", "SDH2", "ThreeFinger", "pad_positions"]
@@ -128,12 +129,7 @@ class ThreeFinger(Gripper):
             "link_mass",
             "base_torque",
         )
-        for field_name in scalars:
-            value = getattr(self, field_name)
-            if not (np.isfinite(value) and value > 0):
-                raise GripperError(
-                    f"three-finger hand {field_name}={value!r}; expected a positive number"
-                )
+        check_positive(self, "three-finger hand", scalars)
         for field_name in ("palm_size", "pad_size"):
             value = getattr(self, field_name)
             if not all(np.isfinite(v) and v > 0 for v in value):
