@@ -15,13 +15,13 @@ from collections.abc import Mapping
 
 import numpy as np
 from matplotlib.axes import Axes
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 
 from grasplens.errors import ExplainError
 from grasplens.explain.explanation import Explanation
 from grasplens.explain.templates import feature_phrase
+from grasplens.figures import new_figure
 
 __all__ = ["GraspDrawing", "explanation_figure"]
 
@@ -33,12 +33,6 @@ _PREDICTION_WORDS = {1: "predicted success", 0: "predicted failure"}
 _CONTOUR_COLOR = "#4d4d4d"
 _POLYGON_COLOR = "#2166ac"
 _CONTACT_COLOR = "#b2182b"
-
-
-def _new_figure(width: float, height: float) -> Figure:
-    fig = Figure(figsize=(width, height), dpi=100)
-    FigureCanvasAgg(fig)  # attaches itself as fig.canvas
-    return fig
 
 
 def _check_image(image: np.ndarray, which: str) -> np.ndarray:
@@ -112,7 +106,7 @@ def explanation_figure(
     ExplainError
         An image is not ``(H, W, 3) uint8`` or a drawing lacks a key or has the wrong shapes.
     """
-    fig = _new_figure(10.0, 6.2)
+    fig = new_figure(10.0, 6.2)
     axes = fig.subplots(1, 2)
     panels = (
         (

@@ -9,10 +9,10 @@ scores (see :mod:`grasplens.learn.evaluation`).
 from __future__ import annotations
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from grasplens.errors import LearnError
+from grasplens.figures import new_figure
 from grasplens.learn.evaluation import EvaluationResult
 from grasplens.learn.models import MODEL_LABELS
 
@@ -21,15 +21,9 @@ __all__ = ["confusion_figure", "roc_figure"]
 _CLASS_NAMES = ("Unsuccessful", "Successful")
 
 
-def _new_figure(width: float, height: float) -> Figure:
-    fig = Figure(figsize=(width, height), dpi=100)
-    FigureCanvasAgg(fig)  # attaches itself as fig.canvas
-    return fig
-
-
 def roc_figure(result: EvaluationResult) -> Figure:
     """ROC curve of every evaluated model on the test split, AUC in the legend, chance line."""
-    fig = _new_figure(5.5, 5.0)
+    fig = new_figure(5.5, 5.0)
     ax = fig.add_subplot(1, 1, 1)
     for name, ev in result.evaluations.items():
         label = f"{MODEL_LABELS.get(name, name)} (AUC = {ev.auc:.2f})"
@@ -59,7 +53,7 @@ def confusion_figure(result: EvaluationResult, model: str = "threshold") -> Figu
         )
     ev = result.evaluations[model]
     table = ev.confusion_table
-    fig = _new_figure(4.6, 4.0)
+    fig = new_figure(4.6, 4.0)
     ax = fig.add_subplot(1, 1, 1)
     ax.imshow(table, cmap="Blues", vmin=0, vmax=max(int(table.max()), 1))
     threshold = table.max() / 2.0

@@ -19,11 +19,11 @@ import matplotlib
 import numpy as np
 import pandas as pd
 import trimesh
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
 from grasplens.errors import ReportError
+from grasplens.figures import new_figure
 from grasplens.outcomes import COLLISION_OUTCOMES
 
 __all__ = [
@@ -55,12 +55,6 @@ _SUMMARY_COLUMNS = ("object", "gripper", "preshape", "context", "success_rate", 
 _VIEW = {"elev": 22.0, "azim": -58.0}
 _POINT_COLOR = "#1a9850"
 _MESH_COLOR = "#7f7f7f"
-
-
-def _new_figure(width: float, height: float) -> Figure:
-    fig = Figure(figsize=(width, height), dpi=100)
-    FigureCanvasAgg(fig)  # attaches itself as fig.canvas
-    return fig
 
 
 def mesh_arrays(mesh: MeshLike) -> tuple[np.ndarray, np.ndarray]:
@@ -218,7 +212,7 @@ def grasp_positions_figure(
         drawn.append(vertices[np.unique(faces)] if faces.size else vertices)
     centre, half = _cube_limits(np.concatenate(drawn))
 
-    fig = _new_figure(panel_size * len(panels), panel_size + 0.9)
+    fig = new_figure(panel_size * len(panels), panel_size + 0.9)
     heading = f"{object_name} · {gripper}" + (f" · {preshape}" if preshape is not None else "")
     if cutoff is not None:
         heading += f"\nhypotheses with id ≤ {cutoff} shown (at most {max_points} points per panel)"
@@ -313,7 +307,7 @@ def success_rate_figure(
     indexed = summary_df.set_index([*group_columns, "context"])
     n_groups, n_bars = len(groups), len(order)
     width = 0.8 / n_bars
-    fig = _new_figure(max(6.0, 2.0 + 2 * n_groups * (0.6 + 0.35 * n_bars)), 4.2)
+    fig = new_figure(max(6.0, 2.0 + 2 * n_groups * (0.6 + 0.35 * n_bars)), 4.2)
     axes = fig.subplots(1, 2, sharey=True)
     colors = [f"C{i % 10}" for i in range(n_bars)]
     annotate = n_groups * n_bars <= 24
@@ -378,7 +372,7 @@ def mcc_heatmap_figure(mcc_df: pd.DataFrame) -> Figure:
     values = mcc_df.to_numpy(dtype=float)
     rows = [" / ".join(map(str, r if isinstance(r, tuple) else (r,))) for r in mcc_df.index]
     cols = [" / ".join(map(str, c if isinstance(c, tuple) else (c,))) for c in mcc_df.columns]
-    fig = _new_figure(3.5 + 1.3 * len(cols), 1.5 + 0.45 * len(rows))
+    fig = new_figure(3.5 + 1.3 * len(cols), 1.5 + 0.45 * len(rows))
     ax = fig.add_subplot(1, 1, 1)
     shown = np.ma.masked_invalid(values)
     cmap = matplotlib.colormaps["RdBu"].with_extremes(bad="#dddddd")
