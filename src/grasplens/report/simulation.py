@@ -136,12 +136,10 @@ def load_meshes(
     databases : ``(label, run configuration)`` pairs; each configuration's ``"objects"`` specs
         are rebuilt with :func:`grasplens.objects.load_object`.
     """
+    from grasplens.objects import load_object
+
     meshes: dict[str, MeshLike] = {}
     notes: list[str] = []
-    try:
-        from grasplens.objects import load_object
-    except Exception as exc:  # the objects package may be mid-change; the report still renders
-        return meshes, [f"object meshes not drawn: grasplens.objects cannot be imported ({exc})"]
     seen: set[str] = set()
     for label, config in databases:
         for spec in config.get("objects", []):
