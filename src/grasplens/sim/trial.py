@@ -263,7 +263,6 @@ def _run(
 
     mujoco.mj_resetData(m, d)
     d.qpos[:] = qpos0
-    d.ctrl[scene.actuators] = gripper.open_ctrl(preshape)
     oq = scene.object_qpos
 
     # Close until the fingers stop (or time runs out).
@@ -313,13 +312,13 @@ def _run(
     height = scene.context.lift_height
     # The lift actuator integrates its ctrl (a speed): holding each chunk's mean speed of the
     # minimum-jerk profile puts the target exactly on the profile at every chunk's end.
-    lift = scene.lift_actuator
+    lift_actuator = scene.lift_actuator
     chunks = max(1, lift_steps // _CHECK_EVERY)
     lift_steps = chunks * _CHECK_EVERY
     chunk_time = _CHECK_EVERY * opts.timestep
     heights = height * minimum_jerk(np.arange(chunks + 1) / chunks)
     for k in range(chunks):
-        d.ctrl[lift] = (heights[k + 1] - heights[k]) / chunk_time
+        d.ctrl[lift_actuator] = (heights[k + 1] - heights[k]) / chunk_time
         mujoco.mj_step(m, d, _CHECK_EVERY)
         _check_speed(scene)
         drift = float(np.linalg.norm(_object_in_tcp(scene) - rel0))
@@ -332,7 +331,7 @@ def _run(
                 disp_lift=drift,
                 **base,
             )
-    d.ctrl[lift] = 0.0
+    d.ctrl[lift_actuator] = 0.0
     mujoco.mj_step(m, d, hold_steps)
     steps += lift_steps + hold_steps
     _check_physics(scene)
