@@ -105,6 +105,8 @@ def cli() -> None:
       grasplens objects list
       grasplens simulate mug --context free_float --context table:0 --hypotheses 500 --out mug-db
       grasplens db summary mug-db
+      grasplens transfer mug-db --source free_float
+      grasplens train soft-db --features q1,q2 --out models
     """
 
 
