@@ -7,7 +7,6 @@ module only parses options, shows progress and prints results.
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -259,7 +258,7 @@ def _simulation_options(func):
 
 
 def _run_config(objects, gripper, preshapes, contexts, hypotheses, seed, friction,
-                table_friction, mass, density, grip_force, decomposition):  # fmt: skip
+                table_friction, mass, density, grip_force, decomposition, sampler):  # fmt: skip
     from grasplens.runner import RunConfig
     from grasplens.sim.contexts import DEFAULT_TABLE_FRICTION
     from grasplens.sim.scene import DEFAULT_FRICTION
@@ -281,6 +280,7 @@ def _run_config(objects, gripper, preshapes, contexts, hypotheses, seed, frictio
         mass=mass,
         density=density,
         decomposition=decomposition,
+        sampler=sampler,
     )
 
 
@@ -320,8 +320,8 @@ def simulate(objects, gripper, preshapes, contexts, hypotheses, seed, workers, f
     from grasplens.runner import simulate as run_simulation
 
     config = _run_config(objects, gripper, preshapes, contexts, hypotheses, seed, friction,
-                         table_friction, mass, density, grip_force, decomposition)  # fmt: skip
-    config = dataclasses.replace(config, sampler=sampler)
+                         table_friction, mass, density, grip_force, decomposition,
+                         sampler)  # fmt: skip
     with _Progress("simulate", enabled=progress) as bar:
         stats = run_simulation(
             config, out, workers=workers, backend=backend, address=address, progress=bar

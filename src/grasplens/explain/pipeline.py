@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import os
 from collections.abc import Sequence
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -39,23 +40,30 @@ def _database_of(key: str, outs: Sequence[Path]) -> Path:
     raise ExplainError(f"grasp {key!r} is in none of the databases {[str(o) for o in outs]}")
 
 
+@lru_cache(maxsize=16)
+def _replay_scene(out: str, obj_name: str, context: str):
+    """(run config, object, compiled scene) of one database's object in one context, built once
+    however many pictures are taken in it (close_grasp resets the scene each time)."""
+    from grasplens.database import read_run_config
+    from grasplens.runner.config import RunConfig, load_run_objects
+    from grasplens.sim import build_scene
+
+    config = RunConfig.from_dict(read_run_config(out))
+    obj = {o.name: o for o in load_run_objects(config)}[obj_name]
+    scene = build_scene(obj, config.make_gripper(), config.context(context), config.sim)
+    return config, obj, scene
+
+
 def grasp_picture(outs: Sequence[str | os.PathLike[str]], key: str, size: int = 320):
     """(H, W, 3) uint8 bottom view of the simulated grasp ``key`` (see
     :func:`grasplens.learn.pipeline.grasp_key`), re-simulated up to the end of closing."""
-    from grasplens.database import read_run_config
     from grasplens.geometry import SE3
-    from grasplens.runner.config import RunConfig, load_run_objects
-    from grasplens.sim import build_scene
     from grasplens.sim.render import render_bottom_view
     from grasplens.sim.trial import close_grasp
 
-    outs = [Path(o) for o in outs]
-    out = _database_of(key, outs)
-    config = RunConfig.from_dict(read_run_config(out))
+    out = _database_of(key, [Path(o) for o in outs])
     obj_name, _, preshape, context, hid = key.split("/")
-    objects = {o.name: o for o in load_run_objects(config)}
-    obj = objects[obj_name]
-    scene = build_scene(obj, config.make_gripper(), config.context(context), config.sim)
+    config, obj, scene = _replay_scene(str(out.resolve()), obj_name, context)
     hyp = config.make_sampler(scene.pose_world_obj).sample(obj.mesh, config.seed, [int(hid)])
     close_grasp(scene, SE3(tuple(hyp.pos[0]), tuple(hyp.quat[0])), preshape)
     return render_bottom_view(scene, width=size, height=size)

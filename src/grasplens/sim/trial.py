@@ -16,6 +16,12 @@ import numpy as np
 
 from grasplens.geometry.se3 import SE3
 from grasplens.outcomes import OUTCOMES
+from grasplens.quality.visual import (
+    finger_centroids,
+    q1_regularity,
+    q2_centroid_distance,
+    q3_area,
+)
 from grasplens.sim.scene import PAIR_GRIPPER_ENV, PAIR_GRIPPER_OBJECT, Scene
 
 __all__ = [
@@ -167,13 +173,6 @@ def _visual_metrics(scene: Scene, contacts, pose_world_obj: SE3) -> dict:
     mass and outline (its convex-hull vertices: the farthest outline point from the centre of
     mass, which Q2 needs, is always one of them), all projected on the world x-y plane.
     """
-    from grasplens.quality.visual import (
-        finger_centroids,
-        q1_regularity,
-        q2_centroid_distance,
-        q3_area,
-    )
-
     pos_obj, _, force, finger = contacts
     if len(pos_obj) == 0:
         return {}
