@@ -70,6 +70,9 @@ class _Progress:
             TimeRemainingColumn(),
             console=Console(stderr=True),
             disable=not enabled,
+            # Redrawn on each update instead of by a refresh thread: a process without extra
+            # threads can fork its workers (see grasplens.runner.local.start_method).
+            auto_refresh=False,
         )
         self._description = description
         self._task = None
@@ -90,7 +93,7 @@ class _Progress:
             self._start = time.perf_counter()
         elapsed = time.perf_counter() - self._start
         rate = f"{done / elapsed:.0f} trials/s" if elapsed > 0 and done else ""
-        self._progress.update(self._task, completed=done, total=total, rate=rate)
+        self._progress.update(self._task, completed=done, total=total, rate=rate, refresh=True)
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})

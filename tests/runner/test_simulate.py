@@ -7,6 +7,7 @@ import signal
 import subprocess
 import sys
 import textwrap
+import threading
 import time
 from pathlib import Path
 
@@ -17,6 +18,7 @@ import pytest
 from grasplens.database import read, read_run_config
 from grasplens.errors import ConfigError, DatabaseError
 from grasplens.runner import RunConfig, plan_batches, simulate
+from grasplens.runner.local import start_method
 
 CONTEXTS = ("free_float", "table:0")
 YCB = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "ycb"
@@ -47,11 +49,35 @@ def _frame_of(out, config):
     return _frame(out)
 
 
-def test_results_do_not_depend_on_the_number_of_workers(tmp_path):
+@pytest.mark.parametrize("method", ["fork", "spawn"])
+def test_results_do_not_depend_on_the_number_of_workers(tmp_path, monkeypatch, method):
     simulate(_config(), tmp_path / "one", workers=1)
+    monkeypatch.setenv("GRASPLENS_START_METHOD", method)
     stats = simulate(_config(), tmp_path / "two", workers=2)
     assert stats.done == 300
     pd.testing.assert_frame_equal(_frame(tmp_path / "one"), _frame(tmp_path / "two"))
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="fork is the default on Linux")
+def test_workers_fork_unless_another_python_thread_runs(monkeypatch):
+    monkeypatch.delenv("GRASPLENS_START_METHOD", raising=False)
+    assert start_method() == "fork"
+    stop = threading.Event()
+    thread = threading.Thread(target=stop.wait)
+    thread.start()
+    try:
+        assert start_method() == "spawn"
+    finally:
+        stop.set()
+        thread.join()
+
+
+def test_an_unknown_start_method_is_refused_with_the_choices(monkeypatch):
+    monkeypatch.setenv("GRASPLENS_START_METHOD", "thread")
+    with pytest.raises(ConfigError, match=r"GRASPLENS_START_METHOD='thread'; expected one of fork"):
+        start_method()
+    monkeypatch.setenv("GRASPLENS_START_METHOD", "spawn")
+    assert start_method() == "spawn"
 
 
 def test_rerun_resumes_without_duplicates(tmp_path):

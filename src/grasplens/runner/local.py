@@ -12,6 +12,7 @@ import json
 import multiprocessing as mp
 import os
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
@@ -22,10 +23,18 @@ import pyarrow as pa
 
 from grasplens.errors import ConfigError
 from grasplens.runner.config import RunConfig, load_run_objects
-from grasplens.runner.worker import execute
+from grasplens.runner.worker import execute, prepare
 from grasplens.sim.batch import BatchTask
 
-__all__ = ["BACKENDS", "RunStats", "default_workers", "plan_batches", "simulate"]
+__all__ = [
+    "BACKENDS",
+    "START_METHODS",
+    "RunStats",
+    "default_workers",
+    "plan_batches",
+    "simulate",
+    "start_method",
+]
 
 # Hypotheses per task: about 8 tasks per worker balance the load; never so few that per-task
 # overhead shows, never so many that a kill loses much. Batching never changes a result.
@@ -106,14 +115,42 @@ def _execute_star(args: tuple[str, BatchTask]) -> pa.Table:
     return execute(*args)
 
 
+START_METHODS = ("fork", "spawn", "forkserver")
+
+
+def start_method() -> str:
+    """How worker processes start: ``GRASPLENS_START_METHOD`` if set, else fork where safe.
+
+    A forked worker starts in milliseconds with this process's imports, objects and compiled
+    scenes; a spawned one pays about 1 s of imports and its own scene compilation. Fork is used
+    on Linux when this process runs no other Python thread (a thread holding a lock at the fork
+    would leave that lock held in the child). NumPy's and Arrow's native thread pools reinstall
+    themselves after a fork. Everywhere else, and when other Python threads run (a Jupyter kernel,
+    say), workers are spawned.
+    """
+    chosen = os.environ.get("GRASPLENS_START_METHOD")
+    if chosen:
+        if chosen not in START_METHODS:
+            raise ConfigError(
+                f"GRASPLENS_START_METHOD={chosen!r}; expected one of {', '.join(START_METHODS)}"
+            )
+        return chosen
+    if sys.platform.startswith("linux") and threading.active_count() == 1:
+        return "fork"
+    return "spawn"
+
+
 def _run_tasks(config_json: str, tasks: list[BatchTask], workers: int) -> Iterator[pa.Table]:
     if workers <= 1 or len(tasks) <= 1:
         for task in tasks:
             yield execute(config_json, task)
         return
-    # fork would copy the state of pyarrow's threads. A spawned worker pays about 1 s of
-    # imports (trimesh, pyarrow, MuJoCo) once; a fork server measured no faster.
-    ctx = mp.get_context("spawn")
+    method = start_method()
+    if method == "fork":
+        # Compile every scene once here: the forked workers inherit them.
+        for index, context in dict.fromkeys((t.object_index, t.context) for t in tasks):
+            prepare(config_json, index, context)
+    ctx = mp.get_context(method)
     with ctx.Pool(min(workers, len(tasks)), initializer=_die_with_parent) as pool:
         yield from pool.imap_unordered(_execute_star, [(config_json, t) for t in tasks])
 

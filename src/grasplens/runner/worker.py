@@ -17,7 +17,7 @@ from grasplens.runner.config import RunConfig, load_run_objects
 from grasplens.sim.batch import BatchTask, run_batch
 from grasplens.sim.scene import Scene, build_scene
 
-__all__ = ["execute"]
+__all__ = ["execute", "prepare"]
 
 
 @lru_cache(maxsize=8)
@@ -35,6 +35,11 @@ def _scene(config_json: str, object_index: int, context: str) -> Scene:
     config = _config(config_json)
     obj = _objects(config_json)[object_index]
     return build_scene(obj, config.make_gripper(), config.context(context), config.sim)
+
+
+def prepare(config_json: str, object_index: int, context: str) -> Scene:
+    """Load the object and compile its scene in this process's cache (before forking workers)."""
+    return _scene(config_json, object_index, context)
 
 
 def execute(config_json: str, task: BatchTask) -> pa.Table:

@@ -8,6 +8,7 @@ reason; a trial never raises for them. Everything recorded is in the object fram
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -102,8 +103,9 @@ def _check_speed(scene: Scene) -> None:
     d = scene.data
     if d.warning[_BADQACC].number:
         raise _SimFailure("MuJoCo warning: mjWARN_BADQACC (unstable simulation, state reset)")
-    speed = np.abs(d.qvel).max()
-    if speed > _DIVERGED_SPEED:
+    qvel = d.qvel
+    if qvel.max() > _DIVERGED_SPEED or qvel.min() < -_DIVERGED_SPEED:
+        speed = np.abs(qvel).max()
         raise _SimFailure(f"diverged: speed {speed:.3g} > {_DIVERGED_SPEED}")
 
 
@@ -113,12 +115,12 @@ def _penetrations(scene: Scene) -> tuple[bool, bool]:
     n = d.ncon
     if n == 0:
         return False, False
-    geom = d.contact.geom[:n]
-    kind = scene.pair_kind[geom[:, 0], geom[:, 1]]
-    kind = kind[d.contact.dist[:n] < -scene.options.collision_tolerance]
-    if len(kind) == 0:
+    contact = d.contact
+    deep = contact.dist[:n] < -scene.options.collision_tolerance
+    if not deep.any():
         return False, False
-    worst = kind.max()
+    geom = contact.geom[:n][deep]
+    worst = scene.pair_kind[geom[:, 0], geom[:, 1]].max()
     return bool(worst == PAIR_GRIPPER_OBJECT), bool(worst == PAIR_GRIPPER_ENV)
 
 
@@ -135,50 +137,50 @@ def _initial_qpos(scene: Scene, preshape: str) -> np.ndarray:
     return scene.extra[key]
 
 
-def _finger_contacts(scene: Scene, pose_world_obj: SE3):
-    """Contacts between finger geoms and the object, in the object frame."""
+def _finger_contacts(scene: Scene, pos_obj: np.ndarray, rot_obj: np.ndarray):
+    """Contacts between finger geoms and the object, in the object frame.
+
+    pos_obj, rot_obj : the object's world position (3,) and rotation matrix (3, 3).
+    Returns (positions, normals, normal forces, finger indices); also the world positions.
+    """
     m, d = scene.model, scene.data
     n = d.ncon
-    pos, normal, force, finger = [], [], [], []
-    rot_obj_world = pose_world_obj.rotation.T
+    if n == 0:
+        return _NO_POINTS, _NO_POINTS, _NO_VALUES, _NO_FINGERS, _NO_POINTS
+    geom = d.contact.geom[:n]
+    finger = scene.geom_finger[geom]
+    role = scene.geom_role[geom]
+    first = (finger[:, 0] >= 0) & (role[:, 1] == 0)  # geom1 is the finger, geom2 the object
+    chosen = np.flatnonzero(first | ((finger[:, 1] >= 0) & (role[:, 0] == 0)))
+    if len(chosen) == 0:
+        return _NO_POINTS, _NO_POINTS, _NO_VALUES, _NO_FINGERS, _NO_POINTS
+    force = np.empty(len(chosen))
     wrench = np.zeros(6)
-    for i in range(n):
-        g1, g2 = d.contact.geom[i]
-        f1, f2 = scene.geom_finger[g1], scene.geom_finger[g2]
-        r1, r2 = scene.geom_role[g1], scene.geom_role[g2]
-        if not ((f1 >= 0 and r2 == 0) or (f2 >= 0 and r1 == 0)):
-            continue
-        mujoco.mj_contactForce(m, d, i, wrench)
-        frame_normal = d.contact.frame[i][:3]  # points from geom1 to geom2
-        # Normals point from the finger into the object.
-        direction = frame_normal if f1 >= 0 else -frame_normal
-        pos.append(rot_obj_world @ (d.contact.pos[i] - pose_world_obj.translation))
-        normal.append(rot_obj_world @ direction)
-        force.append(wrench[0])
-        finger.append(f1 if f1 >= 0 else f2)
-    if not pos:
-        return _NO_POINTS, _NO_POINTS, _NO_VALUES, _NO_FINGERS
-    return (
-        np.array(pos),
-        np.array(normal),
-        np.array(force),
-        np.array(finger, dtype=np.int16),
-    )
+    for k, i in enumerate(chosen):
+        mujoco.mj_contactForce(m, d, int(i), wrench)
+        force[k] = wrench[0]
+    first = first[chosen]
+    # The contact frame's normal points from geom1 to geom2; ours from the finger into the object.
+    normal = d.contact.frame[chosen, :3] * np.where(first, 1.0, -1.0)[:, None]
+    pos_world = d.contact.pos[chosen]
+    fingers = np.where(first, finger[chosen, 0], finger[chosen, 1]).astype(np.int16)
+    # Row vectors: v @ R is R^T v, world → object frame.
+    return (pos_world - pos_obj) @ rot_obj, normal @ rot_obj, force, fingers, pos_world
 
 
-def _visual_metrics(scene: Scene, contacts, pose_world_obj: SE3) -> dict:
+def _visual_metrics(scene: Scene, contacts, pos_obj: np.ndarray, rot_obj: np.ndarray) -> dict:
     """Q1-Q3 of the grasp after closing, as a camera under a clear table would see it.
 
     One point per finger (the force-weighted centroid of its contacts), the object's centre of
     mass and outline (its convex-hull vertices: the farthest outline point from the centre of
     mass, which Q2 needs, is always one of them), all projected on the world x-y plane.
     """
-    pos_obj, _, force, finger = contacts
-    if len(pos_obj) == 0:
+    _, _, force, finger, pos_world = contacts
+    if len(force) == 0:
         return {}
-    points = finger_centroids(pose_world_obj.apply(pos_obj)[:, :2], force, finger)
+    points = finger_centroids(pos_world[:, :2], force, finger)
     com = scene.data.xipos[scene.object_body][:2]
-    outline = pose_world_obj.apply(scene.hull_obj)[:, :2]
+    outline = (scene.hull_obj @ rot_obj.T + pos_obj)[:, :2]
     return {
         "q1": q1_regularity(points),
         "q2": q2_centroid_distance(points, com, outline),
@@ -186,9 +188,12 @@ def _visual_metrics(scene: Scene, contacts, pose_world_obj: SE3) -> dict:
     }
 
 
-def _object_pose(scene: Scene) -> SE3:
+def _object_pose(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
+    """The object's world position (3,) and rotation matrix (3, 3), from its free joint."""
     q = scene.data.qpos[scene.object_qpos : scene.object_qpos + 7]
-    return SE3(tuple(q[:3]), tuple(q[3:]))
+    rot = np.empty(9)
+    mujoco.mju_quat2Mat(rot, q[3:])
+    return q[:3].copy(), rot.reshape(3, 3)
 
 
 def _object_in_tcp(scene: Scene) -> np.ndarray:
@@ -281,10 +286,10 @@ def _run(
     qpos_closed = d.qpos[scene.joint_qpos]
     opening = gripper.opening(qpos_closed)
     opening_cmd = gripper.opening(gripper.closed_qpos(preshape))
-    pose_now = _object_pose(scene)
-    contacts = _finger_contacts(scene, pose_now)
+    pos_now, rot_now = _object_pose(scene)
+    contacts = _finger_contacts(scene, pos_now, rot_now)
     base = dict(
-        **_visual_metrics(scene, contacts, pose_now),
+        **_visual_metrics(scene, contacts, pos_now, rot_now),
         contact_pos=contacts[0],
         contact_normal=contacts[1],
         contact_force=contacts[2],
@@ -320,7 +325,7 @@ def _run(
         d.ctrl[lift_actuator] = (heights[k + 1] - heights[k]) / chunk_time
         mujoco.mj_step(m, d, _CHECK_EVERY)
         _check_speed(scene)
-        drift = float(np.linalg.norm(_object_in_tcp(scene) - rel0))
+        drift = math.dist(_object_in_tcp(scene), rel0)
         if drift > 2 * opts.drop_tolerance:
             return TrialResult(
                 "failure_dropped",
@@ -335,7 +340,7 @@ def _run(
     steps += lift_steps + hold_steps
     _check_physics(scene)
     disp_lift = float(np.linalg.norm(_object_in_tcp(scene) - rel0))
-    held = _finger_contacts(scene, _object_pose(scene))[3]
+    held = _finger_contacts(scene, *_object_pose(scene))[3]
     n_touching = len(np.unique(held))
     base["disp_lift"] = disp_lift
     if (
