@@ -11,7 +11,12 @@ from scipy import stats
 
 from grasplens.geometry.se3 import quat_to_matrix
 from grasplens.objects import load_object
-from grasplens.sim.sampler import Hypotheses, SurfaceSampler
+from grasplens.sim.sampler import (
+    Hypotheses,
+    SurfaceSampler,
+    hypothesis_rng,
+    hypothesis_uniforms,
+)
 
 HALF_EXTENTS = np.array([0.025, 0.075, 0.10])  # the built-in box, 0.05 x 0.15 x 0.20 m
 N_LARGE = 20000
@@ -138,3 +143,17 @@ def test_shapes_and_dtypes(many):
     assert many.quat.shape == (N_LARGE, 4)
     assert many.surface.shape == (N_LARGE, 3)
     assert many.offset.shape == (N_LARGE,)
+
+
+@pytest.mark.parametrize("bad", [-1, 2**64])
+def test_an_id_outside_the_counter_range_is_refused(bad):
+    with pytest.raises(ValueError, match=rf"hypothesis id {bad} outside 0 \.\. 2\*\*64 - 1"):
+        hypothesis_uniforms(0, [3, bad, 7], 4)
+
+
+def test_batch_uniforms_equal_each_hypothesis_own_generator():
+    ids = [0, 5, 2**63 + 1, 12]
+    batch = hypothesis_uniforms(7, ids, 6)
+    for row, hid in zip(batch, ids, strict=True):
+        assert np.array_equal(row, hypothesis_rng(7, hid).random(6))
+    assert hypothesis_uniforms(7, [], 6).shape == (0, 6)

@@ -74,9 +74,17 @@ def hypothesis_uniforms(
     """
     bitgen = np.random.Philox(key=int(seed) % 2**64)
     generator = np.random.Generator(bitgen)
+    ids = [int(hid) for hid in ids]
     out = np.empty((len(ids), n))
+    if not ids:
+        return out
+    for hid in (min(ids), max(ids)):
+        _stream_state(seed, hid, stream)  # raises for an id outside the counter's range
+    state = _stream_state(seed, 0, stream)
+    counter = state["state"]["counter"]
     for k, hid in enumerate(ids):
-        bitgen.state = _stream_state(seed, int(hid), stream)
+        counter[2] = hid  # only the id's block changes; the setter copies the state
+        bitgen.state = state
         out[k] = generator.random(n)
     return out
 
