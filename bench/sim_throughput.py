@@ -1,17 +1,30 @@
-"""Simulation throughput: non-colliding trials/s against MuJoCo's own ceiling on the same scene.
+"""Simulation throughput: non-colliding trials/s against MuJoCo's own ceilings on the same scene.
 
 For the built-in mug in ``table:0`` with the parallel jaw, it runs the full pipeline (sampling,
 collision filter, trials, Parquet writes) with 1 and 2 workers and reports:
 
-- non-colliding trials/s end to end (wall time of the whole run, start-up included),
+- non-colliding trials/s end to end (wall time of the whole run, start-up included), and that
+  wall time,
 - steps per non-colliding trial (mean),
-- the ceiling: raw ``mj_step`` steps/s of the same compiled scene with the gripper closed on the
-  object, divided by the steps per trial,
-- the ratios: trials/s per worker ÷ ceiling, and 2 workers ÷ 1 worker.
+- two ceilings, each a raw MuJoCo steps/s divided by the steps per trial:
+
+  - held grasp: ``mj_step`` of the compiled scene with the gripper closed on the object and
+    holding it still. That is MuJoCo's cheapest state of a grasp (static contacts, warm-started
+    solver), while trials also step through closing transients and lifts, so this is an upper
+    bound that even code with no overhead at all would not reach on a typical run.
+  - replay: a sample of the run's own non-colliding trials, each run once through
+    ``run_trial`` while its ``mj_step`` calls are recorded (the state before the first step,
+    then the controls and step count of each call), then replayed with nothing between the
+    steps: one ``mujoco.rollout`` call per trial, checked to end in the very same ``qpos``. This
+    is exactly the physics of the same trials, and the figure the target "0.8 of the ceiling" is
+    judged against; a ratio to it measures only the overhead outside the physics (trial logic,
+    collision filter, sampling, writing, start-up).
+
+- the ratios: trials/s per worker ÷ each ceiling, and 2 workers ÷ 1 worker.
 
 Each figure is the median of ``--repeats`` runs (the machine is shared and noisy).
 
-    python bench/sim_throughput.py [--hypotheses 20000] [--repeats 3]
+    python bench/sim_throughput.py [--hypotheses 20000] [--repeats 3] [--replay-trials 300]
     python bench/sim_throughput.py --scale 100000     # the paper's scale, on demand
 """
 
@@ -21,9 +34,12 @@ import argparse
 import statistics
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import mujoco
+import mujoco.rollout
+import numpy as np
 
 from grasplens.database import read
 from grasplens.geometry import SE3
@@ -32,10 +48,13 @@ from grasplens.runner.config import load_run_objects
 from grasplens.sim import build_scene, run_trial
 
 COLLIDING = ("collision", "object_collision")
+_INTEGRATION = mujoco.mjtState.mjSTATE_INTEGRATION
+_FULLPHYSICS = mujoco.mjtState.mjSTATE_FULLPHYSICS
+_LABEL = 46  # width of the label column of the report
 
 
-def pipeline_rate(config: RunConfig, workers: int) -> tuple[float, float, int, object]:
-    """(non-colliding trials/s end to end, mean steps per non-colliding trial, n, frame)."""
+def pipeline_rate(config: RunConfig, workers: int) -> tuple[float, float, int, float, object]:
+    """(non-colliding trials/s end to end, mean steps per non-colliding trial, n, wall s, frame)."""
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "db"
         start = time.perf_counter()
@@ -43,7 +62,16 @@ def pipeline_rate(config: RunConfig, workers: int) -> tuple[float, float, int, o
         wall = time.perf_counter() - start
         df = read(out)
     simulated = df[~df.outcome.isin(COLLIDING)]
-    return len(simulated) / wall, float(simulated.steps.mean()), len(simulated), df
+    return len(simulated) / wall, float(simulated.steps.mean()), len(simulated), wall, df
+
+
+def _scene(config: RunConfig):
+    obj = load_run_objects(config)[0]
+    return build_scene(obj, config.make_gripper(), config.context(config.contexts[0]), config.sim)
+
+
+def _pose(row) -> SE3:
+    return SE3((row.pos_x, row.pos_y, row.pos_z), (row.quat_w, row.quat_x, row.quat_y, row.quat_z))
 
 
 def raw_step_rate(config: RunConfig, df, steps: int = 2000, grasps: int = 10) -> float:
@@ -52,22 +80,147 @@ def raw_step_rate(config: RunConfig, df, steps: int = 2000, grasps: int = 10) ->
     The median over up to ``grasps`` successful hypotheses (how many contacts a grasp has
     changes the cost of a step), each timed once over ``steps`` steps in one C loop.
     """
-    obj = load_run_objects(config)[0]
-    scene = build_scene(obj, config.make_gripper(), config.context(config.contexts[0]), config.sim)
+    scene = _scene(config)
     held = df[df.outcome == "success"].head(grasps)
     if held.empty:
         raise SystemExit("no successful trial to hold the object; raise --hypotheses")
     m, d = scene.model, scene.data
     rates = []
     for row in held.itertuples():
-        pose = SE3(
-            (row.pos_x, row.pos_y, row.pos_z), (row.quat_w, row.quat_x, row.quat_y, row.quat_z)
-        )
-        run_trial(scene, pose, row.preshape)  # leaves the object held in the closed gripper
+        run_trial(scene, _pose(row), row.preshape)  # leaves the object held in the closed gripper
         start = time.perf_counter()
         mujoco.mj_step(m, d, steps)
         rates.append(steps / (time.perf_counter() - start))
     return statistics.median(rates)
+
+
+@dataclass
+class _Recording:
+    """What one trial handed to MuJoCo, enough to step it again with no trial logic.
+
+    body_pos, body_quat: the TCP body's pose, which a trial sets in the model. state: the
+    mjSTATE_INTEGRATION state just before the first step. control: (steps, nu), the ctrl of every
+    single step. qpos: where the trial ended.
+    """
+
+    body_pos: np.ndarray
+    body_quat: np.ndarray
+    state: np.ndarray
+    control: np.ndarray
+    qpos: np.ndarray
+
+
+class _StepRecorder:
+    """Stands in for ``mujoco.mj_step`` during a trial: notes the state before the first step and
+    each call's ctrl and step count, then steps as usual."""
+
+    def __init__(self, step):
+        self._step = step
+        self.reset()
+
+    def reset(self) -> None:
+        self.state: np.ndarray | None = None
+        self.calls: list[tuple[np.ndarray, int]] = []
+
+    def __call__(self, m, d, nstep: int = 1) -> None:
+        if self.state is None:
+            self.state = np.empty(mujoco.mj_stateSize(m, _INTEGRATION))
+            mujoco.mj_getState(m, d, self.state, _INTEGRATION)
+        self.calls.append((d.ctrl.copy(), int(nstep)))
+        self._step(m, d, nstep)
+
+
+def _sample(df, n: int):
+    """Up to ``n`` non-colliding trials, evenly spaced over the frame sorted by hypothesis id."""
+    simulated = df[~df.outcome.isin(COLLIDING)].sort_values(
+        ["hypothesis_id", "preshape"], kind="stable"
+    )
+    if simulated.empty:
+        raise SystemExit("no non-colliding trial to replay; raise --hypotheses")
+    rows = np.unique(np.linspace(0, len(simulated) - 1, min(n, len(simulated))).round())
+    return simulated.iloc[rows.astype(int)]
+
+
+def record_trials(scene, sample) -> list[_Recording]:
+    """Run each sampled trial once through ``run_trial`` with ``mujoco.mj_step`` recorded."""
+    m, d, tcp = scene.model, scene.data, scene.tcp_body
+    original = mujoco.mj_step
+    recorder = _StepRecorder(original)
+    recordings, differ = [], 0
+    mujoco.mj_step = recorder
+    try:
+        for row in sample.itertuples():
+            recorder.reset()
+            result = run_trial(scene, _pose(row), row.preshape)
+            differ += result.outcome != row.outcome or (
+                result.outcome != "sim_failure" and result.steps != row.steps
+            )
+            if not recorder.calls:
+                continue
+            control = np.concatenate([np.tile(c, (n, 1)) for c, n in recorder.calls])
+            recordings.append(
+                _Recording(
+                    m.body_pos[tcp].copy(),
+                    m.body_quat[tcp].copy(),
+                    recorder.state,
+                    control,
+                    d.qpos.copy(),
+                )
+            )
+    finally:
+        mujoco.mj_step = original
+    if differ:
+        print(f"warning: {differ} of {len(sample)} re-run trials differ from the database rows")
+    return recordings
+
+
+def replay_step_rate(scene, recordings: list[_Recording], repeats: int) -> float:
+    """Raw steps/s of replaying the recorded trials, one ``rollout`` call each; median of repeats.
+
+    Every replay is checked (outside the timing) to end in the qpos its trial reached.
+    """
+    m, d, tcp = scene.model, scene.data, scene.tcp_body
+    nstate = mujoco.mj_stateSize(m, _FULLPHYSICS)
+    qpos_at = mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_TIME)  # qpos follows time
+    jobs = []
+    for rec in recordings:  # everything rollout needs, prepared before any timing
+        mujoco.mj_setState(m, d, rec.state, _INTEGRATION)
+        full = np.empty((1, nstate))
+        mujoco.mj_getState(m, d, full[0], _FULLPHYSICS)
+        steps = len(rec.control)
+        out = (np.empty((1, steps, nstate)), np.empty((1, steps, m.nsensordata)))
+        jobs.append((rec, full, d.qacc_warmstart[None].copy(), rec.control[None].copy(), out))
+    total = sum(len(rec.control) for rec in recordings)
+    ctrl_spec = int(mujoco.mjtState.mjSTATE_CTRL)
+    times = []
+    with mujoco.rollout.Rollout(nthread=0) as roller:
+        for _ in range(1 + repeats):  # the first pass warms up and is not timed
+            start = time.perf_counter()
+            for rec, full, warm, control, (state, sensors) in jobs:
+                m.body_pos[tcp] = rec.body_pos
+                m.body_quat[tcp] = rec.body_quat
+                mujoco.mj_setState(m, d, rec.state, _INTEGRATION)
+                roller.rollout(
+                    [m], [d], full, control, control_spec=ctrl_spec, skip_checks=True,
+                    nstep=len(control[0]), initial_warmstart=warm, state=state,
+                    sensordata=sensors,
+                )  # fmt: skip
+            times.append(time.perf_counter() - start)
+            _check_replay(jobs, qpos_at, m.nq)
+    return total / statistics.median(times[1:])
+
+
+def _check_replay(jobs, qpos_at: int, nq: int) -> None:
+    wrong = [
+        float(np.abs(state[0, -1, qpos_at : qpos_at + nq] - rec.qpos).max())
+        for rec, _, _, _, (state, _) in jobs
+        if not np.allclose(state[0, -1, qpos_at : qpos_at + nq], rec.qpos, rtol=0, atol=1e-12)
+    ]
+    if wrong:
+        raise SystemExit(
+            f"replay does not reproduce the trials: {len(wrong)} of {len(jobs)} end elsewhere "
+            f"(max |qpos difference| {max(wrong):.3g}); the replay ceiling would be meaningless"
+        )
 
 
 def scale(config: RunConfig, workers: int) -> None:
@@ -88,12 +241,23 @@ def scale(config: RunConfig, workers: int) -> None:
     print(f"database on disk                      {size / 2**20:10.1f} MiB in {len(files)} files")
 
 
+def _line(label: str, value: str, unit: str = "") -> None:
+    print(f"{label:<{_LABEL}}{value:>10}{unit}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--object", default="mug")
     parser.add_argument("--context", default="table:0")
     parser.add_argument("--hypotheses", type=int, default=20000)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument(
+        "--replay-trials",
+        type=int,
+        default=300,
+        metavar="N",
+        help="how many of the run's non-colliding trials the replay ceiling replays (default 300)",
+    )
     parser.add_argument(
         "--scale",
         type=int,
@@ -105,6 +269,8 @@ def main() -> None:
         config = RunConfig(objects=(args.object,), contexts=(args.context,), hypotheses=args.scale)
         scale(config, default_workers())
         return
+    if args.repeats < 1 or args.replay_trials < 1:
+        parser.error("--repeats and --replay-trials must be at least 1")
     config = RunConfig(objects=(args.object,), contexts=(args.context,), hypotheses=args.hypotheses)
 
     results = {}
@@ -114,23 +280,39 @@ def main() -> None:
             statistics.median(r[0] for r in runs),
             statistics.median(r[1] for r in runs),
             runs[0][2],
+            statistics.median(r[3] for r in runs),
         )
-    df = runs[0][3]
+    df = runs[0][4]
     steps_per_trial = results[1][1]
     raw = raw_step_rate(config, df)
     ceiling = raw / steps_per_trial
+    scene = _scene(config)
+    recordings = record_trials(scene, _sample(df, args.replay_trials))
+    replay = replay_step_rate(scene, recordings, args.repeats)
+    replay_ceiling = replay / steps_per_trial
 
     one, two = results[1][0], results[2][0]
     print(f"scene: {args.object} / parallel_jaw / {args.context}, {args.hypotheses} hypotheses, "
           f"{results[1][2]} non-colliding, median of {args.repeats}")  # fmt: skip
-    print(f"steps per non-colliding trial        {steps_per_trial:10.1f}")
-    print(f"raw mj_step, gripper closed on object {raw:10.0f} steps/s")
-    print(f"ceiling (raw / steps per trial)       {ceiling:10.1f} trials/s per core")
-    print(f"1 worker                              {one:10.1f} non-colliding trials/s")
-    print(f"2 workers                             {two:10.1f} non-colliding trials/s")
-    print(f"ratio 1 worker / ceiling              {one / ceiling:10.2f}")
-    print(f"ratio 2 workers / 2 x ceiling         {two / (2 * ceiling):10.2f}")
-    print(f"ratio 2 workers / 1 worker            {two / one:10.2f}")
+    _line("hypotheses per run", f"{args.hypotheses}")
+    _line("steps per non-colliding trial", f"{steps_per_trial:.1f}")
+    _line("raw mj_step, gripper closed on object", f"{raw:.0f}", " steps/s")
+    _line("ceiling (raw / steps per trial)", f"{ceiling:.1f}", " trials/s per core")
+    _line(
+        "raw mj_step, replaying the trials' own steps",
+        f"{replay:.0f}",
+        f" steps/s  ({len(recordings)} trials)",
+    )
+    _line("ceiling from replay", f"{replay_ceiling:.1f}", " trials/s per core")
+    _line("1 worker", f"{one:.1f}", " non-colliding trials/s")
+    _line("2 workers", f"{two:.1f}", " non-colliding trials/s")
+    _line("wall time, 1 worker", f"{results[1][3]:.2f}", " s")
+    _line("wall time, 2 workers", f"{results[2][3]:.2f}", " s")
+    _line("ratio 1 worker / ceiling", f"{one / ceiling:.2f}")
+    _line("ratio 2 workers / 2 x ceiling", f"{two / (2 * ceiling):.2f}")
+    _line("ratio 1 worker / replay ceiling", f"{one / replay_ceiling:.2f}")
+    _line("ratio 2 workers / 2 x replay ceiling", f"{two / (2 * replay_ceiling):.2f}")
+    _line("ratio 2 workers / 1 worker", f"{two / one:.2f}")
 
 
 if __name__ == "__main__":
