@@ -122,6 +122,8 @@ def test_physics_blow_up_is_a_recorded_outcome_not_an_exception(box, top_grasp):
     result = run_trial(scene, top_grasp(scene, box), "c0")
     assert result.outcome == "sim_failure"
     assert result.reason
+    # The steps taken before the blow-up are counted (they cost time like any other).
+    assert result.steps == round(result.sim_time / scene.options.timestep) > 0
 
 
 def test_a_sphere_wider_than_the_jaw_never_succeeds():

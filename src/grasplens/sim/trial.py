@@ -222,11 +222,19 @@ def run_trial_world(
     try:
         result = _run(scene, pos_world_tcp, quat_world_tcp, preshape)
     except _SimFailure as exc:
-        result = TrialResult("sim_failure", reason=str(exc), sim_time=scene.data.time)
+        result = _failure(scene, str(exc))
     except mujoco.FatalError as exc:  # pragma: no cover - MuJoCo aborts on corrupt models only
-        result = TrialResult("sim_failure", reason=f"MuJoCo error: {exc}", sim_time=scene.data.time)
+        result = _failure(scene, f"MuJoCo error: {exc}")
     result.wall_time = time.perf_counter() - start
     return result
+
+
+def _failure(scene: Scene, reason: str) -> TrialResult:
+    """A sim_failure with the steps taken until then (time counts from the trial's reset)."""
+    t = scene.data.time
+    return TrialResult(
+        "sim_failure", reason=reason, sim_time=t, steps=round(t / scene.options.timestep)
+    )
 
 
 def close_grasp(scene: Scene, pose_obj_tcp: SE3, preshape: str) -> str | None:
