@@ -182,3 +182,17 @@ def test_ycb_mesh_loads_as_stored_and_simulates(tmp_path):
     simulated = df[~df.outcome.isin(["collision", "object_collision"])]
     assert len(simulated) > 0
     assert (df.outcome == "sim_failure").sum() == 0
+
+
+def test_a_mesh_edited_between_two_runs_in_one_process_is_reloaded(tmp_path):
+    import trimesh
+
+    path = tmp_path / "part.obj"
+    config = RunConfig(objects=(str(path),), contexts=("free_float",), hypotheses=40)
+    extents = []
+    for size in (0.04, 0.08):
+        trimesh.creation.box(extents=(size, size, size)).export(path)
+        simulate(config, tmp_path / f"db{size}", workers=1)
+        surface = read(tmp_path / f"db{size}")[["surface_x", "surface_y", "surface_z"]]
+        extents.append(float(surface.abs().to_numpy().max()))
+    assert extents == pytest.approx([0.02, 0.04], abs=1e-6)

@@ -22,8 +22,8 @@ import numpy as np
 import pyarrow as pa
 
 from grasplens.errors import ConfigError
-from grasplens.runner.config import RunConfig, load_run_objects
-from grasplens.runner.worker import execute, prepare
+from grasplens.runner.config import RunConfig
+from grasplens.runner.worker import execute, load_fresh, prepare
 from grasplens.sim.batch import BatchTask
 
 __all__ = [
@@ -201,7 +201,8 @@ def simulate(
         execute_tasks = BACKENDS[backend](address)
     start = time.perf_counter()
     workers = default_workers() if workers is None else workers
-    objects = load_run_objects(config)  # validates every object before anything starts
+    config_json = json.dumps(config.to_dict(), sort_keys=True)
+    objects = load_fresh(config_json)  # validates every object before anything starts
     names = [o.name for o in objects]
     open_run(out, config.to_dict())
     stored = stored_ids(out)
@@ -211,7 +212,6 @@ def simulate(
         len(names) * len(config.contexts) * len(config.resolved_preshapes()) * config.hypotheses
         - total
     )
-    config_json = json.dumps(config.to_dict(), sort_keys=True)
     outcomes: dict[str, int] = {}
     done = 0
     buffer: list[pa.Table] = []

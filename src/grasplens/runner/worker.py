@@ -17,7 +17,7 @@ from grasplens.runner.config import RunConfig, load_run_objects
 from grasplens.sim.batch import BatchTask, run_batch
 from grasplens.sim.scene import Scene, build_scene
 
-__all__ = ["execute", "prepare"]
+__all__ = ["execute", "load_fresh", "prepare", "run_objects"]
 
 
 @lru_cache(maxsize=8)
@@ -26,14 +26,27 @@ def _config(config_json: str) -> RunConfig:
 
 
 @lru_cache(maxsize=4)
-def _objects(config_json: str) -> list:
+def run_objects(config_json: str) -> list:
+    """The run's objects, loaded once per process."""
     return load_run_objects(_config(config_json))
+
+
+def load_fresh(config_json: str) -> list:
+    """Load the run's objects from their files now and drop what this process had cached.
+
+    The main process calls this at the start of every run, so a mesh edited between two runs in
+    one session (a notebook) is never simulated from a stale copy; its in-process and forked
+    workers then use these objects.
+    """
+    run_objects.cache_clear()
+    _scene.cache_clear()
+    return run_objects(config_json)
 
 
 @lru_cache(maxsize=32)
 def _scene(config_json: str, object_index: int, context: str) -> Scene:
     config = _config(config_json)
-    obj = _objects(config_json)[object_index]
+    obj = run_objects(config_json)[object_index]
     return build_scene(obj, config.make_gripper(), config.context(context), config.sim)
 
 
@@ -45,7 +58,7 @@ def prepare(config_json: str, object_index: int, context: str) -> Scene:
 def execute(config_json: str, task: BatchTask) -> pa.Table:
     """Run one batch; rows as an Arrow table in the database schema."""
     config = _config(config_json)
-    obj = _objects(config_json)[task.object_index]
+    obj = run_objects(config_json)[task.object_index]
     scene = _scene(config_json, task.object_index, task.context)
     return run_batch(
         scene,
