@@ -8,15 +8,17 @@ cache of compiled scenes, which never changes a result.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
 import pyarrow as pa
 
 from grasplens.geometry.se3 import quat_multiply
+from grasplens.sim.prefilter import OverlapFilter
 from grasplens.sim.sampler import Hypotheses, NeighbourhoodSampler, SurfaceSampler
 from grasplens.sim.scene import Scene
-from grasplens.sim.trial import TrialResult, run_trial_world
+from grasplens.sim.trial import TrialResult, collision_result, run_trial_world
 
 __all__ = ["BatchTask", "run_batch", "trial_table"]
 
@@ -120,14 +122,37 @@ def run_batch(
     seed: int,
     ids: np.ndarray,
     sampler: SurfaceSampler | NeighbourhoodSampler | None = None,
+    prefilter: bool = True,
 ) -> pa.Table:
-    """Sample and simulate hypotheses ``ids`` in ``scene``; rows in the database schema."""
+    """Sample and simulate hypotheses ``ids`` in ``scene``; rows in the database schema.
+
+    prefilter : reject the hypotheses whose open gripper surely overlaps the object in one
+        vectorised test (:class:`grasplens.sim.prefilter.OverlapFilter`) before MuJoCo's own
+        check. It gives the same rows (except ``wall_time``), only faster; False is for tests.
+    """
     hypotheses = (sampler or SurfaceSampler()).sample(mesh, seed, np.asarray(ids, dtype=np.int64))
     world = scene.pose_world_obj
     pos_world = hypotheses.pos @ world.rotation.T + world.translation
     quat_world = quat_multiply(np.array(world.quat), hypotheses.quat)
-    results = [
-        run_trial_world(scene, pos_world[k], quat_world[k], preshape)
-        for k in range(len(hypotheses))
-    ]
+    sure = np.zeros(len(hypotheses), dtype=bool)
+    if prefilter and len(hypotheses):
+        start = time.perf_counter()
+        sure = _overlap_filter(scene, preshape).sure_object_overlap(pos_world, quat_world)
+        filter_time = (time.perf_counter() - start) / len(hypotheses)
+    results = []
+    for k in range(len(hypotheses)):
+        if sure[k]:
+            result = collision_result("object_collision")
+            result.wall_time = filter_time
+        else:
+            result = run_trial_world(scene, pos_world[k], quat_world[k], preshape)
+        results.append(result)
     return trial_table(scene, object_name, preshape, seed, hypotheses, results)
+
+
+def _overlap_filter(scene: Scene, preshape: str) -> OverlapFilter:
+    """The scene's overlap pre-filter for one preshape, built once."""
+    key = ("overlap_filter", preshape)
+    if key not in scene.extra:
+        scene.extra[key] = OverlapFilter.from_scene(scene, preshape)
+    return scene.extra[key]

@@ -29,7 +29,10 @@ __all__ = [
     "OUTCOMES",
     "TrialResult",
     "close_grasp",
+    "collision_result",
+    "initial_qpos",
     "minimum_jerk",
+    "open_gripper_collision",
     "run_trial",
     "run_trial_world",
 ]
@@ -40,6 +43,10 @@ _STOP_SPEED = 0.005  # m/s (or rad/s): fingers slower than this have stopped
 _MIN_CLOSE_TIME = 0.05  # s: let the actuator build up before judging that fingers stopped
 _DIVERGED_SPEED = 50.0  # m/s: faster than anything a grasp does
 _BADQACC = int(mujoco.mjtWarning.mjWARN_BADQACC)
+_COLLISION_REASONS = {
+    "object_collision": "open gripper overlaps the object",
+    "collision": "open gripper overlaps the environment",
+}
 _NO_POINTS = np.zeros((0, 3))
 _NO_VALUES = np.zeros(0)
 _NO_FINGERS = np.zeros(0, dtype=np.int16)
@@ -124,8 +131,11 @@ def _penetrations(scene: Scene) -> tuple[bool, bool]:
     return bool(worst == PAIR_GRIPPER_OBJECT), bool(worst == PAIR_GRIPPER_ENV)
 
 
-def _initial_qpos(scene: Scene, preshape: str) -> np.ndarray:
-    """qpos of a trial's start: object in its context pose, gripper open, lift at 0. Cached."""
+def initial_qpos(scene: Scene, preshape: str) -> np.ndarray:
+    """qpos of a trial's start: object in its context pose, gripper open, lift at 0.
+
+    Cached per preshape in the scene and shared by every trial, so it is read-only.
+    """
     key = ("qpos0", preshape)
     if key not in scene.extra:
         qpos = scene.model.qpos0.copy()
@@ -133,6 +143,7 @@ def _initial_qpos(scene: Scene, preshape: str) -> np.ndarray:
         qpos[oq : oq + 3] = scene.pose_world_obj.pos
         qpos[oq + 3 : oq + 7] = scene.pose_world_obj.quat
         qpos[scene.joint_qpos] = scene.gripper.open_qpos(preshape)
+        qpos.flags.writeable = False
         scene.extra[key] = qpos
     return scene.extra[key]
 
@@ -237,6 +248,32 @@ def _failure(scene: Scene, reason: str) -> TrialResult:
     )
 
 
+def open_gripper_collision(
+    scene: Scene, pos_world_tcp: np.ndarray, quat_world_tcp: np.ndarray, preshape: str
+) -> str | None:
+    """MuJoCo's verdict on the open gripper placed at a TCP pose, before any dynamics.
+
+    "object_collision" if it penetrates the object (deeper than the collision tolerance),
+    else "collision" if it penetrates the environment, else None. Only positions and contacts
+    are computed (no reset, no dynamics). Leaves the TCP pose set in the model for the trial.
+    """
+    m, d = scene.model, scene.data
+    m.body_pos[scene.tcp_body] = pos_world_tcp
+    m.body_quat[scene.tcp_body] = quat_world_tcp
+    d.qpos[:] = initial_qpos(scene, preshape)
+    mujoco.mj_kinematics(m, d)
+    mujoco.mj_collision(m, d)
+    hits_object, hits_env = _penetrations(scene)
+    if hits_object:
+        return "object_collision"
+    return "collision" if hits_env else None
+
+
+def collision_result(outcome: str) -> TrialResult:
+    """The result of a hypothesis rejected before dynamics ("object_collision" or "collision")."""
+    return TrialResult(outcome, reason=_COLLISION_REASONS[outcome])
+
+
 def close_grasp(scene: Scene, pose_obj_tcp: SE3, preshape: str) -> str | None:
     """Place the open gripper and close it, and stop there: the scene is left in the state a
     trial lifts from (for pictures of the grasp). Returns the collision outcome, or None.
@@ -259,20 +296,11 @@ def _run(
     lift: bool = True,
 ) -> TrialResult:
     m, d, opts, gripper = scene.model, scene.data, scene.options, scene.gripper
-    qpos0 = _initial_qpos(scene, preshape)
-    m.body_pos[scene.tcp_body] = pos_world_tcp
-    m.body_quat[scene.tcp_body] = quat_world_tcp
-    # The collision filter needs only positions and contacts: no reset, no dynamics. Most
-    # hypotheses end here, so this is the hot path of a database run.
-    d.qpos[:] = qpos0
-    mujoco.mj_kinematics(m, d)
-    mujoco.mj_collision(m, d)
-    hits_object, hits_env = _penetrations(scene)
-    if hits_object:
-        return TrialResult("object_collision", reason="open gripper overlaps the object")
-    if hits_env:
-        return TrialResult("collision", reason="open gripper overlaps the environment")
+    collision = open_gripper_collision(scene, pos_world_tcp, quat_world_tcp, preshape)
+    if collision is not None:
+        return collision_result(collision)
 
+    qpos0 = initial_qpos(scene, preshape)
     mujoco.mj_resetData(m, d)
     d.qpos[:] = qpos0
     oq = scene.object_qpos
