@@ -22,7 +22,8 @@ collision filter, trials, Parquet writes) with 1 and 2 workers and reports:
 
 - the ratios: trials/s per worker ÷ each ceiling, and 2 workers ÷ 1 worker.
 
-Each figure is the median of ``--repeats`` runs (the machine is shared and noisy).
+Each figure and each ratio is the median over ``--repeats`` rounds; a round measures all of them
+back to back and takes its ratios within itself (the machine is shared and its speed drifts).
 
     python bench/sim_throughput.py [--hypotheses 20000] [--repeats 3] [--replay-trials 300]
     python bench/sim_throughput.py --scale 100000     # the paper's scale, on demand
@@ -273,46 +274,66 @@ def main() -> None:
         parser.error("--repeats and --replay-trials must be at least 1")
     config = RunConfig(objects=(args.object,), contexts=(args.context,), hypotheses=args.hypotheses)
 
-    results = {}
-    for workers in (1, 2):
-        runs = [pipeline_rate(config, workers) for _ in range(args.repeats)]
-        results[workers] = (
-            statistics.median(r[0] for r in runs),
-            statistics.median(r[1] for r in runs),
-            runs[0][2],
-            statistics.median(r[3] for r in runs),
+    # Rounds interleave every measurement (1 worker, 2 workers, held grasp, replay), and each
+    # ratio is taken within its round: the machine's speed drifts, so only figures measured
+    # close together compare. Reported: the median over rounds of each figure and each ratio.
+    rounds, recordings, scene = [], None, None
+    for _ in range(args.repeats):
+        one, two = pipeline_rate(config, 1), pipeline_rate(config, 2)
+        df, steps_per_trial = one[4], one[1]
+        if recordings is None:
+            scene = _scene(config)
+            recordings = record_trials(scene, _sample(df, args.replay_trials))
+        held = raw_step_rate(config, df)
+        replay = replay_step_rate(scene, recordings, 1)
+        rounds.append(
+            {
+                "n": one[2],
+                "steps": steps_per_trial,
+                "held": held,
+                "ceiling": held / steps_per_trial,
+                "replay": replay,
+                "replay_ceiling": replay / steps_per_trial,
+                "one": one[0],
+                "two": two[0],
+                "wall_one": one[3],
+                "wall_two": two[3],
+            }
         )
-    df = runs[0][4]
-    steps_per_trial = results[1][1]
-    raw = raw_step_rate(config, df)
-    ceiling = raw / steps_per_trial
-    scene = _scene(config)
-    recordings = record_trials(scene, _sample(df, args.replay_trials))
-    replay = replay_step_rate(scene, recordings, args.repeats)
-    replay_ceiling = replay / steps_per_trial
+    for r in rounds:
+        r["one/ceiling"] = r["one"] / r["ceiling"]
+        r["two/ceiling"] = r["two"] / (2 * r["ceiling"])
+        r["one/replay"] = r["one"] / r["replay_ceiling"]
+        r["two/replay"] = r["two"] / (2 * r["replay_ceiling"])
+        r["two/one"] = r["two"] / r["one"]
 
-    one, two = results[1][0], results[2][0]
+    def med(key: str) -> float:
+        return statistics.median(r[key] for r in rounds)
+
+    def each(key: str) -> str:
+        return "  (rounds: " + " ".join(f"{r[key]:.2f}" for r in rounds) + ")"
+
     print(f"scene: {args.object} / parallel_jaw / {args.context}, {args.hypotheses} hypotheses, "
-          f"{results[1][2]} non-colliding, median of {args.repeats}")  # fmt: skip
+          f"{rounds[0]['n']} non-colliding, median of {args.repeats} rounds")  # fmt: skip
     _line("hypotheses per run", f"{args.hypotheses}")
-    _line("steps per non-colliding trial", f"{steps_per_trial:.1f}")
-    _line("raw mj_step, gripper closed on object", f"{raw:.0f}", " steps/s")
-    _line("ceiling (raw / steps per trial)", f"{ceiling:.1f}", " trials/s per core")
+    _line("steps per non-colliding trial", f"{med('steps'):.1f}")
+    _line("raw mj_step, gripper closed on object", f"{med('held'):.0f}", " steps/s")
+    _line("ceiling (raw / steps per trial)", f"{med('ceiling'):.1f}", " trials/s per core")
     _line(
         "raw mj_step, replaying the trials' own steps",
-        f"{replay:.0f}",
+        f"{med('replay'):.0f}",
         f" steps/s  ({len(recordings)} trials)",
     )
-    _line("ceiling from replay", f"{replay_ceiling:.1f}", " trials/s per core")
-    _line("1 worker", f"{one:.1f}", " non-colliding trials/s")
-    _line("2 workers", f"{two:.1f}", " non-colliding trials/s")
-    _line("wall time, 1 worker", f"{results[1][3]:.2f}", " s")
-    _line("wall time, 2 workers", f"{results[2][3]:.2f}", " s")
-    _line("ratio 1 worker / ceiling", f"{one / ceiling:.2f}")
-    _line("ratio 2 workers / 2 x ceiling", f"{two / (2 * ceiling):.2f}")
-    _line("ratio 1 worker / replay ceiling", f"{one / replay_ceiling:.2f}")
-    _line("ratio 2 workers / 2 x replay ceiling", f"{two / (2 * replay_ceiling):.2f}")
-    _line("ratio 2 workers / 1 worker", f"{two / one:.2f}")
+    _line("ceiling from replay", f"{med('replay_ceiling'):.1f}", " trials/s per core")
+    _line("1 worker", f"{med('one'):.1f}", " non-colliding trials/s")
+    _line("2 workers", f"{med('two'):.1f}", " non-colliding trials/s")
+    _line("wall time, 1 worker", f"{med('wall_one'):.2f}", " s")
+    _line("wall time, 2 workers", f"{med('wall_two'):.2f}", " s")
+    _line("ratio 1 worker / ceiling", f"{med('one/ceiling'):.2f}", each("one/ceiling"))
+    _line("ratio 2 workers / 2 x ceiling", f"{med('two/ceiling'):.2f}", each("two/ceiling"))
+    _line("ratio 1 worker / replay ceiling", f"{med('one/replay'):.2f}", each("one/replay"))
+    _line("ratio 2 workers / 2 x replay ceiling", f"{med('two/replay'):.2f}", each("two/replay"))
+    _line("ratio 2 workers / 1 worker", f"{med('two/one'):.2f}", each("two/one"))
 
 
 if __name__ == "__main__":

@@ -39,7 +39,7 @@ __all__ = [
 # Hypotheses per task: about 8 tasks per worker balance the load; never so few that per-task
 # overhead shows, never so many that a kill loses much. Batching never changes a result.
 MIN_BATCH, MAX_BATCH, TASKS_PER_WORKER = 64, 1024, 8
-FLUSH_ROWS = 2048  # rows buffered before a write...
+FLUSH_ROWS = 8192  # rows buffered before a write...
 FLUSH_SECONDS = 5.0  # ...or seconds since the last write, whichever comes first
 
 

@@ -45,7 +45,7 @@ def trial_table(
 
     Built column by column: one Arrow array per column is much cheaper than one dict per row.
     """
-    from grasplens.database.schema import TRIAL_SCHEMA, conform_table
+    from grasplens.database.schema import TRIAL_SCHEMA
 
     n = len(results)
 
@@ -90,7 +90,9 @@ def trial_table(
         for name, values in columns.items()
     }
     arrays.update(_contact_arrays(results))
-    return conform_table(pa.table(arrays))
+    # Every column is built with its schema type, so the table is in the schema as it stands;
+    # the database writer still validates what it is given.
+    return pa.Table.from_arrays([arrays[name] for name in TRIAL_SCHEMA.names], schema=TRIAL_SCHEMA)
 
 
 def _contact_arrays(results: list[TrialResult]) -> dict[str, pa.Array]:
@@ -135,18 +137,16 @@ def run_batch(
     pos_world = hypotheses.pos @ world.rotation.T + world.translation
     quat_world = quat_multiply(np.array(world.quat), hypotheses.quat)
     sure = np.zeros(len(hypotheses), dtype=bool)
+    rejected = None  # the result of every flagged hypothesis: one object, shared by their rows
     if prefilter and len(hypotheses):
         start = time.perf_counter()
         sure = _overlap_filter(scene, preshape).sure_object_overlap(pos_world, quat_world)
-        filter_time = (time.perf_counter() - start) / len(hypotheses)
-    results = []
-    for k in range(len(hypotheses)):
-        if sure[k]:
-            result = collision_result("object_collision")
-            result.wall_time = filter_time
-        else:
-            result = run_trial_world(scene, pos_world[k], quat_world[k], preshape)
-        results.append(result)
+        rejected = collision_result("object_collision")
+        rejected.wall_time = (time.perf_counter() - start) / len(hypotheses)
+    results = [
+        rejected if flagged else run_trial_world(scene, pos, quat, preshape)
+        for flagged, pos, quat in zip(sure.tolist(), pos_world, quat_world, strict=True)
+    ]
     return trial_table(scene, object_name, preshape, seed, hypotheses, results)
 
 

@@ -93,27 +93,37 @@ class _SimFailure(Exception):
 def _check_physics(scene: Scene) -> None:
     """Raise _SimFailure on any MuJoCo warning, non-finite state or runaway speed."""
     d = scene.data
-    warnings = [mujoco.mjtWarning(i).name for i in range(len(d.warning)) if d.warning[i].number > 0]
-    if warnings:
-        raise _SimFailure("MuJoCo warning: " + ", ".join(warnings))
+    counts = d.warning.number
+    if counts.any():
+        names = [mujoco.mjtWarning(i).name for i in np.flatnonzero(counts)]
+        raise _SimFailure("MuJoCo warning: " + ", ".join(names))
     if not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
         raise _SimFailure("NaN or infinite state")
     _check_speed(scene)
 
 
-def _check_speed(scene: Scene) -> None:
-    """The cheap check run every few steps; the full one runs at the end of each phase.
+def _live_views(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
+    """(qvel, warning counts): views into MjData that stay valid, fetched once per scene."""
+    views = scene.extra.get("live_views")
+    if views is None:
+        views = scene.extra["live_views"] = (scene.data.qvel, scene.data.warning.number)
+    return views
+
+
+def _check_speed(scene: Scene) -> np.ndarray:
+    """The cheap check run every few steps (returns |qvel|); the full one ends each phase.
 
     MuJoCo resets the state itself on a bad acceleration (and counts a BADQACC warning), so a
     blow-up shows here as that warning or as a runaway speed, never as NaN that persists.
     """
-    d = scene.data
-    if d.warning[_BADQACC].number:
+    qvel, warnings = _live_views(scene)
+    if warnings[_BADQACC]:
         raise _SimFailure("MuJoCo warning: mjWARN_BADQACC (unstable simulation, state reset)")
-    qvel = d.qvel
-    if qvel.max() > _DIVERGED_SPEED or qvel.min() < -_DIVERGED_SPEED:
-        speed = np.abs(qvel).max()
-        raise _SimFailure(f"diverged: speed {speed:.3g} > {_DIVERGED_SPEED}")
+    speed = np.abs(qvel)
+    top = speed.max()
+    if top > _DIVERGED_SPEED:
+        raise _SimFailure(f"diverged: speed {top:.3g} > {_DIVERGED_SPEED}")
+    return speed
 
 
 def _penetrations(scene: Scene) -> tuple[bool, bool]:
@@ -314,8 +324,8 @@ def _run(
     while steps < max_close:
         mujoco.mj_step(m, d, _CHECK_EVERY)
         steps += _CHECK_EVERY
-        _check_speed(scene)
-        if steps >= min_close and np.max(np.abs(d.qvel[scene.joint_dof])) < _STOP_SPEED:
+        speed = _check_speed(scene)
+        if steps >= min_close and speed[scene.joint_dof].max() < _STOP_SPEED:
             break
     _check_physics(scene)
     disp_close = float(np.linalg.norm(d.qpos[oq : oq + 3] - start_obj))
@@ -336,7 +346,7 @@ def _run(
     )
     if not lift:
         return TrialResult("closed", sim_time=d.time, steps=steps, **base)
-    if len(np.unique(contacts[3])) == 0:
+    if len(contacts[3]) == 0:
         return TrialResult(
             "failure_missed",
             reason="no finger touches the object after closing",
@@ -377,7 +387,7 @@ def _run(
     _check_physics(scene)
     disp_lift = float(np.linalg.norm(_object_in_tcp(scene) - rel0))
     held = _finger_contacts(scene, *_object_pose(scene))[3]
-    n_touching = len(np.unique(held))
+    n_touching = len(set(held.tolist()))
     base["disp_lift"] = disp_lift
     if (
         n_touching >= min(gripper.min_contact_fingers, scene.n_fingers)
