@@ -151,9 +151,13 @@ def test_an_id_outside_the_counter_range_is_refused(bad):
         hypothesis_uniforms(0, [3, bad, 7], 4)
 
 
-def test_batch_uniforms_equal_each_hypothesis_own_generator():
-    ids = [0, 5, 2**63 + 1, 12]
-    batch = hypothesis_uniforms(7, ids, 6)
-    for row, hid in zip(batch, ids, strict=True):
-        assert np.array_equal(row, hypothesis_rng(7, hid).random(6))
-    assert hypothesis_uniforms(7, [], 6).shape == (0, 6)
+@pytest.mark.parametrize("seed", [0, 7, 2**64 + 3])
+@pytest.mark.parametrize("stream", [0, 1])
+def test_batch_uniforms_equal_numpy_own_generator_bit_for_bit(seed, stream):
+    ids = [0, 5, 2**63 + 1, 2**64 - 1, 12, 12]
+    for n in (1, 3, 4, 5, 8, 9):  # one block of four words, and across block boundaries
+        batch = hypothesis_uniforms(seed, ids, n, stream)
+        assert batch.shape == (len(ids), n)
+        for row, hid in zip(batch, ids, strict=True):
+            assert np.array_equal(row, hypothesis_rng(seed, hid, stream).random(n))
+    assert hypothesis_uniforms(seed, [], 6).shape == (0, 6)

@@ -69,24 +69,61 @@ def hypothesis_uniforms(
 ) -> np.ndarray:
     """The first ``n`` U[0, 1) draws of each hypothesis's stream. Returns (len(ids), n).
 
-    Equal to ``hypothesis_rng(seed, i).random(n)`` for every id i, but one generator serves
-    the whole batch (only its counter moves), which is several times faster.
+    Equal, bit for bit, to ``hypothesis_rng(seed, i).random(n)`` for every id i: the Philox
+    blocks of all ids are computed at once in numpy, the way NumPy's generator computes them one
+    by one (a test compares the two).
     """
-    bitgen = np.random.Philox(key=int(seed) % 2**64)
-    generator = np.random.Generator(bitgen)
     ids = [int(hid) for hid in ids]
-    out = np.empty((len(ids), n))
     if not ids:
-        return out
+        return np.empty((0, n))
     for hid in (min(ids), max(ids)):
         _stream_state(seed, hid, stream)  # raises for an id outside the counter's range
-    state = _stream_state(seed, 0, stream)
-    counter = state["state"]["counter"]
-    for k, hid in enumerate(ids):
-        counter[2] = hid  # only the id's block changes; the setter copies the state
-        bitgen.state = state
-        out[k] = generator.random(n)
-    return out
+    blocks = -(-n // 4)  # Philox4x64 gives 4 words per counter value
+    shape = (len(ids), blocks)
+    # NumPy increments the counter's first word before each block: blocks 1 .. `blocks`.
+    counter = np.broadcast_to(np.arange(1, blocks + 1, dtype=np.uint64), shape)
+    words = _philox4x64(
+        int(seed) % 2**64,
+        int(seed) // 2**64 % 2**64,
+        (
+            counter,
+            np.zeros(shape, dtype=np.uint64),
+            np.broadcast_to(np.array(ids, dtype=np.uint64)[:, None], shape),
+            np.full(shape, stream, dtype=np.uint64),
+        ),
+    )
+    # NumPy's double: the top 53 bits of a word, times 2**-53.
+    return (words.reshape(len(ids), -1)[:, :n] >> np.uint64(11)) * 2.0**-53
+
+
+# Philox4x64-10 constants (Salmon et al. 2011, "Parallel random numbers: as easy as 1, 2, 3").
+_PHILOX_M = (np.uint64(0xD2E7470EE14C6C93), np.uint64(0xCA5A826395121157))
+_PHILOX_W = (np.uint64(0x9E3779B97F4A7C15), np.uint64(0xBB67AE8584CAA73B))
+_LOW32, _SHIFT32 = np.uint64(0xFFFFFFFF), np.uint64(32)
+
+
+def _mulhilo(a: np.uint64, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """High and low 64-bit words of the 128-bit products a * b, from 32-bit halves."""
+    a_lo, a_hi = a & _LOW32, a >> _SHIFT32
+    b_lo, b_hi = b & _LOW32, b >> _SHIFT32
+    lo_lo, lo_hi, hi_lo = a_lo * b_lo, a_lo * b_hi, a_hi * b_lo
+    middle = (lo_lo >> _SHIFT32) + (lo_hi & _LOW32) + (hi_lo & _LOW32)
+    high = a_hi * b_hi + (lo_hi >> _SHIFT32) + (hi_lo >> _SHIFT32) + (middle >> _SHIFT32)
+    return high, a * b
+
+
+def _philox4x64(key0: int, key1: int, counter: tuple[np.ndarray, ...]) -> np.ndarray:
+    """The Philox4x64-10 block of each counter (four uint64 arrays) -> (..., 4) uint64."""
+    k0, k1 = np.uint64(key0), np.uint64(key1)
+    c0, c1, c2, c3 = counter
+    with np.errstate(over="ignore"):  # all arithmetic is modulo 2**64
+        for round_ in range(10):
+            if round_:
+                k0, k1 = k0 + _PHILOX_W[0], k1 + _PHILOX_W[1]
+            hi0, lo0 = _mulhilo(_PHILOX_M[0], c0)
+            hi1, lo1 = _mulhilo(_PHILOX_M[1], c2)
+            c0, c1, c2, c3 = hi1 ^ c1 ^ k0, lo1, hi0 ^ c3 ^ k1, lo0
+    return np.stack([c0, c1, c2, c3], axis=-1)
 
 
 @dataclass(frozen=True, eq=False)
