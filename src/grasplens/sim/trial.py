@@ -17,12 +17,7 @@ import numpy as np
 
 from grasplens.geometry.se3 import SE3
 from grasplens.outcomes import OUTCOMES
-from grasplens.quality.visual import (
-    finger_centroids,
-    q1_regularity,
-    q2_centroid_distance,
-    q3_area,
-)
+from grasplens.quality.visual import finger_centroids, visual_quality
 from grasplens.sim.scene import PAIR_GRIPPER_ENV, PAIR_GRIPPER_OBJECT, Scene
 
 __all__ = [
@@ -202,11 +197,8 @@ def _visual_metrics(scene: Scene, contacts, pos_obj: np.ndarray, rot_obj: np.nda
     points = finger_centroids(pos_world[:, :2], force, finger)
     com = scene.data.xipos[scene.object_body][:2]
     outline = (scene.hull_obj @ rot_obj.T + pos_obj)[:, :2]
-    return {
-        "q1": q1_regularity(points),
-        "q2": q2_centroid_distance(points, com, outline),
-        "q3": q3_area(points),
-    }
+    quality = visual_quality(points, com, outline)
+    return {"q1": quality.q1, "q2": quality.q2, "q3": quality.q3}
 
 
 def _object_pose(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
