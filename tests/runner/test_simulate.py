@@ -18,7 +18,7 @@ import pytest
 from grasplens.database import read, read_run_config
 from grasplens.errors import ConfigError, DatabaseError
 from grasplens.runner import RunConfig, plan_batches, simulate
-from grasplens.runner.local import start_method
+from grasplens.runner.local import MAX_BATCH, MIN_BATCH, start_method
 
 CONTEXTS = ("free_float", "table:0")
 YCB = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "ycb"
@@ -111,6 +111,18 @@ def test_plan_skips_stored_ids_and_covers_the_rest_once():
         ids.setdefault(t.context, []).extend(t.ids)
     assert sorted(ids["free_float"]) == list(range(1, 300, 2))
     assert sorted(ids["table:0"]) == list(range(300))
+
+
+def test_tasks_shrink_towards_the_end_so_workers_finish_together():
+    config = _config(hypotheses=20000, contexts=("table:0",))
+    sizes = [len(t.ids) for t in plan_batches(config, ["mug"], {}, workers=2)]
+    assert sum(sizes) == 20000
+    assert sizes[0] == MAX_BATCH and max(sizes) == MAX_BATCH
+    assert sizes[:-1] == sorted(sizes[:-1], reverse=True)  # the last one takes what is left
+    assert sizes[-2] == MIN_BATCH
+    # One worker has nothing to balance: full batches only.
+    one = [len(t.ids) for t in plan_batches(config, ["mug"], {}, workers=1)]
+    assert one == [MAX_BATCH] * 19 + [20000 - 19 * MAX_BATCH]
 
 
 _KILLED_RUN = textwrap.dedent(

@@ -36,9 +36,10 @@ __all__ = [
     "start_method",
 ]
 
-# Hypotheses per task: about 8 tasks per worker balance the load; never so few that per-task
-# overhead shows, never so many that a kill loses much. Batching never changes a result.
-MIN_BATCH, MAX_BATCH, TASKS_PER_WORKER = 64, 1024, 8
+# Hypotheses per task: tasks shrink as the run nears its end (guided scheduling: each takes
+# 1/GUIDED of what is left per worker), so the workers finish together; never so few that
+# per-task overhead shows, never so many that a kill loses much. Batching never changes a result.
+MIN_BATCH, MAX_BATCH, GUIDED = 64, 1024, 2
 FLUSH_ROWS = 8192  # rows buffered before a write...
 FLUSH_SECONDS = 5.0  # ...or seconds since the last write, whichever comes first
 
@@ -91,13 +92,18 @@ def plan_batches(
             for preshape in config.resolved_preshapes():
                 done = stored.get((name, gripper, preshape, context), set())
                 todo[index, context, preshape] = [i for i in ids if i not in done]
-    total = sum(len(ids) for ids in todo.values())
-    size = int(np.clip(total // max(1, workers * TASKS_PER_WORKER), MIN_BATCH, MAX_BATCH))
-    return [
-        BatchTask(index, context, preshape, tuple(ids[start : start + size]))
-        for (index, context, preshape), ids in todo.items()
-        for start in range(0, len(ids), size)
-    ]
+    remaining = sum(len(ids) for ids in todo.values())
+    tasks = []
+    for (index, context, preshape), ids in todo.items():
+        start = 0
+        while start < len(ids):
+            share = -(-remaining // (GUIDED * workers)) if workers > 1 else MAX_BATCH
+            size = int(np.clip(share, MIN_BATCH, MAX_BATCH))
+            chunk = tuple(ids[start : start + size])
+            tasks.append(BatchTask(index, context, preshape, chunk))
+            start += len(chunk)
+            remaining -= len(chunk)
+    return tasks
 
 
 def _die_with_parent() -> None:
