@@ -290,6 +290,38 @@ def close_grasp(scene: Scene, pose_obj_tcp: SE3, preshape: str) -> str | None:
     return result.outcome if result.outcome in ("collision", "object_collision") else None
 
 
+@dataclass(frozen=True)
+class _Plan:
+    """What every trial of one (scene, preshape) does the same way, worked out once."""
+
+    close_ctrl: np.ndarray  # ctrl of the gripper's actuators while closing
+    opening_cmd: float  # finger opening the closing target asks for, m
+    max_close: int  # steps
+    min_close: int  # steps before fingers may count as stopped
+    lift_speeds: np.ndarray  # (chunks,) lift actuator ctrl of each chunk of the lift, m/s
+    hold_steps: int
+
+
+def _plan(scene: Scene, preshape: str) -> _Plan:
+    key = ("plan", preshape)
+    plan = scene.extra.get(key)
+    if plan is None:
+        opts, gripper = scene.options, scene.gripper
+        # The lift actuator integrates its ctrl (a speed): holding each chunk's mean speed of
+        # the minimum-jerk profile puts the target exactly on the profile at every chunk's end.
+        chunks = max(1, int(round(opts.lift_time / opts.timestep)) // _CHECK_EVERY)
+        heights = scene.context.lift_height * minimum_jerk(np.arange(chunks + 1) / chunks)
+        plan = scene.extra[key] = _Plan(
+            close_ctrl=np.asarray(gripper.close_ctrl(preshape), dtype=float),
+            opening_cmd=gripper.opening(gripper.closed_qpos(preshape)),
+            max_close=int(round(opts.close_time_max / opts.timestep)),
+            min_close=int(round(_MIN_CLOSE_TIME / opts.timestep)),
+            lift_speeds=np.diff(heights) / (_CHECK_EVERY * opts.timestep),
+            hold_steps=int(round(opts.hold_time / opts.timestep)),
+        )
+    return plan
+
+
 def _run(
     scene: Scene,
     pos_world_tcp: np.ndarray,
@@ -308,22 +340,20 @@ def _run(
     oq = scene.object_qpos
 
     # Close until the fingers stop (or time runs out).
+    plan = _plan(scene, preshape)
     start_obj = d.qpos[oq : oq + 3].copy()
-    d.ctrl[scene.actuators] = gripper.close_ctrl(preshape)
+    d.ctrl[scene.actuators] = plan.close_ctrl
     steps = 0
-    max_close = int(round(opts.close_time_max / opts.timestep))
-    min_close = int(round(_MIN_CLOSE_TIME / opts.timestep))
-    while steps < max_close:
+    while steps < plan.max_close:
         mujoco.mj_step(m, d, _CHECK_EVERY)
         steps += _CHECK_EVERY
         speed = _check_speed(scene)
-        if steps >= min_close and speed[scene.joint_dof].max() < _STOP_SPEED:
+        if steps >= plan.min_close and speed[scene.joint_dof].max() < _STOP_SPEED:
             break
     _check_physics(scene)
     disp_close = float(np.linalg.norm(d.qpos[oq : oq + 3] - start_obj))
     qpos_closed = d.qpos[scene.joint_qpos]
     opening = gripper.opening(qpos_closed)
-    opening_cmd = gripper.opening(gripper.closed_qpos(preshape))
     pos_now, rot_now = _object_pose(scene)
     contacts = _finger_contacts(scene, pos_now, rot_now)
     base = dict(
@@ -332,7 +362,7 @@ def _run(
         contact_normal=contacts[1],
         contact_force=contacts[2],
         contact_finger=contacts[3],
-        finger_opening_cmd=opening_cmd,
+        finger_opening_cmd=plan.opening_cmd,
         finger_opening=opening,
         disp_close=disp_close,
     )
@@ -347,20 +377,11 @@ def _run(
             **base,
         )
 
-    # Lift along world +z on a minimum-jerk profile, then hold.
+    # Lift along world +z on a minimum-jerk profile (chunk by chunk, see _plan), then hold.
     rel0 = _object_in_tcp(scene)
-    lift_steps = int(round(opts.lift_time / opts.timestep))
-    hold_steps = int(round(opts.hold_time / opts.timestep))
-    height = scene.context.lift_height
-    # The lift actuator integrates its ctrl (a speed): holding each chunk's mean speed of the
-    # minimum-jerk profile puts the target exactly on the profile at every chunk's end.
     lift_actuator = scene.lift_actuator
-    chunks = max(1, lift_steps // _CHECK_EVERY)
-    lift_steps = chunks * _CHECK_EVERY
-    chunk_time = _CHECK_EVERY * opts.timestep
-    heights = height * minimum_jerk(np.arange(chunks + 1) / chunks)
-    for k in range(chunks):
-        d.ctrl[lift_actuator] = (heights[k + 1] - heights[k]) / chunk_time
+    for k, speed in enumerate(plan.lift_speeds.tolist()):
+        d.ctrl[lift_actuator] = speed
         mujoco.mj_step(m, d, _CHECK_EVERY)
         _check_speed(scene)
         drift = math.dist(_object_in_tcp(scene), rel0)
@@ -374,8 +395,8 @@ def _run(
                 **base,
             )
     d.ctrl[lift_actuator] = 0.0
-    mujoco.mj_step(m, d, hold_steps)
-    steps += lift_steps + hold_steps
+    mujoco.mj_step(m, d, plan.hold_steps)
+    steps += len(plan.lift_speeds) * _CHECK_EVERY + plan.hold_steps
     _check_physics(scene)
     disp_lift = float(np.linalg.norm(_object_in_tcp(scene) - rel0))
     held = _finger_contacts(scene, *_object_pose(scene))[3]
