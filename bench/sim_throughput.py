@@ -12,20 +12,20 @@ collision filter, trials, Parquet writes) with 1 and 2 workers and reports:
     holding it still. That is MuJoCo's cheapest state of a grasp (static contacts, warm-started
     solver), while trials also step through closing transients and lifts, so this is an upper
     bound that even code with no overhead at all would not reach on a typical run.
-  - replay: a sample of the run's own non-colliding trials, each run once through
-    ``run_trial`` while its ``mj_step`` calls are recorded (the state before the first step,
-    then the controls and step count of each call), then replayed with nothing between the
-    steps: one ``mujoco.rollout`` call per trial, checked to end in the very same ``qpos``. This
-    is exactly the physics of the same trials, and the figure the target "0.8 of the ceiling" is
-    judged against; a ratio to it measures only the overhead outside the physics (trial logic,
-    collision filter, sampling, writing, start-up).
+  - replay: the run's own non-colliding trials (all, or ``--replay-trials`` of them), each run
+    once through ``run_trial`` while its ``mj_step`` calls are recorded (the state before the
+    first step, then the controls and step count of each call), then replayed with nothing
+    between the steps: one ``mujoco.rollout`` call per trial, checked to end in the very same
+    ``qpos``. This is exactly the physics of the same trials, and the figure the target "0.8 of
+    the ceiling" is judged against; a ratio to it measures only the overhead outside the
+    physics (trial logic, collision filter, sampling, writing, start-up).
 
 - the ratios: trials/s per worker ÷ each ceiling, and 2 workers ÷ 1 worker.
 
 Each figure and each ratio is the median over ``--repeats`` rounds; a round measures all of them
 back to back and takes its ratios within itself (the machine is shared and its speed drifts).
 
-    python bench/sim_throughput.py [--hypotheses 20000] [--repeats 3] [--replay-trials 300]
+    python bench/sim_throughput.py [--hypotheses 20000] [--repeats 3] [--replay-trials N]
     python bench/sim_throughput.py --scale 100000     # the paper's scale, on demand
 """
 
@@ -132,13 +132,14 @@ class _StepRecorder:
 
 
 def _sample(df, n: int):
-    """Up to ``n`` non-colliding trials, evenly spaced over the frame sorted by hypothesis id."""
+    """Up to ``n`` non-colliding trials (all for n = 0), evenly spaced by hypothesis id."""
     simulated = df[~df.outcome.isin(COLLIDING)].sort_values(
         ["hypothesis_id", "preshape"], kind="stable"
     )
     if simulated.empty:
         raise SystemExit("no non-colliding trial to replay; raise --hypotheses")
-    rows = np.unique(np.linspace(0, len(simulated) - 1, min(n, len(simulated))).round())
+    n = len(simulated) if n == 0 else min(n, len(simulated))
+    rows = np.unique(np.linspace(0, len(simulated) - 1, n).round())
     return simulated.iloc[rows.astype(int)]
 
 
@@ -175,7 +176,9 @@ def record_trials(scene, sample) -> list[_Recording]:
     return recordings
 
 
-def replay_step_rate(scene, recordings: list[_Recording], repeats: int) -> float:
+def replay_step_rate(
+    scene, recordings: list[_Recording], repeats: int, warm_up: bool = True
+) -> float:
     """Raw steps/s of replaying the recorded trials, one ``rollout`` call each; median of repeats.
 
     Every replay is checked (outside the timing) to end in the qpos its trial reached.
@@ -195,7 +198,7 @@ def replay_step_rate(scene, recordings: list[_Recording], repeats: int) -> float
     ctrl_spec = int(mujoco.mjtState.mjSTATE_CTRL)
     times = []
     with mujoco.rollout.Rollout(nthread=0) as roller:
-        for _ in range(1 + repeats):  # the first pass warms up and is not timed
+        for _ in range(int(warm_up) + repeats):  # a warm-up pass is not timed
             start = time.perf_counter()
             for rec, full, warm, control, (state, sensors) in jobs:
                 m.body_pos[tcp] = rec.body_pos
@@ -208,7 +211,7 @@ def replay_step_rate(scene, recordings: list[_Recording], repeats: int) -> float
                 )  # fmt: skip
             times.append(time.perf_counter() - start)
             _check_replay(jobs, qpos_at, m.nq)
-    return total / statistics.median(times[1:])
+    return total / statistics.median(times[int(warm_up) :])
 
 
 def _check_replay(jobs, qpos_at: int, nq: int) -> None:
@@ -255,9 +258,9 @@ def main() -> None:
     parser.add_argument(
         "--replay-trials",
         type=int,
-        default=300,
+        default=0,
         metavar="N",
-        help="how many of the run's non-colliding trials the replay ceiling replays (default 300)",
+        help="replay only N of the run's non-colliding trials (default 0: all of them)",
     )
     parser.add_argument(
         "--scale",
@@ -270,8 +273,8 @@ def main() -> None:
         config = RunConfig(objects=(args.object,), contexts=(args.context,), hypotheses=args.scale)
         scale(config, default_workers())
         return
-    if args.repeats < 1 or args.replay_trials < 1:
-        parser.error("--repeats and --replay-trials must be at least 1")
+    if args.repeats < 1 or args.replay_trials < 0:
+        parser.error("--repeats must be at least 1 and --replay-trials at least 0")
     config = RunConfig(objects=(args.object,), contexts=(args.context,), hypotheses=args.hypotheses)
 
     # Rounds interleave every measurement (1 worker, 2 workers, held grasp, replay), and each
@@ -285,7 +288,7 @@ def main() -> None:
             scene = _scene(config)
             recordings = record_trials(scene, _sample(df, args.replay_trials))
         held = raw_step_rate(config, df)
-        replay = replay_step_rate(scene, recordings, 1)
+        replay = replay_step_rate(scene, recordings, 1, warm_up=not rounds)
         rounds.append(
             {
                 "n": one[2],
