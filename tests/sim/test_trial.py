@@ -5,11 +5,13 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from grasplens.geometry import SE3
 from grasplens.grippers import PG70
 from grasplens.objects import load_object
+from grasplens.runner.config import load_run_objects
 from grasplens.sim import SimOptions, build_scene, parse_context, run_batch, run_trial
 from grasplens.sim.trial import minimum_jerk
 
@@ -166,3 +168,29 @@ def test_same_hypothesis_same_result_whatever_ran_before(box, top_grasp):
     assert again.outcome == first.outcome
     np.testing.assert_array_equal(again.contact_pos, first.contact_pos)
     assert again.finger_opening == first.finger_opening
+
+
+@pytest.mark.parametrize("sampler, n", [("surface", 600), ("top_down", 60)])
+def test_a_hypothesis_gives_the_same_row_alone_or_in_a_batch(sampler, n):
+    # A lone row and the same row among many must go through identical arithmetic (a BLAS
+    # matrix product rounds them differently), so resuming a single missing id reproduces it.
+    from grasplens.runner import RunConfig
+
+    obj = "mug" if sampler == "surface" else "triangle"
+    gripper = "parallel_jaw" if sampler == "surface" else "soft_hand"
+    config = RunConfig(
+        objects=(obj,), contexts=("table:0",), hypotheses=n, gripper=gripper, sampler=sampler
+    )
+    model = load_run_objects(config)[0]
+    scene = build_scene(model, config.make_gripper(), config.context("table:0"), config.sim)
+    make = config.make_sampler(scene.pose_world_obj)
+    preshape = config.resolved_preshapes()[0]
+    ids = np.arange(n)
+
+    def rows(batch):
+        table = run_batch(scene, model.mesh, model.name, preshape, 0, batch, sampler=make)
+        return table.drop_columns(["wall_time"]).to_pandas()
+
+    together = rows(ids)
+    alone = pd.concat([rows(ids[k : k + 1]) for k in range(len(ids))], ignore_index=True)
+    pd.testing.assert_frame_equal(together, alone, check_exact=True)

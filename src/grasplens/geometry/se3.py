@@ -20,6 +20,7 @@ __all__ = [
     "quat_to_matrix",
     "quaternions_from_uniforms",
     "random_quaternion",
+    "rotate",
 ]
 
 
@@ -71,6 +72,18 @@ def matrix_to_quat(rot: np.ndarray) -> np.ndarray:
         s = np.sqrt(1.0 + r[2, 2] - r[0, 0] - r[1, 1]) * 2
         q = [(r[1, 0] - r[0, 1]) / s, (r[0, 2] + r[2, 0]) / s, (r[1, 2] + r[2, 1]) / s, 0.25 * s]
     return quat_canonical(np.array(q))
+
+
+def rotate(rot: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """R·p for each point, element by element. rot : (3, 3). points : (n, 3) or (3,).
+
+    Each row's result is the same whatever else is in the batch. A matrix product is not: BLAS
+    may round a lone row differently from the same row among many, and one rounding bit is
+    enough to change a chaotic grasp trial.
+    """
+    p = np.asarray(points, dtype=float)
+    r = np.asarray(rot, dtype=float)
+    return p[..., 0:1] * r[:, 0] + p[..., 1:2] * r[:, 1] + p[..., 2:3] * r[:, 2]
 
 
 def quat_multiply(q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
@@ -175,5 +188,4 @@ class SE3:
 
     def apply(self, points: np.ndarray) -> np.ndarray:
         """Transform points. points : (n, 3) or (3,) float, frame b → frame a."""
-        p = np.asarray(points, dtype=float)
-        return p @ self.rotation.T + self.translation
+        return rotate(self.rotation, points) + self.translation

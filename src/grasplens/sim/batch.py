@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 import pyarrow as pa
 
-from grasplens.geometry.se3 import quat_multiply
+from grasplens.geometry.se3 import quat_multiply, rotate
 from grasplens.sim.prefilter import OverlapFilter
 from grasplens.sim.sampler import Hypotheses, NeighbourhoodSampler, SurfaceSampler
 from grasplens.sim.scene import Scene
@@ -134,7 +134,7 @@ def run_batch(
     """
     hypotheses = (sampler or SurfaceSampler()).sample(mesh, seed, np.asarray(ids, dtype=np.int64))
     world = scene.pose_world_obj
-    pos_world = hypotheses.pos @ world.rotation.T + world.translation
+    pos_world = rotate(world.rotation, hypotheses.pos) + world.translation  # row by row
     quat_world = quat_multiply(np.array(world.quat), hypotheses.quat)
     sure = np.zeros(len(hypotheses), dtype=bool)
     rejected = None  # the result of every flagged hypothesis: one object, shared by their rows

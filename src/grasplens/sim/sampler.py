@@ -26,9 +26,10 @@ __all__ = [
 ]
 
 
-#: Bumped whenever the same (seed, id) would give a different pose; stored in run.json, so a
-#: database is never resumed with hypotheses drawn another way.
-SAMPLER_VERSION = 2
+#: Bumped whenever the same (seed, id) would give a different pose or place it differently;
+#: stored in run.json, so a database is never resumed with hypotheses drawn another way.
+#: 3: poses are moved into the world row by row (the same bits alone or in a batch).
+SAMPLER_VERSION = 3
 
 #: Counter words that keep independent uses of one seed apart.
 STREAM_HYPOTHESES, STREAM_NEIGHBOURHOOD = 0, 1

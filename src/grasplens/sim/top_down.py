@@ -17,7 +17,7 @@ import numpy as np
 import trimesh
 
 from grasplens.errors import ConfigError
-from grasplens.geometry.se3 import SE3, quat_canonical, quat_multiply
+from grasplens.geometry.se3 import SE3, quat_canonical, quat_multiply, rotate
 from grasplens.sim.sampler import Hypotheses, hypothesis_uniforms
 
 __all__ = ["STREAM_TOP_DOWN", "TopDownSampler"]
@@ -88,9 +88,9 @@ class TopDownSampler:
             [np.zeros(len(ids)), np.cos(yaw / 2), np.sin(yaw / 2), np.zeros(len(ids))]
         )
         inverse = pose.inverse()
-        pos = (pos_world - shift) @ rot
+        pos = rotate(rot.T, pos_world - shift)  # row by row: independent of the batch
         quat = quat_canonical(quat_multiply(np.array(inverse.quat), quat_world))
-        surface = (_surface_below(mesh, verts_world, pos_world, top) - shift) @ rot
+        surface = rotate(rot.T, _surface_below(mesh, verts_world, pos_world, top) - shift)
         return Hypotheses(ids=ids, pos=pos, quat=quat, surface=surface, offset=np.zeros(len(ids)))
 
 
