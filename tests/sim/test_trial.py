@@ -194,3 +194,25 @@ def test_a_hypothesis_gives_the_same_row_alone_or_in_a_batch(sampler, n):
     together = rows(ids)
     alone = pd.concat([rows(ids[k : k + 1]) for k in range(len(ids))], ignore_index=True)
     pd.testing.assert_frame_equal(together, alone, check_exact=True)
+
+
+def test_a_stored_hypothesis_replays_its_stored_trial_bit_for_bit(tmp_path):
+    # What explanations and the benchmark rely on: SE3 keeps a unit quaternion's bits and
+    # run_trial moves the pose into the world exactly as a batch does.
+    from grasplens.database import read
+    from grasplens.runner import RunConfig, simulate
+
+    config = RunConfig(objects=("mug",), contexts=("table:0",), hypotheses=1500)
+    simulate(config, tmp_path / "db", workers=1)
+    df = read(tmp_path / "db")
+    simulated = df[~df.outcome.isin(["collision", "object_collision"])]
+    assert len(simulated) > 40
+    model = load_run_objects(config)[0]
+    scene = build_scene(model, config.make_gripper(), config.context("table:0"), config.sim)
+    for row in simulated.itertuples():
+        quat = (row.quat_w, row.quat_x, row.quat_y, row.quat_z)
+        pose = SE3((row.pos_x, row.pos_y, row.pos_z), quat)
+        assert pose.quat == quat
+        result = run_trial(scene, pose, row.preshape)
+        assert (result.outcome, result.steps) == (row.outcome, row.steps)
+        assert result.contact_force.tolist() == list(row.contact_force)

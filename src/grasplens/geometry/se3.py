@@ -24,17 +24,25 @@ __all__ = [
 ]
 
 
+def _unit(q: np.ndarray) -> np.ndarray:
+    """q / |q|, leaving quaternions already unit to rounding (|q| within 1e-15 of 1) as they are.
+
+    Dividing by a norm of 1 ± 1 ulp changes the last bits, so renormalising is not idempotent; a
+    pose passed through SE3 again must keep its exact bits (a replayed trial must be the trial).
+    """
+    norm = np.linalg.norm(q, axis=-1, keepdims=True)
+    return np.where(np.abs(norm - 1.0) <= 1e-15, q, q / norm)
+
+
 def quat_canonical(quat: np.ndarray) -> np.ndarray:
     """Normalise quaternions and pick the sign of q or -q so that identical rotations are equal.
 
     The first non-zero component (in w, x, y, z order) is made positive: w >= 0, and for half
     turns (w == 0) the next component decides. quat : (..., 4) float, wxyz.
     """
-    q = np.asarray(quat, dtype=float)
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    q = _unit(np.asarray(quat, dtype=float))
     # Components within rounding of zero are zero, so their sign cannot flip the choice.
-    q = np.where(np.abs(q) < 1e-15, 0.0, q)
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    q = _unit(np.where(np.abs(q) < 1e-15, 0.0, q))
     first = np.argmax(q != 0.0, axis=-1)[..., None]
     sign = np.where(np.take_along_axis(q, first, axis=-1) < 0.0, -1.0, 1.0)
     return q * sign

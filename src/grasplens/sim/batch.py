@@ -14,11 +14,10 @@ from dataclasses import dataclass
 import numpy as np
 import pyarrow as pa
 
-from grasplens.geometry.se3 import quat_multiply, rotate
 from grasplens.sim.prefilter import OverlapFilter
 from grasplens.sim.sampler import Hypotheses, NeighbourhoodSampler, SurfaceSampler
 from grasplens.sim.scene import Scene
-from grasplens.sim.trial import TrialResult, collision_result, run_trial_world
+from grasplens.sim.trial import TrialResult, collision_result, run_trial_world, tcp_in_world
 
 __all__ = ["BatchTask", "run_batch", "trial_table"]
 
@@ -133,9 +132,7 @@ def run_batch(
         check. It gives the same rows (except ``wall_time``), only faster; False is for tests.
     """
     hypotheses = (sampler or SurfaceSampler()).sample(mesh, seed, np.asarray(ids, dtype=np.int64))
-    world = scene.pose_world_obj
-    pos_world = rotate(world.rotation, hypotheses.pos) + world.translation  # row by row
-    quat_world = quat_multiply(np.array(world.quat), hypotheses.quat)
+    pos_world, quat_world = tcp_in_world(scene, hypotheses.pos, hypotheses.quat)
     sure = np.zeros(len(hypotheses), dtype=bool)
     rejected = None  # the result of every flagged hypothesis: one object, shared by their rows
     if prefilter and len(hypotheses):

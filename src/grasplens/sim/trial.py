@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from grasplens.geometry.se3 import SE3
+from grasplens.geometry.se3 import SE3, quat_multiply, rotate
 from grasplens.outcomes import OUTCOMES
 from grasplens.quality.visual import finger_centroids, visual_quality
 from grasplens.sim.scene import PAIR_GRIPPER_ENV, PAIR_GRIPPER_OBJECT, Scene
@@ -30,6 +30,7 @@ __all__ = [
     "open_gripper_collision",
     "run_trial",
     "run_trial_world",
+    "tcp_in_world",
 ]
 
 
@@ -217,11 +218,26 @@ def _object_in_tcp(scene: Scene) -> np.ndarray:
 
 
 def run_trial(scene: Scene, pose_obj_tcp: SE3, preshape: str) -> TrialResult:
-    """Try one grasp hypothesis: TCP pose in the object frame, gripper preshape."""
-    pose_world_tcp = scene.pose_world_obj @ pose_obj_tcp
+    """Try one grasp hypothesis: TCP pose in the object frame, gripper preshape.
+
+    The pose reaches the world exactly as in a batch (:func:`tcp_in_world`), so a stored
+    hypothesis replays its stored trial.
+    """
     return run_trial_world(
-        scene, np.array(pose_world_tcp.pos), np.array(pose_world_tcp.quat), preshape
+        scene, *tcp_in_world(scene, pose_obj_tcp.pos, pose_obj_tcp.quat), preshape
     )
+
+
+def tcp_in_world(
+    scene: Scene, pos_obj_tcp: np.ndarray, quat_obj_tcp: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """TCP poses from the object frame to the world: (..., 3) m and (..., 4) wxyz, row by row.
+
+    Element-wise arithmetic, so each row has the same bits alone or in a batch.
+    """
+    world = scene.pose_world_obj
+    pos = rotate(world.rotation, np.asarray(pos_obj_tcp, dtype=float)) + world.translation
+    return pos, quat_multiply(np.array(world.quat), np.asarray(quat_obj_tcp, dtype=float))
 
 
 def run_trial_world(
@@ -280,11 +296,9 @@ def close_grasp(scene: Scene, pose_obj_tcp: SE3, preshape: str) -> str | None:
     """Place the open gripper and close it, and stop there: the scene is left in the state a
     trial lifts from (for pictures of the grasp). Returns the collision outcome, or None.
     """
-    pose_world_tcp = scene.pose_world_obj @ pose_obj_tcp
+    pos_world, quat_world = tcp_in_world(scene, pose_obj_tcp.pos, pose_obj_tcp.quat)
     try:
-        result = _run(
-            scene, np.array(pose_world_tcp.pos), np.array(pose_world_tcp.quat), preshape, False
-        )
+        result = _run(scene, pos_world, quat_world, preshape, False)
     except _SimFailure:
         return "sim_failure"
     return result.outcome if result.outcome in ("collision", "object_collision") else None
