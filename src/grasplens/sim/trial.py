@@ -39,6 +39,7 @@ _STOP_SPEED = 0.005  # m/s (or rad/s): fingers slower than this have stopped
 _MIN_CLOSE_TIME = 0.05  # s: let the actuator build up before judging that fingers stopped
 _DIVERGED_SPEED = 50.0  # m/s: faster than anything a grasp does
 _BADQACC = int(mujoco.mjtWarning.mjWARN_BADQACC)
+_ELLIPTIC = int(mujoco.mjtCone.mjCONE_ELLIPTIC)
 _COLLISION_REASONS = {
     "object_collision": "open gripper overlaps the object",
     "collision": "open gripper overlaps the environment",
@@ -98,24 +99,27 @@ def _check_physics(scene: Scene) -> None:
     _check_speed(scene)
 
 
-def _live_views(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
-    """(qvel, warning counts): views into MjData that stay valid, fetched once per scene."""
+def _live_views(scene: Scene) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(qvel, warning counts, a buffer like qvel): views into MjData that stay valid, fetched
+    once per scene, and scratch space for the per-chunk check."""
     views = scene.extra.get("live_views")
     if views is None:
-        views = scene.extra["live_views"] = (scene.data.qvel, scene.data.warning.number)
+        d = scene.data
+        views = scene.extra["live_views"] = (d.qvel, d.warning.number, np.empty_like(d.qvel))
     return views
 
 
 def _check_speed(scene: Scene) -> np.ndarray:
-    """The cheap check run every few steps (returns |qvel|); the full one ends each phase.
+    """The cheap check run every few steps (returns |qvel|, valid until the next call); the
+    full one ends each phase.
 
     MuJoCo resets the state itself on a bad acceleration (and counts a BADQACC warning), so a
     blow-up shows here as that warning or as a runaway speed, never as NaN that persists.
     """
-    qvel, warnings = _live_views(scene)
+    qvel, warnings, scratch = _live_views(scene)
     if warnings[_BADQACC]:
         raise _SimFailure("MuJoCo warning: mjWARN_BADQACC (unstable simulation, state reset)")
-    speed = np.abs(qvel)
+    speed = np.abs(qvel, out=scratch)
     top = speed.max()
     if top > _DIVERGED_SPEED:
         raise _SimFailure(f"diverged: speed {top:.3g} > {_DIVERGED_SPEED}")
@@ -171,11 +175,17 @@ def _finger_contacts(scene: Scene, pos_obj: np.ndarray, rot_obj: np.ndarray):
     chosen = np.flatnonzero(first | ((finger[:, 1] >= 0) & (role[:, 0] == 0)))
     if len(chosen) == 0:
         return _NO_POINTS, _NO_POINTS, _NO_VALUES, _NO_FINGERS, _NO_POINTS
-    force = np.empty(len(chosen))
-    wrench = np.zeros(6)
-    for k, i in enumerate(chosen):
-        mujoco.mj_contactForce(m, d, int(i), wrench)
-        force[k] = wrench[0]
+    if m.opt.cone == _ELLIPTIC:
+        # With elliptic cones a contact's first constraint row is its normal force, which is
+        # what mj_contactForce copies out (a contact outside the constraints has none).
+        address = d.contact.efc_address[chosen]
+        force = np.where(address >= 0, d.efc_force[np.maximum(address, 0)], 0.0)
+    else:
+        force = np.empty(len(chosen))
+        wrench = np.zeros(6)
+        for k, i in enumerate(chosen):
+            mujoco.mj_contactForce(m, d, int(i), wrench)
+            force[k] = wrench[0]
     first = first[chosen]
     # The contact frame's normal points from geom1 to geom2; ours from the finger into the object.
     normal = d.contact.frame[chosen, :3] * np.where(first, 1.0, -1.0)[:, None]
