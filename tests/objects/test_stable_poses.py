@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib
+import json
 
 import numpy as np
 import pytest
@@ -76,3 +77,43 @@ def test_boxes_rest_lowest_on_their_largest_face(extents):
     resting = _resting_vertices(obj, stable_poses(obj)[0])
     assert_allclose(np.ptp(resting[:, 2]), min(obj.extents), atol=1e-9)
     assert_allclose(resting[:, 2].min(), 0.0, atol=1e-12)
+
+
+def _matrices(poses):
+    return [(p.transform.as_matrix().tolist(), p.probability) for p in poses]
+
+
+def test_poses_are_kept_on_disk_and_read_back_bit_for_bit(box, tmp_path, monkeypatch):
+    monkeypatch.setenv("GRASPLENS_CACHE_DIR", str(tmp_path))
+    stable_poses_module._compute.cache_clear()
+    computed = stable_poses(box)
+    assert len(list(tmp_path.glob("stable-poses-*.json"))) == 1
+    stable_poses_module._compute.cache_clear()
+
+    def no_computing(key):
+        raise AssertionError("recomputed although cached on disk")
+
+    monkeypatch.setattr(stable_poses_module, "_from_trimesh", no_computing)
+    assert _matrices(stable_poses(box)) == _matrices(computed)
+    stable_poses_module._compute.cache_clear()
+
+
+def test_a_damaged_cache_file_is_recomputed_and_replaced(box, tmp_path, monkeypatch):
+    monkeypatch.setenv("GRASPLENS_CACHE_DIR", str(tmp_path))
+    stable_poses_module._compute.cache_clear()
+    computed = stable_poses(box)
+    (file,) = tmp_path.glob("stable-poses-*.json")
+    file.write_text('[{"matrix": [1, 2')  # cut off mid-write
+    stable_poses_module._compute.cache_clear()
+    assert _matrices(stable_poses(box)) == _matrices(computed)
+    assert json.loads(file.read_text())[0]["probability"] == computed[0].probability
+    stable_poses_module._compute.cache_clear()
+
+
+def test_an_unwritable_cache_folder_only_costs_the_computation(box, tmp_path, monkeypatch):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a folder")
+    monkeypatch.setenv("GRASPLENS_CACHE_DIR", str(blocker / "cache"))
+    stable_poses_module._compute.cache_clear()
+    assert len(stable_poses(box)) >= 2
+    stable_poses_module._compute.cache_clear()

@@ -4,13 +4,20 @@ A table context places the object in one of these poses. :func:`stable_poses` wr
 :func:`trimesh.poses.compute_stable_poses` (quasi-static: the probability of a pose is the
 share of random drop orientations that settle on it), without its random perturbation so the
 result is the same on every call and every worker, and caches it per object. Not a dynamic drop
-simulation: bouncing and rolling are ignored.
+simulation: bouncing and rolling are ignored. The poses are also kept on disk, beside the convex
+decompositions (:func:`grasplens.objects.decomposition.cache_directory`), keyed by the mesh hash,
+the centre of mass and trimesh's version, so a new process does not compute them again.
 """
 
 from __future__ import annotations
 
 import functools
+import hashlib
+import json
+import os
+import tempfile
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -18,6 +25,7 @@ import trimesh
 
 from grasplens.errors import ConfigError
 from grasplens.geometry.se3 import SE3
+from grasplens.objects.decomposition import cache_directory
 
 if TYPE_CHECKING:
     from grasplens.objects.model import ObjectModel
@@ -55,8 +63,58 @@ class _Key:
         return isinstance(other, _Key) and self.value == other.value
 
 
+# Bumped when what is cached, or how it is computed, changes.
+_CACHE_FORMAT = 1
+
+
+def _cache_file(key: _Key) -> Path:
+    payload = {
+        "format": _CACHE_FORMAT,
+        "key": [key.value[0], list(key.value[1])],
+        "trimesh": trimesh.__version__,
+    }
+    digest = hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()
+    return cache_directory() / f"stable-poses-{digest[:32]}.json"
+
+
+def _read_cache(file: Path) -> tuple[StablePose, ...] | None:
+    try:
+        entries = json.loads(file.read_text())
+        return tuple(
+            StablePose(i, SE3.from_matrix(np.array(e["matrix"], dtype=float)), e["probability"])
+            for i, e in enumerate(entries)
+        )
+    except (OSError, ValueError, KeyError, TypeError):  # missing or damaged: recompute
+        return None
+
+
+def _write_cache(file: Path, poses: tuple[StablePose, ...]) -> None:
+    # JSON floats round-trip exactly, so a cached pose is the computed one, bit for bit.
+    entries = [{"matrix": p.transform.as_matrix().tolist(), "probability": p.probability}
+               for p in poses]  # fmt: skip
+    try:
+        file.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=file.parent, prefix=file.stem, suffix=".tmp")
+        with os.fdopen(fd, "w") as handle:
+            json.dump(entries, handle)
+        os.replace(tmp, file)
+    except OSError:  # a read-only cache folder only costs the next run the computation
+        pass
+
+
 @functools.lru_cache(maxsize=128)
 def _compute(key: _Key) -> tuple[StablePose, ...]:
+    """Ranked stable poses: from this process's memory, the disk cache, or trimesh."""
+    file = _cache_file(key)
+    cached = _read_cache(file)
+    if cached is not None:
+        return cached
+    poses = _from_trimesh(key)
+    _write_cache(file, poses)
+    return poses
+
+
+def _from_trimesh(key: _Key) -> tuple[StablePose, ...]:
     # Resting depends only on the convex hull; giving it directly skips trimesh's own hull.
     hull = key.mesh.convex_hull
     transforms, probabilities = trimesh.poses.compute_stable_poses(
@@ -84,7 +142,7 @@ def stable_poses(obj: ObjectModel, *, max_poses: int = 8) -> tuple[StablePose, .
     Returns
     -------
     Poses sorted by probability, descending; ``index`` is the rank. Deterministic and cached
-    per (mesh hash, centre of mass).
+    per (mesh hash, centre of mass), in memory and on disk.
     """
     if int(max_poses) != max_poses or max_poses < 1:
         raise ConfigError(f"max_poses {max_poses!r} is invalid; expected an integer >= 1")
