@@ -22,8 +22,11 @@ collision filter, trials, Parquet writes) with 1 and 2 workers and reports:
 
 - the ratios: trials/s per worker ÷ each ceiling, and 2 workers ÷ 1 worker.
 
-Each figure and each ratio is the median over ``--repeats`` rounds; a round measures all of them
-back to back and takes its ratios within itself (the machine is shared and its speed drifts).
+A first 1-worker run (the cold start of a fresh process) provides the trials to replay and is
+reported on its own. Then each of ``--repeats`` rounds runs replay, 1 worker, replay, 2 workers,
+replay, held grasp, and takes each ratio within itself, against the mean of the replays just
+before and after that run (the machine is shared and its speed drifts). Reported: the median
+over rounds of each figure and each ratio.
 
     python bench/sim_throughput.py [--hypotheses 20000] [--repeats 3] [--replay-trials N]
     python bench/sim_throughput.py --scale 100000     # the paper's scale, on demand
@@ -277,37 +280,43 @@ def main() -> None:
         parser.error("--repeats must be at least 1 and --replay-trials at least 0")
     config = RunConfig(objects=(args.object,), contexts=(args.context,), hypotheses=args.hypotheses)
 
-    # Rounds interleave every measurement (1 worker, 2 workers, held grasp, replay), and each
-    # ratio is taken within its round: the machine's speed drifts, so only figures measured
-    # close together compare. Reported: the median over rounds of each figure and each ratio.
-    rounds, recordings, scene = [], None, None
+    # A first run (a fresh process's cold start: lazy imports, caches) gives the trials to
+    # replay; its wall time is reported on its own. Then rounds: each brackets a pipeline run
+    # with replays (replay, 1 worker, replay, 2 workers, replay, held grasp) and takes every
+    # ratio within itself against the mean of the replays just before and after, because the
+    # machine's speed drifts. Reported: the median over rounds of each figure and each ratio.
+    first = pipeline_rate(config, 1)
+    df, steps_per_trial = first[4], first[1]
+    scene = _scene(config)
+    recordings = record_trials(scene, _sample(df, args.replay_trials))
+    rounds = []
     for _ in range(args.repeats):
-        one, two = pipeline_rate(config, 1), pipeline_rate(config, 2)
-        df, steps_per_trial = one[4], one[1]
-        if recordings is None:
-            scene = _scene(config)
-            recordings = record_trials(scene, _sample(df, args.replay_trials))
+        before = replay_step_rate(scene, recordings, 1, warm_up=not rounds)
+        one = pipeline_rate(config, 1)
+        between = replay_step_rate(scene, recordings, 1, warm_up=False)
+        two = pipeline_rate(config, 2)
+        after = replay_step_rate(scene, recordings, 1, warm_up=False)
         held = raw_step_rate(config, df)
-        replay = replay_step_rate(scene, recordings, 1, warm_up=not rounds)
+        replay_one, replay_two = (before + between) / 2, (between + after) / 2
         rounds.append(
             {
                 "n": one[2],
                 "steps": steps_per_trial,
                 "held": held,
                 "ceiling": held / steps_per_trial,
-                "replay": replay,
-                "replay_ceiling": replay / steps_per_trial,
+                "replay": (before + between + after) / 3,
+                "replay_ceiling": (before + between + after) / 3 / steps_per_trial,
                 "one": one[0],
                 "two": two[0],
                 "wall_one": one[3],
                 "wall_two": two[3],
+                "one/replay": one[0] / (replay_one / steps_per_trial),
+                "two/replay": two[0] / (2 * replay_two / steps_per_trial),
             }
         )
     for r in rounds:
         r["one/ceiling"] = r["one"] / r["ceiling"]
         r["two/ceiling"] = r["two"] / (2 * r["ceiling"])
-        r["one/replay"] = r["one"] / r["replay_ceiling"]
-        r["two/replay"] = r["two"] / (2 * r["replay_ceiling"])
         r["two/one"] = r["two"] / r["one"]
 
     def med(key: str) -> float:
@@ -319,6 +328,7 @@ def main() -> None:
     print(f"scene: {args.object} / parallel_jaw / {args.context}, {args.hypotheses} hypotheses, "
           f"{rounds[0]['n']} non-colliding, median of {args.repeats} rounds")  # fmt: skip
     _line("hypotheses per run", f"{args.hypotheses}")
+    _line("first run, 1 worker, cold process", f"{first[3]:.2f}", " s")
     _line("steps per non-colliding trial", f"{med('steps'):.1f}")
     _line("raw mj_step, gripper closed on object", f"{med('held'):.0f}", " steps/s")
     _line("ceiling (raw / steps per trial)", f"{med('ceiling'):.1f}", " trials/s per core")
