@@ -80,7 +80,7 @@ def test_boxes_rest_lowest_on_their_largest_face(extents):
 
 
 def _matrices(poses):
-    return [(p.transform.as_matrix().tolist(), p.probability) for p in poses]
+    return [(p.transform.pos, p.transform.quat, p.probability) for p in poses]
 
 
 def test_poses_are_kept_on_disk_and_read_back_bit_for_bit(box, tmp_path, monkeypatch):

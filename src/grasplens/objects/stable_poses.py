@@ -64,7 +64,7 @@ class _Key:
 
 
 # Bumped when what is cached, or how it is computed, changes.
-_CACHE_FORMAT = 1
+_CACHE_FORMAT = 2
 
 
 def _cache_file(key: _Key) -> Path:
@@ -81,7 +81,7 @@ def _read_cache(file: Path) -> tuple[StablePose, ...] | None:
     try:
         entries = json.loads(file.read_text())
         return tuple(
-            StablePose(i, SE3.from_matrix(np.array(e["matrix"], dtype=float)), e["probability"])
+            StablePose(i, SE3(tuple(e["pos"]), tuple(e["quat"])), e["probability"])
             for i, e in enumerate(entries)
         )
     except (OSError, ValueError, KeyError, TypeError):  # missing or damaged: recompute
@@ -89,9 +89,12 @@ def _read_cache(file: Path) -> tuple[StablePose, ...] | None:
 
 
 def _write_cache(file: Path, poses: tuple[StablePose, ...]) -> None:
-    # JSON floats round-trip exactly, so a cached pose is the computed one, bit for bit.
-    entries = [{"matrix": p.transform.as_matrix().tolist(), "probability": p.probability}
-               for p in poses]  # fmt: skip
+    # JSON floats round-trip exactly and SE3 keeps a unit quaternion's bits, so a cached pose
+    # is the computed one, bit for bit.
+    entries = [
+        {"pos": list(p.transform.pos), "quat": list(p.transform.quat), "probability": p.probability}
+        for p in poses
+    ]
     try:
         file.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=file.parent, prefix=file.stem, suffix=".tmp")

@@ -43,76 +43,95 @@ def trial_table(
     """The database rows (``grasplens.database.TRIAL_SCHEMA``) of a batch of finished trials.
 
     Built column by column: one Arrow array per column is much cheaper than one dict per row.
+    Rows that share one result object (every pre-filtered rejection of a batch does) are read
+    once: a column is built from the distinct results and then taken row by row.
     """
     from grasplens.database.schema import TRIAL_SCHEMA
 
     n = len(results)
+    slot: dict[int, int] = {}
+    distinct: list[TrialResult] = []
+    rows = np.empty(n, dtype=np.int64)
+    for k, result in enumerate(results):
+        j = slot.setdefault(id(result), len(distinct))
+        if j == len(distinct):
+            distinct.append(result)
+        rows[k] = j
+    take = pa.array(rows)
 
-    def each(attr: str) -> list:
-        return [getattr(r, attr) for r in results]
+    def each(name: str, values=None) -> pa.Array:
+        if values is None:
+            values = [getattr(r, name) for r in distinct]
+        return pa.array(values, type=TRIAL_SCHEMA.field(name).type).take(take)
 
-    columns = {
-        "hypothesis_id": hypotheses.ids,
-        "object": [object_name] * n,
-        "gripper": [scene.gripper.name] * n,
-        "preshape": [preshape] * n,
-        "context": [scene.context.name] * n,
-        "outcome": each("outcome"),
-        "reason": each("reason"),
-        "pos_x": hypotheses.pos[:, 0],
-        "pos_y": hypotheses.pos[:, 1],
-        "pos_z": hypotheses.pos[:, 2],
-        "quat_w": hypotheses.quat[:, 0],
-        "quat_x": hypotheses.quat[:, 1],
-        "quat_y": hypotheses.quat[:, 2],
-        "quat_z": hypotheses.quat[:, 3],
-        "offset_d": hypotheses.offset,
-        "surface_x": hypotheses.surface[:, 0],
-        "surface_y": hypotheses.surface[:, 1],
-        "surface_z": hypotheses.surface[:, 2],
-        "n_contacts": [len(r.contact_force) for r in results],
-        "finger_opening_cmd": each("finger_opening_cmd"),
-        "finger_opening": each("finger_opening"),
-        "disp_close": each("disp_close"),
-        "disp_lift": each("disp_lift"),
-        "q1": each("q1"),
-        "q2": each("q2"),
-        "q3": each("q3"),
-        "sim_time": each("sim_time"),
-        "wall_time": each("wall_time"),
-        "steps": each("steps"),
-        "seed": [int(seed)] * n,
-        "parent_id": hypotheses.parent_ids if hypotheses.parent_ids is not None else [None] * n,
-    }
+    def constant(name: str, value) -> pa.Array:
+        return pa.array([value] * n, type=TRIAL_SCHEMA.field(name).type)
+
+    counts = np.array([len(r.contact_force) for r in distinct], dtype=np.int32)
     arrays = {
-        name: pa.array(values, type=TRIAL_SCHEMA.field(name).type)
-        for name, values in columns.items()
+        "hypothesis_id": pa.array(hypotheses.ids, type=pa.int64()),
+        "object": constant("object", object_name),
+        "gripper": constant("gripper", scene.gripper.name),
+        "preshape": constant("preshape", preshape),
+        "context": constant("context", scene.context.name),
+        "seed": constant("seed", int(seed)),
+        "parent_id": pa.array(hypotheses.parent_ids, type=pa.int64())
+        if hypotheses.parent_ids is not None
+        else pa.nulls(n, type=pa.int64()),
+        "n_contacts": each("n_contacts", counts),
+        **{
+            name: pa.array(values, type=pa.float64())
+            for name, values in (
+                ("pos_x", hypotheses.pos[:, 0]),
+                ("pos_y", hypotheses.pos[:, 1]),
+                ("pos_z", hypotheses.pos[:, 2]),
+                ("quat_w", hypotheses.quat[:, 0]),
+                ("quat_x", hypotheses.quat[:, 1]),
+                ("quat_y", hypotheses.quat[:, 2]),
+                ("quat_z", hypotheses.quat[:, 3]),
+                ("offset_d", hypotheses.offset),
+                ("surface_x", hypotheses.surface[:, 0]),
+                ("surface_y", hypotheses.surface[:, 1]),
+                ("surface_z", hypotheses.surface[:, 2]),
+            )
+        },
+        **{
+            name: each(name)
+            for name in (
+                "outcome",
+                "reason",
+                "finger_opening_cmd",
+                "finger_opening",
+                "disp_close",
+                "disp_lift",
+                "q1",
+                "q2",
+                "q3",
+                "sim_time",
+                "wall_time",
+                "steps",
+            )
+        },  # fmt: skip
     }
-    arrays.update(_contact_arrays(results))
+    # Contact lists, in row order: only rows with contacts add values.
+    row_counts = counts[rows]
+    offsets = pa.array(np.concatenate([[0], np.cumsum(row_counts)]).astype(np.int32))
+    holders = [distinct[j] for j in rows[row_counts > 0]]
+    for name, width, dtype in (
+        ("contact_pos", 3, np.float64),
+        ("contact_normal", 3, np.float64),
+        ("contact_force", None, np.float64),
+        ("contact_finger", None, np.int16),
+    ):
+        parts = [getattr(r, name) for r in holders]
+        flat = np.concatenate(parts).astype(dtype).reshape(-1) if parts else np.zeros(0, dtype)
+        values = pa.array(flat)
+        if width is not None:
+            values = pa.FixedSizeListArray.from_arrays(values, width)
+        arrays[name] = pa.ListArray.from_arrays(offsets, values)
     # Every column is built with its schema type, so the table is in the schema as it stands;
     # the database writer still validates what it is given.
     return pa.Table.from_arrays([arrays[name] for name in TRIAL_SCHEMA.names], schema=TRIAL_SCHEMA)
-
-
-def _contact_arrays(results: list[TrialResult]) -> dict[str, pa.Array]:
-    """The per-trial contact lists as Arrow list arrays, from one concatenation per column."""
-    counts = np.array([len(r.contact_force) for r in results], dtype=np.int32)
-    offsets = pa.array(np.concatenate([[0], np.cumsum(counts)]).astype(np.int32))
-
-    def nested(attr: str, width: int | None, dtype) -> pa.Array:
-        parts = [getattr(r, attr) for r in results]
-        flat = np.concatenate(parts).astype(dtype) if parts else np.zeros(0, dtype)
-        values = pa.array(flat.reshape(-1))
-        if width is not None:
-            values = pa.FixedSizeListArray.from_arrays(values, width)
-        return pa.ListArray.from_arrays(offsets, values)
-
-    return {
-        "contact_pos": nested("contact_pos", 3, np.float64),
-        "contact_normal": nested("contact_normal", 3, np.float64),
-        "contact_force": nested("contact_force", None, np.float64),
-        "contact_finger": nested("contact_finger", None, np.int16),
-    }
 
 
 def run_batch(
