@@ -35,6 +35,7 @@ over rounds of each figure and each ratio.
 from __future__ import annotations
 
 import argparse
+import multiprocessing as mp
 import statistics
 import tempfile
 import time
@@ -217,6 +218,33 @@ def replay_step_rate(
     return total / statistics.median(times[int(warm_up) :])
 
 
+def _replay_in_child(scene, recordings, barrier, results) -> None:
+    """Warm up, wait for the other processes, then time one replay pass and report it."""
+    replay_step_rate(scene, recordings, 1, warm_up=False)  # the warm-up pass, not used
+    barrier.wait()
+    results.put(replay_step_rate(scene, recordings, 1, warm_up=False))
+
+
+def parallel_replay_rate(scene, recordings: list[_Recording], processes: int = 2) -> float:
+    """Total raw steps/s of ``processes`` forked processes replaying the trials at once.
+
+    The hardware's own scaling for this physics: two busy cores share caches, memory bandwidth
+    and often a lower clock, so even pure MuJoCo does not run twice as fast on two.
+    """
+    ctx = mp.get_context("fork")
+    barrier, results = ctx.Barrier(processes), ctx.Queue()
+    children = [
+        ctx.Process(target=_replay_in_child, args=(scene, recordings, barrier, results))
+        for _ in range(processes)
+    ]
+    for child in children:
+        child.start()
+    rates = [results.get() for _ in children]
+    for child in children:
+        child.join()
+    return sum(rates)
+
+
 def _check_replay(jobs, qpos_at: int, nq: int) -> None:
     wrong = [
         float(np.abs(state[0, -1, qpos_at : qpos_at + nq] - rec.qpos).max())
@@ -297,6 +325,7 @@ def main() -> None:
         two = pipeline_rate(config, 2)
         after = replay_step_rate(scene, recordings, 1, warm_up=False)
         held = raw_step_rate(config, df)
+        parallel = parallel_replay_rate(scene, recordings)
         replay_one, replay_two = (before + between) / 2, (between + after) / 2
         rounds.append(
             {
@@ -310,6 +339,7 @@ def main() -> None:
                 "two": two[0],
                 "wall_one": one[3],
                 "wall_two": two[3],
+                "parallel/replay": parallel / after,
                 "one/replay": one[0] / (replay_one / steps_per_trial),
                 "two/replay": two[0] / (2 * replay_two / steps_per_trial),
             }
@@ -347,6 +377,11 @@ def main() -> None:
     _line("ratio 1 worker / replay ceiling", f"{med('one/replay'):.2f}", each("one/replay"))
     _line("ratio 2 workers / 2 x replay ceiling", f"{med('two/replay'):.2f}", each("two/replay"))
     _line("ratio 2 workers / 1 worker", f"{med('two/one'):.2f}", each("two/one"))
+    _line(
+        "raw replay, 2 processes at once / 1 process",
+        f"{med('parallel/replay'):.2f}",
+        each("parallel/replay"),
+    )
 
 
 if __name__ == "__main__":
