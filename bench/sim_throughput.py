@@ -79,13 +79,12 @@ def _pose(row) -> SE3:
     return SE3((row.pos_x, row.pos_y, row.pos_z), (row.quat_w, row.quat_x, row.quat_y, row.quat_z))
 
 
-def raw_step_rate(config: RunConfig, df, steps: int = 2000, grasps: int = 10) -> float:
+def raw_step_rate(scene, df, steps: int = 2000, grasps: int = 10) -> float:
     """Raw mj_step steps/s of the scene with the gripper closed on the object.
 
     The median over up to ``grasps`` successful hypotheses (how many contacts a grasp has
     changes the cost of a step), each timed once over ``steps`` steps in one C loop.
     """
-    scene = _scene(config)
     held = df[df.outcome == "success"].head(grasps)
     if held.empty:
         raise SystemExit("no successful trial to hold the object; raise --hypotheses")
@@ -324,7 +323,7 @@ def main() -> None:
         between = replay_step_rate(scene, recordings, 1, warm_up=False)
         two = pipeline_rate(config, 2)
         after = replay_step_rate(scene, recordings, 1, warm_up=False)
-        held = raw_step_rate(config, df)
+        held = raw_step_rate(scene, df)  # the replays' scene: compiled once
         parallel = parallel_replay_rate(scene, recordings)
         replay_one, replay_two = (before + between) / 2, (between + after) / 2
         rounds.append(

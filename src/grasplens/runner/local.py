@@ -42,6 +42,7 @@ __all__ = [
 MIN_BATCH, MAX_BATCH, GUIDED = 64, 1024, 2
 FLUSH_ROWS = 8192  # rows buffered before a write...
 FLUSH_SECONDS = 5.0  # ...or seconds since the last write, whichever comes first
+START_METHODS = ("fork", "spawn", "forkserver")  # how worker processes may start
 
 
 def default_workers() -> int:
@@ -119,9 +120,6 @@ def _die_with_parent() -> None:
 
 def _execute_star(args: tuple[str, BatchTask]) -> pa.Table:
     return execute(*args)
-
-
-START_METHODS = ("fork", "spawn", "forkserver")
 
 
 def start_method() -> str:

@@ -17,7 +17,7 @@ from grasplens.runner.config import RunConfig, load_run_objects
 from grasplens.sim.batch import BatchTask, run_batch
 from grasplens.sim.scene import Scene, build_scene
 
-__all__ = ["execute", "load_fresh", "prepare", "run_objects"]
+__all__ = ["execute", "load_fresh", "prepare"]
 
 
 @lru_cache(maxsize=8)
@@ -26,7 +26,7 @@ def _config(config_json: str) -> RunConfig:
 
 
 @lru_cache(maxsize=4)
-def run_objects(config_json: str) -> list:
+def _objects(config_json: str) -> list:
     """The run's objects, loaded once per process."""
     return load_run_objects(_config(config_json))
 
@@ -38,15 +38,15 @@ def load_fresh(config_json: str) -> list:
     one session (a notebook) is never simulated from a stale copy; its in-process and forked
     workers then use these objects.
     """
-    run_objects.cache_clear()
+    _objects.cache_clear()
     _scene.cache_clear()
-    return run_objects(config_json)
+    return _objects(config_json)
 
 
 @lru_cache(maxsize=32)
 def _scene(config_json: str, object_index: int, context: str) -> Scene:
     config = _config(config_json)
-    obj = run_objects(config_json)[object_index]
+    obj = _objects(config_json)[object_index]
     return build_scene(obj, config.make_gripper(), config.context(context), config.sim)
 
 
@@ -58,7 +58,7 @@ def prepare(config_json: str, object_index: int, context: str) -> Scene:
 def execute(config_json: str, task: BatchTask) -> pa.Table:
     """Run one batch; rows as an Arrow table in the database schema."""
     config = _config(config_json)
-    obj = run_objects(config_json)[task.object_index]
+    obj = _objects(config_json)[task.object_index]
     scene = _scene(config_json, task.object_index, task.context)
     return run_batch(
         scene,

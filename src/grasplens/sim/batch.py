@@ -111,7 +111,7 @@ def trial_table(
                 "wall_time",
                 "steps",
             )
-        },  # fmt: skip
+        },
     }
     # Contact lists, in row order: only rows with contacts add values.
     row_counts = counts[rows]
