@@ -131,16 +131,18 @@ _KILLED_RUN = textwrap.dedent(
     from grasplens.runner import RunConfig, simulate
     if __name__ == "__main__":
         config = RunConfig(objects=("mug",), contexts=("free_float", "table:0"), hypotheses=4000)
-        simulate(config, sys.argv[1], workers=1, flush_rows=1, flush_seconds=0.0)
+        simulate(config, sys.argv[1], workers=int(sys.argv[2]), flush_rows=1, flush_seconds=0.0)
     """
 )
 
 
-def test_sigkill_mid_run_then_rerun_gives_the_uninterrupted_rows(tmp_path):
+@pytest.mark.parametrize("workers", [1, 2])
+def test_sigkill_mid_run_then_rerun_gives_the_uninterrupted_rows(tmp_path, workers):
+    # With 2 workers the worker processes write, and die with the main process.
     script = tmp_path / "run.py"
     script.write_text(_KILLED_RUN)
     out = tmp_path / "killed"
-    proc = subprocess.Popen([sys.executable, str(script), str(out)])
+    proc = subprocess.Popen([sys.executable, str(script), str(out), str(workers)])
     try:
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline:

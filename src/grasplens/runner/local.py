@@ -1,15 +1,16 @@
 """Running a whole simulation: plan the batches still missing, execute them, write as they finish.
 
-The local backend runs batches in worker processes (or in this process for one worker). Results
-do not depend on the number of workers: each hypothesis is drawn from (seed, id) and each trial
-starts from a reset state. Finished batches are buffered briefly and written atomically, so a
-run killed at any moment keeps every batch written before and resumes where it stopped.
+The local backend runs batches in worker processes that write their own rows
+(:mod:`grasplens.runner.pool`), or in this process for one worker; with Ray, this process writes
+what the tasks return. Results do not depend on the number of workers: each hypothesis is drawn
+from (seed, id) and each trial starts from a reset state. Finished batches are buffered briefly
+and written atomically, so a run killed at any moment keeps every batch written before and
+resumes where it stopped.
 """
 
 from __future__ import annotations
 
 import json
-import multiprocessing as mp
 import os
 import sys
 import threading
@@ -23,6 +24,7 @@ import pyarrow as pa
 
 from grasplens.errors import ConfigError
 from grasplens.runner.config import RunConfig
+from grasplens.runner.pool import BatchDone, RowBuffer, WritingPool, outcome_counts, peak_rss
 from grasplens.runner.worker import execute, load_fresh, prepare
 from grasplens.sim.batch import BatchTask
 
@@ -40,7 +42,7 @@ __all__ = [
 # 1/GUIDED of what is left per worker), so the workers finish together; never so few that
 # per-task overhead shows, never so many that a kill loses much. Batching never changes a result.
 MIN_BATCH, MAX_BATCH, GUIDED = 64, 1024, 2
-FLUSH_ROWS = 8192  # rows buffered before a write...
+FLUSH_ROWS = 8192  # rows a writer (this process, or each pool worker) buffers before a write...
 FLUSH_SECONDS = 5.0  # ...or seconds since the last write, whichever comes first
 START_METHODS = ("fork", "spawn", "forkserver")  # how worker processes may start
 
@@ -64,17 +66,6 @@ class RunStats:
     wall_time: float
     outcomes: dict
     peak_worker_rss: int = 0
-
-
-def _peak_rss(children: bool) -> int:
-    """Peak resident set size (bytes) of this process or of its largest finished child."""
-    try:
-        import resource
-    except ImportError:  # not POSIX
-        return 0
-    who = resource.RUSAGE_CHILDREN if children else resource.RUSAGE_SELF
-    kib = resource.getrusage(who).ru_maxrss
-    return int(kib * (1 if sys.platform == "darwin" else 1024))
 
 
 def plan_batches(
@@ -107,21 +98,6 @@ def plan_batches(
     return tasks
 
 
-def _die_with_parent() -> None:
-    """Linux: a worker gets SIGTERM when the main process dies (even by SIGKILL)."""
-    try:
-        import ctypes
-        import signal
-
-        ctypes.CDLL("libc.so.6").prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
-    except OSError:  # not Linux: workers end when their pipe closes
-        pass
-
-
-def _execute_star(args: tuple[str, BatchTask]) -> pa.Table:
-    return execute(*args)
-
-
 def start_method() -> str:
     """How worker processes start: ``GRASPLENS_START_METHOD`` if set, else fork where safe.
 
@@ -145,18 +121,21 @@ def start_method() -> str:
 
 
 def _run_tasks(config_json: str, tasks: list[BatchTask], workers: int) -> Iterator[pa.Table]:
-    if workers <= 1 or len(tasks) <= 1:
-        for task in tasks:
-            yield execute(config_json, task)
-        return
+    """The local backend in this process; :func:`simulate` runs a :func:`_pool` instead when
+    there are several workers and tasks."""
+    for task in tasks:
+        yield execute(config_json, task)
+
+
+def _pool(
+    config_json: str, tasks: list[BatchTask], workers: int, out: Path, flush_rows, flush_seconds
+) -> WritingPool:
+    """The local pool for a run, its scenes compiled here first if the workers fork."""
     method = start_method()
-    if method == "fork":
-        # Compile every scene once here: the forked workers inherit them.
+    if method == "fork":  # the forked workers inherit the compiled scenes
         for index, context in dict.fromkeys((t.object_index, t.context) for t in tasks):
             prepare(config_json, index, context)
-    ctx = mp.get_context(method)
-    with ctx.Pool(min(workers, len(tasks)), initializer=_die_with_parent) as pool:
-        yield from pool.imap_unordered(_execute_star, [(config_json, t) for t in tasks])
+    return WritingPool(config_json, out, workers, method, flush_rows, flush_seconds)
 
 
 def _ray_backend(address: str | None):
@@ -194,9 +173,10 @@ def simulate(
     progress : called as progress(done, total) after each finished batch.
     execute_tasks : a backend object to use instead of ``backend`` (same call signature).
     flush_rows, flush_seconds : finished rows are written once this many are buffered or this
-        long after the last write; a kill loses at most those (they are rerun on resume).
+        long after the last write (by each worker of the local pool, which writes its own); a
+        kill loses at most those (they are rerun on resume).
     """
-    from grasplens.database import open_run, stored_ids, write_batch
+    from grasplens.database import open_run, stored_ids
 
     out = Path(out)
     if execute_tasks is None:
@@ -218,28 +198,24 @@ def simulate(
     )
     outcomes: dict[str, int] = {}
     done = 0
-    buffer: list[pa.Table] = []
-    last_write = time.monotonic()
-
-    def flush() -> None:
-        nonlocal last_write
-        if buffer:
-            write_batch(out, pa.concat_tables(buffer))
-            buffer.clear()
-        last_write = time.monotonic()
-
+    if execute_tasks is _run_tasks and workers > 1 and len(tasks) > 1:
+        pool = _pool(config_json, tasks, workers, out, flush_rows, flush_seconds)
+        finished: Iterable[pa.Table | BatchDone] = pool.run(tasks)
+    else:
+        pool = None
+        finished = execute_tasks(config_json, tasks, workers)
+    buffer = RowBuffer(out, flush_rows, flush_seconds)
     if progress:
         progress(0, total)
-    for table in execute_tasks(config_json, tasks, workers):
-        buffer.append(table)
-        done += table.num_rows
-        for outcome in table.column("outcome").to_pylist():
-            outcomes[outcome] = outcomes.get(outcome, 0) + 1
-        buffered = sum(t.num_rows for t in buffer)
-        if buffered >= flush_rows or time.monotonic() - last_write > flush_seconds:
-            flush()
+    for batch in finished:
+        if isinstance(batch, pa.Table):  # a backend that leaves the writing to this process
+            buffer.add(batch)
+            batch = BatchDone(batch.num_rows, outcome_counts(batch))
+        done += batch.rows
+        for outcome, count in batch.outcomes.items():
+            outcomes[outcome] = outcomes.get(outcome, 0) + count
         if progress:
             progress(done, total)
-    flush()
-    peak = _peak_rss(children=workers > 1 and execute_tasks is _run_tasks)
+    buffer.flush()
+    peak = pool.peak_rss if pool is not None else peak_rss()
     return RunStats(total, done, skipped, time.perf_counter() - start, outcomes, peak)

@@ -1,0 +1,233 @@
+"""The local process pool: worker processes that run batches and write their rows themselves.
+
+The main process only hands out tasks and keeps the books; each worker buffers the rows of the
+batches it ran and writes them to the database (atomically, as every writer does) once it holds
+``flush_rows`` of them, once ``flush_seconds`` have passed since its last write, and when it
+runs out of tasks. So the main process does not take CPU from the workers while they simulate,
+and the last writes of a run happen in parallel. A kill loses at most each worker's buffer,
+which a rerun simulates again; a row once written is never lost or written twice (every task
+runs once: there are no retries here, unlike Ray).
+
+A worker that raises stops the run with its exception (a worker's traceback is attached as a
+note); one that dies (killed, out of memory, a crash in native code) stops it with an error
+naming the process. Either way the rows written so far stay, and a rerun resumes.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import multiprocessing.connection
+import signal
+import sys
+import time
+import traceback
+from collections import deque
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import pyarrow as pa
+import pyarrow.compute as pc
+
+from grasplens.errors import GraspLensError
+from grasplens.runner.worker import execute
+from grasplens.sim.batch import BatchTask
+
+__all__ = ["BatchDone", "RowBuffer", "WritingPool", "outcome_counts", "peak_rss"]
+
+PREFETCH = 2  # tasks queued per worker, so a worker never waits for the main process
+
+
+@dataclass(frozen=True)
+class BatchDone:
+    """A batch a worker has run (its rows are buffered or already written by the worker)."""
+
+    rows: int
+    outcomes: dict[str, int]
+
+
+def outcome_counts(table: pa.Table) -> dict[str, int]:
+    """{outcome: rows} of a table of trials."""
+    counts = pc.value_counts(table.column("outcome")).to_pylist()
+    return {c["values"]: c["counts"] for c in counts}
+
+
+def peak_rss(children: bool = False) -> int:
+    """Peak resident set size (bytes) of this process, or of its largest finished child."""
+    try:
+        import resource
+    except ImportError:  # not POSIX
+        return 0
+    who = resource.RUSAGE_CHILDREN if children else resource.RUSAGE_SELF
+    kib = resource.getrusage(who).ru_maxrss
+    return int(kib * (1 if sys.platform == "darwin" else 1024))
+
+
+def _die_with_parent() -> None:
+    """Linux: a worker gets SIGTERM when the main process dies (even by SIGKILL)."""
+    try:
+        import ctypes
+
+        ctypes.CDLL("libc.so.6").prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except OSError:  # not Linux: workers end when their pipe closes
+        pass
+
+
+class RowBuffer:
+    """Finished batches on their way to the database: written once ``flush_rows`` rows are
+    held or ``flush_seconds`` have passed since the last write, and on :meth:`flush`."""
+
+    def __init__(self, out: str, flush_rows: int, flush_seconds: float) -> None:
+        self.out, self.flush_rows, self.flush_seconds = out, flush_rows, flush_seconds
+        self._tables: list[pa.Table] = []
+        self._rows = 0
+        self._last_write = time.monotonic()
+
+    def add(self, table: pa.Table) -> None:
+        self._tables.append(table)
+        self._rows += table.num_rows
+        if (
+            self._rows >= self.flush_rows
+            or time.monotonic() - self._last_write > self.flush_seconds
+        ):
+            self.flush()
+
+    def flush(self) -> None:
+        from grasplens.database import write_batch
+
+        if self._tables:
+            write_batch(self.out, pa.concat_tables(self._tables))
+            self._tables.clear()
+            self._rows = 0
+        self._last_write = time.monotonic()
+
+
+def _worker(
+    config_json: str, out: str, conn, flush_rows: int, flush_seconds: float
+) -> None:  # pragma: no cover - runs in the worker processes (covered by the pool's tests)
+    """A worker's life: run tasks from ``conn`` until None, write as it goes, report each one."""
+    _die_with_parent()
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the main process's to handle
+    buffer = RowBuffer(out, flush_rows, flush_seconds)
+    try:
+        while (task := conn.recv()) is not None:
+            table = execute(config_json, task)
+            buffer.add(table)
+            conn.send(("done", table.num_rows, outcome_counts(table)))
+        buffer.flush()
+        conn.send(("closed", peak_rss()))
+    except BaseException as exc:  # noqa: BLE001 - every failure goes to the main process
+        conn.send(("error", _portable(exc), traceback.format_exc()))
+
+
+def _portable(exc: BaseException) -> BaseException:
+    """The exception itself if it survives pickling, else a GraspLensError with its text."""
+    import pickle
+
+    try:
+        pickle.loads(pickle.dumps(exc))
+    except Exception:  # noqa: BLE001 - any failure to pickle
+        return GraspLensError(f"{type(exc).__name__}: {exc}")
+    return exc
+
+
+class WritingPool:
+    """Worker processes that run :class:`BatchTask` s and write their rows to ``out``.
+
+    method : how the processes start ("fork", "spawn", "forkserver").
+    After a run, ``peak_rss`` is the largest resident memory a worker reached (bytes).
+    """
+
+    def __init__(
+        self,
+        config_json: str,
+        out: str,
+        workers: int,
+        method: str,
+        flush_rows: int,
+        flush_seconds: float,
+    ) -> None:
+        self.config_json = config_json
+        self.out = str(out)
+        self.workers = workers
+        self.method = method
+        self.flush_rows = flush_rows
+        self.flush_seconds = flush_seconds
+        self.peak_rss = 0
+
+    def run(self, tasks: list[BatchTask]) -> Iterator[BatchDone]:
+        """Run every task once; yields each as it finishes (in any order)."""
+        ctx = mp.get_context(self.method)
+        self._queue = deque(tasks)
+        self._stopped: set = set()
+        procs: dict = {}  # connection to the worker → its process
+        try:
+            for _ in range(min(self.workers, len(tasks))):
+                here, there = ctx.Pipe()
+                proc = ctx.Process(
+                    target=_worker,
+                    args=(self.config_json, self.out, there, self.flush_rows, self.flush_seconds),
+                    daemon=True,
+                )
+                proc.start()
+                there.close()
+                procs[here] = proc
+            for conn in procs:
+                for _ in range(PREFETCH):
+                    self._hand_out(conn)
+            yield from self._collect(dict(procs))
+        finally:
+            for proc in procs.values():
+                if proc.is_alive():
+                    proc.terminate()
+            for conn, proc in procs.items():
+                proc.join()
+                conn.close()
+
+    def _hand_out(self, conn) -> None:
+        """Send the next task, or once the queue is empty None (write what you hold, stop)."""
+        if self._queue:
+            conn.send(self._queue.popleft())
+        elif conn not in self._stopped:
+            conn.send(None)
+            self._stopped.add(conn)
+
+    def _collect(self, running: dict) -> Iterator[BatchDone]:
+        """Read the workers' reports until every worker has closed."""
+        by_sentinel = {proc.sentinel: conn for conn, proc in running.items()}
+        while running:
+            ready = mp.connection.wait([*running, *by_sentinel])
+            for conn in ready:
+                if conn in running:
+                    done = self._message(conn, running)
+                    if done is not None:
+                        yield done
+            for sentinel in ready:
+                conn = by_sentinel.get(sentinel)
+                if conn in running and not conn.poll():  # ended without a word
+                    self._died(running[conn])
+
+    @staticmethod
+    def _died(proc) -> None:
+        proc.join(timeout=5)
+        raise GraspLensError(
+            f"worker process {proc.pid} died (exit code {proc.exitcode}) while running a "
+            "batch; the rows written so far are kept and a rerun simulates the rest"
+        )
+
+    def _message(self, conn, running: dict) -> BatchDone | None:
+        """Act on one report: a finished batch (returned), a goodbye, or an error (raised)."""
+        try:
+            kind, *body = conn.recv()
+        except EOFError:
+            self._died(running[conn])
+        if kind == "done":
+            self._hand_out(conn)
+            return BatchDone(*body)
+        if kind == "closed":
+            self.peak_rss = max(self.peak_rss, body[0])
+            del running[conn]
+            return None
+        exc, text = body
+        if not isinstance(exc, GraspLensError):
+            exc.add_note(f"in worker process {running[conn].pid}:\n{text}")
+        raise exc

@@ -1,0 +1,104 @@
+"""The local pool's workers write their own rows: few files, failures stop the run, nothing lost."""
+
+from __future__ import annotations
+
+import os
+import sys
+
+import pandas as pd
+import pytest
+
+import grasplens.runner.pool as pool
+from grasplens.database import read
+from grasplens.errors import GraspLensError
+from grasplens.runner import RunConfig, simulate
+from grasplens.runner.worker import execute
+
+pytestmark = pytest.mark.skipif(
+    not sys.platform.startswith("linux"), reason="the failing workers are set up by forking"
+)
+
+CONFIG = RunConfig(objects=("mug",), contexts=("free_float", "table:0"), hypotheses=300)
+
+
+@pytest.fixture(autouse=True)
+def _fork(monkeypatch):
+    # Forked workers inherit what a test patches in this process.
+    monkeypatch.setenv("GRASPLENS_START_METHOD", "fork")
+
+
+def _rows(out):
+    return read(out).drop(columns=["wall_time"]).reset_index(drop=True)
+
+
+def _parts(out):
+    return sorted((out / "trials").rglob("part-*.parquet"))
+
+
+def _failing(kind: str, bad_id: int = 100):
+    """execute, except that the batch holding hypothesis ``bad_id`` in table:0 fails."""
+
+    def run(config_json, task):
+        if task.context == "table:0" and bad_id in task.ids:
+            if kind == "dies":
+                os._exit(3)  # as an out-of-memory kill would, without a word
+            raise ValueError("boom")
+        return execute(config_json, task)
+
+    return run
+
+
+def test_each_worker_writes_its_rows_in_one_file_per_partition(tmp_path):
+    stats = simulate(CONFIG, tmp_path / "db", workers=2)
+    # Not one file per batch: each worker holds its rows until the run ends (flush_rows is far
+    # above 600), so each of the 2 partitions has one file per worker.
+    assert len(_parts(tmp_path / "db")) <= 2 * 2
+    assert stats.done == 600 and sum(stats.outcomes.values()) == 600
+    assert stats.peak_worker_rss > 50 * 2**20  # the workers' own figure, reported back
+    simulate(CONFIG, tmp_path / "one", workers=1)
+    pd.testing.assert_frame_equal(_rows(tmp_path / "db"), _rows(tmp_path / "one"))
+
+
+def test_a_worker_that_raises_stops_the_run_with_its_error_and_keeps_what_was_written(
+    tmp_path, monkeypatch
+):
+    monkeypatch.setattr(pool, "execute", _failing("raises"))
+    out = tmp_path / "db"
+    with pytest.raises(ValueError, match="boom") as info:
+        simulate(CONFIG, out, workers=2, flush_rows=1)
+    assert any("in worker process" in note for note in info.value.__notes__)
+    written = read(out)
+    assert 0 < len(written) < 600
+    assert not written.duplicated(["context", "hypothesis_id"]).any()
+    monkeypatch.undo()
+    monkeypatch.setenv("GRASPLENS_START_METHOD", "fork")
+    stats = simulate(CONFIG, out, workers=2)
+    assert stats.skipped == len(written)
+    simulate(CONFIG, tmp_path / "clean", workers=1)
+    pd.testing.assert_frame_equal(_rows(out), _rows(tmp_path / "clean"))
+
+
+def test_a_worker_that_dies_stops_the_run_naming_it_and_a_rerun_completes(tmp_path, monkeypatch):
+    monkeypatch.setattr(pool, "execute", _failing("dies"))
+    out = tmp_path / "db"
+    with pytest.raises(GraspLensError, match=r"worker process \d+ died \(exit code 3\)"):
+        simulate(CONFIG, out, workers=2, flush_rows=1)
+    written = read(out)
+    assert len(written) < 600
+    assert not written.duplicated(["context", "hypothesis_id"]).any()
+    monkeypatch.undo()
+    monkeypatch.setenv("GRASPLENS_START_METHOD", "fork")
+    simulate(CONFIG, out, workers=2)
+    simulate(CONFIG, tmp_path / "clean", workers=1)
+    pd.testing.assert_frame_equal(_rows(out), _rows(tmp_path / "clean"))
+
+
+def test_an_error_that_cannot_be_pickled_arrives_as_its_text():
+    class Local(Exception):  # a class defined in a function cannot be pickled
+        pass
+
+    portable = pool._portable(Local("lost detail"))
+    assert isinstance(portable, GraspLensError)
+    assert str(portable) == "Local: lost detail"
+    kept = ValueError("fine")
+    assert pool._portable(kept) is kept
