@@ -13,6 +13,7 @@ One writer per folder at a time; this module does not lock. Reading is
 from __future__ import annotations
 
 import datetime as _dt
+import functools
 import json
 import os
 import uuid
@@ -56,7 +57,10 @@ class RunInfo:
     resumed: bool = False
 
 
+@functools.cache
 def _versions() -> dict[str, str | None]:
+    """Versions recorded in run.json (read once per process: reading package metadata is slow)."""
+
     def get(name: str) -> str | None:
         try:
             return version(name)
@@ -177,7 +181,7 @@ def open_run(out: str | os.PathLike[str], config: Mapping[str, Any]) -> RunInfo:
     try:
         out.mkdir(parents=True, exist_ok=True)
         (out / TRIALS_DIR).mkdir(exist_ok=True)
-        versions = _versions()
+        versions = dict(_versions())
         created = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
         doc = {
             "format": RUN_FORMAT,
