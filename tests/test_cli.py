@@ -178,6 +178,18 @@ def test_simulate_into_an_existing_run_with_another_seed_is_refused(capsys, simu
 
 
 # ------------------------------------------------------------------------------ simulate and db
+def test_ctrl_c_says_how_to_resume(capsys, tmp_path, monkeypatch):
+    import grasplens.runner
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(grasplens.runner, "simulate", interrupted)
+    code, _, err = run(capsys, [*SIMULATE, "--out", str(tmp_path / "db")])
+    assert code == 130
+    assert err.strip() == "interrupted; rerun the same command to resume"
+
+
 def test_summary_counts_agree_with_the_database(capsys, simulated):
     code, out, _ = run(capsys, ["db", "summary", str(simulated), "--json"])
     assert code == 0

@@ -823,16 +823,13 @@ def main(argv: list[str] | None = None) -> int:
         cli.main(args=argv, prog_name="grasplens", standalone_mode=False)
     except click.exceptions.Exit as exc:
         return exc.exit_code
-    except click.Abort:
-        click.echo("aborted", err=True)
-        return EXIT_ERROR
     except click.ClickException as exc:
         click.echo(f"error: {exc.format_message()}", err=True)
         return EXIT_USAGE
     except GraspLensError as exc:
         click.echo(f"error: {exc}", err=True)
         return EXIT_ERROR
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, click.Abort):  # click turns a Ctrl-C into Abort
         click.echo("interrupted; rerun the same command to resume", err=True)
         return 130
     return 0
