@@ -62,6 +62,12 @@ VISUAL_COLUMNS: tuple[str, ...] = ("q1", "q2", "q3", "n_contacts", "reason")
 
 # Relative tolerance for duplicate contacts and for collinearity (singular-value ratio).
 _TOL = 1e-9
+_TINY = np.finfo(float).tiny
+
+# What ndarray.all() and .max() call, without their Python wrappers: these reductions see a few
+# numbers per grasp, and a simulation trial computes the metrics of every grasp.
+_all = np.logical_and.reduce
+_max = np.maximum.reduce
 
 
 @dataclass(frozen=True)
@@ -108,14 +114,23 @@ def _as_point(point: Any, name: str) -> np.ndarray:
     return arr
 
 
+def _norm(x: np.ndarray) -> float:
+    """np.linalg.norm of a 1-D float array with the same bits: it is sqrt(x.dot(x)) there too,
+    behind a few microseconds of argument handling (a lot for the few points of a grasp)."""
+    return math.sqrt(x.dot(x))
+
+
 def _distinct(pts: np.ndarray) -> np.ndarray:
     """Rows of finite ``pts`` without duplicates (first occurrence kept, finger order)."""
     if len(pts) == 0:
         return pts
-    tol = _TOL * max(float(np.abs(pts).max()), np.finfo(float).tiny)
+    tol = _TOL * max(float(_max(np.abs(pts), axis=None)), _TINY)
     kept: list[np.ndarray] = []
     for p in pts:
-        if all(np.linalg.norm(p - q) > tol for q in kept):
+        for q in kept:
+            if not _norm(p - q) > tol:
+                break
+        else:
             kept.append(p)
     return np.array(kept)
 
@@ -129,7 +144,8 @@ def _collinear(pts: np.ndarray) -> bool:
 def _mean(pts: np.ndarray) -> np.ndarray:
     # fsum is exactly rounded, so the mean (and every angle about it) does not depend on the
     # input order: points on one ray from the mean then tie exactly and sort by distance.
-    return np.array([math.fsum(pts[:, 0]), math.fsum(pts[:, 1])]) / len(pts)
+    xs, ys = pts.T.tolist()  # floats from lists: quicker than from array rows
+    return np.array([math.fsum(xs), math.fsum(ys)]) / len(pts)
 
 
 def _order_ccw(pts: np.ndarray) -> np.ndarray:
@@ -157,6 +173,40 @@ def grasp_polygon(points: Any) -> np.ndarray:
     return _order_ccw(_distinct(pts))
 
 
+class _Contacts:
+    """(n, 2) contact points and what the metrics derive from them, each worked out once and
+    only when first needed: Q1, Q2 and Q3 of one grasp start from the same distinct points.
+    (Plain properties: functools.cached_property takes a lock, too slow for a few points.)"""
+
+    def __init__(self, pts: np.ndarray):
+        self.pts = pts
+        self.finite = bool(_all(np.isfinite(pts), axis=None))
+        self._distinct: np.ndarray | None = None
+        self._flat: bool | None = None
+        self._polygon: np.ndarray | None = None
+
+    @property
+    def distinct(self) -> np.ndarray:
+        """The points without duplicates (finite points only)."""
+        if self._distinct is None:
+            self._distinct = _distinct(self.pts)
+        return self._distinct
+
+    @property
+    def flat(self) -> bool:
+        """Fewer than three distinct points or collinear ones: the degenerate polygon."""
+        if self._flat is None:
+            self._flat = len(self.distinct) < 3 or _collinear(self.distinct)
+        return self._flat
+
+    @property
+    def polygon(self) -> np.ndarray:
+        """The grasp polygon (see :func:`grasp_polygon`) of a non-flat grasp."""
+        if self._polygon is None:
+            self._polygon = _order_ccw(self.distinct)
+        return self._polygon
+
+
 def _interior_angles_deg(poly: np.ndarray) -> np.ndarray:
     """Interior angles (degrees, in (0, 360)) of a simple counter-clockwise polygon."""
     prev = np.roll(poly, 1, axis=0) - poly
@@ -172,16 +222,15 @@ def _shoelace(poly: np.ndarray) -> float:
     return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
 
 
-def _q1(pts: np.ndarray) -> tuple[float, str | None]:
-    if not np.isfinite(pts).all():
+def _q1(c: _Contacts) -> tuple[float, str | None]:
+    if not c.finite:
         return math.nan, "contacts contain NaN or inf"
-    distinct = _distinct(pts)
-    n = len(distinct)
+    n = len(c.distinct)
     if n < 2:
         return math.nan, f"{n} distinct contact(s): Q1 needs at least 2"
-    if n == 2 or _collinear(distinct):
+    if c.flat:
         return 0.0, f"{n} distinct contacts are collinear: degenerate polygon, Q1 = Q3 = 0"
-    theta = _interior_angles_deg(_order_ccw(distinct))
+    theta = _interior_angles_deg(c.polygon)
     theta_ref = 180.0 * (n - 2) / n
     theta_max = (n - 2) * (180.0 - theta_ref) + 2.0 * theta_ref
     q1 = 1.0 - np.abs(theta - theta_ref).sum() / theta_max
@@ -190,30 +239,34 @@ def _q1(pts: np.ndarray) -> tuple[float, str | None]:
     return float(max(0.0, q1)), None
 
 
-def _q3(pts: np.ndarray) -> tuple[float, str | None]:
-    if len(pts) == 0:
+def _q3(c: _Contacts) -> tuple[float, str | None]:
+    if len(c.pts) == 0:
         return math.nan, "no contacts"
-    if not np.isfinite(pts).all():
+    if not c.finite:
         return math.nan, "contacts contain NaN or inf"
-    distinct = _distinct(pts)
-    if len(distinct) < 3 or _collinear(distinct):
+    if c.flat:
         return 0.0, None  # the degenerate polygon; _q1 gives the reason
-    return abs(_shoelace(_order_ccw(distinct))), None
+    return abs(_shoelace(c.polygon)), None
 
 
-def _q2(pts: np.ndarray, com: np.ndarray, contour: np.ndarray) -> tuple[float, str | None]:
-    if len(pts) == 0:
+def _q2(c: _Contacts, com: np.ndarray, contour: np.ndarray) -> tuple[float, str | None]:
+    if len(c.pts) == 0:
         return math.nan, "no contacts"
     if len(contour) == 0:
         return math.nan, "empty contour"
-    for name, arr in (("contacts", pts), ("centre of mass", com), ("contour", contour)):
-        if not np.isfinite(arr).all():
+    if not c.finite:
+        return math.nan, "contacts contain(s) NaN or inf"
+    for name, arr in (("centre of mass", com), ("contour", contour)):
+        if not _all(np.isfinite(arr), axis=None):
             return math.nan, f"{name} contain(s) NaN or inf"
-    d_max = float(np.linalg.norm(contour - com, axis=1).max())
+    # The largest of np.linalg.norm(contour - com, axis=1), which is sqrt(add.reduce(x * x,
+    # axis=1)): sqrt is monotonic, so one sqrt of the largest sum gives the same bits.
+    offset = contour - com
+    d_max = math.sqrt(_max(np.add.reduce(offset * offset, axis=1)))
     if d_max == 0.0:
         return math.nan, "contour collapses onto the centre of mass (d_max = 0)"
-    p_c = _mean(_distinct(pts))
-    return float(1.0 - np.linalg.norm(com - p_c) / d_max), None
+    p_c = _mean(c.distinct)
+    return float(1.0 - _norm(com - p_c) / d_max), None
 
 
 def q1_regularity(points: Any) -> float:
@@ -229,7 +282,7 @@ def q1_regularity(points: Any) -> float:
     QualityError
         ``points`` is not (n, 2) numeric.
     """
-    return _q1(_as_points(points))[0]
+    return _q1(_Contacts(_as_points(points)))[0]
 
 
 def q2_centroid_distance(points: Any, com: Any, contour: Any) -> float:
@@ -247,7 +300,8 @@ def q2_centroid_distance(points: Any, com: Any, contour: Any) -> float:
     QualityError
         An argument has the wrong shape or is not numeric.
     """
-    return _q2(_as_points(points), _as_point(com, "com"), _as_points(contour, "contour"))[0]
+    contacts = _Contacts(_as_points(points))
+    return _q2(contacts, _as_point(com, "com"), _as_points(contour, "contour"))[0]
 
 
 def q3_area(points: Any) -> float:
@@ -263,7 +317,7 @@ def q3_area(points: Any) -> float:
     QualityError
         ``points`` is not (n, 2) numeric.
     """
-    return _q3(_as_points(points))[0]
+    return _q3(_Contacts(_as_points(points)))[0]
 
 
 def visual_quality(points: Any, com: Any = None, contour: Any = None) -> VisualQuality:
@@ -273,24 +327,42 @@ def visual_quality(points: Any, com: Any = None, contour: Any = None) -> VisualQ
     None. Without ``com`` or ``contour`` Q2 is NaN with a reason. A malformed argument gives
     NaN for the metrics that need it and its reason.
     """
-    reasons: list[str] = []
     try:
         pts = _as_points(points)
     except QualityError as exc:
         return VisualQuality(math.nan, math.nan, math.nan, 0, f"invalid contacts: {exc}")
-    q1, r1 = _q1(pts)
-    q3, r3 = _q3(pts)
-    reasons += [r for r in (r1, r3) if r is not None]
     if com is None or contour is None:
-        q2, r2 = math.nan, "no centre of mass" if com is None else "no contour"
-    else:
-        try:
-            q2, r2 = _q2(pts, _as_point(com, "com"), _as_points(contour, "contour"))
-        except QualityError as exc:
-            q2, r2 = math.nan, f"Q2: {exc}"
-    if r2 is not None:
-        reasons.append(r2)
-    return VisualQuality(q1, q2, q3, len(pts), "; ".join(dict.fromkeys(reasons)) or None)
+        return _quality(_Contacts(pts), no_q2="no centre of mass" if com is None else "no contour")
+    try:
+        com, contour = _as_point(com, "com"), _as_points(contour, "contour")
+    except QualityError as exc:
+        return _quality(_Contacts(pts), no_q2=f"Q2: {exc}")
+    return _quality(_Contacts(pts), com, contour)
+
+
+def visual_quality_unchecked(
+    points: np.ndarray, com: np.ndarray, contour: np.ndarray
+) -> VisualQuality:
+    """:func:`visual_quality` of arrays known to be well formed, without checking them: for a
+    caller that built them itself (a simulation trial, which needs microseconds per grasp).
+
+    points : (n, 2) float, n ≥ 1. com : (2,) float. contour : (k, 2) float.
+    """
+    return _quality(_Contacts(points), com, contour)
+
+
+def _quality(
+    contacts: _Contacts,
+    com: np.ndarray | None = None,
+    contour: np.ndarray | None = None,
+    no_q2: str | None = None,
+) -> VisualQuality:
+    """The metrics of valid arrays; ``no_q2`` is why Q2 is NaN when com or contour is missing."""
+    q1, r1 = _q1(contacts)
+    q3, r3 = _q3(contacts)
+    q2, r2 = (math.nan, no_q2) if no_q2 is not None else _q2(contacts, com, contour)
+    reasons = [r for r in (r1, r3, r2) if r is not None]
+    return VisualQuality(q1, q2, q3, len(contacts.pts), "; ".join(dict.fromkeys(reasons)) or None)
 
 
 def visual_metrics(
@@ -367,11 +439,31 @@ def finger_centroids(points: Any, forces: Any, fingers: Any) -> np.ndarray:
         )
     if not np.isfinite(f).all() or (f < 0).any():
         raise QualityError(f"forces must be finite and non-negative; got {f.tolist()}")
-    unique = np.unique(labels)
+    return _centroids(pts, f, labels, np.unique(labels))
+
+
+def finger_centroids_unchecked(
+    points: np.ndarray, forces: np.ndarray, fingers: np.ndarray
+) -> np.ndarray:
+    """:func:`finger_centroids` of arrays known to be well formed, without checking them: for a
+    caller that built them itself (a simulation trial, which needs microseconds per grasp).
+
+    points : (m, d) float. forces : (m,) float, finite, ≥ 0. fingers : (m,) int.
+    """
+    # sorted(set()) of ints is numpy.unique's order, without its generality's overhead.
+    return _centroids(points, forces, fingers, sorted(set(fingers.tolist())))
+
+
+def _centroids(pts: np.ndarray, f: np.ndarray, labels: np.ndarray, unique) -> np.ndarray:
+    """finger_centroids of valid arrays; ``unique``: the distinct labels in output order."""
     out = np.empty((len(unique), pts.shape[1]))
     for i, lab in enumerate(unique):
         sel = labels == lab
         w = f[sel]
-        total = w.sum()
-        out[i] = pts[sel].mean(axis=0) if total == 0 else (w[:, None] * pts[sel]).sum(0) / total
+        # np.add.reduce is what ndarray.sum calls, without its Python wrapper.
+        total = np.add.reduce(w)
+        if total == 0:
+            out[i] = pts[sel].mean(axis=0)
+        else:
+            out[i] = np.add.reduce(w[:, None] * pts[sel], 0) / total
     return out

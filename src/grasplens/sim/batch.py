@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from operator import attrgetter
 
 import numpy as np
 import pyarrow as pa
@@ -49,23 +50,21 @@ def trial_table(
     from grasplens.database.schema import TRIAL_SCHEMA
 
     n = len(results)
-    slot: dict[int, int] = {}
-    distinct: list[TrialResult] = []
-    rows = np.empty(n, dtype=np.int64)
-    for k, result in enumerate(results):
-        j = slot.setdefault(id(result), len(distinct))
-        if j == len(distinct):
-            distinct.append(result)
-        rows[k] = j
+    # Distinct results by identity, in order of first occurrence, and each row's index among
+    # them (loops in C: a batch has thousands of rows).
+    ids = list(map(id, results))
+    first = dict(zip(ids, results, strict=True))
+    distinct = list(first.values())
+    slot = {key: j for j, key in enumerate(first)}
+    rows = np.array(list(map(slot.__getitem__, ids)), dtype=np.int64)
     take = pa.array(rows)
 
-    def each(name: str, values=None) -> pa.Array:
-        if values is None:
-            values = [getattr(r, name) for r in distinct]
+    def each(name: str, values) -> pa.Array:
         return pa.array(values, type=TRIAL_SCHEMA.field(name).type).take(take)
 
     def constant(name: str, value) -> pa.Array:
-        return pa.array([value] * n, type=TRIAL_SCHEMA.field(name).type)
+        # pa.repeat fills the array in C: converting a list of n equal values costs far more.
+        return pa.repeat(pa.scalar(value, type=TRIAL_SCHEMA.field(name).type), n)
 
     counts = np.array([len(r.contact_force) for r in distinct], dtype=np.int32)
     arrays = {
@@ -96,21 +95,8 @@ def trial_table(
             )
         },
         **{
-            name: each(name)
-            for name in (
-                "outcome",
-                "reason",
-                "finger_opening_cmd",
-                "finger_opening",
-                "disp_close",
-                "disp_lift",
-                "q1",
-                "q2",
-                "q3",
-                "sim_time",
-                "wall_time",
-                "steps",
-            )
+            name: each(name, values)
+            for name, values in zip(_RESULT_COLUMNS, _result_columns(distinct), strict=True)
         },
     }
     # Contact lists, in row order: only rows with contacts add values.
@@ -125,13 +111,39 @@ def trial_table(
     ):
         parts = [getattr(r, name) for r in holders]
         flat = np.concatenate(parts).astype(dtype).reshape(-1) if parts else np.zeros(0, dtype)
-        values = pa.array(flat)
+        values = pa.array(flat, type=pa.from_numpy_dtype(dtype))  # no type inference pass
         if width is not None:
             values = pa.FixedSizeListArray.from_arrays(values, width)
         arrays[name] = pa.ListArray.from_arrays(offsets, values)
     # Every column is built with its schema type, so the table is in the schema as it stands;
     # the database writer still validates what it is given.
     return pa.Table.from_arrays([arrays[name] for name in TRIAL_SCHEMA.names], schema=TRIAL_SCHEMA)
+
+
+# The columns that are one attribute of a TrialResult each, by the same name.
+_RESULT_COLUMNS = (
+    "outcome",
+    "reason",
+    "finger_opening_cmd",
+    "finger_opening",
+    "disp_close",
+    "disp_lift",
+    "q1",
+    "q2",
+    "q3",
+    "sim_time",
+    "wall_time",
+    "steps",
+)
+_read_result = attrgetter(*_RESULT_COLUMNS)
+
+
+def _result_columns(results: list[TrialResult]) -> list[tuple]:
+    """The values of each of _RESULT_COLUMNS, one tuple per column, in ``results`` order (one
+    pass over the results, transposed in C)."""
+    if not results:
+        return [()] * len(_RESULT_COLUMNS)
+    return list(zip(*map(_read_result, results), strict=True))
 
 
 def run_batch(

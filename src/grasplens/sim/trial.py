@@ -17,7 +17,7 @@ import numpy as np
 
 from grasplens.geometry.se3 import SE3, quat_multiply, rotate
 from grasplens.outcomes import OUTCOMES
-from grasplens.quality.visual import finger_centroids, visual_quality
+from grasplens.quality.visual import finger_centroids_unchecked, visual_quality_unchecked
 from grasplens.sim.scene import PAIR_GRIPPER_ENV, PAIR_GRIPPER_OBJECT, Scene
 
 __all__ = [
@@ -87,40 +87,90 @@ class _SimFailure(Exception):
     """Internal: the physics went wrong; becomes a sim_failure outcome."""
 
 
-def _check_physics(scene: Scene) -> None:
-    """Raise _SimFailure on any MuJoCo warning, non-finite state or runaway speed."""
-    d = scene.data
-    counts = d.warning.number
-    if counts.any():
-        names = [mujoco.mjtWarning(i).name for i in np.flatnonzero(counts)]
-        raise _SimFailure("MuJoCo warning: " + ", ".join(names))
-    if not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
-        raise _SimFailure("NaN or infinite state")
-    _check_speed(scene)
+# ndarray.any()/.all() reach these ufunc reductions through Python wrappers, which cost more
+# than the reduction of a few numbers (the more so with caches cold from mj_step): the trial
+# calls them directly (same reduction, same result).
+_any = np.logical_or.reduce
+_all = np.logical_and.reduce
 
 
-def _live_views(scene: Scene) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(qvel, warning counts, a buffer like qvel): views into MjData that stay valid, fetched
-    once per scene, and scratch space for the per-chunk check."""
-    views = scene.extra.get("live_views")
-    if views is None:
-        d = scene.data
-        views = scene.extra["live_views"] = (d.qvel, d.warning.number, np.empty_like(d.qvel))
+def _largest(x: np.ndarray):
+    """x.max() of an array without signed zeros (|qvel|, integer codes), NaN if x has one, at a
+    third of its cost for a few numbers: argmax is a plain C method (it also picks the first
+    NaN), max a ufunc reduction behind a Python wrapper. Checked every few steps."""
+    return x[x.argmax()]
+
+
+def _norm(x: np.ndarray) -> float:
+    """np.linalg.norm of a 1-D float array with the same bits: it is sqrt(x.dot(x)) there too,
+    behind a few microseconds of argument handling."""
+    return math.sqrt(x.dot(x))
+
+
+class _Views:
+    """What a trial reads or writes every few steps, fetched once per scene (see _views).
+
+    Each attribute access on MjData or MjModel builds a new array wrapper; these arrays are
+    views into buffers MuJoCo never moves while the scene lives. Contacts and constraint
+    forces live in MjData's arena, whose size changes every step: they are read afresh.
+    """
+
+    def __init__(self, scene: Scene):
+        m, d = scene.model, scene.data
+        oq, tcp = scene.object_qpos, scene.tcp_body
+        self.data = d  # the MjData these views belong to
+        self.qpos, self.qvel, self.ctrl = d.qpos, d.qvel, d.ctrl
+        self.warnings = d.warning.number
+        self.speed = np.empty_like(d.qvel)  # scratch: |qvel| at the last check
+        self.object_qpos = d.qpos[oq : oq + 7]  # the object's free joint: position, quaternion
+        self.tcp_pos = d.xpos[tcp]
+        self.tcp_rot_t = d.xmat[tcp].reshape(3, 3).T  # world → TCP frame
+        self.tcp_body_pos, self.tcp_body_quat = m.body_pos[tcp], m.body_quat[tcp]
+        self.pair_sign, self.pair_finger = _finger_pairs(scene.geom_finger, scene.geom_role)
+
+
+def _finger_pairs(geom_finger: np.ndarray, geom_role: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(ngeom, ngeom) lookups of a contact (geom1, geom2) between a finger and the object:
+    sign +1.0 when geom1 is the finger's geom and geom2 the object's, -1.0 the other way round,
+    0.0 for any other pair; and the finger's index (-1 for other pairs)."""
+    f1, f2 = geom_finger[:, None], geom_finger[None, :]
+    first = (f1 >= 0) & (geom_role[None, :] == 0)
+    second = ~first & (f2 >= 0) & (geom_role[:, None] == 0)
+    sign = np.where(first, 1.0, np.where(second, -1.0, 0.0))
+    finger = np.where(first, f1, np.where(second, f2, -1)).astype(np.int16)
+    return sign, finger
+
+
+def _views(scene: Scene) -> _Views:
+    """The scene's _Views, made at its first trial (again if its MjData was replaced)."""
+    views = scene.extra.get("views")
+    if views is None or views.data is not scene.data:
+        views = scene.extra["views"] = _Views(scene)
     return views
 
 
-def _check_speed(scene: Scene) -> np.ndarray:
+def _check_physics(v: _Views) -> None:
+    """Raise _SimFailure on any MuJoCo warning, non-finite state or runaway speed."""
+    counts = v.warnings
+    if _any(counts):
+        names = [mujoco.mjtWarning(i).name for i in np.flatnonzero(counts)]
+        raise _SimFailure("MuJoCo warning: " + ", ".join(names))
+    if not (_all(np.isfinite(v.qpos)) and _all(np.isfinite(v.qvel))):
+        raise _SimFailure("NaN or infinite state")
+    _check_speed(v)
+
+
+def _check_speed(v: _Views) -> np.ndarray:
     """The cheap check run every few steps (returns |qvel|, valid until the next call); the
     full one ends each phase.
 
     MuJoCo resets the state itself on a bad acceleration (and counts a BADQACC warning), so a
     blow-up shows here as that warning or as a runaway speed, never as NaN that persists.
     """
-    qvel, warnings, scratch = _live_views(scene)
-    if warnings[_BADQACC]:
+    if v.warnings[_BADQACC]:
         raise _SimFailure("MuJoCo warning: mjWARN_BADQACC (unstable simulation, state reset)")
-    speed = np.abs(qvel, out=scratch)
-    top = speed.max()
+    speed = np.abs(v.qvel, out=v.speed)
+    top = _largest(speed)
     if top > _DIVERGED_SPEED:
         raise _SimFailure(f"diverged: speed {top:.3g} > {_DIVERGED_SPEED}")
     return speed
@@ -129,15 +179,14 @@ def _check_speed(scene: Scene) -> np.ndarray:
 def _penetrations(scene: Scene) -> tuple[bool, bool]:
     """(gripper overlaps object, gripper overlaps environment) in the current configuration."""
     d = scene.data
-    n = d.ncon
-    if n == 0:
+    if d.ncon == 0:
         return False, False
-    contact = d.contact
-    deep = contact.dist[:n] < -scene.options.collision_tolerance
-    if not deep.any():
+    contact = d.contact  # a new wrapper at each access: read once
+    deep = contact.dist < -scene.options.collision_tolerance
+    if not _any(deep):
         return False, False
-    geom = contact.geom[:n][deep]
-    worst = scene.pair_kind[geom[:, 0], geom[:, 1]].max()
+    geom = contact.geom[deep]
+    worst = _largest(scene.pair_kind[geom[:, 0], geom[:, 1]])
     return bool(worst == PAIR_GRIPPER_OBJECT), bool(worst == PAIR_GRIPPER_ENV)
 
 
@@ -158,27 +207,25 @@ def initial_qpos(scene: Scene, preshape: str) -> np.ndarray:
     return scene.extra[key]
 
 
-def _finger_contacts(scene: Scene, pos_obj: np.ndarray, rot_obj: np.ndarray):
+def _finger_contacts(scene: Scene, v: _Views, pos_obj: np.ndarray, rot_obj: np.ndarray):
     """Contacts between finger geoms and the object, in the object frame.
 
     pos_obj, rot_obj : the object's world position (3,) and rotation matrix (3, 3).
     Returns (positions, normals, normal forces, finger indices); also the world positions.
     """
     m, d = scene.model, scene.data
-    n = d.ncon
-    if n == 0:
+    if d.ncon == 0:
         return _NO_POINTS, _NO_POINTS, _NO_VALUES, _NO_FINGERS, _NO_POINTS
-    geom = d.contact.geom[:n]
-    finger = scene.geom_finger[geom]
-    role = scene.geom_role[geom]
-    first = (finger[:, 0] >= 0) & (role[:, 1] == 0)  # geom1 is the finger, geom2 the object
-    chosen = np.flatnonzero(first | ((finger[:, 1] >= 0) & (role[:, 0] == 0)))
+    contact = d.contact  # a new wrapper at each access: read once
+    geom1, geom2 = contact.geom.T
+    sign = v.pair_sign[geom1, geom2]
+    (chosen,) = sign.nonzero()
     if len(chosen) == 0:
         return _NO_POINTS, _NO_POINTS, _NO_VALUES, _NO_FINGERS, _NO_POINTS
     if m.opt.cone == _ELLIPTIC:
         # With elliptic cones a contact's first constraint row is its normal force, which is
         # what mj_contactForce copies out (a contact outside the constraints has none).
-        address = d.contact.efc_address[chosen]
+        address = contact.efc_address[chosen]
         force = np.where(address >= 0, d.efc_force[np.maximum(address, 0)], 0.0)
     else:
         force = np.empty(len(chosen))
@@ -186,11 +233,10 @@ def _finger_contacts(scene: Scene, pos_obj: np.ndarray, rot_obj: np.ndarray):
         for k, i in enumerate(chosen):
             mujoco.mj_contactForce(m, d, int(i), wrench)
             force[k] = wrench[0]
-    first = first[chosen]
     # The contact frame's normal points from geom1 to geom2; ours from the finger into the object.
-    normal = d.contact.frame[chosen, :3] * np.where(first, 1.0, -1.0)[:, None]
-    pos_world = d.contact.pos[chosen]
-    fingers = np.where(first, finger[chosen, 0], finger[chosen, 1]).astype(np.int16)
+    normal = contact.frame[chosen, :3] * sign[chosen, None]
+    pos_world = contact.pos[chosen]
+    fingers = v.pair_finger[geom1[chosen], geom2[chosen]]
     # Row vectors: v @ R is R^T v, world → object frame.
     return (pos_world - pos_obj) @ rot_obj, normal @ rot_obj, force, fingers, pos_world
 
@@ -205,26 +251,25 @@ def _visual_metrics(scene: Scene, contacts, pos_obj: np.ndarray, rot_obj: np.nda
     _, _, force, finger, pos_world = contacts
     if len(force) == 0:
         return {}
-    points = finger_centroids(pos_world[:, :2], force, finger)
+    # The arrays are the trial's own, well formed: skip the public functions' validation.
+    points = finger_centroids_unchecked(pos_world[:, :2], force, finger)
     com = scene.data.xipos[scene.object_body][:2]
     outline = (scene.hull_obj @ rot_obj.T + pos_obj)[:, :2]
-    quality = visual_quality(points, com, outline)
+    quality = visual_quality_unchecked(points, com, outline)
     return {"q1": quality.q1, "q2": quality.q2, "q3": quality.q3}
 
 
-def _object_pose(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
+def _object_pose(v: _Views) -> tuple[np.ndarray, np.ndarray]:
     """The object's world position (3,) and rotation matrix (3, 3), from its free joint."""
-    q = scene.data.qpos[scene.object_qpos : scene.object_qpos + 7]
+    q = v.object_qpos
     rot = np.empty(9)
     mujoco.mju_quat2Mat(rot, q[3:])
     return q[:3].copy(), rot.reshape(3, 3)
 
 
-def _object_in_tcp(scene: Scene) -> np.ndarray:
+def _object_in_tcp(v: _Views) -> np.ndarray:
     """Object origin expressed in the TCP frame (m)."""
-    d = scene.data
-    rot = d.xmat[scene.tcp_body].reshape(3, 3)
-    return rot.T @ (d.qpos[scene.object_qpos : scene.object_qpos + 3] - d.xpos[scene.tcp_body])
+    return v.tcp_rot_t @ (v.object_qpos[:3] - v.tcp_pos)
 
 
 def run_trial(scene: Scene, pose_obj_tcp: SE3, preshape: str) -> TrialResult:
@@ -285,10 +330,10 @@ def open_gripper_collision(
     else "collision" if it penetrates the environment, else None. Only positions and contacts
     are computed (no reset, no dynamics). Leaves the TCP pose set in the model for the trial.
     """
-    m, d = scene.model, scene.data
-    m.body_pos[scene.tcp_body] = pos_world_tcp
-    m.body_quat[scene.tcp_body] = quat_world_tcp
-    d.qpos[:] = initial_qpos(scene, preshape)
+    m, d, v = scene.model, scene.data, _views(scene)
+    v.tcp_body_pos[:] = pos_world_tcp
+    v.tcp_body_quat[:] = quat_world_tcp
+    v.qpos[:] = initial_qpos(scene, preshape)
     mujoco.mj_kinematics(m, d)
     mujoco.mj_collision(m, d)
     hits_object, hits_env = _penetrations(scene)
@@ -358,28 +403,28 @@ def _run(
     if collision is not None:
         return collision_result(collision)
 
+    v = _views(scene)
     qpos0 = initial_qpos(scene, preshape)
     mujoco.mj_resetData(m, d)
-    d.qpos[:] = qpos0
-    oq = scene.object_qpos
+    v.qpos[:] = qpos0
 
     # Close until the fingers stop (or time runs out).
     plan = _plan(scene, preshape)
-    start_obj = d.qpos[oq : oq + 3].copy()
-    d.ctrl[scene.actuators] = plan.close_ctrl
+    start_obj = v.object_qpos[:3].copy()
+    v.ctrl[scene.actuators] = plan.close_ctrl
+    joint_dof = scene.joint_dof
     steps = 0
     while steps < plan.max_close:
         mujoco.mj_step(m, d, _CHECK_EVERY)
         steps += _CHECK_EVERY
-        speed = _check_speed(scene)
-        if steps >= plan.min_close and speed[scene.joint_dof].max() < _STOP_SPEED:
+        speed = _check_speed(v)
+        if steps >= plan.min_close and _largest(speed[joint_dof]) < _STOP_SPEED:
             break
-    _check_physics(scene)
-    disp_close = float(np.linalg.norm(d.qpos[oq : oq + 3] - start_obj))
-    qpos_closed = d.qpos[scene.joint_qpos]
-    opening = gripper.opening(qpos_closed)
-    pos_now, rot_now = _object_pose(scene)
-    contacts = _finger_contacts(scene, pos_now, rot_now)
+    _check_physics(v)
+    disp_close = _norm(v.object_qpos[:3] - start_obj)
+    opening = gripper.opening(v.qpos[scene.joint_qpos])
+    pos_now, rot_now = _object_pose(v)
+    contacts = _finger_contacts(scene, v, pos_now, rot_now)
     base = dict(
         **_visual_metrics(scene, contacts, pos_now, rot_now),
         contact_pos=contacts[0],
@@ -402,14 +447,15 @@ def _run(
         )
 
     # Lift along world +z on a minimum-jerk profile (chunk by chunk, see _plan), then hold.
-    rel0 = _object_in_tcp(scene)
-    lift_actuator = scene.lift_actuator
+    rel0 = _object_in_tcp(v)
+    rel0_list = rel0.tolist()  # math.dist reads floats, faster from a list than from an array
+    lift_actuator, drop_limit = scene.lift_actuator, 2 * opts.drop_tolerance
     for k, speed in enumerate(plan.lift_speeds.tolist()):
-        d.ctrl[lift_actuator] = speed
+        v.ctrl[lift_actuator] = speed
         mujoco.mj_step(m, d, _CHECK_EVERY)
-        _check_speed(scene)
-        drift = math.dist(_object_in_tcp(scene), rel0)
-        if drift > 2 * opts.drop_tolerance:
+        _check_speed(v)
+        drift = math.dist(_object_in_tcp(v).tolist(), rel0_list)
+        if drift > drop_limit:
             return TrialResult(
                 "failure_dropped",
                 reason="object left behind during the lift",
@@ -418,12 +464,12 @@ def _run(
                 disp_lift=drift,
                 **base,
             )
-    d.ctrl[lift_actuator] = 0.0
+    v.ctrl[lift_actuator] = 0.0
     mujoco.mj_step(m, d, plan.hold_steps)
     steps += len(plan.lift_speeds) * _CHECK_EVERY + plan.hold_steps
-    _check_physics(scene)
-    disp_lift = float(np.linalg.norm(_object_in_tcp(scene) - rel0))
-    held = _finger_contacts(scene, *_object_pose(scene))[3]
+    _check_physics(v)
+    disp_lift = _norm(_object_in_tcp(v) - rel0)
+    held = _finger_contacts(scene, v, *_object_pose(v))[3]
     n_touching = len(set(held.tolist()))
     base["disp_lift"] = disp_lift
     if (
