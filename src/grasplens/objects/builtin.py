@@ -15,6 +15,7 @@ Not for loading files (see :mod:`grasplens.objects.loading`).
 
 from __future__ import annotations
 
+import functools
 import re
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -123,6 +124,12 @@ def _sphere(spec: str, size: tuple[float, ...]) -> BuiltinGeometry:
 
 def mug_mesh(size: MugSize = MUG) -> trimesh.Trimesh:
     """Watertight mug mesh (cup axis = z through the origin, z from -height/2 to +height/2)."""
+    return _mug_mesh(size).copy()  # a copy: the caller may change it
+
+
+@functools.lru_cache(maxsize=4)
+def _mug_mesh(size: MugSize) -> trimesh.Trimesh:
+    """The mug's mesh, built once per process (two booleans: about 10 ms, every run)."""
     outer = trimesh.creation.cylinder(radius=size.radius, height=size.height, sections=64)
     cavity_height = size.height - size.bottom + 0.01  # pokes out of the rim: clean boolean
     cavity = trimesh.creation.cylinder(
