@@ -20,15 +20,17 @@ collision filter, trials, Parquet writes) with 1 and 2 workers and reports:
     the ceiling" is judged against; a ratio to it measures only the overhead outside the
     physics (trial logic, collision filter, sampling, writing, start-up).
 
-- the ratios: trials/s per worker ÷ each ceiling, and 2 workers ÷ 1 worker.
+- the ratios: trials/s per worker ÷ each ceiling, and 2 workers ÷ 1 worker, also as a share of
+  the hardware's own scaling (two processes replaying at once ÷ one), which on a shared or
+  hyper-threaded machine is itself below 2.
 
 A first 1-worker run (the cold start of a fresh process) provides the trials to replay and is
 reported on its own. Then each of ``--repeats`` rounds runs replay, 1 worker, replay, 2 workers,
-replay, held grasp, and takes each ratio within itself, against the mean of the replays just
+replay, held grasp, two replays at once, and takes each ratio within itself, against the mean of the replays just
 before and after that run (the machine is shared and its speed drifts). Reported: the median
 over rounds of each figure and each ratio.
 
-    python bench/sim_throughput.py [--hypotheses 20000] [--repeats 3] [--replay-trials N]
+    python bench/sim_throughput.py [--hypotheses 20000] [--repeats 5] [--replay-trials N]
     python bench/sim_throughput.py --scale 100000     # the paper's scale, on demand
 """
 
@@ -284,7 +286,7 @@ def main() -> None:
     parser.add_argument("--object", default="mug")
     parser.add_argument("--context", default="table:0")
     parser.add_argument("--hypotheses", type=int, default=20000)
-    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument(
         "--replay-trials",
         type=int,
@@ -347,6 +349,7 @@ def main() -> None:
         r["one/ceiling"] = r["one"] / r["ceiling"]
         r["two/ceiling"] = r["two"] / (2 * r["ceiling"])
         r["two/one"] = r["two"] / r["one"]
+        r["two/one/hardware"] = r["two/one"] / r["parallel/replay"]
 
     def med(key: str) -> float:
         return statistics.median(r[key] for r in rounds)
@@ -380,6 +383,11 @@ def main() -> None:
         "raw replay, 2 processes at once / 1 process",
         f"{med('parallel/replay'):.2f}",
         each("parallel/replay"),
+    )
+    _line(
+        "2 workers / 1 worker, share of that scaling",
+        f"{med('two/one/hardware'):.2f}",
+        each("two/one/hardware"),
     )
 
 
