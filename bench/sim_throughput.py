@@ -24,9 +24,17 @@ collision filter, trials, Parquet writes) with 1 and 2 workers and reports:
   the hardware's own scaling (two processes replaying at once ÷ one), which on a shared or
   hyper-threaded machine is itself below 2.
 
+The 1-worker ratio to the replay ceiling is also measured a second way, much less sensitive to
+a shared machine whose speed changes from one second to the next: the share of the 1-worker
+run's own wall time spent inside ``mj_step`` (timed call by call during that run), times how
+fast MuJoCo steps inside trials relative to the replay (each trial re-run and replayed right
+after it, milliseconds apart). The product is the same ratio, replay time over run time, with
+each factor taken from times measured together.
+
 A first 1-worker run (the cold start of a fresh process) provides the trials to replay and is
 reported on its own. Then each of ``--repeats`` rounds runs replay, 1 worker, replay, 2 workers,
-replay, held grasp, two replays at once, and takes each ratio within itself, against the mean of the replays just
+replay, held grasp, two replays at once, the paired trials and replays, and takes each ratio
+within itself, against the mean of the replays just
 before and after that run (the machine is shared and its speed drifts). Reported: the median
 over rounds of each figure and each ratio.
 
@@ -57,19 +65,45 @@ from grasplens.sim import build_scene, run_trial
 COLLIDING = ("collision", "object_collision")
 _INTEGRATION = mujoco.mjtState.mjSTATE_INTEGRATION
 _FULLPHYSICS = mujoco.mjtState.mjSTATE_FULLPHYSICS
+_CTRL = int(mujoco.mjtState.mjSTATE_CTRL)
 _LABEL = 46  # width of the label column of the report
 
 
-def pipeline_rate(config: RunConfig, workers: int) -> tuple[float, float, int, float, object]:
-    """(non-colliding trials/s end to end, mean steps per non-colliding trial, n, wall s, frame)."""
+class _StepTimer:
+    """Stands in for ``mujoco.mj_step`` and adds up the seconds spent inside it."""
+
+    def __init__(self, step):
+        self._step = step
+        self.seconds = 0.0
+
+    def __call__(self, m, d, nstep: int = 1) -> None:
+        start = time.perf_counter()
+        self._step(m, d, nstep)
+        self.seconds += time.perf_counter() - start
+
+
+def pipeline_rate(config: RunConfig, workers: int, time_steps: bool = False) -> tuple:
+    """(non-colliding trials/s end to end, mean steps per non-colliding trial, n, wall s, frame,
+    share of the wall time inside ``mj_step``).
+
+    time_steps : time every ``mj_step`` call of the run (1 worker: they run in this process;
+        the timing adds about 0.3 µs to each call, 0.1% of the run). The share is NaN without.
+    """
+    original, timer = mujoco.mj_step, _StepTimer(mujoco.mj_step)
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "db"
-        start = time.perf_counter()
-        simulate(config, out, workers=workers)
-        wall = time.perf_counter() - start
+        if time_steps:
+            mujoco.mj_step = timer
+        try:
+            start = time.perf_counter()
+            simulate(config, out, workers=workers)
+            wall = time.perf_counter() - start
+        finally:
+            mujoco.mj_step = original
         df = read(out)
     simulated = df[~df.outcome.isin(COLLIDING)]
-    return len(simulated) / wall, float(simulated.steps.mean()), len(simulated), wall, df
+    share = timer.seconds / wall if time_steps else float("nan")
+    return len(simulated) / wall, float(simulated.steps.mean()), len(simulated), wall, df, share
 
 
 def _scene(config: RunConfig):
@@ -181,6 +215,34 @@ def record_trials(scene, sample) -> list[_Recording]:
     return recordings
 
 
+def _replay_jobs(scene, recordings: list[_Recording]) -> list[tuple]:
+    """Everything ``rollout`` needs for each recorded trial, prepared before any timing."""
+    m, d = scene.model, scene.data
+    nstate = mujoco.mj_stateSize(m, _FULLPHYSICS)
+    jobs = []
+    for rec in recordings:
+        mujoco.mj_setState(m, d, rec.state, _INTEGRATION)
+        full = np.empty((1, nstate))
+        mujoco.mj_getState(m, d, full[0], _FULLPHYSICS)
+        steps = len(rec.control)
+        out = (np.empty((1, steps, nstate)), np.empty((1, steps, m.nsensordata)))
+        jobs.append((rec, full, d.qacc_warmstart[None].copy(), rec.control[None].copy(), out))
+    return jobs
+
+
+def _replay(roller, scene, job) -> None:
+    """Step one recorded trial again, all of its steps in one ``rollout`` call."""
+    m, d, tcp = scene.model, scene.data, scene.tcp_body
+    rec, full, warm, control, (state, sensors) = job
+    m.body_pos[tcp] = rec.body_pos
+    m.body_quat[tcp] = rec.body_quat
+    mujoco.mj_setState(m, d, rec.state, _INTEGRATION)
+    roller.rollout(
+        [m], [d], full, control, control_spec=_CTRL, skip_checks=True, nstep=len(control[0]),
+        initial_warmstart=warm, state=state, sensordata=sensors,
+    )  # fmt: skip
+
+
 def replay_step_rate(
     scene, recordings: list[_Recording], repeats: int, warm_up: bool = True
 ) -> float:
@@ -188,35 +250,44 @@ def replay_step_rate(
 
     Every replay is checked (outside the timing) to end in the qpos its trial reached.
     """
-    m, d, tcp = scene.model, scene.data, scene.tcp_body
-    nstate = mujoco.mj_stateSize(m, _FULLPHYSICS)
-    qpos_at = mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_TIME)  # qpos follows time
-    jobs = []
-    for rec in recordings:  # everything rollout needs, prepared before any timing
-        mujoco.mj_setState(m, d, rec.state, _INTEGRATION)
-        full = np.empty((1, nstate))
-        mujoco.mj_getState(m, d, full[0], _FULLPHYSICS)
-        steps = len(rec.control)
-        out = (np.empty((1, steps, nstate)), np.empty((1, steps, m.nsensordata)))
-        jobs.append((rec, full, d.qacc_warmstart[None].copy(), rec.control[None].copy(), out))
+    jobs = _replay_jobs(scene, recordings)
     total = sum(len(rec.control) for rec in recordings)
-    ctrl_spec = int(mujoco.mjtState.mjSTATE_CTRL)
     times = []
     with mujoco.rollout.Rollout(nthread=0) as roller:
         for _ in range(int(warm_up) + repeats):  # a warm-up pass is not timed
             start = time.perf_counter()
-            for rec, full, warm, control, (state, sensors) in jobs:
-                m.body_pos[tcp] = rec.body_pos
-                m.body_quat[tcp] = rec.body_quat
-                mujoco.mj_setState(m, d, rec.state, _INTEGRATION)
-                roller.rollout(
-                    [m], [d], full, control, control_spec=ctrl_spec, skip_checks=True,
-                    nstep=len(control[0]), initial_warmstart=warm, state=state,
-                    sensordata=sensors,
-                )  # fmt: skip
+            for job in jobs:
+                _replay(roller, scene, job)
             times.append(time.perf_counter() - start)
-            _check_replay(jobs, qpos_at, m.nq)
+            _check_replay(scene, jobs)
     return total / statistics.median(times[int(warm_up) :])
+
+
+def trial_step_speed(scene, sample, recordings: list[_Recording]) -> float:
+    """How fast MuJoCo steps inside trials relative to the replay of the same steps.
+
+    Each trial is run through ``run_trial`` (its ``mj_step`` calls timed) and replayed right
+    after, so the two times of a pair are milliseconds apart; returns the replay's total time
+    over the trials' (below 1 when the Python between the calls slows MuJoCo down, through
+    the caches it evicts).
+    """
+    jobs = _replay_jobs(scene, recordings)
+    rows = [row for row in sample.itertuples()]
+    original = mujoco.mj_step
+    in_trials = replayed = 0.0
+    with mujoco.rollout.Rollout(nthread=0) as roller:
+        for row, job in zip(rows, jobs, strict=True):
+            timer = mujoco.mj_step = _StepTimer(original)
+            try:
+                run_trial(scene, _pose(row), row.preshape)
+            finally:
+                mujoco.mj_step = original
+            start = time.perf_counter()
+            _replay(roller, scene, job)
+            replayed += time.perf_counter() - start
+            in_trials += timer.seconds
+    _check_replay(scene, jobs)
+    return replayed / in_trials
 
 
 def _replay_in_child(scene, recordings, barrier, results) -> None:
@@ -246,7 +317,9 @@ def parallel_replay_rate(scene, recordings: list[_Recording], processes: int = 2
     return sum(rates)
 
 
-def _check_replay(jobs, qpos_at: int, nq: int) -> None:
+def _check_replay(scene, jobs) -> None:
+    nq = scene.model.nq
+    qpos_at = mujoco.mj_stateSize(scene.model, mujoco.mjtState.mjSTATE_TIME)  # qpos follows time
     wrong = [
         float(np.abs(state[0, -1, qpos_at : qpos_at + nq] - rec.qpos).max())
         for rec, _, _, _, (state, _) in jobs
@@ -311,22 +384,25 @@ def main() -> None:
 
     # A first run (a fresh process's cold start: lazy imports, caches) gives the trials to
     # replay; its wall time is reported on its own. Then rounds: each brackets a pipeline run
-    # with replays (replay, 1 worker, replay, 2 workers, replay, held grasp) and takes every
-    # ratio within itself against the mean of the replays just before and after, because the
-    # machine's speed drifts. Reported: the median over rounds of each figure and each ratio.
+    # with replays (replay, 1 worker, replay, 2 workers, replay, held grasp, two replays at
+    # once, paired trial/replay) and takes every ratio within itself against the mean of the
+    # replays just before and after, because the machine's speed drifts. Reported: the median
+    # over rounds of each figure and each ratio.
     first = pipeline_rate(config, 1)
     df, steps_per_trial = first[4], first[1]
     scene = _scene(config)
-    recordings = record_trials(scene, _sample(df, args.replay_trials))
+    sample = _sample(df, args.replay_trials)
+    recordings = record_trials(scene, sample)
     rounds = []
     for _ in range(args.repeats):
         before = replay_step_rate(scene, recordings, 1, warm_up=not rounds)
-        one = pipeline_rate(config, 1)
+        one = pipeline_rate(config, 1, time_steps=True)
         between = replay_step_rate(scene, recordings, 1, warm_up=False)
         two = pipeline_rate(config, 2)
         after = replay_step_rate(scene, recordings, 1, warm_up=False)
         held = raw_step_rate(scene, df)  # the replays' scene: compiled once
         parallel = parallel_replay_rate(scene, recordings)
+        speed = trial_step_speed(scene, sample, recordings)
         replay_one, replay_two = (before + between) / 2, (between + after) / 2
         rounds.append(
             {
@@ -343,6 +419,9 @@ def main() -> None:
                 "parallel/replay": parallel / after,
                 "one/replay": one[0] / (replay_one / steps_per_trial),
                 "two/replay": two[0] / (2 * replay_two / steps_per_trial),
+                "share": one[5],
+                "speed": speed,
+                "robust": one[5] * speed,
             }
         )
     for r in rounds:
@@ -377,6 +456,9 @@ def main() -> None:
     _line("ratio 1 worker / ceiling", f"{med('one/ceiling'):.2f}", each("one/ceiling"))
     _line("ratio 2 workers / 2 x ceiling", f"{med('two/ceiling'):.2f}", each("two/ceiling"))
     _line("ratio 1 worker / replay ceiling", f"{med('one/replay'):.2f}", each("one/replay"))
+    _line("1 worker: share of its wall time in mj_step", f"{med('share'):.2f}", each("share"))
+    _line("mj_step in trials / in replay, paired", f"{med('speed'):.2f}", each("speed"))
+    _line("ratio 1 worker / replay ceiling, paired", f"{med('robust'):.2f}", each("robust"))
     _line("ratio 2 workers / 2 x replay ceiling", f"{med('two/replay'):.2f}", each("two/replay"))
     _line("ratio 2 workers / 1 worker", f"{med('two/one'):.2f}", each("two/one"))
     _line(
