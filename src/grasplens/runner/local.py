@@ -128,7 +128,12 @@ def _run_tasks(config_json: str, tasks: list[BatchTask], workers: int) -> Iterat
 
 
 def _pool(
-    config_json: str, tasks: list[BatchTask], workers: int, out: Path, flush_rows, flush_seconds
+    config_json: str,
+    tasks: list[BatchTask],
+    workers: int,
+    out: Path,
+    flush_rows: int,
+    flush_seconds: float,
 ) -> WritingPool:
     """The local pool for a run, its scenes compiled here first if the workers fork."""
     method = start_method()

@@ -51,14 +51,13 @@ def outcome_counts(table: pa.Table) -> dict[str, int]:
     return {c["values"]: c["counts"] for c in counts}
 
 
-def peak_rss(children: bool = False) -> int:
-    """Peak resident set size (bytes) of this process, or of its largest finished child."""
+def peak_rss() -> int:
+    """Peak resident set size (bytes) of this process (0 where the OS does not say)."""
     try:
         import resource
     except ImportError:  # not POSIX
         return 0
-    who = resource.RUSAGE_CHILDREN if children else resource.RUSAGE_SELF
-    kib = resource.getrusage(who).ru_maxrss
+    kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     return int(kib * (1 if sys.platform == "darwin" else 1024))
 
 
