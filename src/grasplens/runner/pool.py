@@ -192,8 +192,9 @@ class WritingPool:
 
     def _collect(self, running: dict) -> Iterator[BatchDone]:
         """Read the workers' reports until every worker has closed."""
-        by_sentinel = {proc.sentinel: conn for conn, proc in running.items()}
         while running:
+            # Only the running workers' sentinels: a closed worker's would stay ready for ever.
+            by_sentinel = {proc.sentinel: conn for conn, proc in running.items()}
             ready = mp.connection.wait([*running, *by_sentinel])
             for conn in ready:
                 if conn in running:
