@@ -34,9 +34,8 @@ each factor taken from times measured together.
 A first 1-worker run (the cold start of a fresh process) provides the trials to replay and is
 reported on its own. Then each of ``--repeats`` rounds runs replay, 1 worker, replay, 2 workers,
 replay, held grasp, two replays at once, the paired trials and replays, and takes each ratio
-within itself, against the mean of the replays just
-before and after that run (the machine is shared and its speed drifts). Reported: the median
-over rounds of each figure and each ratio.
+within itself, against the mean of the replays just before and after that run (the machine is
+shared and its speed drifts). Reported: the median over rounds of each figure and each ratio.
 
     python bench/sim_throughput.py [--hypotheses 20000] [--repeats 5] [--replay-trials N]
     python bench/sim_throughput.py --scale 100000     # the paper's scale, on demand
@@ -272,7 +271,7 @@ def trial_step_speed(scene, sample, recordings: list[_Recording]) -> float:
     the caches it evicts).
     """
     jobs = _replay_jobs(scene, recordings)
-    rows = [row for row in sample.itertuples()]
+    rows = list(sample.itertuples())
     original = mujoco.mj_step
     in_trials = replayed = 0.0
     with mujoco.rollout.Rollout(nthread=0) as roller:
