@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import multiprocessing.connection
+import pickle
 import signal
 import sys
 import time
@@ -120,8 +121,6 @@ def _worker(
 
 def _portable(exc: BaseException) -> BaseException:
     """The exception itself if it survives pickling, else a GraspLensError with its text."""
-    import pickle
-
     try:
         pickle.loads(pickle.dumps(exc))
     except Exception:  # noqa: BLE001 - any failure to pickle
@@ -152,12 +151,13 @@ class WritingPool:
         self.flush_rows = flush_rows
         self.flush_seconds = flush_seconds
         self.peak_rss = 0
+        self._queue: deque[BatchTask] = deque()  # tasks not yet handed out
+        self._stopped: set = set()  # connections already told to stop
 
     def run(self, tasks: list[BatchTask]) -> Iterator[BatchDone]:
         """Run every task once; yields each as it finishes (in any order)."""
         ctx = mp.get_context(self.method)
-        self._queue = deque(tasks)
-        self._stopped: set = set()
+        self._queue, self._stopped = deque(tasks), set()
         procs: dict = {}  # connection to the worker → its process
         try:
             for _ in range(min(self.workers, len(tasks))):
