@@ -93,6 +93,18 @@ def test_a_worker_that_dies_stops_the_run_naming_it_and_a_rerun_completes(tmp_pa
     pd.testing.assert_frame_equal(_rows(out), _rows(tmp_path / "clean"))
 
 
+def test_a_worker_that_dies_with_tasks_still_queued_to_it_is_named(tmp_path, monkeypatch):
+    # Each worker dies on its first task while the next one waits unread in its pipe, so the
+    # main process reads a reset connection, not a clean end of file.
+    def dies(config_json, task):
+        os._exit(3)
+
+    monkeypatch.setattr(pool, "execute", dies)
+    for attempt in range(5):
+        with pytest.raises(GraspLensError, match=r"worker process \d+ died \(exit code 3\)"):
+            simulate(CONFIG, tmp_path / f"db{attempt}", workers=2)
+
+
 def test_an_error_that_cannot_be_pickled_arrives_as_its_text():
     class Local(Exception):  # a class defined in a function cannot be pickled
         pass

@@ -184,11 +184,14 @@ class WritingPool:
 
     def _hand_out(self, conn) -> None:
         """Send the next task, or once the queue is empty None (write what you hold, stop)."""
-        if self._queue:
-            conn.send(self._queue.popleft())
-        elif conn not in self._stopped:
-            conn.send(None)
-            self._stopped.add(conn)
+        try:
+            if self._queue:
+                conn.send(self._queue.popleft())
+            elif conn not in self._stopped:
+                conn.send(None)
+                self._stopped.add(conn)
+        except OSError:  # the worker is gone (a broken pipe): its sentinel says how
+            pass
 
     def _collect(self, running: dict) -> Iterator[BatchDone]:
         """Read the workers' reports until every worker has closed."""
@@ -218,7 +221,7 @@ class WritingPool:
         """Act on one report: a finished batch (returned), a goodbye, or an error (raised)."""
         try:
             kind, *body = conn.recv()
-        except EOFError:
+        except (EOFError, OSError):  # OSError: it died with a task unread in its pipe (a reset)
             self._died(running[conn])
         if kind == "done":
             self._hand_out(conn)
