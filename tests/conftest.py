@@ -1,8 +1,21 @@
-"""Suite-wide setup: keep the convex-decomposition cache out of the user's home folder."""
+"""Suite-wide setup: fixed property-test examples, and the convex-decomposition cache kept out of
+the user's home folder.
+
+Property tests draw the same examples on every run (CI included) and have no per-example time
+limit, so a slow or busy machine cannot fail them. ``HYPOTHESIS_PROFILE=explore`` draws new
+examples each run, and more of them, to hunt for failures locally.
+"""
 
 from __future__ import annotations
 
+import os
+
 import pytest
+from hypothesis import settings
+
+settings.register_profile("fixed", derandomize=True, deadline=None, database=None)
+settings.register_profile("explore", deadline=None, max_examples=500)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "fixed"))
 
 
 @pytest.fixture(autouse=True, scope="session")
