@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import re
 from pathlib import Path
 
 import mujoco
@@ -387,3 +388,214 @@ def test_runner_simulates_a_user_gripper_end_to_end(xml_path, tmp_path):
     table = summary(tmp_path / "db")
     assert table["n"].sum() == 40
     assert set(table["gripper"]) == {"two_finger"}
+
+
+# --- errors, one per check of the adapter --------------------------------------------------
+
+_NO_SITE = ADAPTER.replace('tcp_site = "tcp"\n', "")
+_WIDE_OPEN = "open = { left_act = 0.0, right_act = 0.0 }"
+_CLOSE = "close = { left_act = 0.03, right_act = 0.03 }"
+_BODIES = "left_finger, palm, right_finger"
+
+# (adapter, the message after "gripper adapter '<adapter>': "; <model> is the model's path)
+ADAPTER_ERRORS = {
+    "opening_offset_not_finite": (
+        ADAPTER.replace("opening_offset = 0.07", "opening_offset = nan"),
+        "opening_offset = nan; expected a finite number",
+    ),
+    "tcp_pos_of_two_numbers": (
+        _NO_SITE + '\n[tcp]\nbody = "palm"\npos = [0.0, 0.0]\n',
+        "[tcp] pos = [0.0, 0.0]; expected a list of 3 numbers",
+    ),
+    "fingers_not_a_list": (
+        ADAPTER.replace('fingers = ["left_finger", "right_finger"]', 'fingers = "left_finger"'),
+        "fingers = 'left_finger'; expected a non-empty list of names",
+    ),
+    "open_not_a_table": (
+        ADAPTER.replace(_WIDE_OPEN, "open = 0.0"),
+        "[preshapes.wide] open = 0.0; expected a table",
+    ),
+    "tcp_site_not_a_name": (
+        ADAPTER.replace('tcp_site = "tcp"', "tcp_site = 3"),
+        "tcp_site = 3; expected a site name",
+    ),
+    "tcp_without_body": (
+        _NO_SITE + "\n[tcp]\npos = [0.0, 0.0, 0.1]\n",
+        f"[tcp] lacks body; its bodies are: {_BODIES}",
+    ),
+    "tcp_unknown_body": (
+        _NO_SITE + '\n[tcp]\nbody = "hand"\n',
+        f"[tcp] body names body 'hand', which model <model> lacks; its bodies are: {_BODIES}",
+    ),
+    "tcp_body_a_list": (
+        _NO_SITE + '\n[tcp]\nbody = ["palm"]\n',
+        f"[tcp] body names body ['palm'], which model <model> lacks; its bodies are: {_BODIES}",
+    ),
+    "added_actuator_name_taken": (
+        ADAPTER + '\n[actuators.left_act]\njoint = "left_slide"\nkp = 100.0\n',
+        "[actuators.left_act]: the model already has an actuator 'left_act'; give the added one "
+        "another name",
+    ),
+    "added_actuator_without_kp": (
+        ADAPTER + '\n[actuators.thumb_act]\njoint = "left_slide"\n',
+        '[actuators.thumb_act] lacks kp; expected joint = "<joint>" and kp = <gain>',
+    ),
+    "added_actuator_unknown_joint": (
+        ADAPTER + '\n[actuators.thumb_act]\njoint = "thumb"\nkp = 100.0\n',
+        "[actuators.thumb_act] joint names joint 'thumb', which model <model> lacks; its joints "
+        "are: left_slide, right_slide",
+    ),
+    "added_actuator_joint_a_list": (
+        ADAPTER + '\n[actuators.thumb_act]\njoint = ["left_slide"]\nkp = 100.0\n',
+        "[actuators.thumb_act] joint names joint ['left_slide'], which model <model> lacks",
+    ),
+    "fingers_sharing_bodies": (
+        ADAPTER.replace('["left_finger", "right_finger"]', '["palm", "left_finger"]'),
+        "fingers 'palm' and 'left_finger' share bodies; list each finger's root body once",
+    ),
+    "first_preshape_without_close": (
+        ADAPTER.replace(_CLOSE + "\n", "", 1),
+        "[preshapes.wide] lacks close = { actuator = ctrl, ... }",
+    ),
+    "first_close_empty": (
+        ADAPTER.replace(_CLOSE, "close = {}", 1),
+        "[preshapes.wide] close names no actuator; expected { actuator = ctrl, ... } for the "
+        "actuators that close the hand",
+    ),
+    "later_preshape_without_open": (
+        ADAPTER.replace("open = { left_act = 0.01, right_act = 0.01 }\n", ""),
+        "[preshapes.narrow] lacks open = { left_act, right_act }",
+    ),
+    "open_names_an_unknown_actuator": (
+        ADAPTER.replace(_WIDE_OPEN, _WIDE_OPEN.replace(" }", ", thumb_act = 0.0 }")),
+        "[preshapes.wide] open names actuator 'thumb_act', which model <model> lacks; its "
+        "actuators are: left_act, right_act, spare_act",
+    ),
+    "qpos_names_an_unknown_joint": (
+        ADAPTER.replace("qpos = { left_slide = 0.01, right_slide = 0.01 }", "qpos = { left = 0 }"),
+        "[preshapes.narrow] qpos names gripper joint 'left', which model <model> lacks; its "
+        "gripper joints are: left_slide, right_slide",
+    ),
+    "opening_joints_name_an_unknown_joint": (
+        ADAPTER.replace(
+            "opening_joints = { left_slide = -1.0, right_slide = -1.0 }",
+            'opening_joints = ["left", "right_slide"]',
+        ),
+        "opening_joints names gripper joint 'left', which model <model> lacks; its gripper "
+        "joints are: left_slide, right_slide",
+    ),
+    "empty_name": (
+        ADAPTER.replace('name = "two_finger"', 'name = ""'),
+        "name = ''; expected a non-empty string",
+    ),
+}
+
+
+def _adapter_message(path: Path, message: str) -> str:
+    """The regex of an error in the adapter of the model at ``path``: its file, then ``message``."""
+    model = path.resolve()
+    text = message.replace("<model>", repr(str(model)))
+    return re.escape(f"gripper adapter {str(model.with_suffix('.toml'))!r}: {text}")
+
+
+@pytest.mark.parametrize("case", ADAPTER_ERRORS)
+def test_an_invalid_adapter_entry_is_named_with_what_was_expected(tmp_path, case):
+    adapter, message = ADAPTER_ERRORS[case]
+    path = _write(tmp_path, adapter=adapter)
+    with pytest.raises(GripperError, match=_adapter_message(path, message)):
+        load_mjcf_gripper(path)
+
+
+_MARKER = '<site name="marker" pos="0 0 0"/>'
+MODEL_ERRORS = {
+    "finger_without_geoms": (
+        MODEL.replace(_MARKER, _MARKER + '\n      <body name="bare" pos="0 0 0.05"/>'),
+        ADAPTER.replace('"right_finger"]', '"right_finger", "bare"]'),
+        "finger 'bare' has no geoms; a finger must be able to touch",
+    ),
+    "ball_joint_in_a_finger": (
+        MODEL.replace(
+            '<body name="left_finger">',
+            '<body name="left_finger">\n<joint name="swivel" type="ball"/>',
+        ),
+        ADAPTER,
+        "gripper joint 'swivel' is a mjJNT_BALL; expected hinge or slide joints only",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", MODEL_ERRORS)
+def test_an_adapter_that_does_not_fit_the_model_is_refused(tmp_path, case):
+    model, adapter, message = MODEL_ERRORS[case]
+    path = _write(tmp_path, model, adapter)
+    with pytest.raises(GripperError, match=_adapter_message(path, message)):
+        load_mjcf_gripper(path)
+
+
+def test_a_model_that_does_not_compile_names_the_file_and_the_compiler_error(tmp_path):
+    path = _write(tmp_path, MODEL.replace('joint="right_slide" kp', 'joint="rght" kp'))
+    expected = re.escape(f"cannot compile gripper model {str(path.resolve())!r}: ") + ".*'rght'"
+    with pytest.raises(GripperError, match=expected):
+        load_mjcf_gripper(path)
+
+
+def test_an_adapter_that_is_not_utf8_names_the_file(tmp_path):
+    path = _write(tmp_path)
+    adapter = path.with_suffix(".toml")
+    adapter.write_bytes(ADAPTER.replace("two_finger", "two_f\xefnger").encode("latin-1"))
+    expected = (
+        re.escape(f"cannot read gripper adapter {str(adapter.resolve())!r}: ")
+        + ".*utf-8.*"
+        + re.escape("; expected a UTF-8 TOML file")
+    )
+    with pytest.raises(GripperError, match=expected):
+        load_mjcf_gripper(path)
+
+
+# --- errors after loading ------------------------------------------------------------------
+
+
+def test_building_after_the_model_changed_asks_to_load_it_again(tmp_path, cube):
+    path = _write(tmp_path)
+    gripper = load_mjcf_gripper(path)
+    path.write_text(path.read_text().replace('kp="2000"', 'kp="3000"'))
+    expected = re.escape(f"gripper model {str(path.resolve())!r} changed after it was loaded; load")
+    with pytest.raises(GripperError, match=expected):
+        build_scene(cube, gripper, parse_context("free_float"))
+
+
+def test_building_after_the_model_was_deleted_names_the_file(tmp_path, cube):
+    path = _write(tmp_path)
+    gripper = load_mjcf_gripper(path)
+    path.unlink()
+    expected = re.escape(f"cannot read gripper file {str(path.resolve())!r}: ") + ".*No such file"
+    with pytest.raises(GripperError, match=expected):
+        build_scene(cube, gripper, parse_context("free_float"))
+
+
+def test_building_on_a_body_of_another_spec_is_refused(gripper, xml_path):
+    other = mujoco.MjSpec()
+    expected = re.escape(f"cannot attach gripper model {str(xml_path.resolve())!r} to the scene: ")
+    with pytest.raises(GripperError, match=expected + ".*spec"):
+        gripper.build(mujoco.MjSpec(), other.worldbody)
+
+
+def test_a_recorded_model_path_elsewhere_is_refused(tmp_path):
+    recorded = load_mjcf_gripper(_write(tmp_path / "a")).config()
+    copy = _write(tmp_path / "b")  # the same files in another folder: the hashes match
+    expected = re.escape(
+        f"gripper model {str(copy)!r} resolves to {str(copy.resolve())!r}, but the run recorded "
+        f"{recorded['model_path']!r}; run from the same folder"
+    )
+    with pytest.raises(GripperError, match=expected):
+        gripper_from_path(copy, **recorded)
+
+
+def test_a_recorded_name_other_than_the_adapters_is_refused(gripper, xml_path):
+    config = {**gripper.config(), "name": "other_hand"}
+    expected = re.escape(
+        f"gripper model {str(xml_path.resolve())!r} is named 'two_finger' by its adapter, but the "
+        "run recorded 'other_hand'; restore"
+    )
+    with pytest.raises(GripperError, match=expected):
+        gripper_from_path(xml_path, **config)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import re
 
 import mujoco
 import numpy as np
@@ -70,6 +71,30 @@ def test_registry_and_overrides():
 def test_unknown_gripper_lists_the_known_ones():
     with pytest.raises(GripperError, match="unknown gripper 'pg99'; expected one of parallel_jaw"):
         get_gripper("pg99")
+
+
+@pytest.mark.parametrize(
+    ("name", "overrides", "message"),
+    [
+        (
+            "parallel_jaw",
+            {"grip_force": 40.0, "finger_length": 0.1},
+            "gripper 'parallel_jaw' has no parameter 'finger_length'; expected some of "
+            "max_opening, grip_force,",
+        ),
+        ("parallel_jaw", {"grip_force": "40"}, "parallel jaw grip_force='40'; expected a positive"),
+        (
+            "soft_hand",
+            {"rest_angle": "wide"},
+            "gripper 'soft_hand': a value in {'rest_angle': 'wide'} has the wrong type; expected "
+            "numbers",
+        ),
+    ],
+    ids=["unknown_name", "string_value", "value_the_checks_cannot_compare"],
+)
+def test_get_gripper_names_the_override_it_cannot_apply(name, overrides, message):
+    with pytest.raises(GripperError, match=re.escape(message)):
+        get_gripper(name, **overrides)
 
 
 def test_unknown_preshape_lists_the_known_ones():

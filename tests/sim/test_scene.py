@@ -1,13 +1,17 @@
-"""Scene building: every built-in object compiles and steps in every context."""
+"""Scene building: every built-in object compiles and steps in every context; a gripper that
+builds wrongly is named."""
 
 from __future__ import annotations
+
+import dataclasses
+import re
 
 import mujoco
 import numpy as np
 import pytest
 
-from grasplens.errors import ConfigError
-from grasplens.grippers import PG70
+from grasplens.errors import ConfigError, SimulationError
+from grasplens.grippers import PG70, GripperBuild, ParallelJaw
 from grasplens.objects import BUILTIN_OBJECTS, load_object, stable_poses
 from grasplens.sim import build_scene, parse_context
 
@@ -55,3 +59,33 @@ def _write_mesh(obj):
     path = Path(tempfile.mkdtemp()) / "boxmesh.stl"
     obj.mesh.export(path)
     return path
+
+
+@dataclasses.dataclass(frozen=True)
+class _ThumblessJaw(ParallelJaw):
+    """A user's gripper class whose build names a "thumb" joint it never adds to the spec."""
+
+    name: str = "thumbless"
+    servo_on_thumb: bool = False  # True: add an actuator on it; False: list it among the joints
+
+    def build(self, spec: mujoco.MjSpec, base: mujoco.MjsBody) -> GripperBuild:
+        build = super().build(spec, base)
+        if self.servo_on_thumb:
+            spec.add_actuator(name="thumb_servo", target="thumb", trntype=mujoco.mjtTrn.mjTRN_JOINT)
+            return build
+        return dataclasses.replace(build, joints=(*build.joints, "thumb"))
+
+
+def test_a_gripper_whose_parts_do_not_compile_names_the_scene():
+    expected = re.escape(
+        "cannot compile scene of object 'box', gripper 'thumbless', context 'free_float': "
+    )
+    with pytest.raises(SimulationError, match=expected + ".*'thumb'"):
+        build_scene(
+            load_object("box"), _ThumblessJaw(servo_on_thumb=True), parse_context("free_float")
+        )
+
+
+def test_a_gripper_naming_a_joint_it_did_not_create_is_refused():
+    with pytest.raises(SimulationError, match="gripper 'thumbless' did not create 'thumb'"):
+        build_scene(load_object("box"), _ThumblessJaw(), parse_context("free_float"))

@@ -128,6 +128,29 @@ def test_physics_blow_up_is_a_recorded_outcome_not_an_exception(box, top_grasp):
     assert result.steps == round(result.sim_time / scene.options.timestep) > 0
 
 
+def test_an_acceleration_mujoco_rejects_is_a_sim_failure_naming_its_warning(
+    box, top_grasp, tmp_path, monkeypatch
+):
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs its warnings to MUJOCO_LOG.TXT here
+    scene = _scene(box, STANDING, grip_force=1e12)  # qacc beyond MuJoCo's limit at once
+    result = run_trial(scene, top_grasp(scene, box), "c0")
+    assert result.outcome == "sim_failure"
+    assert result.reason == "MuJoCo warning: mjWARN_BADQACC (unstable simulation, state reset)"
+    assert result.steps == 10  # stopped at the first check, not after the whole close
+
+
+def test_a_control_mujoco_rejects_is_a_sim_failure_naming_its_warning(
+    box, top_grasp, tmp_path, monkeypatch
+):
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs its warnings to MUJOCO_LOG.TXT here
+    # A lift of 1e30 m asks the lift actuator for a speed MuJoCo refuses (it zeroes the control).
+    context = dataclasses.replace(parse_context(STANDING), lift_height=1e30)
+    scene = build_scene(box, PG70, context, SimOptions())
+    result = run_trial(scene, top_grasp(scene, box), "c0")
+    assert result.outcome == "sim_failure"
+    assert result.reason == "MuJoCo warning: mjWARN_BADCTRL"
+
+
 def test_a_sphere_wider_than_the_jaw_never_succeeds():
     sphere = load_object("sphere:0.05")  # 10 cm across; the jaw opens 6.8 cm
     outcomes = []

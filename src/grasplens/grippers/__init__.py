@@ -45,11 +45,17 @@ def get_gripper(name: str, **overrides: Any) -> Gripper:
             "or a path to an MJCF/URDF model with a TOML adapter"
         )
     base = GRIPPERS[name]
+    fields = [f.name for f in dataclasses.fields(base) if f.name != "name"]
+    unknown = sorted(set(overrides) - set(fields))
+    if unknown:
+        raise GripperError(
+            f"gripper {name!r} has no parameter {', '.join(map(repr, unknown))}; expected some "
+            f"of {', '.join(fields)}"
+        )
     try:
         return dataclasses.replace(base, **overrides) if overrides else base
-    except TypeError as exc:
-        fields = ", ".join(f.name for f in dataclasses.fields(base) if f.name != "name")
+    except TypeError as exc:  # a value the parameter checks cannot compare (a string, None)
         raise GripperError(
-            f"gripper {name!r} has no parameter among {sorted(overrides)}; expected some of "
-            f"{fields}"
+            f"gripper {name!r}: a value in {overrides!r} has the wrong type; expected numbers "
+            "(tuples of numbers for sizes)"
         ) from exc

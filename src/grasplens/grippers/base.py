@@ -37,7 +37,8 @@ def check_positive(gripper: object, label: str, names: tuple[str, ...]) -> None:
 
     for name in names:
         value = getattr(gripper, name)
-        if not (np.isfinite(value) and value > 0):
+        is_real = isinstance(value, (int, float, np.integer, np.floating))
+        if isinstance(value, bool) or not (is_real and np.isfinite(value) and value > 0):
             raise GripperError(f"{label} {name}={value!r}; expected a positive number")
 
 

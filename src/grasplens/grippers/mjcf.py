@@ -263,7 +263,8 @@ def gripper_from_path(path: str | Path, **params: Any) -> MjcfGripper:
     if params.get("name") not in (None, gripper.name):
         raise GripperError(
             f"gripper model {str(model)!r} is named {gripper.name!r} by its adapter, but the "
-            f"run recorded {params['name']!r}"
+            f"run recorded {params['name']!r}; restore the adapter's name or simulate into a new "
+            "database"
         )
     return gripper
 
@@ -339,7 +340,13 @@ def _read_toml(adapter: Path) -> dict:
     except tomllib.TOMLDecodeError as exc:  # its message gives the line and column
         raise GripperError(f"gripper adapter {str(adapter)!r} is not valid TOML: {exc}") from exc
     except (OSError, UnicodeDecodeError) as exc:
-        raise GripperError(f"cannot read gripper adapter {str(adapter)!r}: {exc}") from exc
+        raise GripperError(
+            f"cannot read gripper adapter {str(adapter)!r}: {exc}; expected a UTF-8 TOML file"
+        ) from exc
+
+
+def _plural(kind: str) -> str:
+    return kind[:-1] + "ies" if kind.endswith("y") else kind + "s"
 
 
 def _listing(names) -> str:
@@ -390,7 +397,7 @@ class _Adapter:
     def unknown(self, kind: str, name: str, available, where: str) -> GripperError:
         return self.error(
             f"{where} names {kind} {name!r}, which model {str(self.model)!r} lacks; "
-            f"its {kind}s are: {_listing(available)}"
+            f"its {_plural(kind)} are: {_listing(available)}"
         )
 
 
@@ -519,7 +526,7 @@ def _resolve(model_path: Path, adapter_path: Path, raw: dict, hashes: dict) -> M
         if "body" not in tcp:
             raise a.error(f"[tcp] lacks body; its bodies are: {_listing(spec_bodies)}")
         tcp_body = tcp["body"]
-        if tcp_body not in spec_bodies:
+        if not isinstance(tcp_body, str) or tcp_body not in spec_bodies:
             raise a.unknown("body", tcp_body, spec_bodies, "[tcp] body")
         tcp_pose = SE3(
             a.vector(tcp.get("pos", [0.0, 0.0, 0.0]), 3, "[tcp] pos"),
@@ -533,11 +540,14 @@ def _resolve(model_path: Path, adapter_path: Path, raw: dict, hashes: dict) -> M
         entry = a.table(entry, where)
         a.check_keys(entry, _ACTUATOR_KEYS, where)
         if name in existing_actuators:
-            raise a.error(f"{where}: the model already has an actuator {name!r}")
+            raise a.error(
+                f"{where}: the model already has an actuator {name!r}; give the added one "
+                "another name"
+            )
         for key in ("joint", "kp"):
             if key not in entry:
-                raise a.error(f"{where} lacks {key}")
-        if entry["joint"] not in spec_joints:
+                raise a.error(f'{where} lacks {key}; expected joint = "<joint>" and kp = <gain>')
+        if not isinstance(entry["joint"], str) or entry["joint"] not in spec_joints:
             raise a.unknown("joint", entry["joint"], spec_joints, f"{where} joint")
         added.append(
             _AddedActuator(
@@ -617,7 +627,10 @@ def _resolve(model_path: Path, adapter_path: Path, raw: dict, hashes: dict) -> M
         raise a.error(f"[preshapes.{first_name}] lacks close = {{ actuator = ctrl, ... }}")
     actuators = list(a.table(first["close"], f"[preshapes.{first_name}] close"))
     if not actuators:
-        raise a.error(f"[preshapes.{first_name}] close names no actuator")
+        raise a.error(
+            f"[preshapes.{first_name}] close names no actuator; expected "
+            "{ actuator = ctrl, ... } for the actuators that close the hand"
+        )
     for act in actuators:
         if act not in actuator_names:
             raise a.unknown("actuator", act, actuator_names, f"[preshapes.{first_name}] close")
