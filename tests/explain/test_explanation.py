@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pandas as pd
 import pytest
 from matplotlib.image import AxesImage
+from sklearn.tree import DecisionTreeClassifier
 
 from grasplens.errors import ExplainError
 from grasplens.explain import (
@@ -183,9 +186,63 @@ def test_figure_rejects_a_bad_image(failure_explanation):
         explanation_figure(failure_explanation, query_image=np.zeros((5, 5), dtype=np.uint8))
 
 
-def test_figure_rejects_a_bad_drawing(failure_explanation):
-    with pytest.raises(ExplainError, match="no 'com'"):
-        explanation_figure(
-            failure_explanation,
-            query_drawing={"contour": np.zeros((3, 2)), "contacts": np.zeros((3, 2))},
-        )
+GOOD_DRAWING = {"contour": np.zeros((3, 2)), "contacts": np.zeros((3, 2)), "com": np.zeros(2)}
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"com": None}, "query_drawing has no 'com'; expected keys 'contour', 'contacts', 'com'"),
+        (
+            {"contour": np.zeros((3, 3))},
+            "query_drawing['contour'] must be finite (k, 2); got (3, 3)",
+        ),
+        ({"com": np.zeros((1, 2))}, "query_drawing['com'] must be finite (2,); got (1, 2)"),
+        (
+            {"com": np.array([0.0, np.nan])},
+            "query_drawing['com'] must be finite (2,); got (2,) with NaN or inf",
+        ),
+        ({"contacts": [[0, 0], [1]]}, "query_drawing['contacts'] must be numeric (k, 2): "),
+    ],
+    ids=["missing", "wide-contour", "2d-com", "nan-com", "ragged-contacts"],
+)
+def test_figure_rejects_a_bad_drawing_naming_the_key_and_shape(
+    failure_explanation, change, message
+):
+    drawing = {k: v for k, v in {**GOOD_DRAWING, **change}.items() if v is not None}
+    with pytest.raises(ExplainError, match=re.escape(message)):
+        explanation_figure(failure_explanation, query_drawing=drawing)
+
+
+def test_array_of_the_wrong_width_names_the_features_and_shape():
+    with pytest.raises(
+        ExplainError, match=re.escape("X must be (N, 2) for features ['q1', 'q2']; got (4, 1)")
+    ):
+        explain(SumAbove(), TABLE.to_numpy()[:, :1], None, 0, ["q1", "q2"])
+
+
+@pytest.mark.parametrize(
+    "X",
+    [[["0.2", "low"], ["0.9", "0.9"]], TABLE.assign(q2=["a", "b", "c", "d"])],
+    ids=["array", "frame"],
+)
+def test_text_metric_values_raise_explain_error_not_numpy_value_error(X):
+    with pytest.raises(
+        ExplainError, match=r"X must hold numbers for features \['q1', 'q2'\]: .*'(low|a)'"
+    ):
+        explain(SumAbove(), X, None, 0, ["q1", "q2"])
+
+
+def test_ids_of_the_wrong_length_say_how_many_rows_there_are():
+    with pytest.raises(ExplainError, match="2 ids for 4 rows of X"):
+        explain(SumAbove(), TABLE, ["g0", "g1"], "g0", ["q1", "q2"])
+
+
+def test_a_model_fitted_on_other_features_fails_with_the_inputs_named():
+    tree = DecisionTreeClassifier(random_state=0).fit(np.eye(3), [0, 1, 1])
+    with pytest.raises(
+        ExplainError,
+        match=re.escape("DecisionTreeClassifier.predict failed on X (4, 2) of ['q1', 'q2']: ")
+        + ".*expecting 3 features",
+    ):
+        explain(tree, TABLE.to_numpy(), None, 0, ["q1", "q2"])

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pandas as pd
@@ -126,3 +127,40 @@ def test_non_finite_rows_are_dropped_and_counted():
     df = separable_table()
     df.loc[0, "q1"] = np.nan
     assert train_and_evaluate(df, models=("threshold",)).n_dropped == 1
+
+
+def test_empty_features_or_models_say_what_to_name():
+    with pytest.raises(LearnError, match=re.escape("features is empty; name at least one")):
+        train_and_evaluate(separable_table(), features=())
+    with pytest.raises(
+        LearnError, match=re.escape("models is empty; choose from ('threshold', 'svc', 'rf', 'dt')")
+    ):
+        train_and_evaluate(separable_table(), models=())
+
+
+@pytest.mark.parametrize(
+    ("test_size", "message"),
+    [
+        # 10 rows: 1 held out cannot hold both classes; 9 held out leave 1 to train on.
+        (0.1, "cannot split 10 rows {'unsuccessful': 5, 'successful': 5} with test_size=0.1: "),
+        (0.9, "cannot split 10 rows {'unsuccessful': 5, 'successful': 5} with test_size=0.9: "),
+        # 3 rows to train on leave at most 2 of one class, fewer than the SVC's 3 folds.
+        (0.7, "test_size=0.7 leaves 1 of a class for training and classes [0, 1] for testing"),
+    ],
+)
+def test_a_test_size_the_smallest_table_cannot_split_suggests_a_fix(test_size, message):
+    df = separable_table(n=15).iloc[[*range(0, 15, 3), 1, 2, 4, 5, 7]]  # 5 of each class
+    with pytest.raises(LearnError, match=re.escape(message) + ".*test_size nearer 0.3"):
+        train_and_evaluate(df, models=("dt",), test_size=test_size)
+
+
+@pytest.mark.filterwarnings("ignore:overflow encountered in cast:RuntimeWarning")
+def test_a_model_that_cannot_fit_the_values_is_named():
+    df = separable_table(n=30)
+    df["q1"] *= 1e300  # finite in float64, too large for the trees' float32
+    with pytest.raises(
+        LearnError,
+        match=re.escape("model 'dt' failed to fit on 21 rows of ['q1', 'q2']: ")
+        + ".*too large for dtype\\('float32'\\)",
+    ):
+        train_and_evaluate(df, models=("dt",))

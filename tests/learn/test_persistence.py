@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import re
+import zipfile
 
 import numpy as np
 import pandas as pd
@@ -70,4 +72,59 @@ def test_unreadable_file_raises(tmp_path):
     path = tmp_path / "broken.skops"
     path.write_bytes(b"not a zip")
     with pytest.raises(LearnError, match="not a readable skops model file"):
+        load_model(path)
+
+
+@pytest.mark.parametrize(
+    ("name", "message"),
+    [
+        ("dt.skops", "cannot save DecisionTreeClassifier to '{path}': "),
+        ("threshold.json", "cannot write '{path}': "),
+    ],
+)
+def test_saving_below_a_file_names_the_path(name, message, data, tmp_path):
+    X, y = data
+    (tmp_path / "taken").write_text("a file, not a folder")
+    path = tmp_path / "taken" / name
+    model = make_model(name.split(".")[0]).fit(X, y)
+    with pytest.raises(
+        LearnError, match=re.escape(message.format(path=path)) + ".*Not a directory"
+    ):
+        save_model(model, path)
+
+
+def test_a_skops_file_with_a_truncated_array_cannot_be_loaded(data, tmp_path):
+    X, y = data
+    good = save_model(make_model("dt").fit(X, y), tmp_path / "dt.skops")
+    bad = tmp_path / "truncated.skops"
+    # The schema still reads (so the type check passes); the arrays it refers to do not.
+    with zipfile.ZipFile(good) as src, zipfile.ZipFile(bad, "w") as dst:
+        for member in src.namelist():
+            content = src.read(member)
+            dst.writestr(member, content[:20] if member.endswith(".npy") else content)
+    with pytest.raises(LearnError, match=re.escape(f"cannot load model from '{bad}': ")):
+        load_model(bad)
+
+
+def test_json_without_the_fitted_fields_names_the_file_and_the_missing_field(tmp_path):
+    path = tmp_path / "half.json"
+    path.write_text(json.dumps({"format": "grasplens.metric_sum_classifier/1", "features": None}))
+    with pytest.raises(
+        LearnError,
+        match=re.escape(f"'{path}': metric-sum classifier document is incomplete or malformed: ")
+        + re.escape("KeyError('classes'); expected the fields threshold_to_dict writes"),
+    ):
+        load_model(path)
+
+
+@pytest.mark.parametrize("broken", ["truncated", "folder"])
+def test_unreadable_threshold_json_names_the_file(broken, tmp_path):
+    path = tmp_path / "threshold.json"
+    if broken == "folder":
+        path.mkdir()
+    else:
+        path.write_text('{"format": ')
+    with pytest.raises(
+        LearnError, match=re.escape(f"cannot read metric-sum classifier JSON '{path}': ")
+    ):
         load_model(path)

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import errno
 import json
 import math
+import re
+import sys
 
 import cv2
 import numpy as np
@@ -210,3 +213,42 @@ def test_write_metrics_table_round_trips(tmp_path, mixed_file):
     assert_allclose(csv["q3"], df["q3"])
     with pytest.raises(AnnotationError, match=r"suffix '.xlsx' is not one of"):
         write_metrics_table(df, tmp_path / "m.xlsx")
+
+
+def test_a_missing_validator_package_says_what_to_install(monkeypatch, mixed_file):
+    monkeypatch.setitem(sys.modules, "jsonschema", None)  # makes `import jsonschema` fail
+    with pytest.raises(
+        AnnotationError,
+        match=re.escape(
+            "image annotations need 'jsonschema', which is not installed; `pip install jsonschema`"
+        ),
+    ):
+        load_annotations(mixed_file)
+
+
+def test_a_mask_that_fails_to_read_names_the_file(monkeypatch, triangle_mask):
+    # An I/O error after the existence check (a file removed meanwhile, a failing disk) cannot
+    # be staged for real, so numpy's read is made to fail as the OS would.
+    def failing_read(*args, **kwargs):
+        raise OSError(errno.EIO, "Input/output error")
+
+    monkeypatch.setattr(np, "fromfile", failing_read)
+    with pytest.raises(
+        AnnotationError,
+        match=re.escape(f"cannot read mask file '{triangle_mask}': [Errno 5] Input/output error"),
+    ):
+        read_mask(triangle_mask)
+
+
+def test_mask_geometry_of_a_one_dimensional_array_names_its_shape():
+    with pytest.raises(
+        AnnotationError, match=re.escape("mask must be an (h, w) image; got shape (5,)")
+    ):
+        mask_geometry(np.ones(5, dtype=np.uint8))
+
+
+def test_write_metrics_table_below_a_file_names_the_table(tmp_path, mixed_file):
+    (tmp_path / "taken").write_text("a file, not a folder")
+    path = tmp_path / "taken" / "m.csv"
+    with pytest.raises(AnnotationError, match=re.escape(f"cannot write metrics table '{path}': ")):
+        write_metrics_table(annotation_metrics(mixed_file), path)

@@ -218,3 +218,21 @@ def test_finger_centroids_rejects_bad_shapes():
         finger_centroids(np.zeros((2, 2)), [1, -1], [0, 1])
     with pytest.raises(QualityError, match=r"\(m, 2\) or \(m, 3\)"):
         finger_centroids(np.zeros((2, 4)), [1, 1], [0, 1])
+
+
+@pytest.mark.parametrize(
+    ("points", "forces", "message"),
+    [
+        ([[0, 0], [1, "x"]], [1, 1], r"points must be a numeric \(m, 2\) or \(m, 3\) array: .*'x'"),
+        ([[0, 0], [1]], [1, 1], r"points must be a numeric \(m, 2\) or \(m, 3\) array: .*sequence"),
+        (
+            [[0, 0], [1, 1]],
+            [1, "heavy"],
+            r"forces must be a numeric \(m,\) or \(m, k\) array: .*'heavy'",
+        ),
+    ],
+    ids=["text-point", "ragged-points", "text-force"],
+)
+def test_finger_centroids_names_the_argument_that_is_not_numeric(points, forces, message):
+    with pytest.raises(QualityError, match=message):
+        finger_centroids(points, forces, [0, 1])

@@ -153,6 +153,12 @@ def test_bad_arguments_are_refused(trials: pd.DataFrame) -> None:
         grasp_positions_figure(trials, mesh=(np.zeros((4, 3)), np.array([[0, 1, 7]])), **kwargs)
     with pytest.raises(ReportError, match="mesh of type str is not supported"):
         grasp_positions_figure(trials, mesh="box", **kwargs)
+    with pytest.raises(
+        ReportError, match=r"faces have shape \(1, 3\) and dtype float64; expected \(m, 3\) int"
+    ):
+        grasp_positions_figure(
+            trials, mesh=(np.zeros((4, 3)), np.array([[0.0, 1.0, 2.0]])), **kwargs
+        )
 
 
 def test_success_rate_bars_are_the_rates(database: Path) -> None:

@@ -79,19 +79,24 @@ def _as_python(value: Any) -> Any:
 
 def _prepare(model: Any, X: Any, ids: Sequence[Hashable] | None, features: Sequence[str]):
     features = [str(f) for f in features]
+    default_ids = None
     if isinstance(X, pd.DataFrame):
         missing = [f for f in features if f not in X.columns]
         if missing:
             raise ExplainError(f"feature columns {missing} not in X; it has {list(X.columns)}")
-        values = X[features].to_numpy(dtype=float)
-        ids = list(X.index) if ids is None else list(ids)
-    else:
+        X, default_ids = X[features], list(X.index)
+    try:
         values = np.asarray(X, dtype=float)
-        if values.ndim != 2 or values.shape[1] != len(features):
-            raise ExplainError(
-                f"X must be (N, {len(features)}) for features {features}; got {values.shape}"
-            )
-        ids = list(range(values.shape[0])) if ids is None else list(ids)
+    except (TypeError, ValueError) as exc:  # text or ragged rows: numpy's error leaks otherwise
+        raise ExplainError(f"X must hold numbers for features {features}: {exc}") from exc
+    if values.ndim != 2 or values.shape[1] != len(features):
+        raise ExplainError(
+            f"X must be (N, {len(features)}) for features {features}; got {values.shape}"
+        )
+    if ids is None:
+        ids = list(range(values.shape[0])) if default_ids is None else default_ids
+    else:
+        ids = list(ids)
     if len(ids) != values.shape[0]:
         raise ExplainError(f"{len(ids)} ids for {values.shape[0]} rows of X")
     if len(set(ids)) != len(ids):

@@ -45,18 +45,23 @@ def _check_image(image: np.ndarray, which: str) -> np.ndarray:
 
 
 def _points(drawing: GraspDrawing, key: str, shape: tuple[int | None, ...], which: str):
+    want = "(k, 2)" if len(shape) == 2 else "(2,)"
     try:
-        value = np.asarray(drawing[key], dtype=float)
+        raw = drawing[key]
     except KeyError:
         raise ExplainError(
             f"{which}_drawing has no {key!r}; expected keys 'contour', 'contacts', 'com'"
         ) from None
+    try:
+        value = np.asarray(raw, dtype=float)
+    except (TypeError, ValueError) as exc:  # text or ragged points
+        raise ExplainError(f"{which}_drawing[{key!r}] must be numeric {want}: {exc}") from exc
     ok = value.ndim == len(shape) and all(
         s is None or s == v for s, v in zip(shape, value.shape, strict=True)
     )
     if not ok or not np.isfinite(value).all():
-        want = "(k, 2)" if len(shape) == 2 else "(2,)"
-        raise ExplainError(f"{which}_drawing[{key!r}] must be finite {want}; got {value.shape}")
+        got = f"{value.shape}" if not ok else f"{value.shape} with NaN or inf"
+        raise ExplainError(f"{which}_drawing[{key!r}] must be finite {want}; got {got}")
     return value
 
 

@@ -23,11 +23,26 @@ from grasplens.explain.images import explanation_figure
 __all__ = ["grasp_picture", "explain_to_folder"]
 
 
+def _grasp_key_parts(key: str) -> tuple[str, str, str, str, str] | None:
+    """(object, gripper, preshape, context, id) of a simulated grasp's key; None for any other
+    id (a photo's ``metrics.csv/3``)."""
+    parts = key.split("/")
+    if len(parts) != 5 or not parts[4].isdigit():
+        return None
+    obj, gripper, preshape, context, hid = parts
+    return obj, gripper, preshape, context, hid
+
+
 def _database_of(key: str, outs: Sequence[Path]) -> Path:
     """The database holding the grasp ``object/gripper/preshape/context/id``."""
     from grasplens.database import read
 
-    obj, gripper, preshape, context, hid = key.split("/")
+    parts = _grasp_key_parts(key)
+    if parts is None:
+        raise ExplainError(
+            f"grasp {key!r} is not a simulated grasp; expected object/gripper/preshape/context/id"
+        )
+    obj, gripper, preshape, context, hid = parts
     for out in outs:
         rows = read(
             out,
@@ -37,7 +52,10 @@ def _database_of(key: str, outs: Sequence[Path]) -> Path:
         )  # fmt: skip
         if len(rows):
             return out
-    raise ExplainError(f"grasp {key!r} is in none of the databases {[str(o) for o in outs]}")
+    raise ExplainError(
+        f"grasp {key!r} is in none of the databases {[str(o) for o in outs]}; pass the database "
+        "it was simulated in"
+    )
 
 
 @lru_cache(maxsize=16)
@@ -94,9 +112,10 @@ def explain_to_folder(
     else:
         unknown = [g for g in grasps if g not in ids]
         if unknown:
+            example = f" (ids look like {ids[0]!r})" if ids else ""
             raise ExplainError(
                 f"grasp(s) {unknown} not among the {len(ids)} grasps with finite "
-                f"{list(features)} (ids look like {ids[0]!r})"
+                f"{list(features)}{example}"
             )
         explanations = [explain(model, usable[list(features)], ids, g, features) for g in grasps]
     if limit is not None:
@@ -110,7 +129,8 @@ def explain_to_folder(
         images = {}
         if databases:
             for which, key in (("query", exp.query_id), ("alternative", exp.alternative_id)):
-                images[which] = grasp_picture(databases, key)
+                if _grasp_key_parts(key) is not None:  # photos have no simulation to replay
+                    images[which] = grasp_picture(databases, key)
         fig = explanation_figure(
             exp, query_image=images.get("query"), alternative_image=images.get("alternative")
         )

@@ -20,7 +20,7 @@ from sklearn.metrics import accuracy_score, confusion_matrix, roc_auc_score, roc
 from sklearn.model_selection import train_test_split
 
 from grasplens.errors import LearnError
-from grasplens.learn.models import CALIBRATION_FOLDS, make_model
+from grasplens.learn.models import CALIBRATION_FOLDS, MODELS, make_model
 
 __all__ = [
     "DEFAULT_FEATURES",
@@ -208,7 +208,7 @@ def train_and_evaluate(
         raise LearnError(f"test_size must be in (0, 1); got {test_size}")
     estimators = {name: make_model(name, random_state) for name in models}
     if not estimators:
-        raise LearnError("models is empty; choose from ('threshold', 'svc', 'rf', 'dt')")
+        raise LearnError(f"models is empty; choose from {tuple(MODELS)}")
 
     y_all = labels_from_table(df, label)
     X_all = df.loc[:, list(features)].apply(pd.to_numeric, errors="coerce").astype(float)
@@ -226,7 +226,8 @@ def train_and_evaluate(
         )
     except ValueError as exc:
         raise LearnError(
-            f"cannot split {len(y_all)} rows {counts} with test_size={test_size}: {exc}"
+            f"cannot split {len(y_all)} rows {counts} with test_size={test_size}: {exc}; use a "
+            "test_size nearer 0.3 or more rows"
         ) from exc
     n_train_min = int(np.bincount(y_train, minlength=2).min())
     if n_train_min < CALIBRATION_FOLDS or np.unique(y_test).size < 2:

@@ -119,7 +119,10 @@ def threshold_from_dict(data: dict[str, Any]) -> MetricSumClassifier:
         model.calibration_coef_ = float(data["calibration"]["coef"])
         model.calibration_intercept_ = float(data["calibration"]["intercept"])
     except (KeyError, TypeError, ValueError) as exc:
-        raise LearnError(f"metric-sum classifier document is incomplete: {exc!r}") from exc
+        raise LearnError(
+            f"metric-sum classifier document is incomplete or malformed: {exc!r}; expected the "
+            "fields threshold_to_dict writes"
+        ) from exc
     return model
 
 
@@ -140,4 +143,7 @@ def load_threshold_json(path: str | Path) -> MetricSumClassifier:
         data = json.loads(path.read_text())
     except (OSError, json.JSONDecodeError) as exc:
         raise LearnError(f"cannot read metric-sum classifier JSON '{path}': {exc}") from exc
-    return threshold_from_dict(data)
+    try:
+        return threshold_from_dict(data)
+    except LearnError as exc:  # the document's own error does not know the file's name
+        raise LearnError(f"'{path}': {exc}") from exc.__cause__

@@ -420,13 +420,17 @@ def finger_centroids(points: Any, forces: Any, fingers: Any) -> np.ndarray:
     Raises
     ------
     QualityError
-        Shapes disagree, d is not 2 or 3, or forces are negative or not finite.
+        Points or forces are not numeric, shapes disagree, d is not 2 or 3, or forces are
+        negative or not finite.
     """
     try:
         pts = np.asarray(points, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise QualityError(f"points must be a numeric (m, 2) or (m, 3) array: {exc}") from exc
+    try:
         f = np.asarray(forces, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise QualityError(f"points and forces must be numeric arrays: {exc}") from exc
+        raise QualityError(f"forces must be a numeric (m,) or (m, k) array: {exc}") from exc
     labels = np.asarray(fingers)
     if pts.ndim != 2 or pts.shape[1] not in (2, 3):
         raise QualityError(f"points must have shape (m, 2) or (m, 3); got {pts.shape}")

@@ -1,0 +1,44 @@
+"""Training tables read from CSV/Parquet files: the errors that name the file or the column."""
+
+from __future__ import annotations
+
+import re
+
+import pandas as pd
+import pytest
+
+from grasplens.errors import LearnError
+from grasplens.learn.pipeline import training_table
+
+
+@pytest.mark.parametrize("name", ["metrics.parquet", "metrics.csv"])
+def test_a_table_that_cannot_be_parsed_names_the_file(name, tmp_path):
+    path = tmp_path / name
+    if name.endswith(".parquet"):
+        path.write_bytes(b"not a parquet file")
+    else:
+        path.mkdir()  # a folder where the table should be
+    with pytest.raises(LearnError, match=re.escape(f"cannot read table '{path}': ")):
+        training_table([path], ["q1"])
+
+
+def test_a_table_without_outcomes_says_which_column_to_add(tmp_path):
+    path = tmp_path / "metrics.csv"
+    pd.DataFrame({"q1": [0.1, 0.2]}).to_csv(path, index=False)
+    with pytest.raises(
+        LearnError,
+        match=re.escape(f"table '{path}' has no 'label' or 'outcome' column; expected the outcome"),
+    ):
+        training_table([path], ["q1"])
+
+
+def test_a_missing_feature_lists_the_metric_columns_there_are(tmp_path):
+    path = tmp_path / "metrics.csv"
+    pd.DataFrame({"q1": [0.1, 0.2], "q2": [0.3, 0.4], "label": [1, 0]}).to_csv(path, index=False)
+    with pytest.raises(
+        LearnError,
+        match=re.escape(
+            "feature column(s) ['q3'] not in the training data; available: ['q1', 'q2']"
+        ),
+    ):
+        training_table([path], ["q1", "q3"])
