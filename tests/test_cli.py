@@ -344,6 +344,29 @@ def test_robustness_needs_ids_or_successes(capsys, two_contexts, tmp_path):
     assert "'1,x'" in line
 
 
+def test_robustness_in_a_context_without_successes_names_the_run_contexts(
+    capsys, simulated, tmp_path
+):
+    argv = ["robustness", str(simulated), "--successes", "2", "--in", "table:0",
+            "--out", str(tmp_path / "nb")]  # fmt: skip
+    line = run_error(capsys, argv)
+    assert f"no successful hypothesis in context 'table:0' of {simulated}" in line
+    assert "context of the run with successes (free_float), or give --ids" in line
+    assert not (tmp_path / "nb").exists()
+
+
+def test_robustness_of_a_run_with_no_trials_yet_is_a_clear_error(capsys, tmp_path):
+    from grasplens.runner import RunConfig
+
+    # A run interrupted before its first batch was written: run.json, no trials.
+    out = tmp_path / "db"
+    database.open_run(out, RunConfig(objects=("box",), contexts=("table:0",)).to_dict())
+    line = run_error(capsys, ["robustness", str(out), "--successes", "2", "--out",
+                              str(tmp_path / "nb")])  # fmt: skip
+    # --in defaults to the run's first context.
+    assert f"no successful hypothesis in context 'table:0' of {out}" in line
+
+
 # ------------------------------------------------------------------- metrics, train and explain
 def test_metrics_of_an_annotation_file_with_a_bad_entry(capsys, tmp_path):
     entries = [

@@ -445,7 +445,13 @@ def transfer(outs, source, targets, fmt, metrics):  # fmt: skip
 
 
 # ------------------------------------------------------------------------------------ robustness
-def _parent_ids(db: Path, ids: str | None, successes: int | None, in_context: str | None):
+def _parent_ids(
+    db: Path,
+    ids: str | None,
+    successes: int | None,
+    in_context: str | None,
+    contexts: tuple[str, ...],
+):
     from grasplens.database import read
 
     if (ids is None) == (successes is None):
@@ -458,10 +464,13 @@ def _parent_ids(db: Path, ids: str | None, successes: int | None, in_context: st
                 f"{ids!r}; expected ids like 3,17,42", param_hint="--ids"
             ) from None
     trials = read(db, columns=["context", "hypothesis_id", "outcome"])
-    context = in_context or trials["context"].iloc[0]
+    context = in_context or contexts[0]
     chosen = trials[(trials["context"] == context) & (trials["outcome"] == "success")]
     if chosen.empty:
-        raise click.UsageError(f"no successful hypothesis in context {context!r} of {db}")
+        raise click.UsageError(
+            f"no successful hypothesis in context {context!r} of {db}; expected --in to name a "
+            f"context of the run with successes ({', '.join(contexts)}), or give --ids"
+        )
     return tuple(sorted(int(i) for i in chosen["hypothesis_id"].unique())[:successes])
 
 
@@ -535,7 +544,7 @@ def robustness(db, ids, successes, in_context, k, translation, rotation, source,
     from grasplens.runner import simulate as run_simulation
 
     base = RunConfig.from_dict(read_run_config(db))
-    parents = _parent_ids(db, ids, successes, in_context)
+    parents = _parent_ids(db, ids, successes, in_context, base.contexts)
     config = base.with_neighbourhood(Neighbourhood(parents, k, translation, rotation))
     with _Progress("neighbourhood", enabled=progress) as bar:
         stats = run_simulation(config, nb_out, workers=workers, progress=bar)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pandas as pd
@@ -11,7 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
-from grasplens.analysis import AnalysisError, auc, metric_auc
+from grasplens.analysis import AnalysisError, auc, cross_context_auc, metric_auc
 
 
 def test_auc_by_hand_with_a_tie():
@@ -85,3 +86,37 @@ def test_missing_columns_are_refused(scored):
 def test_unknown_sim_failure_policy_is_refused(scored):
     with pytest.raises(AnalysisError, match="sim_failure"):
         metric_auc(scored, ["epsilon"], sim_failure="maybe")
+
+
+def _cross_context_inputs():
+    """One hypothesis of a ball tried in free_float and on the table: quality rows, trials."""
+    keys = {"object": ["ball"], "gripper": ["pg70"], "preshape": ["default"], "hypothesis_id": [0]}
+    quality = pd.DataFrame({**keys, "epsilon": [0.2]})
+    trials = pd.DataFrame(
+        {
+            **{k: v * 2 for k, v in keys.items()},
+            "context": ["free_float", "table:0"],
+            "outcome": ["success", "failure_dropped"],
+        }
+    )
+    return quality, trials
+
+
+def test_cross_context_auc_names_the_metric_the_quality_table_lacks():
+    quality, trials = _cross_context_inputs()
+    with pytest.raises(
+        AnalysisError, match=re.escape("quality table lacks column(s) ['isotropy']; expected [")
+    ) as info:
+        cross_context_auc(quality, trials, "free_float", ["epsilon", "isotropy"])
+    assert "'hypothesis_id', 'epsilon', 'isotropy']" in str(info.value)
+
+
+def test_cross_context_auc_from_a_context_without_trials_lists_the_contexts():
+    quality, trials = _cross_context_inputs()
+    with pytest.raises(
+        AnalysisError,
+        match=re.escape(
+            "no trials in source context 'table:1'; contexts present: ['free_float', 'table:0']"
+        ),
+    ):
+        cross_context_auc(quality, trials, "table:1", ["epsilon"])

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 import string
 import tempfile
 from pathlib import Path
@@ -179,6 +180,16 @@ def test_corrupt_file_is_wrapped(database) -> None:
     (partition_dir(out, "mug", "pg70", "table:0") / "part-99-00000000.parquet").write_bytes(b"x")
     with pytest.raises(DatabaseError, match="trials"):
         read(out)
+
+
+def test_a_folder_name_that_is_not_an_encoded_partition_is_named(database) -> None:
+    out, _ = database
+    # Renamed by hand: '%ff' decodes to a byte that is not UTF-8, so no object name encodes to it.
+    (out / "trials" / "object=mug").rename(out / "trials" / "object=%ff")
+    expected = f"cannot open trials dataset {str(out / 'trials')!r}: "
+    with pytest.raises(DatabaseError, match=re.escape(expected) + ".*%ff.*expected only") as info:
+        read(out)
+    assert "(object=<name>/gripper=<name>/context=<name>)" in str(info.value)
 
 
 def test_summary_counts_by_hand(tmp_path: Path, config, make_row) -> None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import os
 import random
+import re
 import signal
 import subprocess
 import sys
@@ -77,6 +78,16 @@ def test_out_that_is_a_file_is_refused(tmp_path: Path, config) -> None:
         open_run(path, config)
 
 
+def test_out_inside_a_file_cannot_be_created_and_is_named(tmp_path: Path, config) -> None:
+    (tmp_path / "notes.txt").write_text("a file, not a folder")
+    out = tmp_path / "notes.txt" / "db"
+    with pytest.raises(
+        DatabaseError,
+        match=re.escape(f"cannot create output folder {str(out)!r}: ") + ".*Not a dir",
+    ):
+        open_run(out, config)
+
+
 def test_unreadable_run_json_is_refused_naming_it(tmp_path: Path, config) -> None:
     (tmp_path / "run.json").write_text("{not json")
     with pytest.raises(DatabaseError, match="cannot read run configuration .*run.json"):
@@ -130,6 +141,18 @@ def test_stored_ids_after_two_batches(tmp_path: Path, config, make_row) -> None:
         ("mug", "pg70", "default", "free_float"): set(range(6)),
         ("mug", "pg70", "pinch", "table:0"): {10, 12},
     }
+
+
+def test_stored_ids_of_a_corrupt_file_name_the_database_and_the_file(
+    tmp_path: Path, config, make_row
+) -> None:
+    open_run(tmp_path, config)
+    write_batch(tmp_path, [make_row(i) for i in range(3)])
+    corrupt = partition_dir(tmp_path, "mug", "pg70", "table:0") / "part-3-00000000.parquet"
+    corrupt.write_bytes(b"not parquet")
+    expected = f"cannot read stored ids of {str(tmp_path)!r}: "
+    with pytest.raises(DatabaseError, match=re.escape(expected) + ".*part-3-00000000.parquet"):
+        stored_ids(tmp_path)
 
 
 def test_stored_ids_of_a_new_run_is_empty(tmp_path: Path, config) -> None:

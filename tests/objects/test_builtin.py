@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from grasplens.errors import ConfigError
+from grasplens.errors import ConfigError, MeshError
 from grasplens.geometry.se3 import quat_to_matrix
 from grasplens.objects import (
     BUILTIN_DESCRIPTIONS,
@@ -17,7 +18,7 @@ from grasplens.objects import (
     describe,
     load_object,
 )
-from grasplens.objects.builtin import MUG
+from grasplens.objects.builtin import MUG, MugSize, builtin_geometry, mug_mesh
 
 JAW_OPENING_M = 0.068  # the parallel jaw's largest opening (PG 70-like)
 
@@ -114,6 +115,22 @@ def test_unknown_name_lists_the_builtins():
     ) as info:
         load_object("teapot")
     assert all(name in str(info.value) for name in BUILTIN_OBJECTS)
+
+
+def test_builtin_geometry_of_an_unknown_name_lists_the_builtins():
+    # load_object sends such a name to the mesh loader; builtin_geometry itself must refuse it.
+    with pytest.raises(
+        ConfigError, match=r"object 'teapot:0\.1' is not a built-in; expected one of box, cyl"
+    ) as info:
+        builtin_geometry("teapot:0.1")
+    assert all(name in str(info.value) for name in BUILTIN_OBJECTS)
+
+
+def test_a_mug_with_a_zero_size_handle_is_refused_naming_its_size():
+    size = MugSize(handle_tube=0.0)  # a torus without a tube has no volume for the boolean
+    expected = f"cannot build a mug of {size} with manifold3d: "
+    with pytest.raises(MeshError, match=re.escape(expected) + ".*expected positive sizes"):
+        mug_mesh(size)
 
 
 def test_mug_is_hollow_with_a_closed_bottom_and_a_handle(mug):

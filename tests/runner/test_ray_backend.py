@@ -9,13 +9,25 @@ import pandas as pd
 import pytest
 
 from grasplens.database import read
-from grasplens.errors import ConfigError
+from grasplens.errors import ConfigError, GraspLensError, MeshError
 from grasplens.runner import RunConfig, simulate
 from grasplens.runner.worker import execute
 
 ray = pytest.importorskip("ray", reason="the Ray backend needs 'pip install grasplens[ray]'")
 
 CONFIG = RunConfig(objects=("mug",), contexts=("free_float", "table:0"), hypotheses=200)
+SMALL = RunConfig(objects=("box",), hypotheses=4)  # one batch: a failing task fails alone
+
+
+def test_an_address_that_is_not_one_is_refused_saying_what_an_address_is(tmp_path):
+    # Runs before the module's shared instance starts: the backend only calls ray.init when
+    # this process has no Ray instance yet.
+    assert not ray.is_initialized()
+    with pytest.raises(
+        GraspLensError,
+        match=r"cannot start Ray on localhost: .*localhost; expected a running cluster's address",
+    ):
+        simulate(SMALL, tmp_path / "ray", workers=1, backend="ray", address="localhost")
 
 
 @pytest.fixture(scope="module")
@@ -59,6 +71,30 @@ def test_a_task_whose_worker_dies_is_retried_and_nothing_is_lost(tmp_path, local
     assert not df.duplicated(["context", "hypothesis_id"]).any()
     simulate(CONFIG, tmp_path / "local", workers=1)
     pd.testing.assert_frame_equal(_rows(tmp_path / "local"), _rows(tmp_path / "ray"))
+
+
+def test_a_task_that_raises_stops_the_run_with_its_own_exception(tmp_path, local_ray):
+    from grasplens.runner.ray_backend import RayBackend
+
+    def raises(config_json, task):
+        raise MeshError("mesh 'part.obj' is gone from this node")
+
+    backend = RayBackend(execute=raises)
+    with pytest.raises(MeshError, match=r"^mesh 'part\.obj' is gone from this node$") as info:
+        simulate(SMALL, tmp_path / "ray", workers=1, execute_tasks=backend)
+    # The task's own error, as the local backend raises it: not wrapped, not retried.
+    assert type(info.value) is MeshError
+
+
+def test_a_worker_that_dies_every_time_fails_after_the_retries(tmp_path, local_ray):
+    from grasplens.runner.ray_backend import RayBackend
+
+    def dies(config_json, task):
+        os._exit(1)
+
+    backend = RayBackend(execute=dies, retries=0)
+    with pytest.raises(GraspLensError, match=r"a Ray task failed after 0 retries: .*worker died"):
+        simulate(SMALL, tmp_path / "ray", workers=1, execute_tasks=backend)
 
 
 def test_unknown_backend_and_address_without_ray_are_refused(tmp_path):

@@ -74,11 +74,12 @@ def source_metric_auc(
 
     trials = load_trials(outs)
     models = run_objects(outs)
-    frictions = {float(read_run_config(out)["friction"]) for out in _as_list(outs)}
+    friction_of = {str(out): float(read_run_config(out)["friction"]) for out in _as_list(outs)}
+    frictions = set(friction_of.values())
     if len(frictions) != 1:
         raise AnalysisError(
-            f"the databases use different object friction {sorted(frictions)}; analyse them "
-            "separately"
+            f"the databases use different object friction ({friction_of}); expected one "
+            "friction for the friction cones: analyse them separately"
         )
     com = {name: np.asarray(m.com) for name, m in models.items()}
     radius = {

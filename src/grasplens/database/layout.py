@@ -96,4 +96,7 @@ def trials_dataset(out: str | os.PathLike[str], schema: pa.Schema = TRIAL_SCHEMA
     try:
         return ds.dataset(trials, schema=schema, format="parquet", partitioning=partitioning)
     except (OSError, pa.ArrowException) as exc:
-        raise DatabaseError(f"cannot open trials dataset {str(trials)!r}: {exc}") from exc
+        raise DatabaseError(
+            f"cannot open trials dataset {str(trials)!r}: {exc}; expected only the folders "
+            "grasplens writes there (object=<name>/gripper=<name>/context=<name>)"
+        ) from exc

@@ -145,7 +145,10 @@ def _mug_mesh(size: MugSize) -> trimesh.Trimesh:
         body = trimesh.boolean.union([outer, handle], engine="manifold")
         mesh = trimesh.boolean.difference([body, cavity], engine="manifold")
     except Exception as exc:  # manifold3d missing or failing: say which
-        raise MeshError(f"cannot build the built-in mug with manifold3d: {exc}") from exc
+        raise MeshError(
+            f"cannot build a mug of {size} with manifold3d: {exc}; expected positive sizes "
+            "with wall < radius"
+        ) from exc
     return mesh
 
 

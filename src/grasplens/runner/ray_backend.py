@@ -40,6 +40,9 @@ class RayBackend:
     address : a running cluster ("auto", "ray://host:10001", ...); None starts a local Ray
         instance with ``workers`` CPUs (and shuts it down afterwards).
     execute : the function a task runs (tests substitute one that dies once).
+
+    A task whose worker dies is retried ``retries`` times; a task that raises stops the run with
+    its exception, as with the local backend.
     """
 
     def __init__(
@@ -68,6 +71,10 @@ class RayBackend:
                 done, pending = ray.wait(pending, num_returns=1)
                 try:
                     yield ray.get(done[0])
+                except ray.exceptions.RayTaskError as exc:
+                    # The task's own code raised: Ray does not retry that. Stop the run with the
+                    # task's exception, as the local pool does (not Ray's coloured traceback).
+                    raise exc.cause from exc
                 except ray.exceptions.RayError as exc:
                     raise GraspLensError(
                         f"a Ray task failed after {self.retries} retries: {exc}"
@@ -86,5 +93,10 @@ class RayBackend:
         try:
             ray.init(include_dashboard=False, log_to_driver=False, **kwargs)
         except Exception as exc:  # ConnectionError, ValueError, RuntimeError from Ray
-            where = self.address or "a local instance"
-            raise GraspLensError(f"cannot start Ray on {where}: {exc}") from exc
+            where, expected = "a local instance", ""
+            if self.address is not None:
+                where = self.address
+                expected = (
+                    "; expected a running cluster's address: auto, host:port or ray://host:port"
+                )
+            raise GraspLensError(f"cannot start Ray on {where}: {exc}{expected}") from exc
