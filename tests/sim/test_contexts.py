@@ -110,6 +110,13 @@ def test_bad_table_friction_is_refused_naming_it(friction):
     assert "'mine'" in str(info.value)
 
 
+@pytest.mark.parametrize("height", [0.0, -0.1, math.nan, math.inf])
+def test_a_lift_that_is_not_a_positive_distance_is_refused_naming_it(height):
+    with pytest.raises(ConfigError, match="expected a positive distance") as info:
+        Context("mine", lift_height=height)
+    assert f"'mine': lift_height={height} m" in str(info.value)
+
+
 def test_table_context_without_stable_pose_is_refused():
     with pytest.raises(ConfigError, match="needs a stable pose index") as info:
         Context("my_table", gravity=9.81, table=True)

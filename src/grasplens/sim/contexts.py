@@ -47,6 +47,11 @@ class Context:
             raise ConfigError(
                 f"context {self.name!r}: table friction {self.table_friction}; expected >= 0"
             )
+        if not (np.isfinite(self.lift_height) and self.lift_height > 0):
+            raise ConfigError(
+                f"context {self.name!r}: lift_height={self.lift_height} m; expected a positive "
+                "distance"
+            )
         if self.table and self.stable_pose is None:
             raise ConfigError(f"context {self.name!r}: a table context needs a stable pose index")
 
