@@ -109,21 +109,20 @@ def test_zero_size_is_refused():
         load_object("sphere:0")
 
 
-def test_unknown_name_lists_the_builtins():
-    with pytest.raises(
-        ConfigError, match=r"'teapot' is neither a built-in \(box, cylinder"
-    ) as info:
-        load_object("teapot")
-    assert all(name in str(info.value) for name in BUILTIN_OBJECTS)
-
-
-def test_builtin_geometry_of_an_unknown_name_lists_the_builtins():
-    # load_object sends such a name to the mesh loader; builtin_geometry itself must refuse it.
-    with pytest.raises(
-        ConfigError, match=r"object 'teapot:0\.1' is not a built-in; expected one of box, cyl"
-    ) as info:
-        builtin_geometry("teapot:0.1")
-    assert all(name in str(info.value) for name in BUILTIN_OBJECTS)
+@pytest.mark.parametrize(
+    ("load", "name", "message"),
+    [
+        (load_object, "teapot", r"'teapot' is neither a built-in \(box, cylinder"),
+        # load_object sends a sized name it does not know to the mesh loader; builtin_geometry
+        # itself must refuse it.
+        (builtin_geometry, "teapot:0.1", r"object 'teapot:0\.1' is not a built-in; expected one"),
+    ],
+    ids=["load_object", "builtin_geometry"],
+)
+def test_unknown_name_lists_the_builtins(load, name, message):
+    with pytest.raises(ConfigError, match=message) as info:
+        load(name)
+    assert all(builtin in str(info.value) for builtin in BUILTIN_OBJECTS)
 
 
 def test_a_mug_with_a_zero_size_handle_is_refused_naming_its_size():
