@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import multiprocessing as mp
 import os
+import signal
+import subprocess
 import sys
+import textwrap
 
 import pandas as pd
 import pytest
@@ -114,3 +118,67 @@ def test_an_error_that_cannot_be_pickled_arrives_as_its_text():
     assert str(portable) == "Local: lost detail"
     kept = ValueError("fine")
     assert pool._portable(kept) is kept
+
+
+class _Interrupt:
+    """A progress callback that presses Ctrl-C once the first batch is done."""
+
+    def __call__(self, done, total):
+        if done > 0:
+            raise KeyboardInterrupt
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_an_interrupted_run_writes_what_it_finished_and_leaves_no_worker_behind(tmp_path, workers):
+    out = tmp_path / "db"
+    # Nothing would be written before the end: every row waits in a buffer.
+    try:
+        simulate(CONFIG, out, workers=workers, progress=_Interrupt(), flush_seconds=1e9)
+    except KeyboardInterrupt:
+        alive = mp.active_children()  # while the traceback, which holds the run's frames, lives
+    else:
+        pytest.fail("the run was not interrupted")
+    assert alive == []
+    written = read(out)
+    assert 0 < len(written) < 600
+    assert not written.duplicated(["context", "hypothesis_id"]).any()
+    stats = simulate(CONFIG, out, workers=workers)
+    assert stats.skipped == len(written)
+    simulate(CONFIG, tmp_path / "clean", workers=1)
+    pd.testing.assert_frame_equal(_rows(out), _rows(tmp_path / "clean"))
+
+
+_SIGINT_RUN = textwrap.dedent(
+    """
+    import sys
+    from grasplens.runner import RunConfig, simulate
+
+    def progress(done, total):
+        if done:
+            print("running", flush=True)
+
+    if __name__ == "__main__":
+        config = RunConfig(objects=("mug",), contexts=("free_float", "table:0"), hypotheses=4000)
+        try:
+            simulate(config, sys.argv[1], workers=2, progress=progress, flush_seconds=1e9)
+        except KeyboardInterrupt:
+            sys.exit(130)
+    """
+)
+
+
+def test_ctrl_c_in_a_pool_run_writes_the_finished_batches(tmp_path):
+    script = tmp_path / "run.py"
+    script.write_text(_SIGINT_RUN)
+    out = tmp_path / "db"
+    proc = subprocess.Popen([sys.executable, str(script), str(out)], stdout=subprocess.PIPE)
+    try:
+        assert proc.stdout.readline() == b"running\n"
+        proc.send_signal(signal.SIGINT)  # to the main process only; workers ignore it anyway
+        assert proc.wait(timeout=60) == 130
+    finally:
+        proc.kill()
+        proc.wait()
+    written = read(out)
+    assert 0 < len(written) < 8000
+    assert not written.duplicated(["context", "hypothesis_id"]).any()

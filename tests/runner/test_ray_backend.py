@@ -97,6 +97,21 @@ def test_a_worker_that_dies_every_time_fails_after_the_retries(tmp_path, local_r
         simulate(SMALL, tmp_path / "ray", workers=1, execute_tasks=backend)
 
 
+def test_an_interrupted_ray_run_writes_the_batches_it_received(tmp_path, local_ray):
+    def interrupt(done, total):
+        if done > 0:
+            raise KeyboardInterrupt
+
+    out = tmp_path / "ray"
+    with pytest.raises(KeyboardInterrupt):  # every row would wait in the buffer until the end
+        simulate(CONFIG, out, workers=2, backend="ray", progress=interrupt, flush_seconds=1e9)
+    written = read(out)
+    assert 0 < len(written) < 400
+    simulate(CONFIG, out, workers=2, backend="ray")
+    simulate(CONFIG, tmp_path / "local", workers=1)
+    pd.testing.assert_frame_equal(_rows(tmp_path / "local"), _rows(out))
+
+
 def test_unknown_backend_and_address_without_ray_are_refused(tmp_path):
     with pytest.raises(ConfigError, match="unknown backend 'dask'; expected one of local, ray"):
         simulate(CONFIG, tmp_path / "x", backend="dask")

@@ -179,7 +179,9 @@ def simulate(
     execute_tasks : a backend object to use instead of ``backend`` (same call signature).
     flush_rows, flush_seconds : finished rows are written once this many are buffered or this
         long after the last write (by each worker of the local pool, which writes its own); a
-        kill loses at most those (they are rerun on resume).
+        kill loses at most those (they are rerun on resume). A run stopped by Ctrl-C or an error
+        writes what it finished before it stops (the local pool's workers first finish the tasks
+        already sent to them, for at most ``pool.STOP_GRACE`` seconds).
     """
     from grasplens.database import open_run, stored_ids
 
@@ -212,15 +214,22 @@ def simulate(
     buffer = RowBuffer(out, flush_rows, flush_seconds)
     if progress:
         progress(0, total)
-    for batch in finished:
-        if isinstance(batch, pa.Table):  # a backend that leaves the writing to this process
-            buffer.add(batch)
-            batch = BatchDone(batch.num_rows, outcome_counts(batch))
-        done += batch.rows
-        for outcome, count in batch.outcomes.items():
-            outcomes[outcome] = outcomes.get(outcome, 0) + count
-        if progress:
-            progress(done, total)
-    buffer.flush()
+    try:
+        for batch in finished:
+            if isinstance(batch, pa.Table):  # a backend that leaves the writing to this process
+                buffer.add(batch)
+                batch = BatchDone(batch.num_rows, outcome_counts(batch))
+            done += batch.rows
+            for outcome, count in batch.outcomes.items():
+                outcomes[outcome] = outcomes.get(outcome, 0) + count
+            if progress:
+                progress(done, total)
+    finally:
+        # Also when stopped early (Ctrl-C, an error): the backend stops its workers now, not
+        # when the traceback is freed, and what has finished is written.
+        close = getattr(finished, "close", None)
+        if close is not None:
+            close()
+        buffer.flush()
     peak = pool.peak_rss if pool is not None else peak_rss()
     return RunStats(total, done, skipped, time.perf_counter() - start, outcomes, peak)

@@ -11,6 +11,10 @@ runs once: there are no retries here, unlike Ray).
 A worker that raises stops the run with its exception (a worker's traceback is attached as a
 note); one that dies (killed, out of memory, a crash in native code) stops it with an error
 naming the process. Either way the rows written so far stay, and a rerun resumes.
+
+A run that stops early (Ctrl-C, an error, the caller closing the iterator) hands out no more
+tasks: each worker finishes the tasks already sent to it, writes its rows and ends, for at most
+``STOP_GRACE`` seconds, after which the rest are terminated (so is everything at a second Ctrl-C).
 """
 
 from __future__ import annotations
@@ -36,6 +40,7 @@ from grasplens.sim.batch import BatchTask
 __all__ = ["BatchDone", "RowBuffer", "WritingPool", "outcome_counts", "peak_rss"]
 
 PREFETCH = 2  # tasks queued per worker, so a worker never waits for the main process
+STOP_GRACE = 30.0  # seconds a stopped run waits for its workers to write what they finished
 
 
 @dataclass(frozen=True)
@@ -94,10 +99,11 @@ class RowBuffer:
     def flush(self) -> None:
         from grasplens.database import write_batch
 
-        if self._tables:
-            write_batch(self.out, pa.concat_tables(self._tables))
-            self._tables.clear()
-            self._rows = 0
+        # Taken out before the write: a write cut short (Ctrl-C, a kill) loses these rows, to be
+        # simulated again on resume, and a flush after it can never write them twice.
+        tables, self._tables, self._rows = self._tables, [], 0
+        if tables:
+            write_batch(self.out, pa.concat_tables(tables))
         self._last_write = time.monotonic()
 
 
@@ -159,6 +165,7 @@ class WritingPool:
         ctx = mp.get_context(self.method)
         self._queue, self._stopped = deque(tasks), set()
         procs: dict = {}  # connection to the worker → its process
+        running: dict = {}  # the same, for the workers that have not closed yet
         try:
             for _ in range(min(self.workers, len(tasks))):
                 here, there = ctx.Pipe()
@@ -170,10 +177,14 @@ class WritingPool:
                 proc.start()
                 there.close()
                 procs[here] = proc
+            running.update(procs)
             for conn in procs:
                 for _ in range(PREFETCH):
                     self._hand_out(conn)
-            yield from self._collect(dict(procs))
+            yield from self._collect(running)
+        except BaseException:  # GeneratorExit included: the caller stopped early
+            self._wind_down(running)
+            raise
         finally:
             for proc in procs.values():
                 if proc.is_alive():
@@ -192,6 +203,21 @@ class WritingPool:
                 self._stopped.add(conn)
         except OSError:  # the worker is gone (a broken pipe): its sentinel says how
             pass
+
+    def _wind_down(self, running: dict) -> None:
+        """Hand out nothing more, and give each running worker up to STOP_GRACE seconds to
+        finish the tasks it was sent and write its rows."""
+        self._queue.clear()
+        for conn in running:
+            self._hand_out(conn)  # None, to each worker not yet told to stop
+        deadline = time.monotonic() + STOP_GRACE
+        for conn in running:
+            try:
+                while conn.poll(max(0.0, deadline - time.monotonic())):
+                    if conn.recv()[0] != "done":  # "closed" (its rows written) or "error"
+                        break
+            except (EOFError, OSError):  # it has died meanwhile
+                pass
 
     def _collect(self, running: dict) -> Iterator[BatchDone]:
         """Read the workers' reports until every worker has closed."""
