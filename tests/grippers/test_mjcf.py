@@ -6,6 +6,7 @@ import dataclasses
 import hashlib
 import json
 import re
+import warnings
 from pathlib import Path
 
 import mujoco
@@ -14,6 +15,7 @@ import pytest
 
 from grasplens.errors import GripperError
 from grasplens.geometry import SE3
+from grasplens.grippers import PG70
 from grasplens.grippers.base import GRIPPER_CONAFFINITY, GRIPPER_CONTYPE, GRIPPER_GROUP
 from grasplens.grippers.mjcf import MjcfGripper, gripper_from_path, load_mjcf_gripper
 from grasplens.objects import load_object
@@ -599,3 +601,26 @@ def test_a_recorded_name_other_than_the_adapters_is_refused(gripper, xml_path):
     )
     with pytest.raises(GripperError, match=expected):
         gripper_from_path(xml_path, **config)
+
+
+def test_a_model_with_its_own_options_builds_with_the_scenes_and_no_warning(
+    tmp_path, cube, monkeypatch
+):
+    # Models made to be simulated alone often set these; the scene's must win, silently (MuJoCo
+    # would warn at every scene built and append to MUJOCO_LOG.TXT in the working folder).
+    own = (
+        '<option timestep="0.0005" integrator="RK4" gravity="0 0 -1" o_solref="0.1 2"/>\n'
+        '  <size memory="10M" nuserdata="3"/>\n  <default>'
+    )
+    path = _write(tmp_path / "model", MODEL.replace("<default>", own, 1))
+    gripper = load_mjcf_gripper(path)
+    monkeypatch.chdir(tmp_path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        scene = build_scene(cube, gripper, parse_context("table:0"))
+    reference = build_scene(cube, PG70, parse_context("table:0"))
+    assert scene.model.opt.timestep == reference.model.opt.timestep
+    assert scene.model.opt.integrator == reference.model.opt.integrator
+    np.testing.assert_array_equal(scene.model.opt.gravity, reference.model.opt.gravity)
+    assert scene.model.nuserdata == reference.model.nuserdata
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()

@@ -94,6 +94,10 @@ __all__ = [
 MODEL_SUFFIXES = (".xml", ".mjcf", ".urdf")
 PREFIX = "gripper/"  # names of the attached model inside a scene
 _ADDED_TCP_SITE = "grasplens_tcp"
+_OPTION_FIELDS = tuple(n for n in dir(mujoco.MjSpec().option) if not n.startswith("_"))
+_SIZE_FIELDS = ("memory", "nconmax", "nemax", "njmax", "nkey", "nstack", "nuserdata") + tuple(
+    n for n in dir(mujoco.MjSpec()) if n.startswith("nuser_")
+)
 _ADAPTER_KEYS = (
     "name",
     "tcp_site",
@@ -182,6 +186,7 @@ class MjcfGripper(Gripper):
             )
         child = _load_spec(Path(self.model_path))
         _prepare(child, self)
+        _take_scene_globals(child, spec)
         # The model's world frame goes where T_tcp_model puts it, so its TCP is the base frame.
         pose_tcp_model = self.pose_model_tcp.inverse()
         frame = base.add_frame(pos=list(pose_tcp_model.pos), quat=list(pose_tcp_model.quat))
@@ -323,6 +328,20 @@ def _sha256(path: Path) -> str:
         return hashlib.sha256(path.read_bytes()).hexdigest()
     except OSError as exc:
         raise GripperError(f"cannot read gripper file {str(path)!r}: {exc}") from exc
+
+
+def _take_scene_globals(child: mujoco.MjSpec, spec: mujoco.MjSpec) -> None:
+    """Give the model the scene's physics options and sizes before it is attached.
+
+    The scene's values win anyway; a model made to be simulated alone that sets its own (a
+    timestep, an integrator, memory) would otherwise make MuJoCo warn at every scene built, and
+    append each warning to MUJOCO_LOG.TXT in the working folder.
+    """
+    for name in _OPTION_FIELDS:
+        value = getattr(spec.option, name)
+        setattr(child.option, name, value.copy() if isinstance(value, np.ndarray) else value)
+    for name in _SIZE_FIELDS:
+        setattr(child, name, getattr(spec, name))
 
 
 def _load_spec(model: Path) -> mujoco.MjSpec:
