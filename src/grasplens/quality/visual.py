@@ -40,6 +40,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from grasplens._small_arrays import all_, max_, norm
 from grasplens.errors import QualityError
 
 if TYPE_CHECKING:
@@ -63,11 +64,6 @@ VISUAL_COLUMNS: tuple[str, ...] = ("q1", "q2", "q3", "n_contacts", "reason")
 # Relative tolerance for duplicate contacts and for collinearity (singular-value ratio).
 _TOL = 1e-9
 _TINY = np.finfo(float).tiny
-
-# What ndarray.all() and .max() call, without their Python wrappers: these reductions see a few
-# numbers per grasp, and a simulation trial computes the metrics of every grasp.
-_all = np.logical_and.reduce
-_max = np.maximum.reduce
 
 
 @dataclass(frozen=True)
@@ -114,21 +110,15 @@ def _as_point(point: Any, name: str) -> np.ndarray:
     return arr
 
 
-def _norm(x: np.ndarray) -> float:
-    """np.linalg.norm of a 1-D float array with the same bits: it is sqrt(x.dot(x)) there too,
-    behind a few microseconds of argument handling (a lot for the few points of a grasp)."""
-    return math.sqrt(x.dot(x))
-
-
 def _distinct(pts: np.ndarray) -> np.ndarray:
     """Rows of finite ``pts`` without duplicates (first occurrence kept, finger order)."""
     if len(pts) == 0:
         return pts
-    tol = _TOL * max(float(_max(np.abs(pts), axis=None)), _TINY)
+    tol = _TOL * max(float(max_(np.abs(pts), axis=None)), _TINY)
     kept: list[np.ndarray] = []
     for p in pts:
         for q in kept:
-            if not _norm(p - q) > tol:
+            if not norm(p - q) > tol:
                 break
         else:
             kept.append(p)
@@ -180,7 +170,7 @@ class _Contacts:
 
     def __init__(self, pts: np.ndarray):
         self.pts = pts
-        self.finite = bool(_all(np.isfinite(pts), axis=None))
+        self.finite = bool(all_(np.isfinite(pts), axis=None))
         self._distinct: np.ndarray | None = None
         self._flat: bool | None = None
         self._polygon: np.ndarray | None = None
@@ -257,16 +247,16 @@ def _q2(c: _Contacts, com: np.ndarray, contour: np.ndarray) -> tuple[float, str 
     if not c.finite:
         return math.nan, "contacts contain(s) NaN or inf"
     for name, arr in (("centre of mass", com), ("contour", contour)):
-        if not _all(np.isfinite(arr), axis=None):
+        if not all_(np.isfinite(arr), axis=None):
             return math.nan, f"{name} contain(s) NaN or inf"
     # The largest of np.linalg.norm(contour - com, axis=1), which is sqrt(add.reduce(x * x,
     # axis=1)): sqrt is monotonic, so one sqrt of the largest sum gives the same bits.
     offset = contour - com
-    d_max = math.sqrt(_max(np.add.reduce(offset * offset, axis=1)))
+    d_max = math.sqrt(max_(np.add.reduce(offset * offset, axis=1)))
     if d_max == 0.0:
         return math.nan, "contour collapses onto the centre of mass (d_max = 0)"
     p_c = _mean(c.distinct)
-    return float(1.0 - _norm(com - p_c) / d_max), None
+    return float(1.0 - norm(com - p_c) / d_max), None
 
 
 def q1_regularity(points: Any) -> float:

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from grasplens._small_arrays import all_, any_, largest, norm
 from grasplens.geometry.se3 import SE3, quat_multiply, rotate
 from grasplens.outcomes import OUTCOMES
 from grasplens.quality.visual import finger_centroids_unchecked, visual_quality_unchecked
@@ -87,26 +88,6 @@ class _SimFailure(Exception):
     """Internal: the physics went wrong; becomes a sim_failure outcome."""
 
 
-# ndarray.any()/.all() reach these ufunc reductions through Python wrappers, which cost more
-# than the reduction of a few numbers (the more so with caches cold from mj_step): the trial
-# calls them directly (same reduction, same result).
-_any = np.logical_or.reduce
-_all = np.logical_and.reduce
-
-
-def _largest(x: np.ndarray):
-    """x.max() of an array without signed zeros (|qvel|, integer codes), NaN if x has one, at a
-    third of its cost for a few numbers: argmax is a plain C method (it also picks the first
-    NaN), max a ufunc reduction behind a Python wrapper. Checked every few steps."""
-    return x[x.argmax()]
-
-
-def _norm(x: np.ndarray) -> float:
-    """np.linalg.norm of a 1-D float array with the same bits: it is sqrt(x.dot(x)) there too,
-    behind a few microseconds of argument handling."""
-    return math.sqrt(x.dot(x))
-
-
 class _Views:
     """What a trial reads or writes every few steps, fetched once per scene (see _views).
 
@@ -152,10 +133,10 @@ def _views(scene: Scene) -> _Views:
 def _check_physics(v: _Views) -> None:
     """Raise _SimFailure on any MuJoCo warning, non-finite state or runaway speed."""
     counts = v.warnings
-    if _any(counts):
+    if any_(counts):
         names = [mujoco.mjtWarning(i).name for i in np.flatnonzero(counts)]
         raise _SimFailure("MuJoCo warning: " + ", ".join(names))
-    if not (_all(np.isfinite(v.qpos)) and _all(np.isfinite(v.qvel))):
+    if not (all_(np.isfinite(v.qpos)) and all_(np.isfinite(v.qvel))):
         raise _SimFailure("NaN or infinite state")
     _check_speed(v)
 
@@ -170,7 +151,7 @@ def _check_speed(v: _Views) -> np.ndarray:
     if v.warnings[_BADQACC]:
         raise _SimFailure("MuJoCo warning: mjWARN_BADQACC (unstable simulation, state reset)")
     speed = np.abs(v.qvel, out=v.speed)
-    top = _largest(speed)
+    top = largest(speed)
     if top > _DIVERGED_SPEED:
         raise _SimFailure(f"diverged: speed {top:.3g} > {_DIVERGED_SPEED}")
     return speed
@@ -183,10 +164,10 @@ def _penetrations(scene: Scene) -> tuple[bool, bool]:
         return False, False
     contact = d.contact  # a new wrapper at each access: read once
     deep = contact.dist < -scene.options.collision_tolerance
-    if not _any(deep):
+    if not any_(deep):
         return False, False
     geom = contact.geom[deep]
-    worst = _largest(scene.pair_kind[geom[:, 0], geom[:, 1]])
+    worst = largest(scene.pair_kind[geom[:, 0], geom[:, 1]])
     return bool(worst == PAIR_GRIPPER_OBJECT), bool(worst == PAIR_GRIPPER_ENV)
 
 
@@ -418,10 +399,10 @@ def _run(
         mujoco.mj_step(m, d, _CHECK_EVERY)
         steps += _CHECK_EVERY
         speed = _check_speed(v)
-        if steps >= plan.min_close and _largest(speed[joint_dof]) < _STOP_SPEED:
+        if steps >= plan.min_close and largest(speed[joint_dof]) < _STOP_SPEED:
             break
     _check_physics(v)
-    disp_close = _norm(v.object_qpos[:3] - start_obj)
+    disp_close = norm(v.object_qpos[:3] - start_obj)
     opening = gripper.opening(v.qpos[scene.joint_qpos])
     pos_now, rot_now = _object_pose(v)
     contacts = _finger_contacts(scene, v, pos_now, rot_now)
@@ -468,7 +449,7 @@ def _run(
     mujoco.mj_step(m, d, plan.hold_steps)
     steps += len(plan.lift_speeds) * _CHECK_EVERY + plan.hold_steps
     _check_physics(v)
-    disp_lift = _norm(_object_in_tcp(v) - rel0)
+    disp_lift = norm(_object_in_tcp(v) - rel0)
     held = _finger_contacts(scene, v, *_object_pose(v))[3]
     n_touching = len(set(held.tolist()))
     base["disp_lift"] = disp_lift
