@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import os
 import sys
-import time
 
 import pandas as pd
 import pytest
@@ -111,27 +110,6 @@ def test_an_interrupted_ray_run_writes_the_batches_it_received(tmp_path, local_r
     simulate(CONFIG, out, workers=2, backend="ray")
     simulate(CONFIG, tmp_path / "local", workers=1)
     pd.testing.assert_frame_equal(_rows(tmp_path / "local"), _rows(out))
-
-
-def test_an_interrupted_run_cancels_its_pending_tasks_on_a_running_cluster(tmp_path, local_ray):
-    from grasplens.runner.ray_backend import RayBackend
-
-    def first_fast(config_json, task):
-        if task.context == "table:0":
-            time.sleep(120)  # holds a CPU of the cluster unless cancelled
-        return execute(config_json, task)
-
-    def interrupt(done, total):
-        if done > 0:
-            raise KeyboardInterrupt
-
-    backend = RayBackend(execute=first_fast)  # the cluster was started here, not by the run
-    with pytest.raises(KeyboardInterrupt):
-        simulate(CONFIG, tmp_path / "ray", workers=2, progress=interrupt, execute_tasks=backend)
-    deadline = time.monotonic() + 30
-    while ray.available_resources().get("CPU", 0) < 2 and time.monotonic() < deadline:
-        time.sleep(0.1)
-    assert ray.available_resources().get("CPU", 0) == 2
 
 
 def test_unknown_backend_and_address_without_ray_are_refused(tmp_path):

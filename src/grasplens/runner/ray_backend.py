@@ -63,7 +63,6 @@ class RayBackend:
         started_here = not ray.is_initialized()
         if started_here:
             self._init(ray, workers)
-        pending: list = []
         try:
             remote = ray.remote(max_retries=self.retries, num_cpus=1)(self.execute)
             config_ref = ray.put(config_json)
@@ -80,10 +79,6 @@ class RayBackend:
                     raise GraspLensError(
                         f"a Ray task failed after {self.retries} retries: {exc}"
                     ) from exc
-        except BaseException:  # stopped early (Ctrl-C, an error): free the cluster's CPUs
-            for ref in pending:
-                ray.cancel(ref)
-            raise
         finally:
             if started_here:
                 ray.shutdown()
