@@ -2,13 +2,22 @@
 
 from __future__ import annotations
 
+import inspect
+import re
+
 import numpy as np
 import pytest
 import trimesh
 from numpy.testing import assert_allclose
 
 from grasplens.errors import ConfigError, MeshError
-from grasplens.objects import SUPPORTED_EXTENSIONS, load_mesh, load_object, object_name
+from grasplens.objects import (
+    MAX_FACES,
+    SUPPORTED_EXTENSIONS,
+    load_mesh,
+    load_object,
+    object_name,
+)
 from grasplens.objects.loading import repair_mesh
 
 #: Extents (m) from shared/data/ycb/README.md, in no particular axis order.
@@ -199,3 +208,68 @@ def test_load_object_with_a_missing_mesh_path_names_the_file(tmp_path):
 def test_load_object_refuses_an_unknown_decomposition(tmp_path):
     with pytest.raises(ConfigError, match=r"decomposition 'magic' is unknown.*coacd"):
         load_object("box", decomposition="magic")
+
+
+def _icosphere_file(tmp_path):
+    sphere = trimesh.creation.icosphere(subdivisions=2, radius=0.05)  # 320 faces
+    return _write_obj(tmp_path / "ball.obj", sphere.vertices, sphere.faces), len(sphere.faces)
+
+
+def test_a_mesh_at_the_face_limit_loads_and_one_face_more_is_refused(tmp_path):
+    path, n_faces = _icosphere_file(tmp_path)
+    assert len(load_mesh(path, max_faces=n_faces).faces) == n_faces
+    with pytest.raises(
+        MeshError,
+        match=re.escape(
+            f"ball.obj' has {n_faces} faces, more than the limit of {n_faces - 1}; simplify it "
+            "(e.g. trimesh's simplify_quadric_decimation or MeshLab) or raise the limit with "
+            "--max-faces N"
+        ),
+    ):
+        load_mesh(path, max_faces=n_faces - 1)
+
+
+def test_load_object_refuses_a_mesh_over_the_face_limit_before_decomposing_it(tmp_path):
+    path, n_faces = _icosphere_file(tmp_path)
+    cache = tmp_path / "cache"
+    with pytest.raises(MeshError, match=rf"ball\.obj' has {n_faces} faces, more than the limit"):
+        load_object(path, max_faces=100, decomposition="hull", cache_dir=cache)
+    assert not cache.exists() or not any(cache.iterdir())  # no decomposition was cached
+    obj = load_object(path, max_faces=n_faces, decomposition="hull", cache_dir=cache)
+    assert len(obj.mesh.faces) == n_faces
+
+
+def test_the_face_limit_is_checked_before_repair(tmp_path):
+    # An open mesh over the limit is refused for its size, not for its holes.
+    sphere = trimesh.creation.icosphere(subdivisions=2, radius=0.05)
+    path = _write_obj(tmp_path / "open.obj", sphere.vertices, sphere.faces[:-40])
+    with pytest.raises(MeshError, match=r"open\.obj' has 280 faces, more than the limit of 100"):
+        load_mesh(path, max_faces=100)
+
+
+def test_face_counts_in_the_message_have_thousands_separators(tmp_path):
+    sphere = trimesh.creation.icosphere(subdivisions=5, radius=0.05)  # 20,480 faces
+    path = _write_obj(tmp_path / "fine.obj", sphere.vertices, sphere.faces)
+    with pytest.raises(MeshError, match=r"has 20,480 faces, more than the limit of 1,000;"):
+        load_mesh(path, max_faces=1000)
+
+
+def test_the_default_face_limit_is_200_000():
+    assert MAX_FACES == 200_000
+    for function in (load_mesh, load_object):
+        assert inspect.signature(function).parameters["max_faces"].default == MAX_FACES
+
+
+@pytest.mark.parametrize("bad", [0, -5, 1.5, True, "100", None])
+def test_a_face_limit_that_is_not_a_positive_integer_is_refused(tmp_path, bad):
+    path, _ = _icosphere_file(tmp_path)
+    message = re.escape(f"max_faces {bad!r} is invalid; expected a positive integer")
+    with pytest.raises(ConfigError, match=message):
+        load_mesh(path, max_faces=bad)
+    with pytest.raises(ConfigError, match=message):
+        load_object("box", max_faces=bad)  # checked for built-ins too
+
+
+def test_a_numpy_integer_face_limit_is_accepted(tmp_path):
+    path, n_faces = _icosphere_file(tmp_path)
+    assert len(load_mesh(path, max_faces=np.int64(n_faces)).faces) == n_faces

@@ -21,7 +21,7 @@ from grasplens.objects.builtin import (
     is_builtin_spec,
 )
 from grasplens.objects.decomposition import DECOMPOSITION_METHODS, convex_decomposition
-from grasplens.objects.loading import SUPPORTED_EXTENSIONS, load_mesh
+from grasplens.objects.loading import MAX_FACES, SUPPORTED_EXTENSIONS, check_max_faces, load_mesh
 from grasplens.objects.mass import DEFAULT_DENSITY, MassProperties, mass_properties
 from grasplens.objects.model import CollisionPart, ObjectModel, describe, mesh_hash
 from grasplens.objects.stable_poses import StablePose, stable_poses
@@ -32,12 +32,14 @@ __all__ = [
     "DECOMPOSITION_METHODS",
     "DEFAULT_DENSITY",
     "GENERIC_MESH_STEMS",
+    "MAX_FACES",
     "SUPPORTED_EXTENSIONS",
     "CollisionPart",
     "MassProperties",
     "PLANAR_OBJECTS",
     "ObjectModel",
     "StablePose",
+    "check_max_faces",
     "convex_decomposition",
     "describe",
     "load_mesh",
@@ -82,6 +84,7 @@ def load_object(
     density: float = DEFAULT_DENSITY,
     decomposition: str = "coacd",
     cache_dir: str | PathLike[str] | None = None,
+    max_faces: int = MAX_FACES,
 ) -> ObjectModel:
     """Build an :class:`ObjectModel` from a built-in spec or a mesh file.
 
@@ -96,6 +99,9 @@ def load_object(
         through MuJoCo primitives).
     cache_dir : convex decomposition cache folder (see
         :func:`~grasplens.objects.decomposition.cache_directory`).
+    max_faces : most faces a mesh file may have (as stored, before repair), checked right after
+        reading and before repair, decomposition or stable poses; built-ins are not limited
+        (their meshes are small and fixed).
 
     Returns
     -------
@@ -106,10 +112,12 @@ def load_object(
     ------
     ConfigError
         Unknown name that is not a mesh path, bad built-in size syntax, bad mass or density,
-        unknown decomposition method.
+        unknown decomposition method, ``max_faces`` not a positive integer.
     MeshError
-        The mesh file cannot be loaded, repaired or decomposed.
+        The mesh file cannot be loaded, repaired or decomposed, or has more than ``max_faces``
+        faces.
     """
+    max_faces = check_max_faces(max_faces)
     if decomposition not in DECOMPOSITION_METHODS:
         raise ConfigError(
             f"decomposition {decomposition!r} is unknown; expected one of {DECOMPOSITION_METHODS}"
@@ -136,7 +144,7 @@ def load_object(
             "with sizes such as 'box:0.05x0.15x0.2') nor an existing mesh file "
             f"({', '.join(SUPPORTED_EXTENSIONS)})"
         )
-    mesh = load_mesh(path)
+    mesh = load_mesh(path, max_faces=max_faces)
     props = mass_properties(mesh, mass=mass, density=density)
     name = object_name(path)
     pieces = convex_decomposition(

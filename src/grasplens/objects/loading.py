@@ -3,8 +3,10 @@
 :func:`load_mesh` reads OBJ/STL/PLY/GLB with trimesh, merges duplicated vertices (including the
 texture and normal seam duplicates of textured OBJ files, which otherwise leave a "closed" mesh
 full of open edges), drops degenerate and duplicate faces, fills small holes, makes the winding
-consistent and outward, and checks the result: at least one face, finite coordinates, a size
-between 1 mm and 2 m, closed, positive volume. Every refusal is a
+consistent and outward, and checks the result: at least one face and at most :data:`MAX_FACES`
+(checked before any repair: the work downstream, from stable poses to convex decomposition,
+grows with the face count), finite coordinates, a size between 1 mm and 2 m, closed, positive
+volume. Every refusal is a
 :class:`~grasplens.errors.MeshError` naming the file, the problem and what was expected. The
 mesh keeps the file's frame (nothing is re-centred) so that user annotations stay valid.
 Textures are not kept: merging seam vertices discards per-vertex UVs. Not for mass properties
@@ -13,15 +15,24 @@ or collision geometry (see :mod:`grasplens.objects.mass`, :mod:`grasplens.object
 
 from __future__ import annotations
 
+from numbers import Integral
 from os import PathLike
 from pathlib import Path
 
 import numpy as np
 import trimesh
 
-from grasplens.errors import MeshError
+from grasplens.errors import ConfigError, MeshError
 
-__all__ = ["MAX_EXTENT_M", "MIN_EXTENT_M", "SUPPORTED_EXTENSIONS", "load_mesh", "repair_mesh"]
+__all__ = [
+    "MAX_EXTENT_M",
+    "MAX_FACES",
+    "MIN_EXTENT_M",
+    "SUPPORTED_EXTENSIONS",
+    "check_max_faces",
+    "load_mesh",
+    "repair_mesh",
+]
 
 #: File extensions :func:`load_mesh` reads (lower case, with the dot).
 SUPPORTED_EXTENSIONS: tuple[str, ...] = (".obj", ".stl", ".ply", ".glb")
@@ -29,15 +40,30 @@ SUPPORTED_EXTENSIONS: tuple[str, ...] = (".obj", ".stl", ".ply", ".glb")
 MIN_EXTENT_M = 1e-3
 #: Largest accepted largest bounding-box side, metres.
 MAX_EXTENT_M = 2.0
+#: Most faces a mesh file may have by default (as stored, before repair). Stable poses and the
+#: convex decomposition grow with the face count: a 1.3M-face scan took minutes and 5 GB.
+MAX_FACES = 200_000
 
 
-def load_mesh(path: str | PathLike[str]) -> trimesh.Trimesh:
+def check_max_faces(max_faces: object) -> int:
+    """``max_faces`` as an int if it is a positive integer; :class:`ConfigError` otherwise."""
+    if isinstance(max_faces, bool) or not isinstance(max_faces, Integral) or max_faces < 1:
+        raise ConfigError(
+            f"max_faces {max_faces!r} is invalid; expected a positive integer number of faces "
+            f"(default {MAX_FACES:,})"
+        )
+    return int(max_faces)
+
+
+def load_mesh(path: str | PathLike[str], *, max_faces: int = MAX_FACES) -> trimesh.Trimesh:
     """Read, repair and validate a mesh file.
 
     Parameters
     ----------
     path : a ``.obj``, ``.stl``, ``.ply`` or ``.glb`` file, coordinates in metres. A GLB scene is
         flattened with its node transforms applied.
+    max_faces : most faces the file may have (counted as stored, before repair); a larger mesh
+        is refused before any work is done on it.
 
     Returns
     -------
@@ -47,9 +73,13 @@ def load_mesh(path: str | PathLike[str]) -> trimesh.Trimesh:
     Raises
     ------
     MeshError
-        The file is missing, has an unsupported extension, cannot be parsed, has no faces,
-        non-finite vertices, an absurd size, is not closed, or encloses no volume.
+        The file is missing, has an unsupported extension, cannot be parsed, has no faces or
+        more than ``max_faces``, non-finite vertices, an absurd size, is not closed, or
+        encloses no volume.
+    ConfigError
+        ``max_faces`` is not a positive integer.
     """
+    max_faces = check_max_faces(max_faces)
     file = Path(path).expanduser().resolve()
     label = f"mesh '{file}'"
     if file.suffix.lower() not in SUPPORTED_EXTENSIONS:
@@ -67,6 +97,12 @@ def load_mesh(path: str | PathLike[str]) -> trimesh.Trimesh:
             f"{type(exc).__name__}: {exc}"
         ) from exc
     faces = np.asarray(getattr(raw, "faces", np.empty((0, 3))), dtype=np.int64).reshape(-1, 3)
+    if len(faces) > max_faces:
+        raise MeshError(
+            f"{label} has {len(faces):,} faces, more than the limit of {max_faces:,}; simplify it "
+            "(e.g. trimesh's simplify_quadric_decimation or MeshLab) or raise the limit with "
+            "--max-faces N"
+        )
     vertices = np.asarray(getattr(raw, "vertices", np.empty((0, 3))), dtype=float).reshape(-1, 3)
     mesh = repair_mesh(vertices, faces, label=label)
     mesh.metadata["file_path"] = str(file)
