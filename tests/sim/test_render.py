@@ -3,9 +3,13 @@
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
+import textwrap
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # effective only if mujoco is not imported yet
 
+import matplotlib.image
 import mujoco  # noqa: E402
 import numpy as np
 import pytest
@@ -14,7 +18,12 @@ from grasplens.geometry.se3 import SE3
 from grasplens.grippers.soft_hand import SOFT_HAND
 from grasplens.objects import load_object
 from grasplens.sim import build_scene, parse_context, render, run_trial
-from grasplens.sim.render import bottom_view, fallback_bottom_view, render_bottom_view
+from grasplens.sim.render import (
+    RenderFallbackWarning,
+    bottom_view,
+    fallback_bottom_view,
+    render_bottom_view,
+)
 
 
 @pytest.fixture(scope="module")
@@ -55,10 +64,12 @@ def test_without_gl_the_fallback_is_used(grasped, monkeypatch):
         raise RuntimeError("no EGL display")
 
     monkeypatch.setattr(render.mujoco, "Renderer", no_gl)
-    view = bottom_view(grasped, width=96, height=64)
+    with pytest.warns(RenderFallbackWarning, match="drawn with matplotlib .*: .*no EGL display"):
+        view = bottom_view(grasped, width=96, height=64)
     assert view.backend == "matplotlib" and "no EGL display" in view.reason
     assert view.image.shape == (64, 96, 3) and _not_blank(view.image)
-    assert render_bottom_view(grasped, width=96, height=64).shape == (64, 96, 3)
+    with pytest.warns(RenderFallbackWarning):
+        assert render_bottom_view(grasped, width=96, height=64).shape == (64, 96, 3)
 
 
 @pytest.mark.skipif(not _gl_available(), reason="no OpenGL context (set MUJOCO_GL=egl)")
@@ -105,3 +116,68 @@ def test_renderer_is_closed_even_when_rendering_fails(grasped, monkeypatch):
         bottom_view(grasped)
     assert closed == [True]
     np.testing.assert_array_equal(grasped.model.geom_rgba[table], rgba)
+
+
+# Two pictures, as `grasplens explain` takes (query and alternative), then one PNG written: with
+# GLFW and no usable display MuJoCo used to abort (SIGABRT) at the second renderer.
+_EXPLAIN_LIKE = textwrap.dedent(
+    """
+    import sys
+    import matplotlib.image
+    import numpy as np
+    from grasplens.grippers.soft_hand import SOFT_HAND
+    from grasplens.objects import load_object
+    from grasplens.sim import build_scene, parse_context, render
+    if len(sys.argv) > 2:  # pretend the GLFW check passed: exercise the in-process failure
+        render._glfw_probe_failure = lambda requested: None
+    scene = build_scene(load_object("box"), SOFT_HAND, parse_context("table:0"))
+    views = [render.bottom_view(scene, width=64, height=48) for _ in range(2)]
+    print([v.backend for v in views])
+    matplotlib.image.imsave(sys.argv[1], np.hstack([v.image for v in views]))
+    """
+)
+
+
+def _run_without_usable_display(tmp_path, display: str | None, *args: str):
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    env["MUJOCO_GL"] = "glfw"
+    if display is not None:
+        env["DISPLAY"] = display
+    png = tmp_path / "view.png"
+    done = subprocess.run(
+        [sys.executable, "-c", _EXPLAIN_LIKE, str(png), *args],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    return done, png
+
+
+def _assert_fallback_pictures(done, png, reason: str):
+    assert done.returncode == 0, done.stderr[-2000:]  # not -6 (SIGABRT)
+    assert done.stdout.strip() == "['matplotlib', 'matplotlib']"
+    image = matplotlib.image.imread(png)
+    assert image.shape[:2] == (48, 128)
+    assert done.stderr.count("RenderFallbackWarning") == 1  # one notice, not one per picture
+    assert reason in done.stderr
+
+
+def test_glfw_without_a_display_draws_the_fallback_instead_of_aborting(tmp_path):
+    done, png = _run_without_usable_display(tmp_path, None)
+    _assert_fallback_pictures(
+        done, png, "MUJOCO_GL='glfw' selects GLFW, which needs a display, and neither DISPLAY"
+    )
+    assert "GLFWError" not in done.stderr  # GLFW was never started
+
+
+def test_glfw_with_an_unreachable_display_is_checked_in_a_subprocess_first(tmp_path):
+    done, png = _run_without_usable_display(tmp_path, ":4321")  # no X server there
+    _assert_fallback_pictures(done, png, "GLFW, which cannot make a context here")
+    assert "Failed to open display :4321" in done.stderr  # GLFW's reason, from the check
+    assert "GLFWError" not in done.stderr  # the check's GLFW messages stay in its subprocess
+
+
+def test_after_a_failed_context_mujoco_is_not_tried_again_in_the_process(tmp_path):
+    done, png = _run_without_usable_display(tmp_path, ":4321", "skip-the-check")
+    _assert_fallback_pictures(done, png, "FatalError")

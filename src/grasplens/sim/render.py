@@ -8,12 +8,17 @@ point (on the table or lifted) so the object never hides them. Seen from below, 
 the mirror image of a top view: world +x to the right, +y down. When no OpenGL context can be
 made (no EGL/OSMesa, no display), it falls back to :func:`fallback_bottom_view`, a matplotlib
 drawing of the same things: the object's footprint (its collision geoms projected on the
-table), contacts and centre of mass.
+table), contacts and centre of mass, and warns once with a :class:`RenderFallbackWarning`.
 Which path was used is returned with the image. Not for annotating real photographs (see
 ``grasplens.quality``).
 
 ``MUJOCO_GL`` defaults to ``egl`` here; MuJoCo reads it when it is first imported, so it takes
 effect only when this module is imported before ``mujoco`` (otherwise set it in the shell).
+Whether a context may be tried is decided before the first one is made
+(:func:`gl_unavailable_reason`): a failed GLFW context (``MUJOCO_GL=glfw`` without a usable
+display) leaves MuJoCo in a state where the next attempt aborts the whole process (SIGABRT), so
+GLFW is refused without ``DISPLAY``/``WAYLAND_DISPLAY`` and otherwise tried first in a
+subprocess, and after any failed context MuJoCo's renderer is not tried again in this process.
 """
 
 from __future__ import annotations
@@ -22,9 +27,14 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+import functools  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import warnings  # noqa: E402
 from typing import NamedTuple  # noqa: E402
 
 import mujoco  # noqa: E402
+import mujoco.gl_context  # noqa: E402
 import numpy as np  # noqa: E402
 
 from grasplens.sim.scene import Scene  # noqa: E402
@@ -32,8 +42,10 @@ from grasplens.sim.scene import Scene  # noqa: E402
 __all__ = [
     "FINGER_COLOURS",
     "BottomView",
+    "RenderFallbackWarning",
     "bottom_view",
     "fallback_bottom_view",
+    "gl_unavailable_reason",
     "render_bottom_view",
 ]
 
@@ -49,6 +61,28 @@ _MARK_GAP = 0.002  # m: markers this far below the object's lowest point, in fro
 _DOT_RADIUS = 0.004  # m
 _CROSS_HALF = 0.012  # m, half-length of each bar of the centre-of-mass cross
 _VIEW_MARGIN = 1.3  # field of view / footprint size
+_PROBE_TIMEOUT_S = 60.0  # s, the one-off check that a GLFW context can be made
+# Run in a subprocess: makes one tiny offscreen context; on failure prints why (GLFW's own
+# message, which names the display, is more telling than MuJoCo's) and exits 1.
+_GLFW_PROBE = """
+import warnings
+with warnings.catch_warnings(record=True) as caught:
+    warnings.simplefilter("always")
+    try:
+        import mujoco
+        mujoco.Renderer(mujoco.MjModel.from_xml_string("<mujoco/>"), 8, 8).close()
+    except Exception as exc:
+        print(str(caught[0].message) if caught else f"{type(exc).__name__}: {exc}")
+        raise SystemExit(1)
+"""
+# The GL state a failed context leaves is the process's, not a call's: once MuJoCo failed to
+# make a context (mjr_makeContext), the next attempt can abort the process, so the first
+# failure is kept here and no context is tried again.
+_FAILED_CONTEXT: dict[str, str] = {}
+
+
+class RenderFallbackWarning(UserWarning):
+    """A view from below was drawn with matplotlib: MuJoCo's OpenGL renderer cannot run here."""
 
 
 class BottomView(NamedTuple):
@@ -79,11 +113,26 @@ def bottom_view(
     """Render the current state of ``scene`` from below; fall back to matplotlib without GL.
 
     marks : draw the finger-object contacts (dots) and the centre of mass (cross).
+
+    The fallback is announced with a :class:`RenderFallbackWarning` naming the reason (under
+    Python's default warning filter, each distinct reason once per process).
     """
-    try:
-        renderer = mujoco.Renderer(scene.model, height=height, width=width)
-    except Exception as exc:  # no GL context: EGL/OSMesa missing, no display, bad size
-        reason = f"{type(exc).__name__}: {exc}"
+    reason = gl_unavailable_reason()
+    renderer = None
+    if reason is None:
+        try:
+            renderer = mujoco.Renderer(scene.model, height=height, width=width)
+        except mujoco.FatalError as exc:  # inside mjr_makeContext: the process's GL is unusable
+            reason = _FAILED_CONTEXT.setdefault("reason", f"{type(exc).__name__}: {exc}")
+        except Exception as exc:  # no GL context: EGL/OSMesa missing, bad size
+            reason = f"{type(exc).__name__}: {exc}"
+    if renderer is None:
+        warnings.warn(
+            "the view from below is drawn with matplotlib instead of MuJoCo's OpenGL "
+            f"renderer: {reason}",
+            RenderFallbackWarning,
+            stacklevel=1,  # one place: Python's default filter then shows each reason once
+        )
         return BottomView(
             fallback_bottom_view(scene, width=width, height=height, marks=marks),
             "matplotlib",
@@ -94,6 +143,66 @@ def bottom_view(
     finally:
         renderer.close()
     return BottomView(image, "mujoco")
+
+
+def gl_unavailable_reason() -> str | None:
+    """Why MuJoCo's offscreen renderer must not be tried in this process, or None if it may be.
+
+    Decided without making a GL context in this process: rendering switched off
+    (``MUJOCO_GL=disable``); the GLFW backend on X11/Wayland systems without ``DISPLAY`` or
+    ``WAYLAND_DISPLAY``; a GLFW context that cannot be made in a subprocess (checked once per
+    process); or an earlier failed context in this process. EGL and OSMesa fail cleanly and are
+    simply tried.
+    """
+    return _FAILED_CONTEXT.get("reason") or _backend_verdict()
+
+
+@functools.cache
+def _backend_verdict() -> str | None:
+    requested = os.environ.get("MUJOCO_GL", "")
+    context = getattr(mujoco.gl_context, "GLContext", None)
+    if context is None:
+        return (
+            f"MuJoCo's OpenGL rendering is switched off (MUJOCO_GL={requested!r}); "
+            "set MUJOCO_GL=egl to render"
+        )
+    if context.__module__ != "mujoco.glfw":
+        return None
+    x11_or_wayland = sys.platform not in ("darwin", "win32")
+    if x11_or_wayland and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        return (
+            f"MUJOCO_GL={requested!r} selects GLFW, which needs a display, and neither DISPLAY "
+            "nor WAYLAND_DISPLAY is set; set MUJOCO_GL=egl (or osmesa) to render without one"
+        )
+    return _glfw_probe_failure(requested)
+
+
+def _glfw_probe_failure(requested: str) -> str | None:
+    """None if a GLFW context can be made in a subprocess, else why not."""
+    command = [sys.executable, "-c", _GLFW_PROBE]
+    env = dict(os.environ, MUJOCO_GL="glfw")
+    try:
+        done = subprocess.run(
+            command, env=env, capture_output=True, text=True, timeout=_PROBE_TIMEOUT_S
+        )
+    except subprocess.TimeoutExpired:
+        why = f"making a test context took more than {_PROBE_TIMEOUT_S:g} s"
+    except OSError as exc:
+        why = f"the test subprocess could not start: {exc}"
+    else:
+        if done.returncode == 0:
+            return None
+        lines = done.stdout.strip().splitlines()
+        if lines:
+            why = lines[-1]
+        elif done.returncode < 0:
+            why = f"the test subprocess was killed by signal {-done.returncode}"
+        else:
+            why = f"the test subprocess ended with status {done.returncode}"
+    return (
+        f"MUJOCO_GL={requested!r} selects GLFW, which cannot make a context here ({why}); "
+        "set MUJOCO_GL=egl (or osmesa) to render without a display"
+    )
 
 
 def _finger_contacts_world(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
