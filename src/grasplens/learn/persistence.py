@@ -1,15 +1,22 @@
-"""Save and load fitted classifiers without unpickling untrusted files.
+"""Save and load fitted classifiers without running code from the file.
 
-Models go to skops files (``skops.io``): loading lists the types a file would build and refuses
-any outside scikit-learn, NumPy and :mod:`grasplens.learn`, so a file cannot run arbitrary code.
-The metric-sum classifier can also be written as a small JSON document (threshold, features,
-calibration), readable by anyone. Not for training (see :mod:`grasplens.learn.evaluation`).
+Models go to skops files (``skops.io``). Before a skops file is loaded, its ``schema.json`` is read
+as plain JSON and every node in it is checked against :data:`ALLOWED_NODES`, the exact
+(skops loader, class) pairs that the models ``grasplens train`` writes contain. Anything else, in
+particular a function, a method or a class built by calling a constructor with arguments from the
+file, is refused, so a crafted file cannot run code. The metric-sum classifier can also be
+written as a small JSON document (threshold, features, calibration), readable by anyone. Not for
+training (see :mod:`grasplens.learn.evaluation`).
 """
 
 from __future__ import annotations
 
+import io
 import json
+import zipfile
+from collections.abc import Mapping
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -19,19 +26,54 @@ from grasplens.errors import LearnError
 from grasplens.learn.threshold import MetricSumClassifier
 
 __all__ = [
+    "ALLOWED_NODES",
+    "ALLOWED_TYPES",
     "JSON_FORMAT",
-    "TRUSTED_PREFIXES",
     "load_model",
     "load_threshold_json",
+    "model_file_nodes",
     "save_model",
     "save_threshold_json",
     "threshold_from_dict",
     "threshold_to_dict",
 ]
 
-#: A type a skops file may build is trusted when its dotted name starts with one of these.
-TRUSTED_PREFIXES: tuple[str, ...] = ("sklearn.", "numpy.", "grasplens.learn.")
+#: skops loader → the dotted class names a node of that loader may name in a grasplens model.
+#: Exactly what the models of :data:`grasplens.learn.models.MODELS`, fitted, contain (checked by
+#: tests/learn/test_persistence.py). ``ObjectNode`` makes an instance without calling its
+#: constructor and sets its attributes; ``TreeNode`` calls ``Tree(*args)`` and so allows only
+#: scikit-learn's tree; ``NdArrayNode`` reads arrays with ``allow_pickle=False``. Loaders that
+#: import a function (``FunctionNode``), bind a method (``MethodNode``, ``OperatorFuncNode``) or
+#: call a class with arguments from the file (``ConstructorFromReduceNode``, other reduce nodes)
+#: are absent on purpose.
+ALLOWED_NODES: Mapping[str, frozenset[str]] = MappingProxyType(
+    {
+        "ObjectNode": frozenset(
+            {
+                "grasplens.learn.threshold.MetricSumClassifier",
+                "sklearn.calibration.CalibratedClassifierCV",
+                "sklearn.calibration._CalibratedClassifier",
+                "sklearn.calibration._SigmoidCalibration",
+                "sklearn.ensemble._forest.RandomForestClassifier",
+                "sklearn.pipeline.Pipeline",
+                "sklearn.preprocessing._data.StandardScaler",
+                "sklearn.svm._classes.SVC",
+                "sklearn.tree._classes.DecisionTreeClassifier",
+            }
+        ),
+        "TreeNode": frozenset({"sklearn.tree._tree.Tree"}),
+        "NdArrayNode": frozenset({"numpy.ndarray", "numpy.float64", "numpy.int64"}),
+        "DictNode": frozenset({"builtins.dict"}),
+        "ListNode": frozenset({"builtins.list"}),
+        "TupleNode": frozenset({"builtins.tuple"}),
+        "JsonNode": frozenset({"builtins.str"}),
+        "TypeNode": frozenset({"builtins.str"}),  # the key type of a dict's keys
+    }
+)
+#: Every class named in :data:`ALLOWED_NODES`: the exact list skops is told to trust.
+ALLOWED_TYPES: frozenset[str] = frozenset().union(*ALLOWED_NODES.values())
 JSON_FORMAT = "grasplens.metric_sum_classifier/1"
+_SCHEMA = "schema.json"
 
 
 def save_model(model: Any, path: str | Path) -> Path:
@@ -49,31 +91,132 @@ def save_model(model: Any, path: str | Path) -> Path:
     return path
 
 
-def load_model(path: str | Path) -> Any:
-    """Read a model written by :func:`save_model`.
+def _read_schema(path: Path, data: bytes) -> Any:
+    """The parsed ``schema.json`` of the skops file ``path`` whose bytes are ``data``."""
+    expected = "expected a .skops file written by `grasplens train`"
+    try:
+        with zipfile.ZipFile(io.BytesIO(data)) as archive:
+            raw = archive.read(_SCHEMA)
+    except zipfile.BadZipFile as exc:
+        raise LearnError(
+            f"model file '{path}' is not a readable skops model file (not a zip archive: {exc}); "
+            f"{expected}"
+        ) from exc
+    except KeyError as exc:
+        raise LearnError(
+            f"model file '{path}' is not a readable skops model file (no {_SCHEMA} inside); "
+            f"{expected}"
+        ) from exc
+    except (OSError, EOFError, ValueError, NotImplementedError) as exc:  # a damaged member
+        raise LearnError(
+            f"model file '{path}' is not a readable skops model file (cannot read {_SCHEMA}: "
+            f"{exc}); {expected}"
+        ) from exc
+    try:
+        schema = json.loads(raw)
+    except (ValueError, RecursionError) as exc:  # JSONDecodeError and bad UTF-8 are ValueErrors
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise LearnError(
+            f"model file '{path}' is not a readable skops model file ({_SCHEMA} is not valid "
+            f"JSON: {reason}); {expected}"
+        ) from exc
+    if not isinstance(schema, dict) or "__loader__" not in schema:
+        raise LearnError(
+            f"model file '{path}' is not a readable skops model file ({_SCHEMA} holds no skops "
+            f"object); {expected}"
+        )
+    return schema
+
+
+def _schema_nodes(schema: Any) -> set[tuple[str, str]]:
+    """``(loader, module.class)`` of every node (a JSON object with ``__loader__``) in ``schema``.
+
+    Every JSON object is visited, not only those skops would reach, and iteratively, so a deeply
+    nested file cannot exhaust the stack. A name that is not a string is given as its repr, which
+    no allowed name equals.
+    """
+    nodes: set[tuple[str, str]] = set()
+    stack = [schema]
+    while stack:
+        item = stack.pop()
+        if isinstance(item, dict):
+            if "__loader__" in item:
+                loader, module, name = (
+                    item.get(k) for k in ("__loader__", "__module__", "__class__")
+                )
+                loader = loader if isinstance(loader, str) else repr(loader)
+                if isinstance(module, str) and isinstance(name, str):
+                    nodes.add((loader, f"{module}.{name}"))
+                else:
+                    nodes.add((loader, f"{module!r}.{name!r}"))
+            stack.extend(item.values())
+        elif isinstance(item, list):
+            stack.extend(item)
+    return nodes
+
+
+def model_file_nodes(path: str | Path) -> frozenset[tuple[str, str]]:
+    """The ``(skops loader, dotted class name)`` of every node in the skops file ``path``.
+
+    Read from the file's ``schema.json`` as plain JSON: nothing is imported or built, so this is
+    safe on any file. :func:`load_model` accepts a file only if each pair is in
+    :data:`ALLOWED_NODES`.
 
     Raises
     ------
     LearnError
-        The file is missing or unreadable, or it would build a type outside
-        :data:`TRUSTED_PREFIXES` (named in the message).
+        The file cannot be read, is not a zip archive, or has no valid ``schema.json``.
+    """
+    path = Path(path)
+    return frozenset(_schema_nodes(_read_schema(path, _read_bytes(path))))
+
+
+def _read_bytes(path: Path) -> bytes:
+    try:
+        return path.read_bytes()
+    except OSError as exc:
+        raise LearnError(
+            f"cannot read model file '{path}': {exc.strerror or exc}; expected a .skops or .json "
+            "file written by `grasplens train`"
+        ) from exc
+
+
+def _refuse_foreign_nodes(path: Path, nodes: set[tuple[str, str]]) -> None:
+    refused = sorted(
+        (name, loader) for loader, name in nodes if name not in ALLOWED_NODES.get(loader, ())
+    )
+    if refused:
+        name, loader = refused[0]
+        more = f" (and {len(refused) - 1} more)" if len(refused) > 1 else ""
+        raise LearnError(
+            f"model file '{path}' contains type '{name}' (skops {loader}){more}, which is not "
+            "allowed in a grasplens model; only the classes `grasplens train` writes are (see "
+            "grasplens.learn.persistence.ALLOWED_NODES): load only models you trained, or "
+            "retrain with `grasplens train`"
+        )
+
+
+def load_model(path: str | Path) -> Any:
+    """Read a model written by :func:`save_model`.
+
+    A skops file is checked before anything in it is built: every node of its ``schema.json``
+    must be one of :data:`ALLOWED_NODES`. The file is read once, so the bytes checked are the
+    bytes loaded.
+
+    Raises
+    ------
+    LearnError
+        The file is missing or unreadable, is not a skops file, or holds a node outside
+        :data:`ALLOWED_NODES` (the first such type is named in the message).
     """
     path = Path(path)
     if path.suffix.lower() == ".json":
         return load_threshold_json(path)
+    data = _read_bytes(path)
+    _refuse_foreign_nodes(path, _schema_nodes(_read_schema(path, data)))
     try:
-        untrusted = sio.get_untrusted_types(file=path)
-    except Exception as exc:  # skops raises zipfile, JSON and key errors on a bad file
-        raise LearnError(f"'{path}' is not a readable skops model file: {exc}") from exc
-    refused = [t for t in untrusted if not t.startswith(TRUSTED_PREFIXES)]
-    if refused:
-        raise LearnError(
-            f"'{path}' would build types outside {list(TRUSTED_PREFIXES)}: {refused}; "
-            "refusing to load it"
-        )
-    try:
-        return sio.load(path, trusted=untrusted)
-    except Exception as exc:
+        return sio.loads(data, trusted=sorted(ALLOWED_TYPES))
+    except Exception as exc:  # skops raises zipfile, JSON, key and numpy errors on a bad file
         raise LearnError(f"cannot load model from '{path}': {exc}") from exc
 
 
