@@ -17,7 +17,12 @@ from grasplens.errors import GripperError
 from grasplens.geometry import SE3
 from grasplens.grippers import PG70
 from grasplens.grippers.base import GRIPPER_CONAFFINITY, GRIPPER_CONTYPE, GRIPPER_GROUP
-from grasplens.grippers.mjcf import MjcfGripper, gripper_from_path, load_mjcf_gripper
+from grasplens.grippers.mjcf import (
+    MjcfGripper,
+    gripper_from_path,
+    load_mjcf_gripper,
+    referenced_files,
+)
 from grasplens.objects import load_object
 from grasplens.sim import build_scene, parse_context, run_batch, run_trial
 
@@ -624,3 +629,456 @@ def test_a_model_with_its_own_options_builds_with_the_scenes_and_no_warning(
     np.testing.assert_array_equal(scene.model.opt.gravity, reference.model.opt.gravity)
     assert scene.model.nuserdata == reference.model.nuserdata
     assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+
+
+# --- every file the model references --------------------------------------------------------
+
+# The right pad is a mesh declared in an included file: with meshdir="meshes" MuJoCo reads
+# meshes/pad.stl (the include's own folder only if meshes/ lacks it).
+PADS = '<mujoco><asset><mesh name="pad" file="pad.stl"/></asset></mujoco>'
+MESH_MODEL = MODEL.replace(
+    "  <default>",
+    '  <compiler meshdir="meshes"/>\n  <include file="parts/pads.xml"/>\n  <default>',
+    1,
+).replace(
+    '<geom name="right_pad" class="pad" type="box" size="0.005 0.01 0.015"',
+    '<geom name="right_pad" class="pad" type="mesh" mesh="pad"',
+)
+PAD_SIZE = (0.01, 0.02, 0.03)  # m, the box geom's full size
+
+
+def _box_stl(path: Path, size=PAD_SIZE) -> Path:
+    import trimesh
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    trimesh.creation.box(extents=size).export(path)
+    return path
+
+
+def _write_mesh_model(folder: Path, pads: str = PADS, mesh: str | None = "meshes/pad.stl") -> Path:
+    path = _write(folder, MESH_MODEL)
+    (folder / "parts").mkdir(exist_ok=True)
+    (folder / "parts" / "pads.xml").write_text(pads)
+    if mesh is not None:
+        _box_stl(folder / mesh)
+    return path
+
+
+def _sha(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def test_a_model_with_an_include_and_a_mesh_records_every_file_and_grasps(tmp_path, cube):
+    path = _write_mesh_model(tmp_path)
+    gripper = load_mjcf_gripper(path)
+    config = json.loads(json.dumps(gripper.config()))
+    assert config["files"] == {
+        "meshes/pad.stl": _sha(tmp_path / "meshes" / "pad.stl"),
+        "parts/pads.xml": _sha(tmp_path / "parts" / "pads.xml"),
+    }
+    scene = build_scene(cube, gripper, parse_context("table:0"))
+    pad = scene.model.geom("gripper/right_pad")
+    assert pad.type[0] == mujoco.mjtGeom.mjGEOM_MESH
+    result = run_trial(scene, _top_grasp(scene, cube), "wide")
+    assert result.outcome == "success", result.reason
+    assert result.finger_opening == pytest.approx(0.04, abs=0.003)  # the mesh pad touches too
+
+
+class _Counter:
+    """Wraps a function of grasplens.grippers.mjcf and counts its calls (it still runs)."""
+
+    def __init__(self, monkeypatch, name: str) -> None:
+        from grasplens.grippers import mjcf
+
+        self.calls, original = 0, getattr(mjcf, name)
+
+        def counted(*args, **kwargs):
+            self.calls += 1
+            return original(*args, **kwargs)
+
+        monkeypatch.setattr(mjcf, name, counted)
+
+
+def test_loading_again_rehashes_but_compiles_once_and_an_edited_mesh_is_noticed(
+    tmp_path, cube, monkeypatch
+):
+    from grasplens.grippers import get_gripper
+
+    compiles = _Counter(monkeypatch, "_resolve")  # parses the model and the adapter, compiles
+    parses = _Counter(monkeypatch, "_load_spec")
+    path = _write_mesh_model(tmp_path)
+    first = get_gripper(str(path))
+    config = first.config()
+    recorded = {k: v for k, v in config.items() if k != "name"}  # as RunConfig.from_dict passes
+    again = get_gripper(str(path), **recorded)  # as a resumed run asks for it
+    assert again == first and again is first  # the cached, immutable gripper
+    assert (compiles.calls, parses.calls) == (1, 1)
+    scenes = [build_scene(cube, again, parse_context("free_float")) for _ in range(2)]
+    assert parses.calls == 1  # scenes attach copies of the prepared spec, no file is parsed
+    assert scenes[0].model.ngeom == scenes[1].model.ngeom  # attaching changed no shared spec
+    assert scenes[1].model.geom("gripper/right_pad").type[0] == mujoco.mjtGeom.mjGEOM_MESH
+
+    mesh = tmp_path / "meshes" / "pad.stl"
+    old, new = config["files"]["meshes/pad.stl"], _sha(_box_stl(mesh, (0.012, 0.02, 0.03)))
+    edited = get_gripper(str(path))
+    assert edited.config()["files"]["meshes/pad.stl"] == new != old
+    assert compiles.calls == 2  # new hashes: compiled again
+    expected = re.escape(
+        f"user gripper file 'meshes/pad.stl' (in {str(tmp_path.resolve())!r}) changed since the "
+        f"run started (sha256 {old[:12]}... recorded, {new[:12]}... now); restore the file or "
+        "simulate into a new database"
+    )
+    with pytest.raises(GripperError, match=expected):
+        get_gripper(str(path), **recorded)
+
+
+def test_a_gripper_unpickled_in_a_fresh_process_parses_its_model_once(tmp_path, cube, monkeypatch):
+    import pickle
+
+    from grasplens.grippers import mjcf
+
+    gripper = load_mjcf_gripper(_write_mesh_model(tmp_path))
+    monkeypatch.setattr(mjcf, "_CACHE", mjcf._LoadCache(size=16))  # a worker's empty cache
+    parses = _Counter(monkeypatch, "_load_spec")
+    copy = pickle.loads(pickle.dumps(gripper))
+    scenes = [build_scene(cube, copy, parse_context("free_float")) for _ in range(2)]
+    assert parses.calls == 1
+    assert scenes[0].model.ngeom == scenes[1].model.ngeom
+    result = run_trial(scenes[1], _top_grasp(scenes[1], cube), "wide")
+    assert result.outcome == "success", result.reason
+
+
+def test_the_cache_keeps_the_most_recent_grippers(gripper):
+    from grasplens.grippers import mjcf
+
+    cache = mjcf._LoadCache(size=2)
+    spec = mujoco.MjSpec()
+    for key in ("a", "b", "a", "c"):  # "a" used again, so "b" is the least recent
+        if cache.get((key,)) is None:
+            cache.put((key,), mjcf._Loaded(gripper, spec))
+    assert [cache.get((k,)) is not None for k in "abc"] == [True, False, True]
+    assert cache.spec_copy(("a",)) is not spec  # handed out as a copy
+
+
+def test_a_deleted_mesh_is_refused_on_resume(tmp_path):
+    path = _write_mesh_model(tmp_path)
+    config = load_mjcf_gripper(path).config()
+    (tmp_path / "meshes" / "pad.stl").unlink()
+    expected = re.escape(
+        f"user gripper file 'meshes/pad.stl' (in {str(tmp_path.resolve())!r}) disappeared since "
+        f"the run started (sha256 {config['files']['meshes/pad.stl'][:12]}... recorded); restore"
+    )
+    with pytest.raises(GripperError, match=expected):
+        gripper_from_path(path, **config)
+
+
+def test_a_new_file_that_mujoco_now_reads_instead_is_refused_on_resume(tmp_path):
+    # Without meshdir the include's mesh is read beside the include, unless the model's folder
+    # has one of that name: adding it there changes the geometry without touching any XML.
+    path = _write(tmp_path, MESH_MODEL.replace('  <compiler meshdir="meshes"/>\n', ""))
+    (tmp_path / "parts").mkdir()
+    (tmp_path / "parts" / "pads.xml").write_text(PADS)
+    _box_stl(tmp_path / "parts" / "pad.stl")
+    config = load_mjcf_gripper(path).config()
+    assert set(config["files"]) == {"parts/pad.stl", "parts/pads.xml"}
+    _box_stl(tmp_path / "pad.stl", (0.012, 0.02, 0.03))
+    assert set(load_mjcf_gripper(path).config()["files"]) == {"pad.stl", "parts/pads.xml"}
+    expected = re.escape(
+        f"user gripper model {str(path.resolve())!r} no longer reads 'parts/pad.stl', which it "
+        "read when the run started (it reads pad.stl, parts/pads.xml now); restore the files"
+    )
+    with pytest.raises(GripperError, match=expected):
+        gripper_from_path(path, **config)
+
+
+def test_a_file_the_run_did_not_record_is_refused_on_resume(tmp_path):
+    path = _write_mesh_model(tmp_path)
+    config = load_mjcf_gripper(path).config()
+    del config["files"]["meshes/pad.stl"]  # a run.json written before the mesh was read
+    expected = re.escape(
+        f"user gripper model {str(path.resolve())!r} reads 'meshes/pad.stl', which the run did "
+        "not record when it started (it recorded parts/pads.xml); restore the files"
+    )
+    with pytest.raises(GripperError, match=expected):
+        gripper_from_path(path, **config)
+
+
+def _mujoco_error(path: Path) -> str:
+    with pytest.raises(ValueError) as info:
+        mujoco.MjSpec.from_file(str(path)).compile()
+    return str(info.value)
+
+
+@pytest.mark.parametrize(
+    ("kind", "value", "where", "reads", "mujoco_names"),
+    [
+        # meshes/ lacks it, so MuJoCo falls back to the include's folder, and fails there
+        ("mesh file", "pad.stl", " in 'parts/pads.xml'", "parts/pad.stl", "<abs>/parts/pad.stl"),
+        ("include file", "parts/pads.xml", "", "parts/pads.xml", "'parts/pads.xml'"),
+    ],
+)
+def test_a_referenced_file_that_does_not_exist_is_named_before_mujoco(
+    tmp_path, kind, value, where, reads, mujoco_names
+):
+    path = _write_mesh_model(tmp_path, mesh=None)
+    if kind == "include file":
+        (tmp_path / "parts" / "pads.xml").unlink()
+    model, missing = path.resolve(), str(tmp_path.resolve() / reads)
+    # MuJoCo fails on opening exactly the file the message names.
+    assert mujoco_names.replace("<abs>", str(tmp_path.resolve())) in _mujoco_error(model)
+    expected = re.escape(
+        f"gripper model {str(model)!r} references {kind} {value!r}{where}, which does not exist: "
+        f"MuJoCo would read {missing!r} and fail to compile the model; add the file there or "
+        "correct the path"
+    )
+    with pytest.raises(GripperError, match=expected + "$"):
+        load_mjcf_gripper(path)
+
+
+@pytest.mark.parametrize("nested", [False, True])
+def test_an_included_file_that_is_not_xml_is_named(tmp_path, nested):
+    broken = "<mujoco><asset></mujoco>"
+    if nested:  # parts/pads.xml includes parts/broken.xml (found beside it)
+        path = _write_mesh_model(
+            tmp_path, PADS.replace("</mujoco>", '<include file="broken.xml"/></mujoco>')
+        )
+        (tmp_path / "parts" / "broken.xml").write_text(broken)
+        name, named_in = "parts/broken.xml", " (named in 'parts/pads.xml')"
+    else:
+        path = _write_mesh_model(tmp_path, broken)
+        name, named_in = "parts/pads.xml", ""
+    expected = (
+        re.escape(f"cannot read gripper file {name!r} of model {str(path.resolve())!r}{named_in}: ")
+        + "mismatched tag.*"
+        + re.escape("; expected an XML file")
+    )
+    with pytest.raises(GripperError, match=expected):
+        load_mjcf_gripper(path)
+
+
+def test_a_model_mujoco_cannot_parse_names_the_file_and_the_parser_error(tmp_path):
+    path = _write(tmp_path, MODEL.replace("<worldbody>", "<worldbody><bogus/>", 1))
+    expected = (
+        "(?s)" + re.escape(f"cannot read gripper model {str(path.resolve())!r}: ") + ".*bogus"
+    )
+    with pytest.raises(GripperError, match=expected):
+        load_mjcf_gripper(path)
+
+
+def test_building_after_a_referenced_file_changed_asks_to_load_it_again(tmp_path, cube):
+    path = _write_mesh_model(tmp_path)
+    gripper = load_mjcf_gripper(path)
+    _box_stl(tmp_path / "meshes" / "pad.stl", (0.012, 0.02, 0.03))
+    expected = re.escape(
+        f"gripper file 'meshes/pad.stl' of model {str(path.resolve())!r} changed after the model "
+        "was loaded; load it again"
+    )
+    with pytest.raises(GripperError, match=expected):
+        build_scene(cube, gripper, parse_context("free_float"))
+
+
+def test_a_self_including_file_ends_in_a_clean_error(tmp_path):
+    path = _write_mesh_model(
+        tmp_path, PADS.replace("</mujoco>", '<include file="pads.xml"/></mujoco>')
+    )
+    assert list(referenced_files(path)) == ["parts/pads.xml", "meshes/pad.stl"]
+    with pytest.raises(GripperError, match="already included"):  # MuJoCo's own refusal
+        load_mjcf_gripper(path)
+
+
+def test_a_deeply_nested_model_is_read_without_exhausting_the_stack(tmp_path):
+    depth = 5000
+    path = tmp_path / "deep.xml"
+    path.write_text(
+        "<mujoco><worldbody>" + "<body>" * depth + "</body>" * depth + "</worldbody></mujoco>"
+    )
+    assert referenced_files(path) == {}
+
+
+# --- the files found are the files MuJoCo reads ------------------------------------------------
+
+
+def _hfield(path: Path, n: int) -> None:
+    """MuJoCo's own height field format: int32 nrow, ncol, then nrow * ncol float32."""
+    path.write_bytes(np.array([n, n], np.int32).tobytes() + np.zeros(n * n, np.float32).tobytes())
+
+
+def _png(path: Path, n: int) -> None:
+    from PIL import Image  # Pillow comes with matplotlib
+
+    Image.fromarray(np.full((n, n, 3), 128, np.uint8)).save(path)
+
+
+def _mesh_body(mesh: str = "f") -> str:
+    return f'<worldbody><body name="b"><geom type="mesh" mesh="{mesh}"/></body></worldbody>'
+
+
+_F = '<asset><mesh name="f" file="f.stl"/></asset>'
+_INC = '<include file="parts/a.xml"/>'
+_A = f"<mujoco>{_F}</mujoco>"
+_HF = '<asset><hfield name="h" file="h.bin" size="1 1 0.1 0.1"/></asset>'
+_HF_BODY = '<worldbody><geom type="hfield" hfield="h"/></worldbody>'
+_TEX = '<asset><texture name="t" type="2d" file="t.png"/><material name="m" texture="t"/></asset>'
+_TEX_BODY = '<worldbody><geom type="box" size="0.1 0.1 0.1" material="m"/></worldbody>'
+_SUB = f"<mujoco>{_F}{_mesh_body()}</mujoco>"
+
+# name -> (files: path -> XML text, or the size of the asset written there; the model's path;
+# the path of the asset MuJoCo must read; every other path the model references). Each layout
+# has a decoy of the same name where a wrong rule would look.
+LAYOUTS = {
+    "meshdir": (
+        {"g.xml": f'<mujoco><compiler meshdir="meshes"/>{_F}{_mesh_body()}</mujoco>',
+         "meshes/f.stl": 1, "f.stl": 2},
+        "g.xml", "meshes/f.stl", (),
+    ),
+    "meshdir_wins_over_assetdir": (
+        {"g.xml": f'<mujoco><compiler assetdir="a" meshdir="m"/>{_F}{_mesh_body()}</mujoco>',
+         "m/f.stl": 1, "a/f.stl": 2},
+        "g.xml", "m/f.stl", (),
+    ),
+    "a_later_assetdir_overrides_meshdir": (
+        {"g.xml": f'<mujoco><compiler meshdir="m"/><compiler assetdir="a"/>{_F}{_mesh_body()}'
+                  "</mujoco>", "m/f.stl": 2, "a/f.stl": 1},
+        "g.xml", "a/f.stl", (),
+    ),
+    "meshdir_set_in_an_include_is_the_models": (
+        {"g.xml": f"<mujoco>{_INC}{_F}{_mesh_body()}</mujoco>",
+         "parts/a.xml": '<mujoco><compiler meshdir="meshes"/></mujoco>',
+         "meshes/f.stl": 1, "parts/meshes/f.stl": 2},
+        "g.xml", "meshes/f.stl", ("parts/a.xml",),
+    ),
+    "an_included_mesh_is_looked_for_in_the_model_folder_first": (
+        {"g.xml": f"<mujoco>{_INC}{_mesh_body()}</mujoco>", "parts/a.xml": _A,
+         "f.stl": 1, "parts/f.stl": 2},
+        "g.xml", "f.stl", ("parts/a.xml",),
+    ),
+    "then_beside_its_include_without_meshdir": (
+        {"g.xml": f'<mujoco><compiler meshdir="m"/>{_INC}{_mesh_body()}</mujoco>',
+         "parts/a.xml": _A, "parts/f.stl": 1, "parts/m/f.stl": 2},
+        "g.xml", "parts/f.stl", ("parts/a.xml",),
+    ),
+    "a_nested_include_is_relative_to_its_includer": (
+        {"g.xml": f"<mujoco>{_INC}{_mesh_body()}</mujoco>",
+         "parts/a.xml": '<mujoco><include file="sub/b.xml"/></mujoco>',
+         "parts/sub/b.xml": _A, "parts/sub/f.stl": 1, "parts/f.stl": 2},
+        "g.xml", "parts/sub/f.stl", ("parts/a.xml", "parts/sub/b.xml"),
+    ),
+    "unless_the_model_folder_has_it": (
+        {"g.xml": f"<mujoco>{_INC}{_mesh_body()}</mujoco>",
+         "parts/a.xml": '<mujoco><include file="b.xml"/></mujoco>',
+         "b.xml": _A, "parts/b.xml": "<mujoco><bogus/></mujoco>", "f.stl": 1},
+        "g.xml", "f.stl", ("parts/a.xml", "b.xml"),
+    ),
+    "strippath": (
+        {"g.xml": f'<mujoco><compiler strippath="true" meshdir="m"/>'
+                  f'{_F.replace("f.stl", "some/where/f.stl")}{_mesh_body()}</mujoco>',
+         "m/f.stl": 1, "m/some/where/f.stl": 2},
+        "g.xml", "m/f.stl", (),
+    ),
+    "a_meshdir_outside_the_model_folder": (
+        {"sub/g.xml": f'<mujoco><compiler meshdir="../m"/>{_F}{_mesh_body()}</mujoco>',
+         "m/f.stl": 1, "sub/m/f.stl": 2},
+        "sub/g.xml", "../m/f.stl", (),
+    ),
+    "a_model_asset_is_a_model_in_its_own_folder": (
+        {"g.xml": '<mujoco><asset><model name="s" file="sub/s.xml"/></asset><worldbody>'
+                  '<body name="x"><attach model="s" body="b" prefix="s-"/></body></worldbody>'
+                  "</mujoco>", "sub/s.xml": _SUB, "sub/f.stl": 1, "f.stl": 2},
+        "g.xml", "sub/f.stl", ("sub/s.xml",),
+    ),
+    "a_height_field_is_looked_for_in_assetdir_and_read_from_meshdir": (
+        {"g.xml": f'<mujoco><compiler meshdir="m"/>{_HF}{_HF_BODY}</mujoco>',
+         "h.bin": 2, "m/h.bin": 1},
+        "g.xml", "m/h.bin", (),
+    ),
+    "a_texture_in_texturedir": (
+        {"g.xml": f'<mujoco><compiler texturedir="t" meshdir="m"/>{_TEX}{_TEX_BODY}</mujoco>',
+         "t/t.png": 1, "m/t.png": 2},
+        "g.xml", "t/t.png", (),
+    ),
+    "a_urdf_mesh_relative_to_the_urdf": (
+        {"r.urdf": URDF.replace('<box size="0.09 0.04 0.02"/>', '<mesh filename="meshes/f.stl"/>'),
+         "meshes/f.stl": 1, "f.stl": 2},
+        "r.urdf", "meshes/f.stl", (),
+    ),
+    "a_urdf_with_strippath_and_meshdir": (
+        {"r.urdf": URDF.replace(
+            '<box size="0.09 0.04 0.02"/>', '<mesh filename="package://hand/meshes/f.stl"/>'
+        ).replace(
+            "<link", '<mujoco><compiler strippath="true" meshdir="m"/></mujoco><link', 1
+        ), "m/f.stl": 1, "meshes/f.stl": 2},
+        "r.urdf", "m/f.stl", (),
+    ),
+}  # fmt: skip
+
+
+def _asset_size(m: mujoco.MjModel) -> int:
+    """The size of the one asset a layout compiles to (as _write_layout wrote it)."""
+    if m.nhfield:
+        return int(m.hfield_nrow[0]) // 4
+    if m.ntex:
+        return int(m.tex_height[0]) // 4
+    return round(float(np.ptp(m.mesh_vert[:, 0])) / 0.01)
+
+
+def _write_layout(root: Path, files: dict) -> None:
+    for rel, content in files.items():
+        path = root / rel
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if isinstance(content, str):
+            path.write_text(content)
+        elif path.suffix == ".bin":
+            _hfield(path, 4 * content)
+        elif path.suffix == ".png":
+            _png(path, 4 * content)
+        else:
+            _box_stl(path, (0.01 * content,) * 3)
+
+
+@pytest.mark.parametrize("layout", LAYOUTS)
+def test_the_files_found_are_the_files_mujoco_reads(tmp_path, layout):
+    files, model, asset, others = LAYOUTS[layout]
+    _write_layout(tmp_path, files)
+    m = mujoco.MjSpec.from_file(str(tmp_path / model)).compile()
+    assert _asset_size(m) == files[asset.replace("../", "")] == 1  # MuJoCo read that file
+    found = referenced_files(tmp_path / model)
+    assert set(found) == {asset, *others}
+    assert found[asset] == (tmp_path / model).resolve().parent.joinpath(asset).resolve()
+
+
+def test_urdf_visual_meshes_are_referenced_only_when_the_model_keeps_them(tmp_path):
+    visual = '<visual><geometry><mesh filename="v.stl"/></geometry></visual><collision>'
+    urdf = URDF.replace("<collision>", visual, 1)
+    path = tmp_path / "urdf_hand.urdf"
+    path.write_text(urdf)
+    path.with_suffix(".toml").write_text(URDF_ADAPTER)
+    assert referenced_files(path) == {}  # MuJoCo discards a URDF's visuals, unread
+    assert load_mjcf_gripper(path).config()["files"] == {}
+    kept = urdf.replace("<link", '<mujoco><compiler discardvisual="false"/></mujoco><link', 1)
+    path.write_text(kept)
+    assert list(referenced_files(path)) == ["v.stl"]
+    assert "v.stl" in _mujoco_error(path)
+
+
+def test_a_package_uri_in_a_urdf_is_named_with_the_fix(tmp_path):
+    path = tmp_path / "urdf_hand.urdf"
+    uri = "package://hand/meshes/palm.stl"
+    path.write_text(URDF.replace('<box size="0.09 0.04 0.02"/>', f'<mesh filename="{uri}"/>'))
+    path.with_suffix(".toml").write_text(URDF_ADAPTER)
+    _box_stl(tmp_path / "meshes" / "palm.stl", (0.09, 0.04, 0.02))
+    expected = re.escape(
+        f"references mesh file {uri!r}, which does not exist: MuJoCo would read "
+        f"{str(tmp_path.resolve() / 'package:' / 'hand' / 'meshes' / 'palm.stl')!r} and fail to "
+        "compile the model; add the file there or correct the path; MuJoCo does not resolve URIs "
+        "such as package://: write the path relative to the model, or set <mujoco><compiler "
+        'strippath="true" meshdir="<folder of the meshes>"/></mujoco> in the URDF'
+    )
+    with pytest.raises(GripperError, match=expected + "$"):
+        load_mjcf_gripper(path)
+    # The fix the message gives loads the hand.
+    fixed = path.read_text().replace(
+        "<link", '<mujoco><compiler strippath="true" meshdir="meshes"/></mujoco><link', 1
+    )
+    path.write_text(fixed)
+    files = load_mjcf_gripper(path).config()["files"]
+    assert files == {"meshes/palm.stl": _sha(tmp_path / "meshes" / "palm.stl")}

@@ -51,14 +51,30 @@ Every geom that collides in the model gets the gripper's collision bitmasks and 
 hand never collides with itself but does with the object and the table) and priority 0 (so the
 object's friction rules its contacts with the fingers); geoms that collide with nothing in the
 model (visual meshes) stay visual. Every body gets gravity compensation, as the built-in hands.
-The sha256 of the model and of the adapter is part of :meth:`MjcfGripper.config`, so a run
-refuses to resume after either changed; files the model includes (meshes) are not hashed.
+
+Every file the gripper is made of is hashed: the model, the adapter and every file the model
+makes MuJoCo read (``<include>`` files, meshes, height fields, textures, skins, flexcomp meshes,
+``<model>`` assets and what they reference; a URDF's collision meshes, and its visual meshes when
+it keeps them). They are found by reading the XML (never by running anything) and resolved as
+MuJoCo resolves them (:func:`referenced_files`). :meth:`MjcfGripper.config` records their
+sha256, so a run refuses to resume, naming the file, after any of them changed, disappeared or
+stopped being read; a file the model names but that does not exist is an error before MuJoCo
+sees the model. Loading the same files again in one process (a run asks for its gripper many
+times) re-hashes them but neither compiles the model nor reads the adapter again: the gripper and
+its prepared ``MjSpec`` are cached under the sha256 of all its files, and every scene attaches a
+copy of that spec.
 """
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import math
+import os
+import threading
+import xml.etree.ElementTree as ET
+from collections import OrderedDict
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -89,6 +105,7 @@ __all__ = [
     "gripper_from_path",
     "is_model_path",
     "load_mjcf_gripper",
+    "referenced_files",
 ]
 
 MODEL_SUFFIXES = (".xml", ".mjcf", ".urdf")
@@ -169,6 +186,8 @@ class MjcfGripper(Gripper):
     opening_offset: float
     pose_model_tcp: SE3
     added_actuators: tuple[_AddedActuator, ...] = ()
+    # (path relative to the model's folder, posix; sha256) of every file the model references
+    files: tuple[tuple[str, str], ...] = ()
 
     @property
     def preshapes(self) -> tuple[str, ...]:
@@ -179,13 +198,21 @@ class MjcfGripper(Gripper):
         return self.shapes[self.preshapes.index(preshape)]
 
     def build(self, spec: mujoco.MjSpec, base: mujoco.MjsBody) -> GripperBuild:
+        # The scene's compile reads the meshes and textures again: they must be the hashed ones.
         if _sha256(Path(self.model_path)) != self.model_sha256:
             raise GripperError(
                 f"gripper model {self.model_path!r} changed after it was loaded; "
                 "load it again (a run started with the old file refuses to resume)"
             )
-        child = _load_spec(Path(self.model_path))
-        _prepare(child, self)
+        folder = Path(self.model_path).parent
+        for rel, digest in self.files:
+            if _sha256(folder / rel) != digest:
+                raise GripperError(
+                    f"gripper file {rel!r} of model {self.model_path!r} changed after the model "
+                    "was loaded; load it again (a run started with the old file refuses to "
+                    "resume)"
+                )
+        child = _attachable_spec(self)
         _take_scene_globals(child, spec)
         # The model's world frame goes where T_tcp_model puts it, so its TCP is the base frame.
         pose_tcp_model = self.pose_model_tcp.inverse()
@@ -231,7 +258,15 @@ class MjcfGripper(Gripper):
             "adapter_path": self.adapter_path,
             "model_sha256": self.model_sha256,
             "adapter_sha256": self.adapter_sha256,
+            "files": dict(self.files),
         }
+
+    @property
+    def _cache_key(self) -> tuple:
+        return _cache_key(
+            Path(self.model_path), Path(self.adapter_path), self.model_sha256,
+            self.adapter_sha256, self.files,
+        )  # fmt: skip
 
 
 def is_model_path(name: str) -> bool:
@@ -242,10 +277,10 @@ def is_model_path(name: str) -> bool:
 def gripper_from_path(path: str | Path, **params: Any) -> MjcfGripper:
     """The gripper of a model file, as ``get_gripper(path, **params)`` returns it.
 
-    params : empty, ``adapter_path``, or what :meth:`MjcfGripper.config` returned (a worker
-        rebuilding a run's gripper from run.json): the recorded hashes must match the files.
+    params : empty, ``adapter_path``, or what :meth:`MjcfGripper.config` returned (a run
+        resuming from run.json): the recorded hashes must match the files.
     """
-    accepted = ("adapter_path", "model_path", "model_sha256", "adapter_sha256", "name")
+    accepted = ("adapter_path", "model_path", "model_sha256", "adapter_sha256", "files", "name")
     unknown = sorted(set(params) - set(accepted))
     if unknown:
         raise GripperError(
@@ -264,6 +299,7 @@ def gripper_from_path(path: str | Path, **params: Any) -> MjcfGripper:
         params.get("adapter_path"),
         model_sha256=params.get("model_sha256"),
         adapter_sha256=params.get("adapter_sha256"),
+        files_sha256=params.get("files"),
     )
     if params.get("name") not in (None, gripper.name):
         raise GripperError(
@@ -280,17 +316,24 @@ def load_mjcf_gripper(
     *,
     model_sha256: str | None = None,
     adapter_sha256: str | None = None,
+    files_sha256: Mapping[str, str] | None = None,
 ) -> MjcfGripper:
     """Read a gripper model (MJCF ``.xml`` or ``.urdf``) and its TOML adapter, check every name.
 
     adapter_path : default, the model's path with the suffix ``.toml``.
     model_sha256, adapter_sha256 : if given, the files must still have these hashes.
+    files_sha256 : if given (``config()["files"]``), the model must still reference exactly these
+        files (paths relative to its folder), each with this hash.
+
+    Every file is hashed at each call; the model is compiled and the adapter read only the first
+    time a process sees these hashes (the result is cached and immutable).
 
     Raises
     ------
     GripperError
-        A file is missing, unreadable or changed; the adapter is not valid TOML, lacks a key or
-        names something the model does not have (the message lists what it has).
+        A file is missing, unreadable or changed; the model references a file that does not
+        exist; the adapter is not valid TOML, lacks a key or names something the model does not
+        have (the message lists what it has).
     """
     model = Path(model_path).expanduser().resolve()
     if not model.is_file():
@@ -316,8 +359,381 @@ def load_mjcf_gripper(
                 f"(sha256 {expected[:12]}... recorded, {hashes[kind][:12]}... now); "
                 "restore the file or simulate into a new database"
             )
+    references = _references(model)
+    files = {}
+    for ref in references:
+        if ref.key not in files and ref.path.is_file():
+            files[ref.key] = _sha256(ref.path)
+    if files_sha256 is not None:
+        _check_recorded_files(model, dict(files_sha256), files)
+    for ref in references:
+        if not ref.path.is_file():
+            raise _missing_file(model, ref)
+    file_hashes = tuple(sorted(files.items()))
+    key = _cache_key(model, adapter, hashes["model"], hashes["adapter"], file_hashes)
+    cached = _CACHE.get(key)
+    if cached is not None:
+        return cached.gripper
     table = _read_toml(adapter)
-    return _resolve(model, adapter, table, hashes)
+    gripper, spec = _resolve(model, adapter, table, hashes, file_hashes)
+    _CACHE.put(key, _Loaded(gripper, spec))
+    return gripper
+
+
+def _check_recorded_files(model: Path, recorded: dict[str, str], now: dict[str, str]) -> None:
+    """Refuse, naming the first file, unless the model reads exactly the recorded files."""
+    folder = str(model.parent)
+    fix = "restore the file or simulate into a new database"
+    for rel, old in sorted(recorded.items()):
+        new = now.get(rel)
+        if new is None and not (model.parent / rel).is_file():
+            raise GripperError(
+                f"user gripper file {rel!r} (in {folder!r}) disappeared since the run started "
+                f"(sha256 {str(old)[:12]}... recorded); {fix}"
+            )
+        if new is None:
+            raise GripperError(
+                f"user gripper model {str(model)!r} no longer reads {rel!r}, which it read when "
+                f"the run started (it reads {_listing(now) if now else 'no other file'} now); "
+                "restore the files as they were or simulate into a new database"
+            )
+        if new != old:
+            raise GripperError(
+                f"user gripper file {rel!r} (in {folder!r}) changed since the run started "
+                f"(sha256 {str(old)[:12]}... recorded, {new[:12]}... now); {fix}"
+            )
+    unrecorded = sorted(set(now) - set(recorded))
+    if unrecorded:
+        was = _listing(recorded) if recorded else "no other file"
+        raise GripperError(
+            f"user gripper model {str(model)!r} reads {unrecorded[0]!r}, which the run did not "
+            f"record when it started (it recorded {was}); restore the files as they were or "
+            "simulate into a new database"
+        )
+
+
+# --- the files a model references -----------------------------------------------------------
+#
+# Resolved as MuJoCo's XML reader and compiler do (checked against MuJoCo 4.0.1):
+# - <include file>: the main model's folder first, else the folder of the file that includes it.
+# - an asset file (mesh, ...): the reader looks for it in its "look-up folder" (model folder +
+#   meshdir, assetdir or texturedir, per kind below); found, the name is kept and the compiler
+#   reads it from its own folder (model folder + the compiler's meshdir or texturedir, which an
+#   assetdir sets and a later meshdir/texturedir overrides); not found, a name written in an
+#   included file becomes that file's folder + name. strippath keeps only the file name.
+# - the reader's folders take the last value of each <compiler> attribute anywhere in the
+#   expanded document; the compiler's are set element by element in document order.
+# - <model file> (an attachable sub-model): read from the model's folder, and is a model of its
+#   own, with its own folder and compiler settings.
+
+_TEXTURE_FILES = ("file", "fileright", "fileleft", "fileup", "filedown", "filefront", "fileback")
+# tag -> (words for messages, file attributes, reader's look-up folder, compiler's folder)
+_MJCF_FILES = {
+    "mesh": ("mesh file", ("file",), "meshdir", "meshdir"),
+    "skin": ("skin file", ("file",), "assetdir", "meshdir"),
+    "hfield": ("height field file", ("file",), "assetdir", "meshdir"),
+    "flexcomp": ("flexcomp mesh file", ("file",), "model", "meshdir"),
+    "texture": ("texture file", _TEXTURE_FILES, "texturedir", "texturedir"),
+}
+_BOOL = {"true": True, "false": False}
+
+
+@dataclass(frozen=True)
+class _Reference:
+    """One file a model makes MuJoCo read."""
+
+    kind: str  # "mesh file", "include file", ...
+    value: str  # the attribute as written
+    source: Path  # the XML file it is written in
+    path: Path  # where MuJoCo reads it
+    key: str  # path relative to the main model's folder, posix
+
+
+def referenced_files(model_path: str | Path) -> dict[str, Path]:
+    """Every file a gripper model makes MuJoCo read, found by reading its XML (nothing is run).
+
+    Returns {path relative to the model's folder (posix, ``..`` where outside): absolute path},
+    in the order MuJoCo meets them; the model file itself is not included. Files that do not
+    exist are included too (:func:`load_mjcf_gripper` refuses them).
+
+    Raises
+    ------
+    GripperError
+        The model or a file it includes is not well-formed XML or cannot be read.
+    """
+    model = Path(model_path).expanduser().resolve()
+    files: dict[str, Path] = {}
+    for ref in _references(model):
+        files.setdefault(ref.key, ref.path)
+    return files
+
+
+def _references(model: Path) -> list[_Reference]:
+    refs: list[_Reference] = []
+    seen = {model}
+    pending = [model]  # the main model, then <model> assets: each a model of its own
+    while pending:
+        current = pending.pop(0)
+        root = _parse_xml(current, model)
+        tag = root.tag.lower() if isinstance(root.tag, str) else ""  # MuJoCo ignores the case
+        if tag == "robot":
+            refs += _urdf_references(root, current, model)
+        elif tag == "mujoco":
+            for ref in _mjcf_references(root, current, model, seen):
+                refs.append(ref)
+                if ref.kind == "model file" and ref.path.is_file() and ref.path not in seen:
+                    seen.add(ref.path)
+                    pending.append(ref.path)
+        # Any other root: MuJoCo refuses the model itself, with its own message.
+    return refs
+
+
+def _parse_xml(path: Path, model: Path, source: Path | None = None) -> ET.Element:
+    try:
+        return ET.fromstring(path.read_bytes())
+    except (ET.ParseError, OSError) as exc:
+        if path == model:
+            raise GripperError(
+                f"cannot read gripper model {str(model)!r}: {exc}; expected an MJCF or URDF file"
+            ) from exc
+        raise GripperError(
+            f"cannot read gripper file {_key(path, model)!r} of model {str(model)!r}"
+            + (f" (named in {_key(source, model)!r})" if source not in (None, model) else "")
+            + f": {exc}; expected an XML file"
+        ) from exc
+
+
+def _key(path: Path, model: Path) -> str:
+    """The path relative to the model's folder, as run.json records it."""
+    try:
+        return Path(os.path.relpath(path, model.parent)).as_posix()
+    except ValueError:  # another drive (Windows)
+        return path.as_posix()
+
+
+def _reference(kind: str, value: str, source: Path, path: Path, model: Path) -> _Reference:
+    path = Path(os.path.normpath(path))
+    return _Reference(kind, value, source, path, _key(path, model))
+
+
+def _expanded(
+    root: ET.Element, current: Path, model: Path, seen: set[Path], refs: list[_Reference]
+) -> Iterator[tuple[ET.Element, Path, Path | None]]:
+    """(element, file it is written in, folder of the nearest include or None), in document
+    order with includes expanded where they stand, as MuJoCo assembles one document.
+
+    The include files themselves are appended to ``refs``. Iterative: a crafted deep document
+    cannot exhaust the stack.
+    """
+    folder = current.parent
+    stack: list[tuple[Iterator[ET.Element], Path, Path | None]] = [(iter(root), current, None)]
+    while stack:
+        children, source, include_dir = stack[-1]
+        elem = next(children, None)
+        if elem is None:
+            stack.pop()
+            continue
+        if not isinstance(elem.tag, str):
+            continue  # comments, processing instructions
+        if elem.tag.lower() != "include":
+            yield elem, source, include_dir
+            stack.append((iter(elem), source, include_dir))
+            continue
+        value = elem.get("file")
+        if value is None:
+            continue  # MuJoCo refuses it with its own message
+        path = Path(value)
+        if not path.is_absolute():
+            # The model's folder first, then the including file's, as MuJoCo looks.
+            path = folder / value if (folder / value).is_file() else source.parent / value
+        ref = _reference("include file", value, source, path, model)
+        refs.append(ref)
+        if not ref.path.is_file() or ref.path in seen:
+            continue  # missing: refused later; twice: MuJoCo refuses a file included twice
+        seen.add(ref.path)
+        included = _parse_xml(ref.path, model, source)
+        stack.append((iter(included), ref.path, ref.path.parent))
+
+
+def _mjcf_references(
+    root: ET.Element, current: Path, model: Path, seen: set[Path]
+) -> list[_Reference]:
+    refs: list[_Reference] = []
+    elements = list(_expanded(root, current, model, seen, refs))
+    # The reader keeps the last value of each attribute; the compiler applies them in order.
+    reader = {"assetdir": "", "meshdir": "", "texturedir": ""}
+    compiler = {"meshdir": "", "texturedir": ""}
+    strip = False
+    for elem, _, _ in elements:
+        if elem.tag.lower() != "compiler":
+            continue
+        for name in reader:
+            if elem.get(name) is not None:
+                reader[name] = elem.get(name, "")
+        if elem.get("assetdir") is not None:
+            compiler = dict.fromkeys(compiler, elem.get("assetdir", ""))
+        for name in compiler:
+            if elem.get(name) is not None:
+                compiler[name] = elem.get(name, "")
+        strip = _BOOL.get(elem.get("strippath", ""), strip)
+    folder = current.parent
+    look_up = {
+        "model": folder,
+        "assetdir": folder / reader["assetdir"],
+        "meshdir": folder / (reader["meshdir"] or reader["assetdir"]),
+        "texturedir": folder / (reader["texturedir"] or reader["assetdir"]),
+    }
+    read_from = {name: folder / value for name, value in compiler.items()}
+    for elem, source, include_dir in elements:
+        if elem.tag == "model" and elem.get("file") is not None:
+            value = elem.get("file", "")
+            path = Path(value)
+            if not path.is_absolute():
+                # MuJoCo's own quirk: written in an include, the name is kept (so read from the
+                # model's folder) if the working folder has such a file.
+                kept = include_dir is None or (Path.cwd() / value).is_file()
+                path = folder / value if kept else include_dir / value
+            refs.append(_reference("model file", value, source, path, model))
+            continue
+        if elem.tag not in _MJCF_FILES:
+            continue
+        kind, attributes, look_up_dir, read_dir = _MJCF_FILES[elem.tag]
+        for attribute in attributes:
+            value = elem.get(attribute)
+            if not value:
+                continue
+            name = value
+            if not Path(name).is_absolute() and not (look_up[look_up_dir] / name).is_file():
+                if include_dir is not None:
+                    name = str(include_dir / name)
+            if strip:
+                name = _strip(name)
+            path = read_from[read_dir] / name  # an absolute name stays as it is
+            refs.append(_reference(kind, value, source, path, model))
+    return refs
+
+
+def _strip(name: str) -> str:
+    """The file name alone, as MuJoCo's strippath keeps it (either separator)."""
+    return name.replace("\\", "/").rsplit("/", 1)[-1]
+
+
+@functools.cache
+def _urdf_defaults() -> tuple[bool, bool]:
+    """(strippath, discardvisual) of a URDF without settings. MuJoCo versions differ (older ones
+    strip the paths of a URDF's meshes), so the installed one is asked, with a constant URDF."""
+    spec = mujoco.MjSpec.from_string('<robot name="probe"><link name="base"/></robot>')
+    return bool(getattr(spec, "strippath", False)), bool(spec.compiler.discardvisual)
+
+
+def _urdf_references(root: ET.Element, current: Path, model: Path) -> list[_Reference]:
+    strip, discard_visual = _urdf_defaults()
+    meshdir = ""
+    settings = root.find("mujoco")
+    compiler = settings.find("compiler") if settings is not None else None
+    if compiler is not None:
+        meshdir = compiler.get("assetdir", meshdir)
+        meshdir = compiler.get("meshdir", meshdir)
+        strip = _BOOL.get(compiler.get("strippath", ""), strip)
+        discard_visual = _BOOL.get(compiler.get("discardvisual", ""), discard_visual)
+    # Visual elements never reach the model when MuJoCo discards them: their meshes are not read.
+    parts = ("collision",) if discard_visual else ("collision", "visual")
+    refs = []
+    for link in root.findall("link"):
+        for part in link:
+            if part.tag not in parts:
+                continue
+            mesh = part.find("geometry/mesh")
+            value = mesh.get("filename") if mesh is not None else None
+            if not value:
+                continue
+            name = _strip(value) if strip else value
+            path = current.parent / meshdir / name
+            refs.append(_reference("mesh file", value, current, path, model))
+    return refs
+
+
+def _missing_file(model: Path, ref: _Reference) -> GripperError:
+    where = "" if ref.source == model else f" in {_key(ref.source, model)!r}"
+    hint = ""
+    if "://" in ref.value:
+        hint = (
+            "; MuJoCo does not resolve URIs such as package://: write the path relative to the "
+            'model, or set <mujoco><compiler strippath="true" meshdir="<folder of the meshes>"/>'
+            "</mujoco> in the URDF"
+        )
+    return GripperError(
+        f"gripper model {str(model)!r} references {ref.kind} {ref.value!r}{where}, which does "
+        f"not exist: MuJoCo would read {str(ref.path)!r} and fail to compile the model; add the "
+        f"file there or correct the path{hint}"
+    )
+
+
+# --- one load per process ------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Loaded:
+    """A loaded gripper and its prepared, never compiled or attached spec (copied for scenes)."""
+
+    gripper: MjcfGripper
+    spec: mujoco.MjSpec
+
+
+class _LoadCache:
+    """The grippers this process loaded, by the sha256 of all their files (least recent out).
+
+    One per process, on purpose: a run asks for its gripper many times, and compiling a user
+    model is the expensive part. The key changes whenever a file does, so a stale entry is never
+    returned; entries are immutable (``MjcfGripper``) or handed out as copies (``MjSpec``).
+    """
+
+    def __init__(self, size: int) -> None:
+        self._size = size
+        self._entries: OrderedDict[tuple, _Loaded] = OrderedDict()
+        self._lock = threading.Lock()
+
+    def get(self, key: tuple) -> _Loaded | None:
+        with self._lock:
+            entry = self._entries.get(key)
+            if entry is not None:
+                self._entries.move_to_end(key)
+            return entry
+
+    def put(self, key: tuple, entry: _Loaded) -> None:
+        with self._lock:
+            self._entries[key] = entry
+            self._entries.move_to_end(key)
+            while len(self._entries) > self._size:
+                self._entries.popitem(last=False)
+
+    def spec_copy(self, key: tuple) -> mujoco.MjSpec | None:
+        with self._lock:
+            entry = self._entries.get(key)
+            return None if entry is None else entry.spec.copy()
+
+
+_CACHE = _LoadCache(size=16)
+
+
+def _cache_key(
+    model: Path, adapter: Path, model_sha256: str, adapter_sha256: str, files: tuple
+) -> tuple:
+    return (str(model), str(adapter), model_sha256, adapter_sha256, tuple(files))
+
+
+def _attachable_spec(gripper: MjcfGripper) -> mujoco.MjSpec:
+    """A fresh copy of the gripper's prepared spec, to attach to one scene (attaching and the
+    scene's settings change it)."""
+    key = gripper._cache_key
+    spec = _CACHE.spec_copy(key)
+    if spec is not None:
+        return spec
+    # A gripper made in another process (unpickled in a worker): load its spec here, once.
+    spec = _load_spec(Path(gripper.model_path))
+    _prepare(spec, gripper)
+    _CACHE.put(key, _Loaded(gripper, spec))
+    return spec.copy()
 
 
 # --- reading -------------------------------------------------------------------------------
@@ -518,7 +934,13 @@ class _Prepared:
 # --- resolving the adapter against the model -----------------------------------------------
 
 
-def _resolve(model_path: Path, adapter_path: Path, raw: dict, hashes: dict) -> MjcfGripper:
+def _resolve(
+    model_path: Path, adapter_path: Path, raw: dict, hashes: dict, files: tuple
+) -> tuple[MjcfGripper, mujoco.MjSpec]:
+    """The gripper, and its spec prepared for attaching (before compiling: compiling changes it).
+
+    The expensive part of loading (the model's compile); :func:`load_mjcf_gripper` caches it.
+    """
     a = _Adapter(adapter_path, model_path)
     a.check_keys(raw, _ADAPTER_KEYS, "the adapter")
     spec = _load_spec(model_path)
@@ -594,6 +1016,7 @@ def _resolve(model_path: Path, adapter_path: Path, raw: dict, hashes: dict) -> M
                 f"{joint.name!r}; a gripper hangs from the scene's TCP, so remove the free joint"
             )
     _prepare(spec, prepared)
+    attachable = spec.copy()
     try:
         m = spec.compile()
     except Exception as exc:  # MuJoCo raises ValueError with its compiler message
@@ -751,7 +1174,8 @@ def _resolve(model_path: Path, adapter_path: Path, raw: dict, hashes: dict) -> M
         opening_offset=a.number(raw.get("opening_offset", 0.0), "opening_offset"),
         pose_model_tcp=pose_model_tcp,
         added_actuators=tuple(added),
-    )
+        files=files,
+    ), attachable
 
 
 def _is_descendant(m: mujoco.MjModel, body: int, root: int) -> bool:
