@@ -18,6 +18,10 @@ from numpy.testing import assert_allclose
 from grasplens.errors import AnnotationError
 from grasplens.quality.annotations import (
     ANNOTATION_COLUMNS,
+    MAX_CONTACTS,
+    MAX_CONTOUR_VERTICES,
+    MAX_COORDINATE,
+    MAX_NESTING,
     annotation_metrics,
     annotation_schema,
     load_annotations,
@@ -252,3 +256,161 @@ def test_write_metrics_table_below_a_file_names_the_table(tmp_path, mixed_file):
     path = tmp_path / "taken" / "m.csv"
     with pytest.raises(AnnotationError, match=re.escape(f"cannot write metrics table '{path}': ")):
         write_metrics_table(annotation_metrics(mixed_file), path)
+
+
+# --- input limits ------------------------------------------------------------------------------
+
+GOOD = {"id": "good", "image": "g.png", "contacts": [[0, 0], [10, 0], [0, 10]], "contour": SQUARE}
+
+
+def _entry(ident, **fields):
+    return {"id": ident, "image": f"{ident}.png", "contacts": [[1, 1], [5, 1]], **fields}
+
+
+def _assert_good_row(row):
+    # The right isosceles triangle of 10 px legs in the square: the values by hand, as above.
+    assert row["error"] is None
+    assert row["q1"] == pytest.approx(0.75, abs=1e-12)
+    assert row["q3"] == pytest.approx(50.0, abs=1e-12)
+    assert row["q2"] == pytest.approx(1 - math.hypot(5 / 3, 5 / 3) / math.hypot(10, 10))
+
+
+def test_out_of_range_and_non_finite_coordinates_are_entry_errors(tmp_path):
+    limit = "expected pixel coordinates of magnitude below 1e9 (MAX_COORDINATE)"
+    entries = [
+        GOOD,
+        {**_entry("big"), "contacts": [[1, 1], [1e200, 0]], "contour": SQUARE},
+        {**_entry("poly"), "contour": [[0, 0], [1, 0], [0, -1e200]]},
+        {**_entry("edge"), "contour": SQUARE, "com": [5, 1e9]},  # the bound is exclusive
+        {**_entry("inf"), "contour": SQUARE, "com": "@INF@"},
+        {**_entry("nan"), "contacts": [[1, 1], [2, "@NAN@"]], "contour": SQUARE},
+        {**_entry("int"), "contacts": [[1, "@INT@"]], "contour": SQUARE},
+        {**GOOD, "id": "also good", "contour": [[-5, -5], [15, -5], [15, 15], [-5, 999999999.5]]},
+    ]
+    # NaN, Infinity and a 400-digit integer are what Python's json reads but json.dumps won't write.
+    text = json.dumps({"entries": entries})
+    text = text.replace('"@INF@"', "[1, -Infinity]").replace('"@NAN@"', "NaN")
+    text = text.replace('"@INT@"', "1" + "0" * 400)
+    (tmp_path / "a.json").write_text(text)
+    df = annotation_metrics(tmp_path / "a.json")
+    err = dict(zip(df["id"], df["error"], strict=True))
+    assert err["big"] == f"entry 1 ('big'): field 'contacts[1][0]': 1e+200 is too large; {limit}"
+    assert err["poly"] == f"entry 2 ('poly'): field 'contour[2][1]': -1e+200 is too large; {limit}"
+    assert err["edge"] == f"entry 3 ('edge'): field 'com[1]': 1000000000.0 is too large; {limit}"
+    assert err["inf"] == f"entry 4 ('inf'): field 'com[1]': -Infinity is not finite; {limit}"
+    assert err["nan"] == (
+        "entry 5 ('nan'): field 'contacts[1][1]': NaN is not a number; expected finite pixel "
+        "coordinates"
+    )
+    assert err["int"].startswith("entry 6 ('int'): field 'contacts[0][1]': 1000000000000")
+    assert err["int"].endswith(f"... is too large; {limit}")
+    assert df.loc[df["error"].notna(), ["q1", "q2", "q3"]].isna().all().all()
+    # The rest of the batch still gets its metrics.
+    _assert_good_row(df.iloc[0])
+    assert df.iloc[7]["error"] is None and df.iloc[7]["q1"] == pytest.approx(0.75)
+
+
+def test_entries_beyond_the_contact_and_vertex_limits_are_entry_errors(tmp_path):
+    # Regular polygons: radius 400 px with MAX_CONTACTS vertices, 500 px with one vertex more
+    # than MAX_CONTOUR_VERTICES.
+    turn = np.linspace(0, 2 * np.pi, MAX_CONTACTS, endpoint=False)
+    regular = (np.c_[np.cos(turn), np.sin(turn)] * 400).tolist()
+    many = [*regular, [0, 0]]
+    circle = np.linspace(0, 2 * np.pi, MAX_CONTOUR_VERTICES + 1, endpoint=False)
+    ring = (np.c_[np.cos(circle), np.sin(circle)] * 500).tolist()
+    entries = [
+        {**_entry("many"), "contacts": many, "contour": SQUARE},
+        GOOD,
+        {**_entry("ring"), "contour": ring},
+        {**_entry("at limit"), "contacts": regular, "contour": ring[:-1]},
+    ]
+    df = annotation_metrics(write_json(tmp_path / "a.json", {"entries": entries}))
+    assert df["error"].iloc[0] == (
+        f"entry 0 ('many'): field 'contacts': {MAX_CONTACTS + 1} contact points; expected at most "
+        f"{MAX_CONTACTS} (MAX_CONTACTS): give one point per finger contact (merge a finger's "
+        "contacts into their centroid)"
+    )
+    assert df["error"].iloc[2] == (
+        f"entry 2 ('ring'): field 'contour': {MAX_CONTOUR_VERTICES + 1} vertices; expected at "
+        f"most {MAX_CONTOUR_VERTICES} (MAX_CONTOUR_VERTICES): simplify the polygon (e.g. "
+        "cv2.approxPolyDP) or give a 'mask'"
+    )
+    _assert_good_row(df.iloc[1])
+    at_limit = df.iloc[3]
+    assert at_limit["error"] is None and at_limit["n_contacts"] == MAX_CONTACTS
+    assert at_limit["q1"] == pytest.approx(1.0, abs=1e-9)
+    n = MAX_CONTACTS
+    assert at_limit["q3"] == pytest.approx(n / 2 * 400**2 * math.sin(2 * math.pi / n), rel=1e-12)
+    assert at_limit["q2"] == pytest.approx(1.0, abs=1e-9)  # both centred on the origin
+    assert MAX_CONTACTS >= 20  # a hand's fingers with several contacts each
+
+
+def test_the_schema_states_the_input_limits():
+    defs = annotation_schema()["$defs"]
+    props = defs["entry"]["properties"]
+    assert props["contacts"]["maxItems"] == MAX_CONTACTS
+    assert props["contour"]["maxItems"] == MAX_CONTOUR_VERTICES
+    coord = defs["point"]["items"]
+    assert (coord["exclusiveMinimum"], coord["exclusiveMaximum"]) == (
+        -MAX_COORDINATE,
+        MAX_COORDINATE,
+    )
+    assert MAX_COORDINATE**2 * MAX_CONTOUR_VERTICES < np.finfo(float).max  # sums never overflow
+
+
+def _nested(depth):
+    return "[" * depth + "]" * depth
+
+
+def test_a_file_nested_too_deep_is_refused_in_one_line_naming_the_file(tmp_path):
+    path = tmp_path / "a.json"
+    ok = '{"image": "i.png", "contacts": [[1, 1]], "contour": [[0, 0], [1, 0], [0, 1]]'
+    path.write_text('{"entries": [\n' + ok + ', "x-deep": ' + _nested(100_000) + "}\n]}")
+    message = (
+        f"annotation file '{path}' nests arrays/objects 100003 levels deep (beyond 64 at line 2); "
+        "expected at most 64 (MAX_NESTING): an annotation file's contact points are at level 5"
+    )
+    with pytest.raises(AnnotationError, match=re.escape(message)):
+        annotation_metrics(path)
+    assert MAX_NESTING == 64
+    # One level beyond the limit is refused; brackets inside strings are text, not nesting.
+    path.write_text('{"entries": [' + ok + ', "x-deep": ' + _nested(MAX_NESTING - 2) + "}]}")
+    with pytest.raises(AnnotationError, match=r"nests arrays/objects 65 levels deep"):
+        load_annotations(path)
+    path.write_text('{"entries": [' + ok + ', "x-s": "\\"' + "[" * 10_000 + '"}]}')
+    assert load_annotations(path)[1] == []
+
+
+def test_nesting_up_to_the_limit_is_validated_entry_by_entry(tmp_path):
+    # At the deepest nesting a file may have, in every field the schema checks, jsonschema and
+    # the messages (repr, json.dumps) stay far from Python's recursion limit.
+    inner = MAX_NESTING - 3  # the file's object, `entries` and the entry hold the field
+    deep = json.loads(_nested(inner))
+    fields = ["contacts", "contour", "com", "label", "id", "image", "mask"]
+    entries = [GOOD] + [
+        {"image": "i.png", "contacts": [[1, 1]], "contour": SQUARE, field: deep} for field in fields
+    ]
+    entries.append({**GOOD, "id": "x", "x-deep": deep})
+    path = write_json(tmp_path / "a.json", {"version": deep, "entries": entries})
+    with pytest.raises(AnnotationError, match=r"field 'version': \[\[\[.*not of type"):
+        load_annotations(path)
+    path = write_json(tmp_path / "a.json", {"entries": entries})
+    df = annotation_metrics(path)
+    for i, field in enumerate(fields, start=1):
+        message = df["error"].iloc[i]
+        assert message.startswith(f"entry {i}: ") and f"field '{field}" in message, message
+    _assert_good_row(df.iloc[0])
+    _assert_good_row(df.iloc[-1])  # user extensions may nest as deep as the file may
+
+
+@pytest.mark.skipif(
+    not hasattr(sys, "get_int_max_str_digits"), reason="Python without the int digit limit"
+)
+def test_an_integer_too_long_to_read_is_a_file_error(tmp_path):
+    path = tmp_path / "a.json"
+    path.write_text('{"entries": [{"image": "i.png", "contacts": [[1, ' + "9" * 5000 + "]]}]}")
+    with pytest.raises(
+        AnnotationError,
+        match=re.escape(f"annotation file '{path}' is not valid JSON: Exceeds the limit (4300 "),
+    ):
+        load_annotations(path)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 import pandas as pd
@@ -236,3 +237,86 @@ def test_finger_centroids_rejects_bad_shapes():
 def test_finger_centroids_names_the_argument_that_is_not_numeric(points, forces, message):
     with pytest.raises(QualityError, match=message):
         finger_centroids(points, forces, [0, 1])
+
+
+# --- many contacts -----------------------------------------------------------------------------
+
+
+def _pairwise_distinct(pts):
+    """The definition of the distinct contacts: a point within 1e-9 × the largest |coordinate|
+    of a point kept before it is dropped."""
+    tol = 1e-9 * max(float(np.abs(pts).max()), np.finfo(float).tiny)
+    kept = []
+    for p in pts:
+        if all(math.sqrt((p - q) @ (p - q)) > tol for q in kept):
+            kept.append(p)
+    return np.array(kept).reshape(-1, 2)
+
+
+def _rows(a):
+    return a[np.lexsort(a.T[::-1])]
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    base=st.tuples(st.floats(-1e3, 1e3), st.floats(-1e3, 1e3)),
+    step=st.sampled_from([0.3, 0.5, 0.7, 0.999, 1.0, 1.001, 1.4, 2.1]),
+    cells=st.lists(st.tuples(st.integers(0, 4), st.integers(0, 4)), min_size=17, max_size=80),
+)
+def test_many_contacts_drop_the_same_duplicates_as_the_pairwise_rule(base, step, cells):
+    # Points a fraction of the tolerance apart, in chains: the grid that handles more than a few
+    # contacts must keep exactly the points the pairwise comparison keeps.
+    scale = max(abs(base[0]), abs(base[1]), 1.0)
+    pts = np.asarray(base) + np.asarray(cells, dtype=float) * step * 1e-9 * scale
+    assert np.array_equal(_rows(grasp_polygon(pts)), _rows(_pairwise_distinct(pts)))
+
+
+def test_a_regular_polygon_of_many_contacts_by_hand():
+    # 200 fingers on a circle of radius 3, each given twice (1e-12 apart, within the 3e-9
+    # tolerance), shuffled: the polygon is the regular 200-gon.
+    n, r = 200, 3.0
+    turn = 2 * np.pi * np.arange(n) / n
+    ring = r * np.c_[np.cos(turn), np.sin(turn)]
+    pts = np.random.default_rng(0).permutation(np.r_[ring, ring + 1e-12])
+    poly = grasp_polygon(pts)
+    assert len(poly) == n
+    x, y = poly[:, 0], poly[:, 1]
+    assert 0.5 * (np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))) > 0  # CCW
+    assert q1_regularity(pts) == pytest.approx(1.0, abs=1e-9)
+    assert q3_area(pts) == pytest.approx(n / 2 * r**2 * math.sin(2 * math.pi / n), rel=1e-12)
+    # p_c is the circle's centre; d_max from (0.5, 0) is the far corners (-5, ±5).
+    q2 = q2_centroid_distance(pts, [0.5, 0.0], SQUARE4 * 2.5)
+    assert q2 == pytest.approx(1 - 0.5 / math.hypot(5.5, 5.0), abs=1e-9)
+
+
+def test_twenty_thousand_contacts_take_well_under_a_second_each():
+    # Was quadratic: 20,000 contacts took 130 s. Now O(n log n): ~0.1 s each.
+    rng = np.random.default_rng(0)
+    n = 20_000
+    spread = rng.uniform(0, 1000, (n, 2))
+    clicks = rng.integers(0, 50, (n, 2)).astype(float)  # pixel clicks: many repeats
+    same = np.full((n, 2), 3.0)
+    start = time.perf_counter()
+    results = [visual_quality(p, [500, 500], SQUARE4 * 250 + 500) for p in (spread, clicks, same)]
+    elapsed = time.perf_counter() - start
+    assert elapsed < 5.0, f"{elapsed:.1f} s for 3 × {n} contacts"
+    assert [r.n_contacts for r in results] == [n, n, n]
+    assert len(grasp_polygon(clicks)) == len(np.unique(clicks, axis=0))
+    assert len(grasp_polygon(same)) == 1 and math.isnan(results[2].q1)
+    assert results[0].q3 > 0 and results[1].q3 > 0
+
+
+def test_finger_centroids_of_many_fingers_by_hand_and_in_n_log_n_time():
+    # Finger k touches at (k, 0) with force 1 and at (k, 3) with force 2: centroid (k, 2).
+    k = np.arange(30_000)
+    points = np.r_[np.c_[k, np.zeros_like(k)], np.c_[k, np.full_like(k, 3)]].astype(float)
+    forces = np.r_[np.ones(len(k)), np.full(len(k), 2.0)]
+    order = np.random.default_rng(0).permutation(len(points))
+    fingers = np.r_[k, k][order]
+    start = time.perf_counter()
+    out = finger_centroids(points[order], forces[order], fingers)
+    elapsed = time.perf_counter() - start
+    assert elapsed < 2.0, f"{elapsed:.1f} s for {len(k)} fingers"  # was ~6 s: one pass a finger
+    assert_allclose(out, np.c_[k, np.full(len(k), 2.0)], rtol=0, atol=1e-12)
+    as_text = finger_centroids(points[order], forces[order], fingers.astype(str))
+    assert_allclose(as_text, out[np.argsort(k.astype(str))], rtol=0, atol=1e-12)

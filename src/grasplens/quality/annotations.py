@@ -15,13 +15,20 @@ the default centre of mass is the centroid of all non-zero pixels (``cv2.moments
 mask or ``com``, the centre of mass is the area centroid of ``contour`` (uniform density, as
 for a mask). Q3 is in px².
 
-Each entry is validated on its own: a bad entry becomes a row with NaN metrics and an
-``error`` that names the entry (index and id) and the field; the others still get metrics. A
-missing image file is only a ``warning`` (the metrics need the contacts and the contour or
-mask, not the photo); a missing or unreadable mask is an error of that entry. Only a file that
-cannot be read, is not JSON, or whose top level breaks the schema raises
-:class:`AnnotationError`. Not for simulated grasps (use :mod:`grasplens.quality.visual`
-directly on projected contacts) nor for drawing on images.
+Input limits (module constants, also in the schema): pixel coordinates (contacts, contour,
+com) are finite with magnitude below :data:`MAX_COORDINATE` (1e9 px: far beyond any image,
+while squares and polygon areas stay far from float64's overflow); an entry has at most
+:data:`MAX_CONTACTS` contacts and :data:`MAX_CONTOUR_VERTICES` contour vertices; the file nests
+arrays and objects at most :data:`MAX_NESTING` levels deep (an annotation needs 5).
+
+Each entry is validated on its own: a bad entry (including one beyond a limit above) becomes a
+row with NaN metrics and an ``error`` that names the entry (index and id) and the field; the
+others still get metrics. A missing image file is only a ``warning`` (the metrics need the
+contacts and the contour or mask, not the photo); a missing or unreadable mask is an error of
+that entry. Only a file that cannot be read, is not JSON, nests deeper than
+:data:`MAX_NESTING`, or whose top level breaks the schema raises :class:`AnnotationError`.
+Not for simulated grasps (use :mod:`grasplens.quality.visual` directly on projected contacts)
+nor for drawing on images.
 """
 
 from __future__ import annotations
@@ -48,6 +55,10 @@ if TYPE_CHECKING:
 
 __all__ = [
     "ANNOTATION_COLUMNS",
+    "MAX_CONTACTS",
+    "MAX_CONTOUR_VERTICES",
+    "MAX_COORDINATE",
+    "MAX_NESTING",
     "SCHEMA_RESOURCE",
     "AnnotationEntry",
     "AnnotationProblem",
@@ -61,6 +72,19 @@ __all__ = [
 
 #: Package resource (relative to ``grasplens.quality``) holding the annotation JSON Schema.
 SCHEMA_RESOURCE = "schemas/annotations.schema.json"
+
+#: Most contact points in one entry: a grasp has one per finger, a hand a handful; this leaves
+#: room for several contacts per finger and keeps the metrics' work trivial.
+MAX_CONTACTS = 1000
+#: Most vertices of an entry's ``contour``: a polygon traced at every boundary pixel of a
+#: 25,000 × 25,000 px object. Larger outlines: simplify them (``cv2.approxPolyDP``) or give a mask.
+MAX_CONTOUR_VERTICES = 100_000
+#: Pixel coordinates must satisfy ``abs(v) < MAX_COORDINATE`` and be finite.
+MAX_COORDINATE = 1e9
+_COORDINATE_TEXT = f"{MAX_COORDINATE:.0e}".replace("e+0", "e").replace("e+", "e")  # "1e9"
+#: Deepest nesting of JSON arrays/objects in a file (the file's object is level 1; a point
+#: ``[x, y]`` of a contact is level 5). Deeper files are refused before parsing.
+MAX_NESTING = 64
 
 #: Columns of :func:`annotation_metrics`, in order.
 ANNOTATION_COLUMNS: tuple[str, ...] = (
@@ -138,8 +162,18 @@ class AnnotationProblem:
 
 
 def _short(value: Any, limit: int = 60) -> str:
-    text = json.dumps(value) if not isinstance(value, float) or math.isfinite(value) else "NaN"
+    text = json.dumps(value)  # NaN, Infinity, -Infinity for the non-finite floats
     return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _out_of_range(e: Any) -> str:
+    # Python's json reads Infinity (and 1e400 as inf); the schema's bounds catch it.
+    infinite = isinstance(e.instance, float) and math.isinf(e.instance)
+    problem = "is not finite" if infinite else "is too large"
+    return (
+        f"{_short(e.instance)} {problem}; expected pixel coordinates of magnitude below "
+        f"{_COORDINATE_TEXT} (MAX_COORDINATE)"
+    )
 
 
 def _min_items(e: Any) -> str:
@@ -173,6 +207,8 @@ _MESSAGES: dict[str, Callable[[Any], str]] = {
     "required": lambda e: "is required",
     "oneOf": _one_of,
     "additionalProperties": _extra,
+    "exclusiveMaximum": _out_of_range,
+    "exclusiveMinimum": _out_of_range,
 }
 
 
@@ -211,11 +247,47 @@ def _entry_name(index: int, raw: Any) -> tuple[str, str]:
 # --- loading ---------------------------------------------------------------------------------
 
 
+# A JSON string, escapes included (the unrolled form is linear, with no backtracking).
+_JSON_STRING = re.compile(r'"[^"\\]*(?:\\.[^"\\]*)*"')
+
+
+def _nesting(text: str) -> tuple[int, int]:
+    """(depth, line): the deepest nesting of arrays/objects in JSON ``text`` (brackets inside
+    strings do not count) and the line where it first exceeds :data:`MAX_NESTING` (0 if not).
+
+    A scan of the text, so that a file nested 100,000 levels deep is refused before json (and
+    later jsonschema, repr) recurse into it. JSON strings hold no raw newline, so replacing each
+    by ``""`` keeps line numbers.
+    """
+    code = np.frombuffer(_JSON_STRING.sub('""', text).encode("utf-8"), dtype=np.uint8)
+    where = np.flatnonzero(
+        (code == ord("[")) | (code == ord("{")) | (code == ord("]")) | (code == ord("}"))
+    )
+    if len(where) == 0:
+        return 0, 0
+    step = np.where((code[where] == ord("[")) | (code[where] == ord("{")), 1, -1)
+    depth = np.cumsum(step)
+    deepest = int(depth.max())
+    if deepest <= MAX_NESTING:
+        return deepest, 0
+    first = int(where[np.argmax(depth > MAX_NESTING)])
+    return deepest, int(np.count_nonzero(code[:first] == ord("\n"))) + 1
+
+
 def _read_json(path: Path) -> Any:
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise AnnotationError(f"cannot read annotation file '{path}': {exc}") from exc
+    # Refused before parsing: json, jsonschema and repr all recurse once per level. Within the
+    # limit they stay far from Python's recursion limit (jsonschema's depth is the schema's).
+    depth, line = _nesting(text)
+    if depth > MAX_NESTING:
+        raise AnnotationError(
+            f"annotation file '{path}' nests arrays/objects {depth} levels deep (beyond "
+            f"{MAX_NESTING} at line {line}); expected at most {MAX_NESTING} (MAX_NESTING): an "
+            "annotation file's contact points are at level 5"
+        )
     try:
         return json.loads(text)
     except json.JSONDecodeError as exc:
@@ -223,6 +295,107 @@ def _read_json(path: Path) -> Any:
             f"annotation file '{path}' is not valid JSON: {exc.msg} at line {exc.lineno}, "
             f"column {exc.colno}"
         ) from exc
+    except ValueError as exc:  # an integer of more than sys.get_int_max_str_digits() digits
+        raise AnnotationError(f"annotation file '{path}' is not valid JSON: {exc}") from exc
+
+
+@lru_cache(maxsize=1)
+def _validators() -> tuple[Any, Any]:
+    """(file, entry) validators: the file's top level with ``entries`` only checked to be an
+    array, and one entry (``#/$defs/entry``), so each entry's size is checked before the schema
+    walks its points."""
+    import jsonschema
+
+    schema = _schema()
+    top = copy.deepcopy(schema)
+    top["properties"]["entries"] = {"type": "array"}
+    entry = {"$schema": schema["$schema"], "$defs": schema["$defs"], "$ref": "#/$defs/entry"}
+    return jsonschema.Draft202012Validator(top), jsonschema.Draft202012Validator(entry)
+
+
+# field: (limit, its constant's name, what is counted, the fix), checked before the schema.
+_SIZE_LIMITS = {
+    "contacts": (
+        MAX_CONTACTS,
+        "MAX_CONTACTS",
+        "contact points",
+        "give one point per finger contact (merge a finger's contacts into their centroid)",
+    ),
+    "contour": (
+        MAX_CONTOUR_VERTICES,
+        "MAX_CONTOUR_VERTICES",
+        "vertices",
+        "simplify the polygon (e.g. cv2.approxPolyDP) or give a 'mask'",
+    ),
+}
+
+
+def _size_problems(raw: Any) -> list[str]:
+    """Messages for an entry's lists beyond :data:`MAX_CONTACTS` or :data:`MAX_CONTOUR_VERTICES`
+    (checked first: the schema would walk every point of a million-point list)."""
+    if not isinstance(raw, dict):
+        return []
+    out = []
+    for field, (limit, name, what, fix) in _SIZE_LIMITS.items():
+        value = raw.get(field)
+        if isinstance(value, list) and len(value) > limit:
+            out.append(
+                f"field {field!r}: {len(value)} {what}; expected at most {limit} ({name}): {fix}"
+            )
+    return out
+
+
+def _plain_points(value: Any) -> bool:
+    """True when ``value`` is a list of points the schema's ``point`` accepts, checked in plain
+    Python (a thirtieth of jsonschema's time a point). False only means "let the schema look"."""
+    lim = MAX_COORDINATE
+    return isinstance(value, list) and all(
+        type(p) is list
+        and len(p) == 2
+        and type(p[0]) in (int, float)
+        and type(p[1]) in (int, float)
+        and -lim < p[0] < lim
+        and -lim < p[1] < lim
+        for p in value
+    )
+
+
+def _schema_view(raw: Any) -> Any:
+    """The entry as the schema needs to see it: a ``contacts``/``contour`` list of valid points
+    is cut to its first three, since the schema's verdict on it then depends on its length alone
+    (at least 1 or 3, checked on the shortened list; at most the limit, checked before)."""
+    if not isinstance(raw, dict):
+        return raw
+    short = {k: raw[k][:3] for k in ("contacts", "contour") if _plain_points(raw.get(k))}
+    return {**raw, **short} if short else raw
+
+
+def _schema_problems(validator: Any, raw: Any) -> list[str]:
+    """The schema's messages for one entry, in path order."""
+    out = []
+    errors = validator.iter_errors(_schema_view(raw))
+    for err in sorted(errors, key=lambda e: list(map(str, e.absolute_path))):
+        if err.validator == "oneOf" and not isinstance(err.instance, dict):
+            continue  # "not an object" is reported by the type check already
+        out.append(_describe(err, list(err.absolute_path)))
+    return out
+
+
+def _non_finite(raw: dict[str, Any]) -> list[str]:
+    """Messages for NaN coordinates (Python's json reads ``NaN``; the schema cannot refuse it:
+    NaN compares false with its bounds, while ±Infinity is out of them)."""
+    out = []
+    for field in ("contacts", "contour", "com"):
+        if field not in raw:
+            continue
+        values = np.asarray(raw[field], dtype=float)  # numbers below MAX_COORDINATE by now
+        bad = np.argwhere(np.isnan(values))
+        if len(bad):
+            index = "".join(f"[{i}]" for i in bad[0].tolist())
+            out.append(
+                f"field '{field}{index}': NaN is not a number; expected finite pixel coordinates"
+            )
+    return out
 
 
 def load_annotations(
@@ -238,24 +411,20 @@ def load_annotations(
     Raises
     ------
     AnnotationError
-        The file cannot be read, is not JSON (message gives line and column), or its top level
-        breaks the schema (not an object, no ``entries`` array, bad ``units``/``version``, an
-        unknown top-level key).
+        The file cannot be read, is not JSON (message gives line and column), nests deeper than
+        :data:`MAX_NESTING`, or its top level breaks the schema (not an object, no ``entries``
+        array, bad ``units``/``version``, an unknown top-level key).
     """
-    jsonschema = _require("jsonschema", "jsonschema")
+    _require("jsonschema", "jsonschema")
     path = Path(path)
     doc = _read_json(path)
-    validator = jsonschema.Draft202012Validator(_schema())
-    per_entry: dict[int, list[str]] = {}
-    top: list[str] = []
-    for err in sorted(validator.iter_errors(doc), key=lambda e: list(map(str, e.absolute_path))):
-        where = list(err.absolute_path)
-        if err.validator == "oneOf" and not isinstance(err.instance, dict):
-            continue  # "not an object" is reported by the type check already
-        if len(where) >= 2 and where[0] == "entries" and isinstance(where[1], int):
-            per_entry.setdefault(where[1], []).append(_describe(err, where[2:]))
-        else:
-            top.append(_describe(err, where))
+    file_validator, entry_validator = _validators()
+    top = [
+        _describe(err, list(err.absolute_path))
+        for err in sorted(
+            file_validator.iter_errors(doc), key=lambda e: list(map(str, e.absolute_path))
+        )
+    ]
     if top:
         raise AnnotationError(
             f"annotation file '{path}' is invalid: {'; '.join(top)}; expected an object "
@@ -269,7 +438,8 @@ def load_annotations(
         ident, name = _entry_name(i, raw)
         image = raw.get("image") if isinstance(raw, dict) else None
         image = image if isinstance(image, str) else None
-        messages = per_entry.get(i, [])
+        messages = _size_problems(raw) or _schema_problems(entry_validator, raw)
+        messages = messages or _non_finite(raw)
         if not messages and ident in seen:
             messages = [f"field 'id': duplicate of entry {seen[ident]}; ids must be unique"]
         if messages:

@@ -25,9 +25,11 @@ one unit — metres in the table plane for simulation (the view from below), pix
 - Q3 = area of the grasp polygon (shoelace), in the input's unit squared: m² from simulation,
   px² from images. 0 for fewer than three distinct contacts or collinear ones.
 
-Any NaN in an input makes the metrics that use it NaN. The scalar functions raise
-:class:`QualityError` for wrong shapes; :func:`visual_quality` and :func:`visual_metrics` never
-raise for one grasp: a bad or degenerate grasp gets NaN (or the defined 0) and a ``reason``.
+Cost: O(n log n) for n contacts and O(k) for k contour vertices; :func:`finger_centroids`
+O(m log m) for m contacts. Any NaN in an input makes the metrics that use it NaN. The scalar
+functions raise :class:`QualityError` for wrong shapes; :func:`visual_quality` and
+:func:`visual_metrics` never raise for one grasp: a bad or degenerate grasp gets NaN (or the
+defined 0) and a ``reason``.
 Not for 3D wrench-based quality (:mod:`grasplens.quality.analytic`) nor reading annotation files.
 """
 
@@ -64,6 +66,9 @@ VISUAL_COLUMNS: tuple[str, ...] = ("q1", "q2", "q3", "n_contacts", "reason")
 # Relative tolerance for duplicate contacts and for collinearity (singular-value ratio).
 _TOL = 1e-9
 _TINY = np.finfo(float).tiny
+# Up to this many points (or fingers) a plain pairwise loop is quicker than sorting and binning;
+# the simulator's grasps (a few fingers each) stay on it.
+_PAIRWISE_MAX = 16
 
 
 @dataclass(frozen=True)
@@ -111,10 +116,18 @@ def _as_point(point: Any, name: str) -> np.ndarray:
 
 
 def _distinct(pts: np.ndarray) -> np.ndarray:
-    """Rows of finite ``pts`` without duplicates (first occurrence kept, finger order)."""
+    """Rows of finite ``pts`` without duplicates (first occurrence kept, finger order).
+
+    A point is dropped when it lies within the tolerance of a point kept before it. A few
+    points (a simulated grasp's fingers) are compared pairwise; more are binned in a grid, so
+    a point is compared only with the kept points in the cells around it: O(n log n), with the
+    same comparisons and so the same result as the pairwise loop.
+    """
     if len(pts) == 0:
         return pts
     tol = _TOL * max(float(max_(np.abs(pts), axis=None)), _TINY)
+    if len(pts) > _PAIRWISE_MAX:
+        return pts[_first_distinct(pts, tol)]
     kept: list[np.ndarray] = []
     for p in pts:
         for q in kept:
@@ -123,6 +136,46 @@ def _distinct(pts: np.ndarray) -> np.ndarray:
         else:
             kept.append(p)
     return np.array(kept)
+
+
+# 8 neighbours of a grid cell, as offsets of its (x, y) cell index.
+_NEIGHBOURS = [(dx, dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1) if (dx, dy) != (0, 0)]
+
+
+def _first_distinct(pts: np.ndarray, tol: float) -> np.ndarray:
+    """(n,) bool, True for the points :func:`_distinct` keeps; pts (n, 2) finite, tol > 0.
+
+    Cells are 2·tol wide: a pair within tol (even after rounding) lies in the same or in
+    adjacent cells, and |coordinate| / (2·tol) ≤ 5e8 fits an int64 index. A point with no other
+    point in its 3 × 3 block is kept and drops nothing (almost every point of real input); only
+    the others go through the pairwise rule, each against the kept points of its block (at most
+    a few per cell, since kept points are more than tol apart).
+    """
+    cells = np.floor(pts / (2.0 * tol)).astype(np.int64)
+    # One int64 key per cell: both indices shifted to [0, 2**31) and packed.
+    key = ((cells[:, 0] + 2**30) << 31) + (cells[:, 1] + 2**30)
+    used, inverse, counts = np.unique(key, return_inverse=True, return_counts=True)
+    crowded = counts[inverse.ravel()] > 1
+    for dx, dy in _NEIGHBOURS:
+        other = key + ((dx << 31) + dy)
+        at = np.minimum(np.searchsorted(used, other), len(used) - 1)
+        crowded |= used[at] == other
+    keep = np.ones(len(pts), dtype=bool)
+    if not crowded.any():
+        return keep
+    xs, ys = cells[:, 0].tolist(), cells[:, 1].tolist()
+    grid: dict[tuple[int, int], list[int]] = {}
+    for i in np.flatnonzero(crowded).tolist():
+        p, cx, cy = pts[i], xs[i], ys[i]
+        block = [
+            j for dx in (-1, 0, 1) for dy in (-1, 0, 1) for j in grid.get((cx + dx, cy + dy), ())
+        ]
+        # The pairwise loop's test; the kept points it would also meet are all farther than tol.
+        if any(not norm(p - pts[j]) > tol for j in block):
+            keep[i] = False
+        else:
+            grid.setdefault((cx, cy), []).append(i)
+    return keep
 
 
 def _collinear(pts: np.ndarray) -> bool:
@@ -450,11 +503,36 @@ def finger_centroids_unchecked(
 
 def _centroids(pts: np.ndarray, f: np.ndarray, labels: np.ndarray, unique) -> np.ndarray:
     """finger_centroids of valid arrays; ``unique``: the distinct labels in output order."""
+    if len(unique) > _PAIRWISE_MAX and not (labels.dtype.kind == "f" and np.isnan(labels).any()):
+        return _centroids_sorted(pts, f, labels, unique)
     out = np.empty((len(unique), pts.shape[1]))
     for i, lab in enumerate(unique):
         sel = labels == lab
         w = f[sel]
         # np.add.reduce is what ndarray.sum calls, without its Python wrapper.
+        total = np.add.reduce(w)
+        if total == 0:
+            out[i] = pts[sel].mean(axis=0)
+        else:
+            out[i] = np.add.reduce(w[:, None] * pts[sel], 0) / total
+    return out
+
+
+def _centroids_sorted(pts: np.ndarray, f: np.ndarray, labels: np.ndarray, unique) -> np.ndarray:
+    """:func:`_centroids` of many fingers in O(m log m) instead of one pass per finger.
+
+    A stable sort groups each finger's contacts in their input order, so every centroid reduces
+    the same numbers in the same order as ``labels == lab`` selects them: the same bits. (NaN
+    labels, which equal nothing, stay with :func:`_centroids`.)
+    """
+    order = np.argsort(labels, kind="stable")
+    ordered = labels[order]
+    starts = np.searchsorted(ordered, unique, side="left").tolist()
+    ends = np.searchsorted(ordered, unique, side="right").tolist()
+    out = np.empty((len(unique), pts.shape[1]))
+    for i, (a, b) in enumerate(zip(starts, ends, strict=True)):
+        sel = order[a:b]
+        w = f[sel]
         total = np.add.reduce(w)
         if total == 0:
             out[i] = pts[sel].mean(axis=0)
