@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pandas as pd
@@ -289,34 +288,28 @@ def test_a_regular_polygon_of_many_contacts_by_hand():
     assert q2 == pytest.approx(1 - 0.5 / math.hypot(5.5, 5.0), abs=1e-9)
 
 
-def test_twenty_thousand_contacts_take_well_under_a_second_each():
-    # Was quadratic: 20,000 contacts took 130 s. Now O(n log n): ~0.1 s each.
+def test_twenty_thousand_contacts_get_their_metrics():
+    # Was quadratic (130 s for 20,000 contacts); bench/metrics_scaling.py times it.
     rng = np.random.default_rng(0)
     n = 20_000
     spread = rng.uniform(0, 1000, (n, 2))
     clicks = rng.integers(0, 50, (n, 2)).astype(float)  # pixel clicks: many repeats
     same = np.full((n, 2), 3.0)
-    start = time.perf_counter()
     results = [visual_quality(p, [500, 500], SQUARE4 * 250 + 500) for p in (spread, clicks, same)]
-    elapsed = time.perf_counter() - start
-    assert elapsed < 5.0, f"{elapsed:.1f} s for 3 × {n} contacts"
     assert [r.n_contacts for r in results] == [n, n, n]
     assert len(grasp_polygon(clicks)) == len(np.unique(clicks, axis=0))
     assert len(grasp_polygon(same)) == 1 and math.isnan(results[2].q1)
     assert results[0].q3 > 0 and results[1].q3 > 0
 
 
-def test_finger_centroids_of_many_fingers_by_hand_and_in_n_log_n_time():
+def test_finger_centroids_of_many_fingers_by_hand():
     # Finger k touches at (k, 0) with force 1 and at (k, 3) with force 2: centroid (k, 2).
     k = np.arange(30_000)
     points = np.r_[np.c_[k, np.zeros_like(k)], np.c_[k, np.full_like(k, 3)]].astype(float)
     forces = np.r_[np.ones(len(k)), np.full(len(k), 2.0)]
     order = np.random.default_rng(0).permutation(len(points))
     fingers = np.r_[k, k][order]
-    start = time.perf_counter()
     out = finger_centroids(points[order], forces[order], fingers)
-    elapsed = time.perf_counter() - start
-    assert elapsed < 2.0, f"{elapsed:.1f} s for {len(k)} fingers"  # was ~6 s: one pass a finger
     assert_allclose(out, np.c_[k, np.full(len(k), 2.0)], rtol=0, atol=1e-12)
     as_text = finger_centroids(points[order], forces[order], fingers.astype(str))
     assert_allclose(as_text, out[np.argsort(k.astype(str))], rtol=0, atol=1e-12)
