@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import sys
+import warnings
 from pathlib import Path
 
 import click
@@ -333,24 +334,55 @@ def simulate(objects, gripper, preshapes, contexts, hypotheses, seed, workers, f
 
 
 # -------------------------------------------------------------------------------------------- db
+def _shows_database_warnings(func):
+    """Run a command that reads databases so that each IncompleteDatabaseWarning of its reads
+    is one ``warning:`` line on stderr, printed once however often the database is read."""
+    import functools
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        from grasplens.errors import IncompleteDatabaseWarning
+
+        shown: set[str] = set()
+        with warnings.catch_warnings():
+            previous = warnings.showwarning
+
+            def show(message, category, filename, lineno, file=None, line=None):
+                if not issubclass(category, IncompleteDatabaseWarning):
+                    previous(message, category, filename, lineno, file, line)
+                elif str(message) not in shown:
+                    shown.add(str(message))
+                    click.echo(f"warning: {message}", err=True)
+
+            warnings.showwarning = show
+            warnings.simplefilter("always", IncompleteDatabaseWarning)
+            return func(*args, **kwargs)
+
+    return wrapper
+
+
 @cli.group()
 def db() -> None:
-    """Inspect grasp databases written by `grasplens simulate`.
+    """Inspect and verify grasp databases written by `grasplens simulate`.
 
     \b
     Examples:
       grasplens db summary mug-db
       grasplens db summary mug-db --json
+      grasplens db verify mug-db
     """
 
 
 @db.command("summary")
 @click.argument("out", type=click.Path(path_type=Path))
 @click.option("--json", "as_json", is_flag=True, help="Print JSON records.")
+@_shows_database_warnings
 def db_summary(out: Path, as_json: bool) -> None:
     """Trials, collisions and success rates per object, gripper, preshape and context.
 
-    Success rates are given without and with colliding hypotheses, as seed 001 Table 2.
+    Success rates are given without and with colliding hypotheses, as seed 001 Table 2. A
+    database that fails `grasplens db verify` is refused; an incomplete one is summarised with
+    a warning.
 
     \b
     Example:
@@ -371,6 +403,37 @@ def db_summary(out: Path, as_json: bool) -> None:
         columns={"success_rate": "success (no coll.)", "success_rate_all": "success (all)"}
     )
     click.echo(shown.to_string(index=False))
+
+
+@db.command("verify")
+@click.argument("out", type=click.Path(path_type=Path))
+@click.option("--json", "as_json", is_flag=True, help="Print the report as JSON.")
+def db_verify(out: Path, as_json: bool) -> None:
+    """Check a database: every part file (opens, Parquet page checksums, schema), trials stored
+    twice, trials outside the run's plan, and how many planned trials are stored.
+
+    Lists the part files per partition (files, rows, bytes) and names the files that hold each
+    problem, and files in the trials folder that are not part files. Exit status 0 when clean (an
+    incomplete database is reported but is not an error), 1 when trials are duplicated or
+    outside the plan, or a file is corrupt or stray.
+
+    \b
+    Examples:
+      grasplens db verify mug-db
+      grasplens db verify mug-db --json > verify.json
+    """
+    from grasplens.database import verify
+    from grasplens.errors import DatabaseError
+
+    report = verify(out)
+    if as_json:
+        _echo_json(report.to_dict())
+    else:
+        click.echo(report.to_text())
+    if not report.ok:
+        raise DatabaseError(
+            f"{str(out)!r} fails verification: {len(report.errors())} problem(s), listed above"
+        )
 
 
 # -------------------------------------------------------------------------------------- transfer
@@ -397,6 +460,7 @@ def db_summary(out: Path, as_json: bool) -> None:
     help="Instead: AUC of analytic quality metrics computed from the source contacts "
     "against the outcome in each context.",
 )
+@_shows_database_warnings
 def transfer(outs, source, targets, fmt, metrics):  # fmt: skip
     """How well outcomes in --source predict outcomes in other contexts (seed 001).
 
@@ -525,6 +589,7 @@ def _parent_ids(
 @click.option("--workers", type=click.IntRange(min=1), default=None)
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
 @click.option("--progress/--no-progress", default=True, show_default=True)
+@_shows_database_warnings
 def robustness(db, ids, successes, in_context, k, translation, rotation, source, nb_out,
                workers, as_json, progress):  # fmt: skip
     """Neighbourhood robustness: simulate k small perturbations of chosen hypotheses of OUT
@@ -649,6 +714,7 @@ def metrics(annotations, table_path, as_json):  # fmt: skip
     help="Folder for the models (.skops, threshold.json) and plots.",
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the evaluation as JSON.")
+@_shows_database_warnings
 def train(sources, features, model_names, context, test_size, seed, models_out,
           as_json):  # fmt: skip
     """Train classifiers that predict success from quality metrics (seed 000) and test them on
@@ -716,6 +782,7 @@ def train(sources, features, model_names, context, test_size, seed, models_out,
     help="Folder for the explanation PNGs and JSON.",
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the explanations as JSON.")
+@_shows_database_warnings
 def explain(sources, model_path, features, grasps, all_failures, limit, context, explain_out,
             as_json):  # fmt: skip
     """Contrastive explanations (seed 000): the query grasp beside the alternative grasp that
@@ -767,6 +834,7 @@ def explain(sources, model_path, features, grasps, all_failures, limit, context,
     help="Source context of the transfer section.",
 )
 @click.option("--title", default="grasplens report", show_default=True)
+@_shows_database_warnings
 def report(outs, html_path, source, title):  # fmt: skip
     """Write a self-contained HTML report (opens offline) of one or several databases.
 

@@ -14,6 +14,7 @@ __all__ = [
     "ExplainError",
     "GeometryError",
     "GraspLensError",
+    "GraspLensWarning",
     "GripperError",
     "LearnError",
     "MeshError",
@@ -73,3 +74,16 @@ class LearnError(GraspLensError, ValueError):
 
 class ExplainError(GraspLensError, ValueError):
     """An explanation cannot be made (e.g. no example with the opposite prediction)."""
+
+
+class GraspLensWarning(UserWarning):
+    """Root of every warning grasplens gives: something was adjusted or looks wrong, and the
+    work went on (the CLI prints each as one ``warning:`` line)."""
+
+
+class IncompleteDatabaseWarning(GraspLensWarning):
+    """A grasp database holds fewer trials than its run planned (the run was stopped early);
+    what it holds is read, and rerunning the same command with the same --out finishes it."""
+
+
+__all__ += ["IncompleteDatabaseWarning"]

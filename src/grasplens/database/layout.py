@@ -1,19 +1,23 @@
 """Where things live in an output folder: ``run.json``, ``trials/`` and its partition folders.
 
-Shared by the writer and the reader so both agree on names and encodings. ``trials/`` is a hive
-dataset ``object=<o>/gripper=<g>/context=<c>/``; values are URI-encoded (``table:0`` is stored
-as ``context=table%3A0``), which pyarrow's default ``segment_encoding="uri"`` decodes back.
+Shared by the writer and the reader so both agree on names, encodings and the run's plan.
+``trials/`` is a hive dataset ``object=<o>/gripper=<g>/context=<c>/``; values are URI-encoded
+(``table:0`` is stored as ``context=table%3A0``), which pyarrow's default
+``segment_encoding="uri"`` decodes back.
 Plain ``ds.dataset(OUT / "trials", partitioning="hive")`` infers partition types, so a name such
-as ``"12"`` reads back as an integer there; :func:`trials_dataset` declares them strings.
+as ``"12"`` reads back as an integer there; :func:`trials_dataset` declares them strings. Every
+part file carries Parquet page checksums (:data:`PARQUET_WRITE_OPTIONS`), and
+:func:`trials_dataset` verifies them on every read.
 """
 
 from __future__ import annotations
 
 import json
 import os
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
-from urllib.parse import quote
+from urllib.parse import quote, unquote
 
 import pyarrow as pa
 import pyarrow.dataset as ds
@@ -22,13 +26,21 @@ from grasplens.database.schema import PARTITION_COLUMNS, TRIAL_SCHEMA
 from grasplens.errors import DatabaseError
 
 __all__ = [
+    "LOCK_FILE",
+    "PARQUET_WRITE_OPTIONS",
+    "PLAN_KEYS",
     "RUN_FILE",
     "RUN_FORMAT",
     "RUN_FORMAT_VERSION",
     "TEMP_PREFIX",
     "TRIALS_DIR",
+    "check_output_folder",
+    "check_plan",
+    "is_hidden",
+    "part_file_partition",
     "partition_dir",
     "read_run_file",
+    "run_plan",
     "trials_dataset",
 ]
 
@@ -38,6 +50,24 @@ RUN_FORMAT_VERSION = 1
 TRIALS_DIR = "trials"
 #: Temp files start with '.', which pyarrow.dataset ignores, so a half-written file is invisible.
 TEMP_PREFIX = ".tmp-"
+#: The write lock of an output folder (see :mod:`grasplens.database.lock`); hidden from pyarrow.
+LOCK_FILE = ".lock"
+#: Keyword arguments of ``pyarrow.parquet.write_table`` for every part file: a CRC per page, so a
+#: flipped bit is a read error naming the file instead of a silently changed value.
+PARQUET_WRITE_OPTIONS: dict[str, Any] = {"write_page_checksum": True}
+#: pyarrow.dataset skips files and folders whose names start with these.
+HIDDEN_PREFIXES = (".", "_")
+#: The keys of run.json's "plan": what a run simulates (its rows are every combination of the
+#: objects, gripper, preshapes and contexts with each id of ``hypothesis_ids``, or of
+#: ``range(hypotheses)`` when that is null).
+PLAN_KEYS: dict[str, str] = {
+    "objects": "a list of object names",
+    "gripper": "a gripper name",
+    "preshapes": "a list of preshape names",
+    "contexts": "a list of context names",
+    "hypotheses": "a non-negative integer",
+    "hypothesis_ids": "null or a list of integers",
+}
 # Hive's name for a null partition; a real value spelled so would read back as null.
 _HIVE_NULL = "__HIVE_DEFAULT_PARTITION__"
 _MAX_NAME_BYTES = 255
@@ -71,6 +101,101 @@ def partition_dir(out: str | os.PathLike[str], obj: str, gripper: str, context: 
     return Path(out, TRIALS_DIR, *parts)
 
 
+def part_file_partition(relative: str | os.PathLike[str]) -> tuple[str, str, str] | None:
+    """(object, gripper, context) of a part file given by its path under ``trials/``, or None
+    when the path is not ``object=<o>/gripper=<g>/context=<c>/<name>.parquet`` with decodable
+    values (then it is not a part file grasplens wrote)."""
+    parts = Path(relative).parts
+    if len(parts) != len(PARTITION_COLUMNS) + 1 or not parts[-1].endswith(".parquet"):
+        return None
+    values = []
+    for column, segment in zip(PARTITION_COLUMNS, parts[:-1], strict=False):
+        prefix = f"{column}="
+        if not segment.startswith(prefix):
+            return None
+        try:
+            value = unquote(segment[len(prefix) :], errors="strict")
+        except UnicodeDecodeError:
+            return None
+        if not value or value == _HIVE_NULL:
+            return None
+        values.append(value)
+    return values[0], values[1], values[2]
+
+
+def is_hidden(relative: str | os.PathLike[str]) -> bool:
+    """Whether pyarrow.dataset skips this path under ``trials/`` (a part starts with '.' or '_')."""
+    return any(part.startswith(HIDDEN_PREFIXES) for part in Path(relative).parts)
+
+
+def check_output_folder(out: Path, allow: tuple[str, ...] = (LOCK_FILE,)) -> None:
+    """Refuse an ``out`` that is a file, or a non-empty folder (names in ``allow`` aside) with no
+    ``run.json``: such a folder is not a grasplens output and must not be written into.
+
+    Raises
+    ------
+    DatabaseError
+        As described, with the fix (a new or empty --out folder).
+    """
+    if out.exists() and not out.is_dir():
+        raise DatabaseError(f"output path {str(out)!r} exists and is not a folder")
+    if not out.is_dir() or (out / RUN_FILE).exists():
+        return
+    if any(p.name not in allow for p in out.iterdir()):
+        raise DatabaseError(
+            f"{str(out)!r} is not empty and has no {RUN_FILE}, so it is not a grasplens output "
+            "folder; choose a new or empty --out folder"
+        )
+
+
+def check_plan(plan: Any, where: str) -> dict[str, Any]:
+    """The plan itself once its keys and types are checked (see :data:`PLAN_KEYS`; other keys
+    are kept unchecked).
+
+    Raises
+    ------
+    DatabaseError
+        A key is missing, unknown, or of the wrong type; the message names it and ``where``.
+    """
+    if not isinstance(plan, Mapping):
+        raise DatabaseError(f"{where}: the plan is {type(plan).__name__}; expected an object")
+    missing = [k for k in PLAN_KEYS if k not in plan]
+    if missing:
+        raise DatabaseError(
+            f"{where}: the plan lacks {', '.join(map(repr, missing))}; expected the keys "
+            f"{', '.join(PLAN_KEYS)} (other keys, such as input hashes, are kept as they are)"
+        )
+
+    def strings(value: Any) -> bool:
+        return isinstance(value, list) and all(isinstance(v, str) for v in value)
+
+    def integer(value: Any) -> bool:
+        return isinstance(value, int) and not isinstance(value, bool)
+
+    ids = plan["hypothesis_ids"]
+    valid = {
+        "objects": strings(plan["objects"]),
+        "gripper": isinstance(plan["gripper"], str),
+        "preshapes": strings(plan["preshapes"]),
+        "contexts": strings(plan["contexts"]),
+        "hypotheses": integer(plan["hypotheses"]) and plan["hypotheses"] >= 0,
+        "hypothesis_ids": ids is None or (isinstance(ids, list) and all(map(integer, ids))),
+    }
+    for key, ok in valid.items():
+        if not ok:
+            raise DatabaseError(
+                f"{where}: plan key {key!r} is {plan[key]!r}; expected {PLAN_KEYS[key]}"
+            )
+    return dict(plan)
+
+
+def run_plan(doc: Mapping[str, Any], path: Path) -> dict[str, Any] | None:
+    """The checked plan of a parsed run.json ``doc`` read from ``path``; None if it has none."""
+    if doc.get("plan") is None:
+        return None
+    return check_plan(doc["plan"], f"{str(path)!r}")
+
+
 def read_run_file(path: Path) -> dict[str, Any]:
     """The parsed ``run.json`` document at ``path`` (format, config, versions, created)."""
     try:
@@ -93,8 +218,12 @@ def trials_dataset(out: str | os.PathLike[str], schema: pa.Schema = TRIAL_SCHEMA
     trials = Path(out, TRIALS_DIR)
     if not trials.is_dir():
         return ds.dataset(pa.Table.from_batches([], schema=schema))
+    # Page checksums are verified on every scan of this dataset.
+    parquet = ds.ParquetFileFormat(
+        default_fragment_scan_options=ds.ParquetFragmentScanOptions(page_checksum_verification=True)
+    )
     try:
-        return ds.dataset(trials, schema=schema, format="parquet", partitioning=partitioning)
+        return ds.dataset(trials, schema=schema, format=parquet, partitioning=partitioning)
     except (OSError, pa.ArrowException) as exc:
         raise DatabaseError(
             f"cannot open trials dataset {str(trials)!r}: {exc}; expected only the folders "

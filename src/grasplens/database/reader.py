@@ -2,14 +2,20 @@
 
 Every reader checks first that the folder is a grasplens output (it has a readable ``run.json``)
 and returns rows in a stable order (object, gripper, preshape, context, hypothesis_id), with the
-partition columns as plain strings holding the original names. Writing is
-:mod:`grasplens.database.writer`; cross-context analysis lives elsewhere.
+partition columns as plain strings holding the original names. Reading verifies (unless told
+``verify=False``): Parquet page checksums of everything read; a key stored twice, a row outside
+the run's plan, or a file in ``trials/`` that is not a part file is a :class:`DatabaseError`
+pointing at ``grasplens db verify``; fewer rows than planned is an
+:class:`~grasplens.errors.IncompleteDatabaseWarning`. The checks use the key columns, which
+every read scans anyway. Writing is :mod:`grasplens.database.writer`; cross-context analysis
+lives elsewhere.
 """
 
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+import warnings
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -18,15 +24,28 @@ import pyarrow as pa
 import pyarrow.dataset as ds
 import pyarrow.parquet as pq
 
-from grasplens.database.layout import RUN_FILE, read_run_file, trials_dataset
+from grasplens.database.layout import (
+    RUN_FILE,
+    TRIALS_DIR,
+    part_file_partition,
+    read_run_file,
+    run_plan,
+    trials_dataset,
+)
 from grasplens.database.schema import KEY_COLUMNS, OUTCOMES, TRIAL_SCHEMA
-from grasplens.errors import DatabaseError
+from grasplens.database.verify import (
+    check_keys,
+    incomplete_text,
+    resume_command,
+    verify_folder,
+)
+from grasplens.errors import DatabaseError, IncompleteDatabaseWarning
 from grasplens.outcomes import COLLISION_OUTCOMES
 
 if TYPE_CHECKING:  # pandas is imported on use: workers that only write never pay for it
     import pandas as pd
 
-__all__ = ["read", "read_run_config", "read_table", "summary"]
+__all__ = ["read", "read_run_config", "read_run_plan", "read_table", "summary"]
 
 #: Outcomes that were never simulated because the gripper started in collision.
 
@@ -59,6 +78,19 @@ def read_run_config(out: str | os.PathLike[str]) -> dict[str, Any]:
     return _check_database(out)[1]["config"]
 
 
+def read_run_plan(out: str | os.PathLike[str]) -> dict[str, Any] | None:
+    """The plan a run recorded in ``run.json`` (objects, gripper, preshapes, contexts, hypotheses,
+    hypothesis_ids, and what else the runner stored), or None for a run.json without one.
+
+    Raises
+    ------
+    DatabaseError
+        As :func:`read_run_config`, or the plan lacks a key or has a value of the wrong type.
+    """
+    out, doc = _check_database(out)
+    return run_plan(doc, out / RUN_FILE)
+
+
 def _expression(filters: Filters) -> ds.Expression | None:
     if filters is None or isinstance(filters, ds.Expression):
         return filters
@@ -71,11 +103,82 @@ def _expression(filters: Filters) -> ds.Expression | None:
         ) from exc
 
 
+def _verify_advice(out: Path) -> str:
+    return (
+        f"run `grasplens db verify {out}` for the full report, or read with verify=False to "
+        "read it anyway"
+    )
+
+
+def _relative(path: str, base: Path) -> Path:
+    try:
+        return Path(path).relative_to(base)
+    except ValueError:  # pyarrow spelled the folder differently; the full path still names it
+        return Path(path)
+
+
+def _check_files(out: Path, dataset: ds.Dataset) -> None:
+    """Refuse files the dataset would read that are not part files (cheap: names only)."""
+    trials = out / TRIALS_DIR
+    stray = [
+        str(Path(TRIALS_DIR, rel))
+        for rel in (_relative(f, trials) for f in getattr(dataset, "files", []))
+        if part_file_partition(rel) is None
+    ]
+    if stray:
+        shown = ", ".join(repr(f) for f in stray[:5]) + (" ..." if len(stray) > 5 else "")
+        raise DatabaseError(
+            f"{str(out)!r} fails verification: {len(stray)} file(s) in {TRIALS_DIR}/ are not "
+            f"part files (object=<o>/gripper=<g>/context=<c>/<name>.parquet) but would be read: "
+            f"{shown}; move them out of {TRIALS_DIR}/; {_verify_advice(out)}"
+        )
+
+
+def _read_error(out: Path, dataset: ds.Dataset, columns: list[str], exc: Exception) -> Exception:
+    """The error of a failed scan, naming the part file that fails (found by reading each)."""
+    for fragment in dataset.get_fragments():
+        try:
+            fragment.to_table(schema=dataset.schema, columns=columns)
+        except (OSError, pa.ArrowException) as bad:
+            shown = str(_relative(fragment.path, out))
+            return DatabaseError(
+                f"cannot read trials of {str(out)!r}: part file {shown!r} is corrupt or not "
+                f"what grasplens writes ({' '.join(str(bad).split())}); restore it or delete it "
+                f"(a resume re-simulates its trials); {_verify_advice(out)}"
+            )
+    return DatabaseError(f"cannot read trials of {str(out)!r}: {exc}")
+
+
+def _check_keys(out: Path, doc: Mapping[str, Any], keys: pa.Table) -> None:
+    """Refuse duplicates and rows outside the plan; warn when planned rows are missing."""
+    plan = run_plan(doc, out / RUN_FILE)
+    found = check_keys(keys, plan, detail=False)
+    if not found.ok:
+        # Rare: a second, per-file pass over the key columns names the files.
+        report = verify_folder(out, doc, full=False)
+        problems = report.errors() or [
+            f"{found.duplicate_rows:,} duplicate row(s), {found.outside_rows:,} row(s) outside "
+            "the plan"
+        ]
+        raise DatabaseError(
+            f"{str(out)!r} fails verification: " + "; ".join(problems) + f"; {_verify_advice(out)}"
+        )
+    if found.planned is not None and found.complete_rows < found.planned:
+        warnings.warn(
+            incomplete_text(
+                str(out), found.complete_rows, found.planned, resume_command(doc["config"])
+            ),
+            IncompleteDatabaseWarning,
+            stacklevel=3,
+        )
+
+
 def read_table(
     out: str | os.PathLike[str],
     *,
     columns: Sequence[str] | None = None,
     filters: Filters = None,
+    verify: bool = True,
 ) -> pa.Table:
     """All trials of a database as an Arrow table of :data:`TRIAL_SCHEMA` (or ``columns``).
 
@@ -88,13 +191,23 @@ def read_table(
     filters
         A ``pyarrow.dataset`` expression, or pyarrow.parquet-style tuples
         (``[("context", "=", "table:0")]``); partition filters prune whole folders.
+    verify
+        Check the whole database's keys first (see the module docstring). Page checksums of
+        what is read are verified either way.
 
     Raises
     ------
     DatabaseError
-        ``out`` is not a readable grasplens database, a column is unknown, or a file is corrupt.
+        ``out`` is not a readable grasplens database, a column is unknown, or a file is corrupt
+        (named); with ``verify``, also when a key is stored twice, a row is outside the run's
+        plan or a file in ``trials/`` is not a part file.
+
+    Warns
+    -----
+    IncompleteDatabaseWarning
+        With ``verify``: the database holds fewer trials than its plan (a run stopped early).
     """
-    out, _ = _check_database(out)
+    out, doc = _check_database(out)
     wanted = list(TRIAL_SCHEMA.names if columns is None else columns)
     unknown = [c for c in wanted if c not in TRIAL_SCHEMA.names]
     if unknown:
@@ -103,10 +216,18 @@ def read_table(
             f"({', '.join(TRIAL_SCHEMA.names)})"
         )
     scan = wanted + [k for k in KEY_COLUMNS if k not in wanted]
+    expression = _expression(filters)
+    dataset = trials_dataset(out)
+    if verify:
+        _check_files(out, dataset)
     try:
-        table = trials_dataset(out).to_table(columns=scan, filter=_expression(filters))
+        table = dataset.to_table(columns=scan, filter=expression)
+        # With a filter the read sees part of the rows; the checks need all keys.
+        keys = None if expression is None or not verify else dataset.to_table(list(KEY_COLUMNS))
     except (OSError, pa.ArrowException) as exc:
-        raise DatabaseError(f"cannot read trials of {str(out)!r}: {exc}") from exc
+        raise _read_error(out, dataset, scan, exc) from exc
+    if verify:
+        _check_keys(out, doc, table.select(list(KEY_COLUMNS)) if keys is None else keys)
     table = table.sort_by([(k, "ascending") for k in KEY_COLUMNS])
     return table.select(wanted)
 
@@ -116,15 +237,19 @@ def read(
     *,
     columns: Sequence[str] | None = None,
     filters: Filters = None,
+    verify: bool = True,
 ) -> pd.DataFrame:
-    """All trials of a database as a DataFrame, one row per trial; see :func:`read_table`.
+    """All trials of a database as a DataFrame, one row per trial; see :func:`read_table`
+    (verification, errors and warnings as there).
 
     List columns (contacts) hold one numpy array per row.
     """
-    return read_table(out, columns=columns, filters=filters).to_pandas()
+    return read_table(out, columns=columns, filters=filters, verify=verify).to_pandas()
 
 
-def summary(out: str | os.PathLike[str], *, filters: Filters = None) -> pd.DataFrame:
+def summary(
+    out: str | os.PathLike[str], *, filters: Filters = None, verify: bool = True
+) -> pd.DataFrame:
     """Outcome counts and success rates per (object, gripper, preshape, context).
 
     Columns: ``n`` (all trials), ``n_collision`` (``collision`` + ``object_collision``, never
@@ -136,12 +261,18 @@ def summary(out: str | os.PathLike[str], *, filters: Filters = None) -> pd.DataF
     Raises
     ------
     DatabaseError
+        As :func:`read_table` (a database that fails verification is refused).
+
+    Warns
+    -----
+    IncompleteDatabaseWarning
         As :func:`read_table`.
     """
     keys = list(KEY_COLUMNS[:4])
     import pandas as pd
 
-    frame = read_table(out, columns=[*keys, "outcome"], filters=filters).to_pandas()
+    table = read_table(out, columns=[*keys, "outcome"], filters=filters, verify=verify)
+    frame = table.to_pandas()
     outcome_columns = [f"n_outcome_{o}" for o in OUTCOMES]
     # One indicator column per outcome, summed per group: no cartesian product of the keys, and
     # an empty database gives an empty frame with the same columns.

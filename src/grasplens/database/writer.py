@@ -1,12 +1,14 @@
 """Writing a run's grasp database: ``run.json`` once, then Parquet files as batches of trials end.
 
-An output folder ``OUT`` holds ``OUT/run.json`` (the run's configuration, versions, creation time)
-and ``OUT/trials/``, a hive-partitioned Parquet dataset
+An output folder ``OUT`` holds ``OUT/run.json`` (the run's configuration, its plan, versions,
+creation time) and ``OUT/trials/``, a hive-partitioned Parquet dataset
 (``object=<o>/gripper=<g>/context=<c>/part-<first_id>-<uuid8>.parquet``, values URI-encoded).
 Every file appears atomically (hidden temp file, fsync, ``os.replace``), so a process killed at
 any moment leaves a dataset that opens and holds only whole files; a batch spanning several
 partitions is whole per partition, and a resumed run re-simulates exactly the ids not stored.
-One writer per folder at a time; this module does not lock. Reading is
+Every file has Parquet page checksums. One writer per folder at a time: the caller holds
+:func:`grasplens.database.lock_run` for the whole run; :func:`open_run` deletes what a killed
+writer left half-written only when no other live process holds that lock. Reading is
 :mod:`grasplens.database.reader`.
 """
 
@@ -28,15 +30,21 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from grasplens.database.layout import (
+    LOCK_FILE,
+    PARQUET_WRITE_OPTIONS,
     RUN_FILE,
     RUN_FORMAT,
     RUN_FORMAT_VERSION,
     TEMP_PREFIX,
     TRIALS_DIR,
+    check_output_folder,
+    check_plan,
     partition_dir,
     read_run_file,
+    run_plan,
     trials_dataset,
 )
+from grasplens.database.lock import holds_lock, lock_run
 from grasplens.database.schema import PARTITION_COLUMNS, TRIAL_SCHEMA, conform_table, rows_to_table
 from grasplens.errors import DatabaseError
 
@@ -47,7 +55,8 @@ __all__ = ["RunInfo", "open_run", "stored_ids", "write_batch"]
 class RunInfo:
     """What :func:`open_run` found or created.
 
-    ``resumed`` is true when ``run.json`` already existed with the same configuration.
+    ``resumed`` is true when ``run.json`` already existed with the same configuration;
+    ``plan`` is the run's plan as stored (None for a run.json written without one).
     """
 
     out: Path
@@ -55,6 +64,7 @@ class RunInfo:
     versions: dict[str, str | None] = field(default_factory=dict)
     created: str = ""
     resumed: bool = False
+    plan: dict[str, Any] | None = None
 
 
 @functools.cache
@@ -70,12 +80,12 @@ def _versions() -> dict[str, str | None]:
     return {"grasplens": get("grasplens"), "mujoco": get("mujoco"), "pyarrow": pa.__version__}
 
 
-def _normalise(config: Mapping[str, Any]) -> dict[str, Any]:
+def _normalise(config: Mapping[str, Any], what: str = "run configuration") -> dict[str, Any]:
     """The config as it reads back from JSON (tuples become lists), for a faithful comparison."""
     try:
         return json.loads(json.dumps(dict(config), sort_keys=True, allow_nan=True))
     except (TypeError, ValueError) as exc:
-        raise DatabaseError(f"run configuration is not JSON-serialisable: {exc}") from exc
+        raise DatabaseError(f"{what} is not JSON-serialisable: {exc}") from exc
 
 
 def _diff(old: Any, new: Any, prefix: str = "") -> list[str]:
@@ -121,7 +131,7 @@ def _fsync_dir(path: Path) -> None:
 
 
 def _remove_temp_files(trials: Path) -> None:
-    """Delete what a killed writer left half-written (single writer per folder assumed)."""
+    """Delete what a killed writer left half-written; only ever called under the folder's lock."""
     for dirpath, _dirnames, filenames in os.walk(trials):
         for name in filenames:
             if name.startswith(TEMP_PREFIX):
@@ -131,8 +141,33 @@ def _remove_temp_files(trials: Path) -> None:
                     pass
 
 
-def open_run(out: str | os.PathLike[str], config: Mapping[str, Any]) -> RunInfo:
+def _clean_temp_files(out: Path) -> None:
+    """Remove leftover temp files, but only under the lock: those of a live writer are its own."""
+    trials = out / TRIALS_DIR
+    if holds_lock(out):
+        _remove_temp_files(trials)
+        return
+    try:
+        with lock_run(out):  # for the cleanup only; the caller did not lock the run
+            _remove_temp_files(trials)
+    except DatabaseError:
+        pass  # another live process writes this folder: its temp files are not leftovers
+
+
+def _run_doc_bytes(doc: Mapping[str, Any]) -> bytes:
+    return (json.dumps(doc, indent=2, sort_keys=True) + "\n").encode()
+
+
+def open_run(
+    out: str | os.PathLike[str],
+    config: Mapping[str, Any],
+    *,
+    plan: Mapping[str, Any] | None = None,
+) -> RunInfo:
     """Create the output folder of a run, or check that an existing one has the same config.
+
+    Call it inside :func:`grasplens.database.lock_run` for the same folder, so that no other
+    process writes it meanwhile.
 
     Parameters
     ----------
@@ -141,19 +176,25 @@ def open_run(out: str | os.PathLike[str], config: Mapping[str, Any]) -> RunInfo:
     config
         The run configuration, a JSON-serialisable mapping. Versions and creation time are
         recorded beside it in ``run.json`` but never compared.
+    plan
+        What the run simulates (keys :data:`~grasplens.database.layout.PLAN_KEYS`), stored as
+        run.json's ``"plan"``, which :func:`grasplens.database.verify` checks the rows against.
+        On resume it is compared key by key like ``config``; a run.json without a plan (written
+        by an older version) gets this one recorded. None: no plan is stored or compared.
 
     Raises
     ------
     DatabaseError
         ``out`` is a file, or a non-empty folder without ``run.json``; its ``run.json`` is
-        unreadable; or it was written with a different configuration (the message lists the
-        differing keys with the stored and the new value).
+        unreadable; the plan lacks a key or has a wrong type; or the folder was written with a
+        different configuration or plan (the message lists the differing keys with the stored
+        and the new value).
     """
     out = Path(out)
     new_config = _normalise(config)
+    new_plan = None if plan is None else check_plan(_normalise(plan, "run plan"), "open_run")
     run_file = out / RUN_FILE
-    if out.exists() and not out.is_dir():
-        raise DatabaseError(f"output path {str(out)!r} exists and is not a folder")
+    check_output_folder(out, allow=(LOCK_FILE,))
     if run_file.exists():
         doc = read_run_file(run_file)
         differences = _diff(doc["config"], new_config)
@@ -163,26 +204,37 @@ def open_run(out: str | os.PathLike[str], config: Mapping[str, Any]) -> RunInfo:
                 + "; ".join(differences)
                 + ". Resume only with the same configuration, or choose a new --out folder."
             )
-        trials = out / TRIALS_DIR
-        trials.mkdir(exist_ok=True)
-        _remove_temp_files(trials)
+        stored_plan = run_plan(doc, run_file)
+        if new_plan is not None and stored_plan is not None:
+            differences = _diff(stored_plan, new_plan, "plan")
+            if differences:
+                raise DatabaseError(
+                    f"{str(out)!r} holds a run with a different plan; differing keys: "
+                    + "; ".join(differences)
+                    + ". Resume only with the same objects, gripper, preshapes, contexts and "
+                    "hypotheses, or choose a new --out folder."
+                )
+        try:
+            if new_plan is not None and stored_plan is None:  # an older run.json: record it
+                _write_atomic(run_file, _run_doc_bytes({**doc, "plan": new_plan}))
+                stored_plan = new_plan
+            (out / TRIALS_DIR).mkdir(exist_ok=True)
+        except OSError as exc:
+            raise DatabaseError(f"cannot update output folder {str(out)!r}: {exc}") from exc
+        _clean_temp_files(out)
         return RunInfo(
             out=out,
             config=doc["config"],
             versions=doc.get("versions", {}),
             created=doc.get("created", ""),
             resumed=True,
-        )
-    if out.is_dir() and any(out.iterdir()):
-        raise DatabaseError(
-            f"{str(out)!r} is not empty and has no {RUN_FILE}, so it is not a grasplens output "
-            "folder; choose a new or empty --out folder"
+            plan=stored_plan,
         )
     try:
         out.mkdir(parents=True, exist_ok=True)
         (out / TRIALS_DIR).mkdir(exist_ok=True)
         versions = dict(_versions())
-        created = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+        created = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
         doc = {
             "format": RUN_FORMAT,
             "format_version": RUN_FORMAT_VERSION,
@@ -190,11 +242,20 @@ def open_run(out: str | os.PathLike[str], config: Mapping[str, Any]) -> RunInfo:
             "versions": versions,
             "created": created,
         }
+        if new_plan is not None:
+            doc["plan"] = new_plan
         # run.json last: a folder with it is a complete, resumable output.
-        _write_atomic(run_file, (json.dumps(doc, indent=2, sort_keys=True) + "\n").encode())
+        _write_atomic(run_file, _run_doc_bytes(doc))
     except OSError as exc:
         raise DatabaseError(f"cannot create output folder {str(out)!r}: {exc}") from exc
-    return RunInfo(out=out, config=new_config, versions=versions, created=created, resumed=False)
+    return RunInfo(
+        out=out,
+        config=new_config,
+        versions=versions,
+        created=created,
+        resumed=False,
+        plan=new_plan,
+    )
 
 
 def _check_run(out: Path) -> None:
@@ -246,7 +307,7 @@ def write_batch(
         try:
             directory.mkdir(parents=True, exist_ok=True)
             with open(tmp, "wb") as f:
-                pq.write_table(part, f)
+                pq.write_table(part, f, **PARQUET_WRITE_OPTIONS)
                 f.flush()
                 os.fsync(f.fileno())
             os.replace(tmp, final)
@@ -267,7 +328,8 @@ def stored_ids(
     """Hypothesis ids already stored, per (object, gripper, preshape, context).
 
     Reads only the key columns, so it is cheap even for a large database; a resumed run skips
-    these ids.
+    these ids. Does not verify the database: ids stored twice (by older versions, which did not
+    lock) count once, and rows outside the plan are simply never skipped.
 
     Raises
     ------

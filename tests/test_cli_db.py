@@ -1,0 +1,117 @@
+"""``grasplens db verify`` and the one-line warning of every command that reads an incomplete
+database; the databases are written with the database API (no simulation)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from grasplens.cli import main
+from grasplens.database import open_run, write_batch
+from grasplens.database.layout import partition_dir
+
+PLAN = {
+    "objects": ["mug"],
+    "gripper": "pg70",
+    "preshapes": ["default"],
+    "contexts": ["table:0"],
+    "hypotheses": 8,
+    "hypothesis_ids": None,
+}
+
+
+def run(capsys, argv: list[str]) -> tuple[int, str, str]:
+    capsys.readouterr()
+    code = main(argv)
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def _database(out: Path, ids: range) -> Path:
+    open_run(out, {"seed": 0}, plan=PLAN)
+    rows = [
+        {"hypothesis_id": i, "object": "mug", "gripper": "pg70", "preshape": "default",
+         "context": "table:0", "outcome": "success" if i % 2 else "failure_dropped"}
+        for i in ids
+    ]  # fmt: skip
+    write_batch(out, rows)
+    return out
+
+
+def test_db_verify_help_has_examples(capsys) -> None:
+    code, out, _ = run(capsys, ["db", "verify", "--help"])
+    assert code == 0
+    assert "Usage: grasplens db verify" in out and "grasplens db verify mug-db --json" in out
+    assert "grasplens db verify mug-db" in run(capsys, ["db", "--help"])[1]
+
+
+def test_db_verify_of_a_clean_database(capsys, tmp_path: Path) -> None:
+    out = _database(tmp_path / "db", range(8))
+    code, text, err = run(capsys, ["db", "verify", str(out)])
+    assert (code, err) == (0, "")
+    assert "part files: 1 in 1 partition(s), 8 rows" in text
+    assert "object=mug gripper=pg70 context=table:0: 1 file(s), 8 rows" in text
+    assert "complete: 8 of 8 planned trials" in text
+    assert text.strip().endswith("OK")
+    code, text, _ = run(capsys, ["db", "verify", str(out), "--json"])
+    doc = json.loads(text)
+    assert code == 0 and doc["ok"] and doc["stored_rows"] == 8 and doc["planned"] == 8
+
+
+def test_db_verify_of_an_incomplete_database_prints_it_and_exits_0(capsys, tmp_path):
+    out = _database(tmp_path / "db", range(5))
+    code, text, err = run(capsys, ["db", "verify", str(out)])
+    assert code == 0 and err == ""
+    assert (
+        "incomplete: 5 of 8 planned trials stored; rerun the same `grasplens simulate` command "
+        f"with --out {out} to finish"
+    ) in text
+    assert "mug/pg70/default/table:0: 5 of 8" in text
+
+
+def test_db_verify_of_duplicates_exits_1_naming_the_files(capsys, tmp_path: Path) -> None:
+    out = _database(tmp_path / "db", range(8))
+    [part] = partition_dir(out, "mug", "pg70", "table:0").glob("part-*.parquet")
+    shutil.copy(part, part.with_name("part-0-copy0000.parquet"))
+    code, text, err = run(capsys, ["db", "verify", str(out)])
+    assert code == 1
+    assert "error: duplicates: 8 (object, gripper, preshape, context, hypothesis_id)" in text
+    assert "part-0-copy0000.parquet" in text and "1 problem(s) found" in text
+    assert err.strip() == f"error: {str(out)!r} fails verification: 1 problem(s), listed above"
+    code, text, _ = run(capsys, ["db", "verify", str(out), "--json"])
+    assert code == 1 and json.loads(text)["duplicate_rows"] == 8
+    # And every command that reads it refuses it in one line.
+    code, _, err = run(capsys, ["db", "summary", str(out)])
+    assert code == 1 and len(err.strip().splitlines()) == 1
+    assert "fails verification: duplicates" in err and f"grasplens db verify {out}`" in err
+
+
+def test_db_verify_of_a_folder_that_is_not_a_database(capsys, tmp_path: Path) -> None:
+    code, _, err = run(capsys, ["db", "verify", str(tmp_path / "nowhere")])
+    assert code == 1 and err.startswith("error: no grasp database at ")
+
+
+def test_db_summary_of_an_incomplete_database_warns_once_on_stderr(capsys, tmp_path) -> None:
+    out = _database(tmp_path / "db", range(5))
+    code, text, err = run(capsys, ["db", "summary", str(out)])
+    assert code == 0 and "table:0" in text
+    assert err.splitlines() == [
+        f"warning: {str(out)!r} is incomplete: 5 of 8 planned trials stored; rerun the same "
+        f"`grasplens simulate` command with --out {out} to finish"
+    ]
+
+
+@pytest.mark.parametrize("argv", [["transfer", "{out}", "--source", "table:0"],
+                                  ["report", "{out}", "--html", "{tmp}/r.html"]])  # fmt: skip
+def test_commands_that_read_print_the_incomplete_warning_once(capsys, tmp_path, argv) -> None:
+    out = _database(tmp_path / "db", range(5))
+    argv = [a.format(out=out, tmp=tmp_path) for a in argv]
+    _, _, err = run(capsys, argv)
+    warnings = [line for line in err.splitlines() if line.startswith("warning: ")]
+    assert warnings == [
+        f"warning: {str(out)!r} is incomplete: 5 of 8 planned trials stored; rerun the same "
+        f"`grasplens simulate` command with --out {out} to finish"
+    ]
