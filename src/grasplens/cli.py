@@ -216,8 +216,10 @@ def _simulation_options(func):
             multiple=True,
             help="free_float or table:K (K-th most probable stable pose). Repeatable.",
         ),
-        click.option("--hypotheses", type=click.IntRange(min=1), default=1000, show_default=True),
-        click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True),
+        click.option("--hypotheses", type=click.IntRange(min=1, max=10**9), default=1000,
+                     show_default=True, help="Hypotheses per object, context and preshape."),
+        click.option("--seed", type=click.IntRange(min=0, max=2**63 - 1), default=0,
+                     show_default=True, help="Seed of every random draw (0 .. 2**63-1)."),
         click.option(
             "--workers",
             type=click.IntRange(min=1),
@@ -242,6 +244,9 @@ def _simulation_options(func):
                      show_default=True, help="Object density, kg/m^3."),
         click.option("--grip-force", type=click.FloatRange(min=0, min_open=True), default=None,
                      help="Per-finger grip force in N (parallel jaw default 80)."),
+        click.option("--max-faces", type=click.IntRange(min=1), default=200_000,
+                     show_default=True,
+                     help="Refuse mesh files with more faces (simplify big scans first)."),
         click.option("--decomposition", type=click.Choice(["coacd", "vhacd", "hull"]),
                      default="coacd", show_default=True,
                      help="Convex decomposition of mesh files for collisions."),
@@ -262,7 +267,8 @@ def _simulation_options(func):
 
 
 def _run_config(objects, gripper, preshapes, contexts, hypotheses, seed, friction,
-                table_friction, mass, density, grip_force, decomposition, sampler):  # fmt: skip
+                table_friction, mass, density, grip_force, decomposition, sampler,
+                max_faces=200_000):  # fmt: skip
     from grasplens.runner import RunConfig
     from grasplens.sim.contexts import DEFAULT_TABLE_FRICTION
     from grasplens.sim.scene import DEFAULT_FRICTION
@@ -285,6 +291,7 @@ def _run_config(objects, gripper, preshapes, contexts, hypotheses, seed, frictio
         density=density,
         decomposition=decomposition,
         sampler=sampler,
+        max_faces=max_faces,
     )
 
 
@@ -303,8 +310,8 @@ def _print_stats(stats, out: Path) -> None:
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), required=True,
               help="Database folder (created; rerunning the same command resumes).")  # fmt: skip
 def simulate(objects, gripper, preshapes, contexts, hypotheses, seed, workers, friction,
-             table_friction, mass, density, grip_force, decomposition, sampler, backend,
-             address, progress, out):  # fmt: skip
+             table_friction, mass, density, grip_force, max_faces, decomposition, sampler,
+             backend, address, progress, out):  # fmt: skip
     """Simulate grasp hypotheses around OBJECT(s) in one or more contexts into a database.
 
     Hypothesis i is the same pose in every context (drawn from seed and i), so contexts can be
@@ -325,7 +332,7 @@ def simulate(objects, gripper, preshapes, contexts, hypotheses, seed, workers, f
 
     config = _run_config(objects, gripper, preshapes, contexts, hypotheses, seed, friction,
                          table_friction, mass, density, grip_force, decomposition,
-                         sampler)  # fmt: skip
+                         sampler, max_faces)  # fmt: skip
     with _Progress("simulate", enabled=progress) as bar:
         stats = run_simulation(
             config, out, workers=workers, backend=backend, address=address, progress=bar
@@ -604,11 +611,12 @@ def robustness(db, ids, successes, in_context, k, translation, rotation, source,
       grasplens robustness mug-db --ids 3,17,42 --k 25 --translation 0.003 --out mug-nb3 --json
     """
     from grasplens.analysis import neighbourhood_robustness, robustness_transfer
-    from grasplens.database import read, read_run_config
-    from grasplens.runner import Neighbourhood, RunConfig
+    from grasplens.database import read
+    from grasplens.runner import Neighbourhood
     from grasplens.runner import simulate as run_simulation
+    from grasplens.runner.config import load_run_config
 
-    base = RunConfig.from_dict(read_run_config(db))
+    base = load_run_config(db)
     parents = _parent_ids(db, ids, successes, in_context, base.contexts)
     config = base.with_neighbourhood(Neighbourhood(parents, k, translation, rotation))
     with _Progress("neighbourhood", enabled=progress) as bar:
@@ -894,8 +902,14 @@ def demo(out: Path, hypotheses: int, soft_hypotheses: int, seed: int, workers: i
 
 
 # ------------------------------------------------------------------------------------------ main
+def _one_line_warning(message, category, filename, lineno, line=None) -> str:
+    return f"warning: {message}\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the console script; returns the exit status."""
+    # A warning is one line for a person, not Python's file:line and source excerpt.
+    warnings.formatwarning = _one_line_warning
     try:
         cli.main(args=argv, prog_name="grasplens", standalone_mode=False)
     except click.exceptions.Exit as exc:

@@ -42,12 +42,12 @@ def _parts(out):
 def _failing(kind: str, bad_id: int = 100):
     """execute, except that the batch holding hypothesis ``bad_id`` in table:0 fails."""
 
-    def run(config_json, task):
+    def run(plan, task):
         if task.context == "table:0" and bad_id in task.ids:
             if kind == "dies":
                 os._exit(3)  # as an out-of-memory kill would, without a word
             raise ValueError("boom")
-        return execute(config_json, task)
+        return execute(plan, task)
 
     return run
 
@@ -100,7 +100,7 @@ def test_a_worker_that_dies_stops_the_run_naming_it_and_a_rerun_completes(tmp_pa
 def test_a_worker_that_dies_with_tasks_still_queued_to_it_is_named(tmp_path, monkeypatch):
     # Each worker dies on its first task while the next one waits unread in its pipe, so the
     # main process reads a reset connection, not a clean end of file.
-    def dies(config_json, task):
+    def dies(plan, task):
         os._exit(3)
 
     monkeypatch.setattr(pool, "execute", dies)

@@ -54,12 +54,12 @@ def test_a_task_whose_worker_dies_is_retried_and_nothing_is_lost(tmp_path, local
 
     marker = tmp_path / "died-once"
 
-    def dies_once(config_json, task):
+    def dies_once(plan, task):
         # The first task to run kills its worker process outright, as an OOM kill would.
         if not marker.exists():
             marker.write_text("x")
             os._exit(1)
-        return execute(config_json, task)
+        return execute(plan, task)
 
     stats = simulate(
         CONFIG, tmp_path / "ray", workers=2, execute_tasks=RayBackend(execute=dies_once)
@@ -76,7 +76,7 @@ def test_a_task_whose_worker_dies_is_retried_and_nothing_is_lost(tmp_path, local
 def test_a_task_that_raises_stops_the_run_with_its_own_exception(tmp_path, local_ray):
     from grasplens.runner.ray_backend import RayBackend
 
-    def raises(config_json, task):
+    def raises(plan, task):
         raise MeshError("mesh 'part.obj' is gone from this node")
 
     backend = RayBackend(execute=raises)
@@ -89,7 +89,7 @@ def test_a_task_that_raises_stops_the_run_with_its_own_exception(tmp_path, local
 def test_a_worker_that_dies_every_time_fails_after_the_retries(tmp_path, local_ray):
     from grasplens.runner.ray_backend import RayBackend
 
-    def dies(config_json, task):
+    def dies(plan, task):
         os._exit(1)
 
     backend = RayBackend(execute=dies, retries=0)

@@ -105,23 +105,24 @@ def test_a_different_configuration_on_the_same_folder_is_refused(tmp_path):
 def test_plan_skips_stored_ids_and_covers_the_rest_once():
     config = _config(hypotheses=300)
     stored = {("mug", "parallel_jaw", "c0", "free_float"): set(range(0, 300, 2))}
-    tasks = plan_batches(config, ["mug"], stored, workers=2)
+    total, tasks = plan_batches(config.resolve(), stored, workers=2)
     ids = {}
     for t in tasks:
         ids.setdefault(t.context, []).extend(t.ids)
     assert sorted(ids["free_float"]) == list(range(1, 300, 2))
     assert sorted(ids["table:0"]) == list(range(300))
+    assert total == 150 + 300
 
 
 def test_tasks_shrink_towards_the_end_so_workers_finish_together():
     config = _config(hypotheses=20000, contexts=("table:0",))
-    sizes = [len(t.ids) for t in plan_batches(config, ["mug"], {}, workers=2)]
+    sizes = [len(t.ids) for t in plan_batches(config.resolve(), {}, workers=2)[1]]
     assert sum(sizes) == 20000
     assert sizes[0] == MAX_BATCH and max(sizes) == MAX_BATCH
     assert sizes[:-1] == sorted(sizes[:-1], reverse=True)  # the last one takes what is left
     assert sizes[-2] == MIN_BATCH
     # One worker has nothing to balance: full batches only.
-    one = [len(t.ids) for t in plan_batches(config, ["mug"], {}, workers=1)]
+    one = [len(t.ids) for t in plan_batches(config.resolve(), {}, workers=1)[1]]
     assert one == [MAX_BATCH] * 19 + [20000 - 19 * MAX_BATCH]
 
 
@@ -170,7 +171,7 @@ def test_sigkill_mid_run_then_rerun_gives_the_uninterrupted_rows(tmp_path, worke
 def test_bad_configuration_values_are_refused_before_anything_runs():
     with pytest.raises(ConfigError, match="hypotheses=0"):
         _config(hypotheses=0)
-    with pytest.raises(ConfigError, match="repeat"):
+    with pytest.raises(ConfigError, match="are both .table:0.; give each context once"):
         _config(contexts=("table:0", "table:0"))
     with pytest.raises(ConfigError, match="unknown context 'wall'"):
         _config(contexts=("wall",))

@@ -49,12 +49,11 @@ def load_trials(outs: Outs) -> pd.DataFrame:
 
 def run_objects(outs: Outs) -> dict:
     """{object name: ObjectModel} of the objects the runs simulated, loaded as they were."""
-    from grasplens.database import read_run_config
-    from grasplens.runner.config import RunConfig, load_run_objects
+    from grasplens.runner.config import load_run_config, load_run_objects
 
     models = {}
     for out in _as_list(outs):
-        for model in load_run_objects(RunConfig.from_dict(read_run_config(out))):
+        for model in load_run_objects(load_run_config(out)):
             models.setdefault(model.name, model)
     return models
 
@@ -69,12 +68,12 @@ def source_metric_auc(
     largest vertex distance from its centre of mass, so grasps of one object compare on one
     scale.
     """
-    from grasplens.database import read_run_config
     from grasplens.quality.analytic import quality_table
+    from grasplens.runner.config import load_run_config
 
     trials = load_trials(outs)
     models = run_objects(outs)
-    friction_of = {str(out): float(read_run_config(out)["friction"]) for out in _as_list(outs)}
+    friction_of = {str(out): float(load_run_config(out).friction) for out in _as_list(outs)}
     frictions = set(friction_of.values())
     if len(frictions) != 1:
         raise AnalysisError(

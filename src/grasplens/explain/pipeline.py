@@ -62,14 +62,11 @@ def _database_of(key: str, outs: Sequence[Path]) -> Path:
 def _replay_scene(out: str, obj_name: str, context: str):
     """(run config, object, compiled scene) of one database's object in one context, built once
     however many pictures are taken in it (close_grasp resets the scene each time)."""
-    from grasplens.database import read_run_config
-    from grasplens.runner.config import RunConfig, load_run_objects
-    from grasplens.sim import build_scene
+    from grasplens.runner.config import load_run_config
 
-    config = RunConfig.from_dict(read_run_config(out))
-    obj = {o.name: o for o in load_run_objects(config)}[obj_name]
-    scene = build_scene(obj, config.make_gripper(), config.context(context), config.sim)
-    return config, obj, scene
+    plan = load_run_config(out).resolve()
+    index = plan.object_names.index(obj_name)
+    return plan.config, plan.objects[index], plan.build_scene(index, context)
 
 
 def grasp_picture(outs: Sequence[str | os.PathLike[str]], key: str, size: int = 320):

@@ -72,6 +72,7 @@ import hashlib
 import math
 import os
 import threading
+import tomllib
 import xml.etree.ElementTree as ET
 from collections import OrderedDict
 from collections.abc import Iterator, Mapping
@@ -91,11 +92,6 @@ from grasplens.grippers.base import (
     Gripper,
     GripperBuild,
 )
-
-try:
-    import tomllib
-except ModuleNotFoundError:  # Python 3.10
-    import tomli as tomllib  # type: ignore[no-redef]
 
 __all__ = [
     "MODEL_SUFFIXES",

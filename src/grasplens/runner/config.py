@@ -8,18 +8,38 @@ backend, progress bar) does not, so a run may resume with a different number of 
 from __future__ import annotations
 
 import dataclasses
+import os
 from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from grasplens.errors import ConfigError
 from grasplens.geometry.se3 import SE3
 from grasplens.grippers import Gripper, get_gripper
+from grasplens.objects.loading import MAX_FACES
 from grasplens.sim.contexts import DEFAULT_TABLE_FRICTION, Context, parse_context
+
+if TYPE_CHECKING:
+    from grasplens.runner.plan import RunPlan
 from grasplens.sim.sampler import SAMPLER_VERSION, NeighbourhoodSampler, SurfaceSampler
 from grasplens.sim.scene import SimOptions
 
-__all__ = ["Neighbourhood", "RunConfig", "load_run_objects"]
+__all__ = [
+    "MAX_HYPOTHESES",
+    "MAX_SEED",
+    "Neighbourhood",
+    "RunConfig",
+    "load_run_config",
+    "load_run_objects",
+]
+
+#: The largest seed: seeds are stored as int64 and key NumPy's Philox generator.
+MAX_SEED = 2**63 - 1
+#: The most hypotheses per object, context and preshape in one run (ids are stored as int64;
+#: at about 300 trials/s per core a billion is decades of one core).
+MAX_HYPOTHESES = 10**9
 
 
 def _top_down(pose_world_obj: SE3):
@@ -75,6 +95,8 @@ class RunConfig:
     sampler : "surface" (seed 001 eq. 2, the same object-frame pose in every context) or
         "top_down" (straight down onto the object as it rests in each context, for flat
         objects on a table; the same world-relative grasp in every context).
+    max_faces : mesh files with more faces are refused (see ``grasplens.objects.MAX_FACES``);
+        recorded in run.json only when not the default.
     """
 
     objects: tuple[str, ...]
@@ -92,18 +114,31 @@ class RunConfig:
     sim: SimOptions = SimOptions()
     neighbourhood: Neighbourhood | None = None
     sampler: str = "surface"
+    max_faces: int = MAX_FACES
 
     def __post_init__(self) -> None:
         if not self.objects:
             raise ConfigError("a run needs at least one object")
+        for spec in self.objects:
+            if not isinstance(spec, str | os.PathLike):
+                raise ConfigError(f"object {spec!r} is not a name or path; expected e.g. 'mug'")
+        if len(set(self.objects)) != len(self.objects):
+            twice = sorted({o for o in self.objects if self.objects.count(o) > 1})
+            raise ConfigError(f"object {twice[0]!r} is given twice; give each object once")
         if not self.contexts:
             raise ConfigError("a run needs at least one context")
-        if len(set(self.contexts)) != len(self.contexts):
-            raise ConfigError(f"contexts {list(self.contexts)} repeat a name; give each once")
-        if int(self.hypotheses) != self.hypotheses or self.hypotheses < 1:
-            raise ConfigError(f"hypotheses={self.hypotheses!r}; expected a positive integer")
-        if int(self.seed) != self.seed or self.seed < 0:
-            raise ConfigError(f"seed={self.seed!r}; expected a non-negative integer")
+        # Canonical names (' table:00' -> 'table:0') before anything is stored or looked up.
+        canonical = tuple(parse_context(c).name for c in self.contexts)
+        for i, name in enumerate(canonical):
+            if name in canonical[:i]:
+                first = self.contexts[canonical.index(name)]
+                raise ConfigError(
+                    f"contexts {first!r} and {self.contexts[i]!r} are both {name!r}; give each "
+                    "context once"
+                )
+        object.__setattr__(self, "contexts", canonical)
+        _check_count("hypotheses", self.hypotheses, 1, MAX_HYPOTHESES)
+        _check_count("seed", self.seed, 0, MAX_SEED)
         if not (np.isfinite(self.friction) and self.friction >= 0):
             raise ConfigError(f"friction={self.friction!r}; expected a number >= 0")
         if self.mass is not None and not (np.isfinite(self.mass) and self.mass > 0):
@@ -135,11 +170,28 @@ class RunConfig:
             hypotheses=len(neighbourhood.parents) * neighbourhood.k,
         )
 
-    def hypothesis_ids(self) -> list[int]:
+    def hypothesis_ids(self) -> range | list[int]:
         """The ids this run simulates in every context and preshape."""
         if self.neighbourhood is None:
-            return list(range(self.hypotheses))
+            return range(self.hypotheses)
         return self.neighbourhood.sampler().neighbour_ids(self.neighbourhood.parents).tolist()
+
+    def resolve(self) -> RunPlan:
+        """Load the objects, build the gripper and parse the contexts once, for the whole run.
+
+        The main process resolves a run at its start and hands the plan to the workers; its
+        :meth:`~grasplens.runner.plan.RunPlan.identity` is recorded in ``run.json``.
+
+        Raises
+        ------
+        ConfigError
+            Two objects would be stored under one name, or an input file cannot be read.
+        MeshError, GripperError
+            An object or the gripper cannot be built.
+        """
+        from grasplens.runner.plan import resolve_plan
+
+        return resolve_plan(self)
 
     def make_sampler(self, pose_world_obj: SE3):
         """The sampler of this run in a context where the object rests at ``pose_world_obj``."""
@@ -151,8 +203,9 @@ class RunConfig:
     def make_gripper(self) -> Gripper:
         return get_gripper(self.gripper, **self.gripper_params)
 
-    def resolved_preshapes(self) -> tuple[str, ...]:
-        gripper = self.make_gripper()
+    def resolved_preshapes(self, gripper: Gripper | None = None) -> tuple[str, ...]:
+        """The preshapes every hypothesis is tried with (``gripper``: the built gripper)."""
+        gripper = self.make_gripper() if gripper is None else gripper
         if not self.preshapes:
             return gripper.preshapes[:1]
         if self.preshapes == ("all",):
@@ -166,7 +219,14 @@ class RunConfig:
 
     @classmethod
     def from_dict(cls, d: dict) -> RunConfig:
-        """The configuration :meth:`to_dict` wrote (e.g. ``read_run_config(out)``)."""
+        """The configuration :meth:`to_dict` wrote (e.g. ``read_run_config(out)``).
+
+        Raises
+        ------
+        ConfigError
+            A key is missing or holds a value of the wrong type (the message names the key).
+        """
+        _check_config_dict(d)
         d = dict(d)
         d.pop("sampler_version", None)  # checked by the resume comparison, not a field
         d["sim"] = SimOptions(**d["sim"])
@@ -183,15 +243,24 @@ class RunConfig:
             d["neighbourhood"] = Neighbourhood(**nb)
         return cls(**d)
 
-    def to_dict(self) -> dict:
-        """JSON-friendly form, stored in run.json and compared on resume."""
+    def to_dict(
+        self, *, gripper: Gripper | None = None, preshapes: tuple[str, ...] | None = None
+    ) -> dict:
+        """JSON-friendly form, stored in run.json and compared on resume.
+
+        gripper, preshapes : the run's built gripper and resolved preshapes, when already at
+            hand (a :class:`~grasplens.runner.plan.RunPlan` passes its own).
+        """
+        gripper = self.make_gripper() if gripper is None else gripper
         d = dataclasses.asdict(self)
         d["objects"] = list(self.objects)
         d["contexts"] = list(self.contexts)
-        d["preshapes"] = list(self.resolved_preshapes())
-        d["gripper_params"] = self.make_gripper().config()
+        d["preshapes"] = list(self.resolved_preshapes(gripper) if preshapes is None else preshapes)
+        d["gripper_params"] = gripper.config()
         if self.neighbourhood is not None:
             d["neighbourhood"]["parents"] = list(self.neighbourhood.parents)
+        if self.max_faces == MAX_FACES:  # run.json written before the limit stay resumable
+            del d["max_faces"]
         d["sampler_version"] = SAMPLER_VERSION
         return d
 
@@ -202,7 +271,103 @@ def load_run_objects(config: RunConfig) -> list:
 
     return [
         load_object(
-            spec, mass=config.mass, density=config.density, decomposition=config.decomposition
+            spec,
+            mass=config.mass,
+            density=config.density,
+            decomposition=config.decomposition,
+            max_faces=config.max_faces,
         )
         for spec in config.objects
     ]
+
+
+def _check_count(name: str, value: Any, low: int, high: int) -> None:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+        raise ConfigError(f"{name}={value!r}; expected an integer from {low} to {high:,}")
+    if not low <= value <= high:
+        raise ConfigError(f"{name}={value:,} is outside {low} .. {high:,}; expected a value in it")
+
+
+def _kind(value: Any) -> str:
+    return "a list" if isinstance(value, list) else type(value).__name__
+
+
+_NUMBER = (int, float)
+# The type of every key a run.json configuration holds (a tuple: any of them; None: may be null).
+_CONFIG_TYPES: dict[str, tuple] = {
+    "objects": (list,),
+    "contexts": (list,),
+    "hypotheses": (int,),
+    "seed": (int,),
+    "gripper": (str,),
+    "preshapes": (list,),
+    "gripper_params": (dict,),
+    "friction": _NUMBER,
+    "table_friction": _NUMBER,
+    "mass": (*_NUMBER, type(None)),
+    "density": _NUMBER,
+    "decomposition": (str,),
+    "sim": (dict,),
+    "neighbourhood": (dict, type(None)),
+    "sampler": (str,),
+}
+_ITEM_TYPES = {"objects": str, "contexts": str, "preshapes": str}
+
+
+def _check_config_dict(d: Any) -> None:
+    """Refuse a stored configuration whose keys or value types are not what to_dict writes."""
+    if not isinstance(d, dict):
+        raise ConfigError(f"run configuration is {_kind(d)}; expected an object of settings")
+    for key, types in _CONFIG_TYPES.items():
+        if key not in d:
+            raise ConfigError(f"run configuration has no {key!r}; expected every RunConfig key")
+        value = d[key]
+        if isinstance(value, bool) or not isinstance(value, types):
+            expected = " or ".join("null" if t is type(None) else t.__name__ for t in types)
+            raise ConfigError(
+                f"run configuration key {key!r} is {value!r} ({_kind(value)}); expected {expected}"
+            )
+        item = _ITEM_TYPES.get(key)
+        if item is not None and not all(isinstance(v, item) for v in value):
+            raise ConfigError(
+                f"run configuration key {key!r} is {value!r}; expected a list of names"
+            )
+    known = {f.name for f in dataclasses.fields(SimOptions)}
+    for key, value in d["sim"].items():
+        if key not in known:
+            raise ConfigError(
+                f"run configuration key 'sim.{key}' is unknown; expected {', '.join(sorted(known))}"
+            )
+        if isinstance(value, bool) or not isinstance(value, _NUMBER):
+            raise ConfigError(f"run configuration key 'sim.{key}' is {value!r}; expected a number")
+    if "max_faces" in d and (
+        isinstance(d["max_faces"], bool) or not isinstance(d["max_faces"], int)
+    ):
+        raise ConfigError(f"run configuration key 'max_faces' is {d['max_faces']!r}; expected int")
+    unknown = set(d) - set(_CONFIG_TYPES) - {"sampler_version", "max_faces"}
+    if unknown:
+        raise ConfigError(
+            f"run configuration has unknown keys {sorted(unknown)}; expected only RunConfig keys"
+        )
+
+
+def load_run_config(out: str | os.PathLike[str]) -> RunConfig:
+    """The configuration of the run stored in the database folder ``out``.
+
+    Raises
+    ------
+    DatabaseError
+        ``out`` is not a grasplens database or its run.json cannot be read.
+    ConfigError
+        run.json's configuration lacks a key or holds a wrong value; the message names the file
+        and the key.
+    """
+    from grasplens.database import read_run_config
+
+    stored = read_run_config(out)
+    try:
+        return RunConfig.from_dict(stored)
+    except ConfigError as exc:
+        raise ConfigError(f"{str(Path(out, 'run.json'))!r}: {exc}") from exc
+    except (TypeError, ValueError, KeyError) as exc:  # a value the checks above let through
+        raise ConfigError(f"{str(Path(out, 'run.json'))!r}: unusable configuration: {exc}") from exc

@@ -10,22 +10,24 @@ resumes where it stopped.
 
 from __future__ import annotations
 
-import json
 import os
 import sys
 import threading
 import time
+import warnings
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
+from itertools import chain, islice
 from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
 
-from grasplens.errors import ConfigError
+from grasplens.errors import ConfigError, GraspLensWarning
 from grasplens.runner.config import RunConfig
+from grasplens.runner.plan import RunPlan, check_inputs
 from grasplens.runner.pool import BatchDone, RowBuffer, WritingPool, outcome_counts, peak_rss
-from grasplens.runner.worker import execute, load_fresh, prepare
+from grasplens.runner.worker import execute, prepare
 from grasplens.sim.batch import BatchTask
 
 __all__ = [
@@ -68,34 +70,44 @@ class RunStats:
     peak_worker_rss: int = 0
 
 
-def plan_batches(
-    config: RunConfig, names: list[str], stored: dict, workers: int = 1
-) -> list[BatchTask]:
-    """Batches of the hypothesis ids not yet stored, for every object, context and preshape.
+def plan_batches(plan: RunPlan, stored: dict, workers: int = 1) -> tuple[int, Iterator[BatchTask]]:
+    """The hypothesis ids not yet stored, for every object, context and preshape, as batches.
 
-    names : object names as stored in the database, in ``config.objects`` order.
     stored : {(object, gripper, preshape, context): set of ids} already in the database.
+
+    Returns the number of trials to run and the batches, made lazily: memory does not grow with
+    the number of hypotheses.
     """
-    gripper = config.make_gripper().name
-    ids = config.hypothesis_ids()
-    todo = {}
-    for index, name in enumerate(names):
-        for context in config.contexts:
-            for preshape in config.resolved_preshapes():
-                done = stored.get((name, gripper, preshape, context), set())
-                todo[index, context, preshape] = [i for i in ids if i not in done]
-    remaining = sum(len(ids) for ids in todo.values())
-    tasks = []
-    for (index, context, preshape), ids in todo.items():
-        start = 0
-        while start < len(ids):
-            share = -(-remaining // (GUIDED * workers)) if workers > 1 else MAX_BATCH
-            size = int(np.clip(share, MIN_BATCH, MAX_BATCH))
-            chunk = tuple(ids[start : start + size])
-            tasks.append(BatchTask(index, context, preshape, chunk))
-            start += len(chunk)
-            remaining -= len(chunk)
-    return tasks
+    keys = [
+        (index, name, context.name, preshape)
+        for index, name in enumerate(plan.object_names)
+        for context in plan.contexts
+        for preshape in plan.preshapes
+    ]
+    done = {k: stored.get((k[1], plan.gripper.name, k[3], k[2])) for k in keys}
+    total = sum(plan.count_missing(done[k]) for k in keys)
+
+    def batches() -> Iterator[BatchTask]:
+        remaining = total
+        for key in keys:
+            index, _name, context, preshape = key
+            pending = np.empty(0, dtype=np.int64)
+            blocks = plan.missing_ids(done[key])
+            while True:
+                share = -(-remaining // (GUIDED * workers)) if workers > 1 else MAX_BATCH
+                size = int(np.clip(share, MIN_BATCH, MAX_BATCH))
+                while len(pending) < size:
+                    block = next(blocks, None)
+                    if block is None:
+                        break
+                    pending = np.concatenate([pending, block])
+                if not len(pending):
+                    break
+                chunk, pending = pending[:size], pending[size:]
+                remaining -= len(chunk)
+                yield BatchTask(index, context, preshape, tuple(chunk.tolist()))
+
+    return total, batches()
 
 
 def start_method() -> str:
@@ -120,27 +132,28 @@ def start_method() -> str:
     return "spawn"
 
 
-def _run_tasks(config_json: str, tasks: list[BatchTask], workers: int) -> Iterator[pa.Table]:
+def _run_tasks(plan: RunPlan, tasks: Iterable[BatchTask], workers: int) -> Iterator[pa.Table]:
     """The local backend in this process; :func:`simulate` runs a :func:`_pool` instead when
     there are several workers and tasks."""
     for task in tasks:
-        yield execute(config_json, task)
+        yield execute(plan, task)
 
 
 def _pool(
-    config_json: str,
-    tasks: list[BatchTask],
+    plan: RunPlan,
+    scenes: Iterable[tuple[int, str]],
     workers: int,
     out: Path,
     flush_rows: int,
     flush_seconds: float,
 ) -> WritingPool:
-    """The local pool for a run, its scenes compiled here first if the workers fork."""
+    """The local pool for a run, its ``scenes`` (object index, context) compiled here first if
+    the workers fork."""
     method = start_method()
     if method == "fork":  # the forked workers inherit the compiled scenes
-        for index, context in dict.fromkeys((t.object_index, t.context) for t in tasks):
-            prepare(config_json, index, context)
-    return WritingPool(config_json, out, workers, method, flush_rows, flush_seconds)
+        for index, context in scenes:
+            prepare(plan, index, context)
+    return WritingPool(plan, out, workers, method, flush_rows, flush_seconds)
 
 
 def _ray_backend(address: str | None):
@@ -166,7 +179,7 @@ def simulate(
     backend: str = "local",
     address: str | None = None,
     progress: Callable[[int, int], None] | None = None,
-    execute_tasks: Callable[[str, list[BatchTask], int], Iterable[pa.Table]] | None = None,
+    execute_tasks: Callable[[RunPlan, Iterable[BatchTask], int], Iterable[pa.Table]] | None = None,
     flush_rows: int = FLUSH_ROWS,
     flush_seconds: float = FLUSH_SECONDS,
 ) -> RunStats:
@@ -183,53 +196,74 @@ def simulate(
         writes what it finished before it stops (the local pool's workers first finish the tasks
         already sent to them, for at most ``pool.STOP_GRACE`` seconds).
     """
-    from grasplens.database import open_run, stored_ids
+    from grasplens.database import lock_run, open_run, stored_ids
 
     out = Path(out)
     if execute_tasks is None:
         if backend not in BACKENDS:
             raise ConfigError(f"unknown backend {backend!r}; expected one of {', '.join(BACKENDS)}")
         execute_tasks = BACKENDS[backend](address)
+        workers = _capped_workers(workers, local=backend == "local" or address is None)
     start = time.perf_counter()
     workers = default_workers() if workers is None else workers
-    config_json = json.dumps(config.to_dict(), sort_keys=True)
-    objects = load_fresh(config_json)  # validates every object before anything starts
-    names = [o.name for o in objects]
-    open_run(out, config.to_dict())
-    stored = stored_ids(out)
-    tasks = plan_batches(config, names, stored, workers)
-    total = sum(len(t.ids) for t in tasks)
-    skipped = (
-        len(names) * len(config.contexts) * len(config.resolved_preshapes()) * config.hypotheses
-        - total
-    )
-    outcomes: dict[str, int] = {}
-    done = 0
-    if execute_tasks is _run_tasks and workers > 1 and len(tasks) > 1:
-        pool = _pool(config_json, tasks, workers, out, flush_rows, flush_seconds)
-        finished: Iterable[pa.Table | BatchDone] = pool.run(tasks)
-    else:
-        pool = None
-        finished = execute_tasks(config_json, tasks, workers)
-    buffer = RowBuffer(out, flush_rows, flush_seconds)
-    if progress:
-        progress(0, total)
-    try:
-        for batch in finished:
-            if isinstance(batch, pa.Table):  # a backend that leaves the writing to this process
-                buffer.add(batch)
-                batch = BatchDone(batch.num_rows, outcome_counts(batch))
-            done += batch.rows
-            for outcome, count in batch.outcomes.items():
-                outcomes[outcome] = outcomes.get(outcome, 0) + count
-            if progress:
-                progress(done, total)
-    finally:
-        # Also when stopped early (Ctrl-C, an error): the backend stops its workers now, not
-        # when the traceback is freed, and what has finished is written.
-        close = getattr(finished, "close", None)
-        if close is not None:
-            close()
-        buffer.flush()
+    plan = config.resolve()  # loads and checks every object and the gripper, once
+    with lock_run(out):
+        check_inputs(out, _stored_plan(out), plan)
+        open_run(out, plan.config_dict(), plan=plan.identity())
+        total, tasks = plan_batches(plan, stored_ids(out), workers)
+        skipped = plan.planned_trials() - total
+        outcomes: dict[str, int] = {}
+        done = 0
+        first = list(islice(tasks, 2))
+        tasks = chain(first, tasks)
+        if execute_tasks is _run_tasks and workers > 1 and len(first) > 1:
+            scenes = [(i, c.name) for i in range(len(plan.objects)) for c in plan.contexts]
+            pool = _pool(plan, scenes, workers, out, flush_rows, flush_seconds)
+            finished: Iterable[pa.Table | BatchDone] = pool.run(tasks)
+        else:
+            pool = None
+            finished = execute_tasks(plan, tasks, workers)
+        buffer = RowBuffer(out, flush_rows, flush_seconds)
+        if progress:
+            progress(0, total)
+        try:
+            for batch in finished:
+                if isinstance(batch, pa.Table):  # a backend that leaves the writing to this process
+                    buffer.add(batch)
+                    batch = BatchDone(batch.num_rows, outcome_counts(batch))
+                done += batch.rows
+                for outcome, count in batch.outcomes.items():
+                    outcomes[outcome] = outcomes.get(outcome, 0) + count
+                if progress:
+                    progress(done, total)
+        finally:
+            # Also when stopped early (Ctrl-C, an error): the backend stops its workers now, not
+            # when the traceback is freed, and what has finished is written.
+            close = getattr(finished, "close", None)
+            if close is not None:
+                close()
+            buffer.flush()
     peak = pool.peak_rss if pool is not None else peak_rss()
     return RunStats(total, done, skipped, time.perf_counter() - start, outcomes, peak)
+
+
+def _capped_workers(workers: int | None, *, local: bool) -> int | None:
+    """``workers``, at most the cores here when they all run on this machine (with a warning)."""
+    cores = default_workers()
+    if workers is None or not local or workers <= cores:
+        return workers
+    warnings.warn(
+        f"{workers} workers asked for, but this machine has {cores} cores; using {cores}",
+        GraspLensWarning,
+        stacklevel=3,
+    )
+    return cores
+
+
+def _stored_plan(out: Path) -> dict | None:
+    """The plan an existing ``out/run.json`` recorded (None for a new folder or an older one)."""
+    from grasplens.database import read_run_plan
+
+    if not (out / "run.json").is_file():
+        return None
+    return read_run_plan(out)

@@ -26,14 +26,15 @@ import signal
 import sys
 import time
 import traceback
-from collections import deque
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
+from itertools import chain, islice
 
 import pyarrow as pa
 import pyarrow.compute as pc
 
 from grasplens.errors import GraspLensError
+from grasplens.runner.plan import RunPlan
 from grasplens.runner.worker import execute
 from grasplens.sim.batch import BatchTask
 
@@ -108,7 +109,7 @@ class RowBuffer:
 
 
 def _worker(
-    config_json: str, out: str, conn, flush_rows: int, flush_seconds: float
+    plan: RunPlan, out: str, conn, flush_rows: int, flush_seconds: float
 ) -> None:  # pragma: no cover - runs in the worker processes (covered by the pool's tests)
     """A worker's life: run tasks from ``conn`` until None, write as it goes, report each one."""
     _die_with_parent()
@@ -116,7 +117,7 @@ def _worker(
     buffer = RowBuffer(out, flush_rows, flush_seconds)
     try:
         while (task := conn.recv()) is not None:
-            table = execute(config_json, task)
+            table = execute(plan, task)
             buffer.add(table)
             conn.send(("done", table.num_rows, outcome_counts(table)))
         buffer.flush()
@@ -143,35 +144,40 @@ class WritingPool:
 
     def __init__(
         self,
-        config_json: str,
+        plan: RunPlan,
         out: str,
         workers: int,
         method: str,
         flush_rows: int,
         flush_seconds: float,
     ) -> None:
-        self.config_json = config_json
+        self.plan = plan
         self.out = str(out)
         self.workers = workers
         self.method = method
         self.flush_rows = flush_rows
         self.flush_seconds = flush_seconds
         self.peak_rss = 0
-        self._queue: deque[BatchTask] = deque()  # tasks not yet handed out
+        self._queue: Iterator[BatchTask] = iter(())  # tasks not yet handed out (made lazily)
         self._stopped: set = set()  # connections already told to stop
 
-    def run(self, tasks: list[BatchTask]) -> Iterator[BatchDone]:
-        """Run every task once; yields each as it finishes (in any order)."""
+    def run(self, tasks: Iterable[BatchTask]) -> Iterator[BatchDone]:
+        """Run every task once; yields each as it finishes (in any order).
+
+        tasks : taken one at a time as workers need them, so a generator keeps memory flat.
+        """
         ctx = mp.get_context(self.method)
-        self._queue, self._stopped = deque(tasks), set()
+        tasks = iter(tasks)
+        first = list(islice(tasks, self.workers))
+        self._queue, self._stopped = chain(first, tasks), set()
         procs: dict = {}  # connection to the worker → its process
         running: dict = {}  # the same, for the workers that have not closed yet
         try:
-            for _ in range(min(self.workers, len(tasks))):
+            for _ in range(len(first)):
                 here, there = ctx.Pipe()
                 proc = ctx.Process(
                     target=_worker,
-                    args=(self.config_json, self.out, there, self.flush_rows, self.flush_seconds),
+                    args=(self.plan, self.out, there, self.flush_rows, self.flush_seconds),
                     daemon=True,
                 )
                 proc.start()
@@ -196,8 +202,9 @@ class WritingPool:
     def _hand_out(self, conn) -> None:
         """Send the next task, or once the queue is empty None (write what you hold, stop)."""
         try:
-            if self._queue:
-                conn.send(self._queue.popleft())
+            task = next(self._queue, None)
+            if task is not None:
+                conn.send(task)
             elif conn not in self._stopped:
                 conn.send(None)
                 self._stopped.add(conn)
@@ -207,7 +214,7 @@ class WritingPool:
     def _wind_down(self, running: dict) -> None:
         """Hand out nothing more, and give each running worker up to STOP_GRACE seconds to
         finish the tasks it was sent and write its rows."""
-        self._queue.clear()
+        self._queue = iter(())
         for conn in running:
             self._hand_out(conn)  # None, to each worker not yet told to stop
         deadline = time.monotonic() + STOP_GRACE

@@ -9,17 +9,20 @@ optional extra (``pip install grasplens[ray]``).
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
+from itertools import islice
 
 import pyarrow as pa
 
 from grasplens.errors import ConfigError, GraspLensError
+from grasplens.runner.plan import RunPlan
 from grasplens.runner.worker import execute
 from grasplens.sim.batch import BatchTask
 
 __all__ = ["RayBackend", "import_ray"]
 
 TASK_RETRIES = 3  # attempts after a worker dies (node loss, OOM kill, segfault)
+IN_FLIGHT_PER_CPU = 2  # tasks submitted ahead per cluster CPU: busy CPUs, bounded driver memory
 
 
 def import_ray():
@@ -49,7 +52,7 @@ class RayBackend:
         self,
         address: str | None = None,
         *,
-        execute: Callable[[str, BatchTask], pa.Table] = execute,
+        execute: Callable[[RunPlan, BatchTask], pa.Table] = execute,
         retries: int = TASK_RETRIES,
     ) -> None:
         self.address = address
@@ -57,7 +60,7 @@ class RayBackend:
         self.retries = retries
 
     def __call__(
-        self, config_json: str, tasks: list[BatchTask], workers: int
+        self, plan: RunPlan, tasks: Iterable[BatchTask], workers: int
     ) -> Iterator[pa.Table]:
         ray = import_ray()
         started_here = not ray.is_initialized()
@@ -65,10 +68,14 @@ class RayBackend:
             self._init(ray, workers)
         try:
             remote = ray.remote(max_retries=self.retries, num_cpus=1)(self.execute)
-            config_ref = ray.put(config_json)
-            pending = [remote.remote(config_ref, task) for task in tasks]
+            plan_ref = ray.put(plan)  # sent to the cluster once, not with every task
+            cpus = int(ray.cluster_resources().get("CPU", workers)) or workers
+            tasks = iter(tasks)
+            pending = [remote.remote(plan_ref, t) for t in islice(tasks, IN_FLIGHT_PER_CPU * cpus)]
             while pending:
                 done, pending = ray.wait(pending, num_returns=1)
+                for task in islice(tasks, 1):
+                    pending.append(remote.remote(plan_ref, task))
                 try:
                     yield ray.get(done[0])
                 except ray.exceptions.RayTaskError as exc:

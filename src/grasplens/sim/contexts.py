@@ -14,7 +14,14 @@ import numpy as np
 
 from grasplens.errors import ConfigError
 
-__all__ = ["Context", "parse_context", "CONTEXT_KINDS", "DEFAULT_TABLE_FRICTION", "LIFT_HEIGHT"]
+__all__ = [
+    "Context",
+    "canonical_context_name",
+    "parse_context",
+    "CONTEXT_KINDS",
+    "DEFAULT_TABLE_FRICTION",
+    "LIFT_HEIGHT",
+]
 
 DEFAULT_TABLE_FRICTION = 0.3  # seed 001, section 6
 LIFT_HEIGHT = 0.10  # m, seed 001 section 5.4
@@ -63,7 +70,8 @@ def _free_float(arg: str | None, table_friction: float) -> Context:
 
 
 def _table(arg: str | None, table_friction: float) -> Context:
-    if arg is None or not re.fullmatch(r"\d+", arg):
+    # ASCII digits only: int() would also read other scripts' digits ('table:٠' as table:0).
+    if arg is None or not re.fullmatch(r"[0-9]+", arg):
         shown = "table" if arg is None else f"table:{arg}"
         raise ConfigError(
             f"context {shown!r} needs a stable-pose index; expected e.g. 'table:0' "
@@ -82,10 +90,26 @@ CONTEXT_KINDS = {"free_float": _free_float, "table": _table}
 
 
 def parse_context(text: str, *, table_friction: float = DEFAULT_TABLE_FRICTION) -> Context:
-    """A context from its name: ``free_float`` or ``table:K``."""
+    """A context from its name: ``free_float`` or ``table:K``.
+
+    The returned context's ``name`` is canonical (``' table:00'`` gives ``table:0``): that is the
+    name stored in a database and the one to look trials up by.
+    """
+    if not isinstance(text, str):
+        raise ConfigError(
+            f"context {text!r} is not a name; expected e.g. 'free_float' or 'table:0'"
+        )
     kind, _, arg = text.strip().partition(":")
     if kind not in CONTEXT_KINDS:
         raise ConfigError(
             f"unknown context {text!r}; expected one of: free_float, table:K (K = stable pose)"
         )
     return CONTEXT_KINDS[kind](arg if _ else None, table_friction)
+
+
+def canonical_context_name(text: str) -> str:
+    """The name under which trials of context ``text`` are stored (``'table:00'`` → ``'table:0'``).
+
+    Raises ConfigError for a name that is not a context (see :func:`parse_context`).
+    """
+    return parse_context(text).name

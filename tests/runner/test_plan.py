@@ -1,0 +1,166 @@
+"""A run resolved once: canonical names, distinct objects, every input file hashed, flat memory."""
+
+from __future__ import annotations
+
+import json
+import re
+import tracemalloc
+import warnings
+from itertools import islice
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+
+from grasplens.database import read
+from grasplens.errors import ConfigError, GraspLensWarning
+from grasplens.runner import RunConfig, plan_batches, simulate
+from grasplens.runner import config as config_module
+from grasplens.runner.local import default_workers
+from grasplens.runner.plan import file_sha256
+
+
+def _box_stl(path: Path, extents=(0.04, 0.04, 0.04)) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    trimesh.creation.box(extents=extents).export(path)
+    return path
+
+
+def test_resolve_loads_the_objects_and_builds_the_gripper_once(monkeypatch):
+    config = RunConfig(objects=("box", "mug"), contexts=("table:0", "free_float"))
+    calls = []
+    real = config_module.get_gripper
+    monkeypatch.setattr(
+        config_module, "get_gripper", lambda *a, **k: calls.append(a) or real(*a, **k)
+    )
+    plan = config.resolve()
+    assert len(calls) == 1
+    assert plan.object_names == ("box", "mug")
+    assert [c.name for c in plan.contexts] == ["table:0", "free_float"]
+    assert plan.preshapes == ("c0",)
+    assert plan.planned_trials() == 2 * 2 * 1 * config.hypotheses
+    assert plan.identity()["hypothesis_ids"] is None
+
+
+def test_a_whole_run_builds_its_gripper_once(tmp_path, monkeypatch):
+    config = RunConfig(objects=("box",), contexts=("free_float",), hypotheses=20)
+    calls = []
+    real = config_module.get_gripper
+    monkeypatch.setattr(
+        config_module, "get_gripper", lambda *a, **k: calls.append(a) or real(*a, **k)
+    )
+    simulate(config, tmp_path / "db", workers=1)
+    assert len(calls) == 1
+
+
+def test_a_context_given_under_another_spelling_resumes_without_duplicating(tmp_path):
+    out = tmp_path / "db"
+    first = simulate(
+        RunConfig(objects=("box",), contexts=("table:00",), hypotheses=30), out, workers=1
+    )
+    assert first.done == 30
+    for spelling in ("table:0", " table:0 ", "table:000"):
+        again = simulate(
+            RunConfig(objects=("box",), contexts=(spelling,), hypotheses=30), out, workers=1
+        )
+        assert (again.done, again.skipped) == (0, 30)
+    trials = read(out)
+    assert len(trials) == 30 and set(trials["context"]) == {"table:0"}
+    assert json.loads((out / "run.json").read_text())["config"]["contexts"] == ["table:0"]
+
+
+@pytest.mark.parametrize(
+    ("specs", "expected"),
+    [
+        (
+            ("box:0.05x0.05x0.05", "box:0.03x0.08x0.1"),
+            "objects 'box:0.05x0.05x0.05' and 'box:0.03x0.08x0.1' would both be stored as 'box'",
+        ),
+        (("sphere", "sphere:0.02"), "objects 'sphere' and 'sphere:0.02' would both be stored as"),
+    ],
+)
+def test_two_objects_that_would_share_a_name_are_refused_before_anything_is_written(
+    tmp_path, specs, expected
+):
+    with pytest.raises(ConfigError, match=re.escape(expected)):
+        simulate(RunConfig(objects=specs, hypotheses=5), tmp_path / "db", workers=1)
+    assert not (tmp_path / "db").exists()
+
+
+def test_two_mesh_files_with_the_same_stem_are_refused(tmp_path):
+    a = _box_stl(tmp_path / "a" / "part.stl")
+    b = _box_stl(tmp_path / "b" / "part.stl", extents=(0.03, 0.05, 0.07))
+    config = RunConfig(objects=(str(a), str(b)), hypotheses=5, decomposition="hull")
+    with pytest.raises(ConfigError, match="would both be stored as 'part'.*distinct names"):
+        config.resolve()
+
+
+def test_every_mesh_file_is_hashed_and_an_edited_mesh_does_not_resume(tmp_path):
+    mesh = _box_stl(tmp_path / "part.stl")
+    out = tmp_path / "db"
+    config = RunConfig(objects=(str(mesh),), hypotheses=20, decomposition="hull")
+    simulate(config, out, workers=1)
+    inputs = json.loads((out / "run.json").read_text())["plan"]["inputs"]
+    assert inputs[0]["path"] == str(mesh) and inputs[0]["sha256"] == file_sha256(mesh)
+    before = read(out)
+
+    _box_stl(mesh, extents=(0.04, 0.04, 0.05))  # the same name, another geometry
+    with pytest.raises(ConfigError, match=re.escape(f"object mesh {str(mesh)!r} changed since")):
+        simulate(config, out, workers=1)
+    assert len(read(out)) == len(before)  # nothing was mixed in
+
+
+def test_workers_above_the_cores_are_capped_with_one_warning(tmp_path):
+    config = RunConfig(objects=("box",), hypotheses=10)
+    cores = default_workers()
+    with pytest.warns(GraspLensWarning, match=f"{cores + 5} workers asked for.*using {cores}"):
+        simulate(config, tmp_path / "db", workers=cores + 5)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        simulate(config, tmp_path / "db", workers=cores)
+
+
+def test_planning_is_streamed_so_memory_does_not_grow_with_the_hypotheses():
+    plan = RunConfig(objects=("box",), contexts=("free_float",), hypotheses=10**8).resolve()
+    tracemalloc.start()
+    try:
+        total, tasks = plan_batches(plan, {}, workers=2)
+        first = list(islice(tasks, 50))
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert total == 10**8
+    assert first[0].ids[0] == 0 and sum(len(t.ids) for t in first) == 50 * 1024
+    assert peak < 20 * 2**20  # a list of 1e8 ids alone would be several GB
+
+
+def test_a_resumed_plan_skips_exactly_the_stored_ids_of_a_neighbourhood_run():
+    from grasplens.runner import Neighbourhood
+
+    config = RunConfig(objects=("box",), contexts=("free_float",)).with_neighbourhood(
+        Neighbourhood(parents=(3, 8), k=4)
+    )
+    plan = config.resolve()
+    ids = np.asarray(config.hypothesis_ids())
+    assert plan.identity()["hypothesis_ids"] == ids.tolist()
+    stored = {("box", "parallel_jaw", "c0", "free_float"): {int(ids[0]), int(ids[5]), 10**12}}
+    total, tasks = plan_batches(plan, stored, workers=1)
+    planned = [i for t in tasks for i in t.ids]
+    assert total == len(planned) == len(ids) - 2
+    assert sorted(planned) == sorted(set(ids.tolist()) - {int(ids[0]), int(ids[5])})
+
+
+@pytest.mark.parametrize(
+    ("option", "value"), [("--seed", str(2**63)), ("--hypotheses", str(10**9 + 1))]
+)
+def test_cli_bounds_are_one_line_errors_before_anything_is_simulated(
+    tmp_path, capsys, option, value
+):
+    from grasplens.cli import main
+
+    out = tmp_path / "db"
+    assert main(["simulate", "box", option, value, "--out", str(out), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and value in err and "is not in the range" in err
+    assert not out.exists()
