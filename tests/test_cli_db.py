@@ -12,11 +12,12 @@ import pytest
 from grasplens.cli import main
 from grasplens.database import open_run, write_batch
 from grasplens.database.layout import partition_dir
+from grasplens.runner import RunConfig
 
 PLAN = {
     "objects": ["mug"],
-    "gripper": "pg70",
-    "preshapes": ["default"],
+    "gripper": "parallel_jaw",
+    "preshapes": ["c0"],
     "contexts": ["table:0"],
     "hypotheses": 8,
     "hypothesis_ids": None,
@@ -31,9 +32,10 @@ def run(capsys, argv: list[str]) -> tuple[int, str, str]:
 
 
 def _database(out: Path, ids: range) -> Path:
-    open_run(out, {"seed": 0}, plan=PLAN)
+    config = RunConfig(objects=("mug",), contexts=("table:0",), hypotheses=8).to_dict()
+    open_run(out, config, plan=PLAN)
     rows = [
-        {"hypothesis_id": i, "object": "mug", "gripper": "pg70", "preshape": "default",
+        {"hypothesis_id": i, "object": "mug", "gripper": "parallel_jaw", "preshape": "c0",
          "context": "table:0", "outcome": "success" if i % 2 else "failure_dropped"}
         for i in ids
     ]  # fmt: skip
@@ -53,7 +55,7 @@ def test_db_verify_of_a_clean_database(capsys, tmp_path: Path) -> None:
     code, text, err = run(capsys, ["db", "verify", str(out)])
     assert (code, err) == (0, "")
     assert "part files: 1 in 1 partition(s), 8 rows" in text
-    assert "object=mug gripper=pg70 context=table:0: 1 file(s), 8 rows" in text
+    assert "object=mug gripper=parallel_jaw context=table:0: 1 file(s), 8 rows" in text
     assert "complete: 8 of 8 planned trials" in text
     assert text.strip().endswith("OK")
     code, text, _ = run(capsys, ["db", "verify", str(out), "--json"])
@@ -69,12 +71,12 @@ def test_db_verify_of_an_incomplete_database_prints_it_and_exits_0(capsys, tmp_p
         "incomplete: 5 of 8 planned trials stored; rerun the same `grasplens simulate` command "
         f"with --out {out} to finish"
     ) in text
-    assert "mug/pg70/default/table:0: 5 of 8" in text
+    assert "mug/parallel_jaw/c0/table:0: 5 of 8" in text
 
 
 def test_db_verify_of_duplicates_exits_1_naming_the_files(capsys, tmp_path: Path) -> None:
     out = _database(tmp_path / "db", range(8))
-    [part] = partition_dir(out, "mug", "pg70", "table:0").glob("part-*.parquet")
+    [part] = partition_dir(out, "mug", "parallel_jaw", "table:0").glob("part-*.parquet")
     shutil.copy(part, part.with_name("part-0-copy0000.parquet"))
     code, text, err = run(capsys, ["db", "verify", str(out)])
     assert code == 1
@@ -114,4 +116,35 @@ def test_commands_that_read_print_the_incomplete_warning_once(capsys, tmp_path, 
     assert warnings == [
         f"warning: {str(out)!r} is incomplete: 5 of 8 planned trials stored; rerun the same "
         f"`grasplens simulate` command with --out {out} to finish"
+    ]
+
+
+def test_db_verify_names_a_missing_configuration_key_in_one_line(capsys, tmp_path: Path) -> None:
+    out = _database(tmp_path / "db", range(8))
+    doc = json.loads((out / "run.json").read_text())
+    del doc["config"]["sim"]
+    (out / "run.json").write_text(json.dumps(doc))
+    code, text, err = run(capsys, ["db", "verify", str(out)])
+    assert code == 1 and "complete: 8 of 8 planned trials" in text
+    name = str(out / "run.json")
+    assert err == f"error: {name!r}: run configuration has no 'sim'; expected every RunConfig key\n"
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["transfer", "{out}", "--metrics"],
+        ["robustness", "{out}", "--ids", "1", "--out", "{out}-nb"],
+    ],
+)
+def test_commands_that_use_the_configuration_name_a_wrong_key_in_one_line(capsys, tmp_path, argv):
+    out = _database(tmp_path / "db", range(8))
+    doc = json.loads((out / "run.json").read_text())
+    doc["config"]["hypotheses"] = "8"
+    (out / "run.json").write_text(json.dumps(doc))
+    code, _, err = run(capsys, [a.format(out=out) for a in argv])
+    assert code == 1
+    assert err.splitlines() == [
+        f"error: {str(out / 'run.json')!r}: run configuration key 'hypotheses' is '8' (str); "
+        "expected int"
     ]

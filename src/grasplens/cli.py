@@ -431,12 +431,14 @@ def db_verify(out: Path, as_json: bool) -> None:
     """
     from grasplens.database import verify
     from grasplens.errors import DatabaseError
+    from grasplens.runner.config import load_run_config
 
     report = verify(out)
     if as_json:
         _echo_json(report.to_dict())
     else:
         click.echo(report.to_text())
+    load_run_config(out)  # a configuration with a missing key or a wrong type: one line
     if not report.ok:
         raise DatabaseError(
             f"{str(out)!r} fails verification: {len(report.errors())} problem(s), listed above"

@@ -16,6 +16,7 @@ __all__ = [
     "GraspLensError",
     "GraspLensWarning",
     "GripperError",
+    "IncompleteDatabaseWarning",
     "LearnError",
     "MeshError",
     "QualityError",
@@ -85,5 +86,3 @@ class IncompleteDatabaseWarning(GraspLensWarning):
     """A grasp database holds fewer trials than its run planned (the run was stopped early);
     what it holds is read, and rerunning the same command with the same --out finishes it."""
 
-
-__all__ += ["IncompleteDatabaseWarning"]

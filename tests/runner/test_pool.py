@@ -14,7 +14,7 @@ import pytest
 
 import grasplens.runner.pool as pool
 from grasplens.database import read
-from grasplens.errors import GraspLensError
+from grasplens.errors import GraspLensError, IncompleteDatabaseWarning
 from grasplens.runner import RunConfig, simulate
 from grasplens.runner.worker import execute
 
@@ -71,7 +71,8 @@ def test_a_worker_that_raises_stops_the_run_with_its_error_and_keeps_what_was_wr
     with pytest.raises(ValueError, match="boom") as info:
         simulate(CONFIG, out, workers=2, flush_rows=1)
     assert any("in worker process" in note for note in info.value.__notes__)
-    written = read(out)
+    with pytest.warns(IncompleteDatabaseWarning, match="planned trials stored"):
+        written = read(out)
     assert 0 < len(written) < 600
     assert not written.duplicated(["context", "hypothesis_id"]).any()
     monkeypatch.undo()
@@ -87,7 +88,8 @@ def test_a_worker_that_dies_stops_the_run_naming_it_and_a_rerun_completes(tmp_pa
     out = tmp_path / "db"
     with pytest.raises(GraspLensError, match=r"worker process \d+ died \(exit code 3\)"):
         simulate(CONFIG, out, workers=2, flush_rows=1)
-    written = read(out)
+    with pytest.warns(IncompleteDatabaseWarning, match="planned trials stored"):
+        written = read(out)
     assert len(written) < 600
     assert not written.duplicated(["context", "hypothesis_id"]).any()
     monkeypatch.undo()
@@ -139,7 +141,8 @@ def test_an_interrupted_run_writes_what_it_finished_and_leaves_no_worker_behind(
     else:
         pytest.fail("the run was not interrupted")
     assert alive == []
-    written = read(out)
+    with pytest.warns(IncompleteDatabaseWarning, match="planned trials stored"):
+        written = read(out)
     assert 0 < len(written) < 600
     assert not written.duplicated(["context", "hypothesis_id"]).any()
     stats = simulate(CONFIG, out, workers=workers)
@@ -179,6 +182,7 @@ def test_ctrl_c_in_a_pool_run_writes_the_finished_batches(tmp_path):
     finally:
         proc.kill()
         proc.wait()
-    written = read(out)
+    with pytest.warns(IncompleteDatabaseWarning, match="planned trials stored"):
+        written = read(out)
     assert 0 < len(written) < 8000
     assert not written.duplicated(["context", "hypothesis_id"]).any()

@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 
 from grasplens.database import read
-from grasplens.errors import ConfigError, GraspLensError, MeshError
+from grasplens.errors import ConfigError, GraspLensError, IncompleteDatabaseWarning, MeshError
 from grasplens.runner import RunConfig, simulate
 from grasplens.runner.worker import execute
 
@@ -105,7 +105,8 @@ def test_an_interrupted_ray_run_writes_the_batches_it_received(tmp_path, local_r
     out = tmp_path / "ray"
     with pytest.raises(KeyboardInterrupt):  # every row would wait in the buffer until the end
         simulate(CONFIG, out, workers=2, backend="ray", progress=interrupt, flush_seconds=1e9)
-    written = read(out)
+    with pytest.warns(IncompleteDatabaseWarning, match=r"of 400 planned trials stored"):
+        written = read(out)
     assert 0 < len(written) < 400
     simulate(CONFIG, out, workers=2, backend="ray")
     simulate(CONFIG, tmp_path / "local", workers=1)

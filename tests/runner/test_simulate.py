@@ -16,7 +16,7 @@ import pandas as pd
 import pytest
 
 from grasplens.database import read, read_run_config
-from grasplens.errors import ConfigError, DatabaseError
+from grasplens.errors import ConfigError, DatabaseError, IncompleteDatabaseWarning
 from grasplens.runner import RunConfig, plan_batches, simulate
 from grasplens.runner.local import MAX_BATCH, MIN_BATCH, start_method
 
@@ -157,7 +157,8 @@ def test_sigkill_mid_run_then_rerun_gives_the_uninterrupted_rows(tmp_path, worke
     finally:
         proc.wait()
     assert proc.returncode == -signal.SIGKILL
-    partial = read(out)  # the dataset still opens after the kill
+    with pytest.warns(IncompleteDatabaseWarning, match="of 8,000 planned trials stored"):
+        partial = read(out)  # the dataset still opens after the kill
     assert 0 < len(partial) < 8000
     assert not partial.duplicated(["context", "hypothesis_id"]).any()
 

@@ -37,6 +37,7 @@ import mujoco  # noqa: E402
 import mujoco.gl_context  # noqa: E402
 import numpy as np  # noqa: E402
 
+from grasplens.errors import GraspLensWarning  # noqa: E402
 from grasplens.sim.scene import Scene  # noqa: E402
 
 __all__ = [
@@ -81,7 +82,7 @@ with warnings.catch_warnings(record=True) as caught:
 _FAILED_CONTEXT: dict[str, str] = {}
 
 
-class RenderFallbackWarning(UserWarning):
+class RenderFallbackWarning(GraspLensWarning):
     """A view from below was drawn with matplotlib: MuJoCo's OpenGL renderer cannot run here."""
 
 
