@@ -269,7 +269,7 @@ def simulation_meta(outs: Outs) -> dict[str, Any]:
     """Report metadata: grasplens version, generation time and each run's configuration."""
     meta: dict[str, Any] = {
         "grasplens version": grasplens.__version__,
-        "generated": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "generated": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
     }
     for db in _open(outs):
         c = db.config
