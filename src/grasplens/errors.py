@@ -85,4 +85,3 @@ class GraspLensWarning(UserWarning):
 class IncompleteDatabaseWarning(GraspLensWarning):
     """A grasp database holds fewer trials than its run planned (the run was stopped early);
     what it holds is read, and rerunning the same command with the same --out finishes it."""
-
