@@ -1,0 +1,180 @@
+"""Reading an annotation file into valid entries and per-entry problems.
+
+:func:`load_annotations` reads the JSON file (refusing, before parsing, one nested deeper than
+:data:`~grasplens.quality.annotation_schema.MAX_NESTING`), checks its top level and then each
+entry on its own against :mod:`grasplens.quality.annotation_schema`, and returns the valid
+entries as :class:`AnnotationEntry` values (pixel arrays, paths resolved against the file's
+folder) and the others as :class:`AnnotationProblem` messages naming the entry and the field.
+Only whole-file problems raise. Not for opening images or masks (:mod:`grasplens.quality.masks`)
+nor for computing metrics (:mod:`grasplens.quality.annotations`).
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from grasplens.errors import AnnotationError
+from grasplens.quality._optional import require
+from grasplens.quality.annotation_schema import MAX_NESTING, entry_problems, file_problems
+
+__all__ = ["AnnotationEntry", "AnnotationProblem", "load_annotations"]
+
+_LABELS = {"success": True, "failure": False, True: True, False: False}
+
+
+@dataclass(frozen=True, eq=False)
+class AnnotationEntry:
+    """One valid entry of an annotation file (coordinates in pixels).
+
+    index : 0-based position in ``entries``. id : its ``id`` or ``str(index)``.
+    image : the image path as written; image_path : resolved against the file's folder.
+    contacts : (n, 2) float, px. contour : (k, 2) float px, or None when a mask is given.
+    mask_path : resolved mask path or None. com : (2,) float px or None. label : bool or None.
+    """
+
+    index: int
+    id: str
+    image: str
+    image_path: Path
+    contacts: np.ndarray
+    contour: np.ndarray | None
+    mask_path: Path | None
+    com: np.ndarray | None
+    label: bool | None
+
+
+@dataclass(frozen=True)
+class AnnotationProblem:
+    """An entry that failed validation: ``message`` names the entry and the field(s)."""
+
+    index: int
+    id: str
+    image: str | None
+    message: str
+
+
+def _entry_name(index: int, raw: Any) -> tuple[str, str]:
+    """(id, "entry 3 ('img_04')") of a raw entry; the id defaults to the index."""
+    given = raw.get("id") if isinstance(raw, dict) else None
+    if isinstance(given, (str, int)) and not isinstance(given, bool):
+        return str(given), f"entry {index} ({str(given)!r})"
+    return str(index), f"entry {index}"
+
+
+# A JSON string, escapes included (the unrolled form is linear, with no backtracking).
+_JSON_STRING = re.compile(r'"[^"\\]*(?:\\.[^"\\]*)*"')
+
+
+def _nesting(text: str) -> tuple[int, int]:
+    """(depth, line): the deepest nesting of arrays/objects in JSON ``text`` (brackets inside
+    strings do not count) and the line where it first exceeds :data:`MAX_NESTING` (0 if not).
+
+    A scan of the text, so that a file nested 100,000 levels deep is refused before json (and
+    later jsonschema, repr) recurse into it. JSON strings hold no raw newline, so replacing each
+    by ``""`` keeps line numbers.
+    """
+    code = np.frombuffer(_JSON_STRING.sub('""', text).encode("utf-8"), dtype=np.uint8)
+    where = np.flatnonzero(
+        (code == ord("[")) | (code == ord("{")) | (code == ord("]")) | (code == ord("}"))
+    )
+    if len(where) == 0:
+        return 0, 0
+    step = np.where((code[where] == ord("[")) | (code[where] == ord("{")), 1, -1)
+    depth = np.cumsum(step)
+    deepest = int(depth.max())
+    if deepest <= MAX_NESTING:
+        return deepest, 0
+    first = int(where[np.argmax(depth > MAX_NESTING)])
+    return deepest, int(np.count_nonzero(code[:first] == ord("\n"))) + 1
+
+
+def _read_json(path: Path) -> Any:
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise AnnotationError(f"cannot read annotation file '{path}': {exc}") from exc
+    # Refused before parsing: json, jsonschema and repr all recurse once per level. Within the
+    # limit they stay far from Python's recursion limit (jsonschema's depth is the schema's).
+    depth, line = _nesting(text)
+    if depth > MAX_NESTING:
+        raise AnnotationError(
+            f"annotation file '{path}' nests arrays/objects {depth} levels deep (beyond "
+            f"{MAX_NESTING} at line {line}); expected at most {MAX_NESTING} (MAX_NESTING): an "
+            "annotation file's contact points are at level 5"
+        )
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise AnnotationError(
+            f"annotation file '{path}' is not valid JSON: {exc.msg} at line {exc.lineno}, "
+            f"column {exc.colno}"
+        ) from exc
+    except ValueError as exc:  # an integer of more than sys.get_int_max_str_digits() digits
+        raise AnnotationError(f"annotation file '{path}' is not valid JSON: {exc}") from exc
+
+
+def load_annotations(
+    path: str | Path,
+) -> tuple[list[AnnotationEntry], list[AnnotationProblem]]:
+    """Parse and validate an annotation file, entry by entry.
+
+    path : the JSON file; image and mask paths in it are relative to its folder.
+
+    Returns (entries, problems): the valid entries and one problem per invalid entry, each in
+    file order. Files (image, mask) are not opened here.
+
+    Raises
+    ------
+    AnnotationError
+        The file cannot be read, is not JSON (message gives line and column), nests deeper than
+        :data:`MAX_NESTING`, or its top level breaks the schema (not an object, no ``entries``
+        array, bad ``units``/``version``, an unknown top-level key).
+    """
+    require("jsonschema", "jsonschema")
+    path = Path(path)
+    doc = _read_json(path)
+    top = file_problems(doc)
+    if top:
+        raise AnnotationError(
+            f"annotation file '{path}' is invalid: {'; '.join(top)}; expected an object "
+            "{'entries': [...], 'units': 'px', 'version': ...}"
+        )
+    entries: list[AnnotationEntry] = []
+    problems: list[AnnotationProblem] = []
+    seen: dict[str, int] = {}
+    folder = path.parent
+    for i, raw in enumerate(doc["entries"]):
+        ident, name = _entry_name(i, raw)
+        image = raw.get("image") if isinstance(raw, dict) else None
+        image = image if isinstance(image, str) else None
+        messages = entry_problems(raw)
+        if not messages and ident in seen:
+            messages = [f"field 'id': duplicate of entry {seen[ident]}; ids must be unique"]
+        if messages:
+            problems.append(AnnotationProblem(i, ident, image, f"{name}: {'; '.join(messages)}"))
+            continue
+        seen[ident] = i
+        entries.append(
+            AnnotationEntry(
+                index=i,
+                id=ident,
+                image=raw["image"],
+                image_path=folder / raw["image"],
+                contacts=np.asarray(raw["contacts"], dtype=float).reshape(-1, 2),
+                contour=(
+                    np.asarray(raw["contour"], dtype=float).reshape(-1, 2)
+                    if "contour" in raw
+                    else None
+                ),
+                mask_path=folder / raw["mask"] if "mask" in raw else None,
+                com=np.asarray(raw["com"], dtype=float) if "com" in raw else None,
+                label=_LABELS[raw["label"]] if "label" in raw else None,
+            )
+        )
+    return entries, problems
