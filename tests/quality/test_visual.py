@@ -12,9 +12,9 @@ from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
 from grasplens.errors import QualityError
+from grasplens.quality.polygon import interior_angles_deg
 from grasplens.quality.visual import (
     VISUAL_COLUMNS,
-    _interior_angles_deg,
     finger_centroids,
     grasp_polygon,
     q1_regularity,
@@ -69,7 +69,7 @@ def test_q1_rectangle_is_one_and_kite_by_hand():
 
 def test_q1_non_convex_order_uses_true_interior_angles():
     poly = grasp_polygon(ARROW)
-    angles = _interior_angles_deg(poly)
+    angles = interior_angles_deg(poly)
     a = math.degrees(math.acos(0.6))
     assert_allclose(np.sort(angles), np.sort([180 + a, 90 - a, 90 - a, a]), atol=1e-9)
     assert q1_regularity(ARROW) == pytest.approx(0.5 - a / 180, abs=1e-12)
@@ -158,7 +158,7 @@ def test_convex_polygon_q1_in_unit_interval_and_angles_sum(angles):
     q1 = q1_regularity(pts)
     assert -1e-9 <= q1 <= 1 + 1e-9
     if len(poly) >= 3 and q3_area(pts) > 1e-6:
-        total = _interior_angles_deg(poly).sum()
+        total = interior_angles_deg(poly).sum()
         assert total == pytest.approx(180 * (len(poly) - 2), abs=1e-6)
 
 

@@ -31,6 +31,9 @@ functions raise :class:`QualityError` for wrong shapes; :func:`visual_quality` a
 :func:`visual_metrics` never raise for one grasp: a bad or degenerate grasp gets NaN (or the
 defined 0) and a ``reason``.
 Not for 3D wrench-based quality (:mod:`grasplens.quality.analytic`) nor reading annotation files.
+The polygon's geometry (distinct points, order, angles, area) is
+:mod:`grasplens.quality.polygon`, merging contacts per finger
+:mod:`grasplens.quality.finger_centroids`; this module defines the metrics and their reasons.
 """
 
 from __future__ import annotations
@@ -44,14 +47,29 @@ import numpy as np
 
 from grasplens._small_arrays import all_, max_, norm
 from grasplens.errors import QualityError
+from grasplens.quality.finger_centroids import finger_centroids, finger_centroids_unchecked
+from grasplens.quality.polygon import (
+    as_point,
+    as_points,
+    distinct_points,
+    grasp_polygon,
+    interior_angles_deg,
+    is_collinear,
+    order_ccw,
+    shoelace_area,
+    vertex_mean,
+)
 
 if TYPE_CHECKING:
     import pandas as pd
 
+# grasp_polygon and finger_centroids live in polygon / finger_centroids; they stay importable
+# from here.
 __all__ = [
     "VISUAL_COLUMNS",
     "VisualQuality",
     "finger_centroids",
+    "finger_centroids_unchecked",
     "grasp_polygon",
     "q1_regularity",
     "q2_centroid_distance",
@@ -62,13 +80,6 @@ __all__ = [
 
 #: Columns of :func:`visual_metrics`.
 VISUAL_COLUMNS: tuple[str, ...] = ("q1", "q2", "q3", "n_contacts", "reason")
-
-# Relative tolerance for duplicate contacts and for collinearity (singular-value ratio).
-_TOL = 1e-9
-_TINY = np.finfo(float).tiny
-# Up to this many points (or fingers) a plain pairwise loop is quicker than sorting and binning;
-# the simulator's grasps (a few fingers each) stay on it.
-_PAIRWISE_MAX = 16
 
 
 @dataclass(frozen=True)
@@ -89,133 +100,6 @@ class VisualQuality:
     reason: str | None = None
 
 
-def _as_points(points: Any, name: str = "points") -> np.ndarray:
-    """``points`` as an (n, 2) float array (an empty input gives (0, 2)); QualityError else."""
-    try:
-        arr = np.asarray(points, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise QualityError(f"{name} must be numeric (n, 2) coordinates; got {points!r}") from exc
-    if arr.size == 0:
-        return np.zeros((0, 2))
-    if arr.ndim != 2 or arr.shape[1] != 2:
-        raise QualityError(
-            f"{name} must have shape (n, 2); got {arr.shape} (project 3D points onto the "
-            "table plane first)"
-        )
-    return arr
-
-
-def _as_point(point: Any, name: str) -> np.ndarray:
-    try:
-        arr = np.asarray(point, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise QualityError(f"{name} must be a numeric (2,) point; got {point!r}") from exc
-    if arr.shape != (2,):
-        raise QualityError(f"{name} must have shape (2,); got {arr.shape}")
-    return arr
-
-
-def _distinct(pts: np.ndarray) -> np.ndarray:
-    """Rows of finite ``pts`` without duplicates (first occurrence kept, finger order).
-
-    A point is dropped when it lies within the tolerance of a point kept before it. A few
-    points (a simulated grasp's fingers) are compared pairwise; more are binned in a grid, so
-    a point is compared only with the kept points in the cells around it: O(n log n), with the
-    same comparisons and so the same result as the pairwise loop.
-    """
-    if len(pts) == 0:
-        return pts
-    tol = _TOL * max(float(max_(np.abs(pts), axis=None)), _TINY)
-    if len(pts) > _PAIRWISE_MAX:
-        return pts[_first_distinct(pts, tol)]
-    kept: list[np.ndarray] = []
-    for p in pts:
-        for q in kept:
-            if not norm(p - q) > tol:
-                break
-        else:
-            kept.append(p)
-    return np.array(kept)
-
-
-# 8 neighbours of a grid cell, as offsets of its (x, y) cell index.
-_NEIGHBOURS = [(dx, dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1) if (dx, dy) != (0, 0)]
-
-
-def _first_distinct(pts: np.ndarray, tol: float) -> np.ndarray:
-    """(n,) bool, True for the points :func:`_distinct` keeps; pts (n, 2) finite, tol > 0.
-
-    Cells are 2·tol wide: a pair within tol (even after rounding) lies in the same or in
-    adjacent cells, and |coordinate| / (2·tol) ≤ 5e8 fits an int64 index. A point with no other
-    point in its 3 × 3 block is kept and drops nothing (almost every point of real input); only
-    the others go through the pairwise rule, each against the kept points of its block (at most
-    a few per cell, since kept points are more than tol apart).
-    """
-    cells = np.floor(pts / (2.0 * tol)).astype(np.int64)
-    # One int64 key per cell: both indices shifted to [0, 2**31) and packed.
-    key = ((cells[:, 0] + 2**30) << 31) + (cells[:, 1] + 2**30)
-    used, inverse, counts = np.unique(key, return_inverse=True, return_counts=True)
-    crowded = counts[inverse.ravel()] > 1
-    for dx, dy in _NEIGHBOURS:
-        other = key + ((dx << 31) + dy)
-        at = np.minimum(np.searchsorted(used, other), len(used) - 1)
-        crowded |= used[at] == other
-    keep = np.ones(len(pts), dtype=bool)
-    if not crowded.any():
-        return keep
-    xs, ys = cells[:, 0].tolist(), cells[:, 1].tolist()
-    grid: dict[tuple[int, int], list[int]] = {}
-    for i in np.flatnonzero(crowded).tolist():
-        p, cx, cy = pts[i], xs[i], ys[i]
-        block = [
-            j for dx in (-1, 0, 1) for dy in (-1, 0, 1) for j in grid.get((cx + dx, cy + dy), ())
-        ]
-        # The pairwise loop's test; the kept points it would also meet are all farther than tol.
-        if any(not norm(p - pts[j]) > tol for j in block):
-            keep[i] = False
-        else:
-            grid.setdefault((cx, cy), []).append(i)
-    return keep
-
-
-def _collinear(pts: np.ndarray) -> bool:
-    """True when (n ≥ 2) distinct points lie on one line (relative singular-value test)."""
-    s = np.linalg.svd(pts - pts.mean(axis=0), compute_uv=False)
-    return bool(s[-1] <= _TOL * s[0])
-
-
-def _mean(pts: np.ndarray) -> np.ndarray:
-    # fsum is exactly rounded, so the mean (and every angle about it) does not depend on the
-    # input order: points on one ray from the mean then tie exactly and sort by distance.
-    xs, ys = pts.T.tolist()  # floats from lists: quicker than from array rows
-    return np.array([math.fsum(xs), math.fsum(ys)]) / len(pts)
-
-
-def _order_ccw(pts: np.ndarray) -> np.ndarray:
-    centred = pts - _mean(pts)
-    angle = np.arctan2(centred[:, 1], centred[:, 0])
-    dist = np.hypot(centred[:, 0], centred[:, 1])
-    return pts[np.lexsort((dist, angle))]
-
-
-def grasp_polygon(points: Any) -> np.ndarray:
-    """The grasp polygon: distinct contact points ordered counter-clockwise about their mean.
-
-    points : (n, 2) float, contact points in finger order (m or px, one frame).
-
-    Returns (m, 2) float, m ≤ n; empty (0, 2) for no points.
-
-    Raises
-    ------
-    QualityError
-        ``points`` is not (n, 2) numeric or contains NaN/inf.
-    """
-    pts = _as_points(points)
-    if not np.isfinite(pts).all():
-        raise QualityError(f"points must be finite; got {pts.tolist()}")
-    return _order_ccw(_distinct(pts))
-
-
 class _Contacts:
     """(n, 2) contact points and what the metrics derive from them, each worked out once and
     only when first needed: Q1, Q2 and Q3 of one grasp start from the same distinct points.
@@ -232,37 +116,22 @@ class _Contacts:
     def distinct(self) -> np.ndarray:
         """The points without duplicates (finite points only)."""
         if self._distinct is None:
-            self._distinct = _distinct(self.pts)
+            self._distinct = distinct_points(self.pts)
         return self._distinct
 
     @property
     def flat(self) -> bool:
         """Fewer than three distinct points or collinear ones: the degenerate polygon."""
         if self._flat is None:
-            self._flat = len(self.distinct) < 3 or _collinear(self.distinct)
+            self._flat = len(self.distinct) < 3 or is_collinear(self.distinct)
         return self._flat
 
     @property
     def polygon(self) -> np.ndarray:
         """The grasp polygon (see :func:`grasp_polygon`) of a non-flat grasp."""
         if self._polygon is None:
-            self._polygon = _order_ccw(self.distinct)
+            self._polygon = order_ccw(self.distinct)
         return self._polygon
-
-
-def _interior_angles_deg(poly: np.ndarray) -> np.ndarray:
-    """Interior angles (degrees, in (0, 360)) of a simple counter-clockwise polygon."""
-    prev = np.roll(poly, 1, axis=0) - poly
-    nxt = np.roll(poly, -1, axis=0) - poly
-    # The interior lies to the left of a CCW boundary: turn from the next edge to the previous.
-    cross = nxt[:, 0] * prev[:, 1] - nxt[:, 1] * prev[:, 0]
-    dot = (nxt * prev).sum(axis=1)
-    return np.degrees(np.arctan2(cross, dot)) % 360.0
-
-
-def _shoelace(poly: np.ndarray) -> float:
-    x, y = poly[:, 0], poly[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
 
 
 def _q1(c: _Contacts) -> tuple[float, str | None]:
@@ -273,7 +142,7 @@ def _q1(c: _Contacts) -> tuple[float, str | None]:
         return math.nan, f"{n} distinct contact(s): Q1 needs at least 2"
     if c.flat:
         return 0.0, f"{n} distinct contacts are collinear: degenerate polygon, Q1 = Q3 = 0"
-    theta = _interior_angles_deg(c.polygon)
+    theta = interior_angles_deg(c.polygon)
     theta_ref = 180.0 * (n - 2) / n
     theta_max = (n - 2) * (180.0 - theta_ref) + 2.0 * theta_ref
     q1 = 1.0 - np.abs(theta - theta_ref).sum() / theta_max
@@ -289,7 +158,7 @@ def _q3(c: _Contacts) -> tuple[float, str | None]:
         return math.nan, "contacts contain NaN or inf"
     if c.flat:
         return 0.0, None  # the degenerate polygon; _q1 gives the reason
-    return abs(_shoelace(c.polygon)), None
+    return abs(shoelace_area(c.polygon)), None
 
 
 def _q2(c: _Contacts, com: np.ndarray, contour: np.ndarray) -> tuple[float, str | None]:
@@ -308,7 +177,7 @@ def _q2(c: _Contacts, com: np.ndarray, contour: np.ndarray) -> tuple[float, str 
     d_max = math.sqrt(max_(np.add.reduce(offset * offset, axis=1)))
     if d_max == 0.0:
         return math.nan, "contour collapses onto the centre of mass (d_max = 0)"
-    p_c = _mean(c.distinct)
+    p_c = vertex_mean(c.distinct)
     return float(1.0 - norm(com - p_c) / d_max), None
 
 
@@ -325,7 +194,7 @@ def q1_regularity(points: Any) -> float:
     QualityError
         ``points`` is not (n, 2) numeric.
     """
-    return _q1(_Contacts(_as_points(points)))[0]
+    return _q1(_Contacts(as_points(points)))[0]
 
 
 def q2_centroid_distance(points: Any, com: Any, contour: Any) -> float:
@@ -343,8 +212,8 @@ def q2_centroid_distance(points: Any, com: Any, contour: Any) -> float:
     QualityError
         An argument has the wrong shape or is not numeric.
     """
-    contacts = _Contacts(_as_points(points))
-    return _q2(contacts, _as_point(com, "com"), _as_points(contour, "contour"))[0]
+    contacts = _Contacts(as_points(points))
+    return _q2(contacts, as_point(com, "com"), as_points(contour, "contour"))[0]
 
 
 def q3_area(points: Any) -> float:
@@ -360,7 +229,7 @@ def q3_area(points: Any) -> float:
     QualityError
         ``points`` is not (n, 2) numeric.
     """
-    return _q3(_Contacts(_as_points(points)))[0]
+    return _q3(_Contacts(as_points(points)))[0]
 
 
 def visual_quality(points: Any, com: Any = None, contour: Any = None) -> VisualQuality:
@@ -371,13 +240,13 @@ def visual_quality(points: Any, com: Any = None, contour: Any = None) -> VisualQ
     NaN for the metrics that need it and its reason.
     """
     try:
-        pts = _as_points(points)
+        pts = as_points(points)
     except QualityError as exc:
         return VisualQuality(math.nan, math.nan, math.nan, 0, f"invalid contacts: {exc}")
     if com is None or contour is None:
         return _quality(_Contacts(pts), no_q2="no centre of mass" if com is None else "no contour")
     try:
-        com, contour = _as_point(com, "com"), _as_points(contour, "contour")
+        com, contour = as_point(com, "com"), as_points(contour, "contour")
     except QualityError as exc:
         return _quality(_Contacts(pts), no_q2=f"Q2: {exc}")
     return _quality(_Contacts(pts), com, contour)
@@ -446,96 +315,4 @@ def visual_metrics(
             "reason": pd.Series([r.reason for r in rows], dtype=object),
         }
     )
-    return out
-
-
-def finger_centroids(points: Any, forces: Any, fingers: Any) -> np.ndarray:
-    """One contact point per finger: the force-weighted centroid of that finger's contacts.
-
-    points : (m, d) float, d = 2 or 3, contact points (m or px, one frame).
-    forces : (m,) float contact force magnitudes (N), or (m, k) force vectors (their norms
-        are the weights). A finger whose total force is 0 gets the plain mean of its contacts.
-    fingers : (m,) int or str, the finger each contact belongs to (e.g. ``contact_finger``).
-
-    Returns (f, d) float, one row per finger in ``numpy.unique(fingers)`` order (ascending
-    finger index), ready for the metrics here (after projecting 3D points to 2D).
-
-    Raises
-    ------
-    QualityError
-        Points or forces are not numeric, shapes disagree, d is not 2 or 3, or forces are
-        negative or not finite.
-    """
-    try:
-        pts = np.asarray(points, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise QualityError(f"points must be a numeric (m, 2) or (m, 3) array: {exc}") from exc
-    try:
-        f = np.asarray(forces, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise QualityError(f"forces must be a numeric (m,) or (m, k) array: {exc}") from exc
-    labels = np.asarray(fingers)
-    if pts.ndim != 2 or pts.shape[1] not in (2, 3):
-        raise QualityError(f"points must have shape (m, 2) or (m, 3); got {pts.shape}")
-    m = len(pts)
-    if f.ndim == 2:
-        f = np.linalg.norm(f, axis=1)
-    if f.shape != (m,) or labels.shape != (m,):
-        raise QualityError(
-            f"forces {f.shape} and fingers {labels.shape} must have one entry per contact ({m},)"
-        )
-    if not np.isfinite(f).all() or (f < 0).any():
-        raise QualityError(f"forces must be finite and non-negative; got {f.tolist()}")
-    return _centroids(pts, f, labels, np.unique(labels))
-
-
-def finger_centroids_unchecked(
-    points: np.ndarray, forces: np.ndarray, fingers: np.ndarray
-) -> np.ndarray:
-    """:func:`finger_centroids` of arrays known to be well formed, without checking them: for a
-    caller that built them itself (a simulation trial, which needs microseconds per grasp).
-
-    points : (m, d) float. forces : (m,) float, finite, ≥ 0. fingers : (m,) int.
-    """
-    # sorted(set()) of ints is numpy.unique's order, without its generality's overhead.
-    return _centroids(points, forces, fingers, sorted(set(fingers.tolist())))
-
-
-def _centroids(pts: np.ndarray, f: np.ndarray, labels: np.ndarray, unique) -> np.ndarray:
-    """finger_centroids of valid arrays; ``unique``: the distinct labels in output order."""
-    if len(unique) > _PAIRWISE_MAX and not (labels.dtype.kind == "f" and np.isnan(labels).any()):
-        return _centroids_sorted(pts, f, labels, unique)
-    out = np.empty((len(unique), pts.shape[1]))
-    for i, lab in enumerate(unique):
-        sel = labels == lab
-        w = f[sel]
-        # np.add.reduce is what ndarray.sum calls, without its Python wrapper.
-        total = np.add.reduce(w)
-        if total == 0:
-            out[i] = pts[sel].mean(axis=0)
-        else:
-            out[i] = np.add.reduce(w[:, None] * pts[sel], 0) / total
-    return out
-
-
-def _centroids_sorted(pts: np.ndarray, f: np.ndarray, labels: np.ndarray, unique) -> np.ndarray:
-    """:func:`_centroids` of many fingers in O(m log m) instead of one pass per finger.
-
-    A stable sort groups each finger's contacts in their input order, so every centroid reduces
-    the same numbers in the same order as ``labels == lab`` selects them: the same bits. (NaN
-    labels, which equal nothing, stay with :func:`_centroids`.)
-    """
-    order = np.argsort(labels, kind="stable")
-    ordered = labels[order]
-    starts = np.searchsorted(ordered, unique, side="left").tolist()
-    ends = np.searchsorted(ordered, unique, side="right").tolist()
-    out = np.empty((len(unique), pts.shape[1]))
-    for i, (a, b) in enumerate(zip(starts, ends, strict=True)):
-        sel = order[a:b]
-        w = f[sel]
-        total = np.add.reduce(w)
-        if total == 0:
-            out[i] = pts[sel].mean(axis=0)
-        else:
-            out[i] = np.add.reduce(w[:, None] * pts[sel], 0) / total
     return out
