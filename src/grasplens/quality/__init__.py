@@ -3,7 +3,11 @@
 :mod:`grasplens.quality.analytic`: grasp matrix, its singular values and isotropy, the grasp
 wrench space volume and the Ferrari-Canny epsilon. :mod:`grasplens.quality.visual`: seed 000's
 Q1 (regularity), Q2 (centroid to centre of mass) and Q3 (area) of the grasp polygon seen by a
-camera. :mod:`grasplens.quality.annotations`: the same from annotated real images.
+camera, built on :mod:`~grasplens.quality.polygon` (the grasp polygon's geometry) and
+:mod:`~grasplens.quality.finger_centroids` (one point per finger).
+:mod:`grasplens.quality.annotations`: the same from annotated real images, with the file's
+schema and limits in :mod:`~grasplens.quality.annotation_schema`, its reading in
+:mod:`~grasplens.quality.annotation_file` and masks in :mod:`~grasplens.quality.masks`.
 """
 
 from grasplens.quality.analytic import (
