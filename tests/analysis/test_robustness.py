@@ -6,7 +6,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from grasplens.analysis import neighbourhood_robustness, robustness_transfer
+from grasplens.analysis import (
+    neighbourhood_robustness,
+    robustness_per_context,
+    robustness_transfer,
+)
 from grasplens.errors import AnalysisError
 
 
@@ -67,3 +71,26 @@ def test_not_a_neighbourhood_database_is_refused():
 def test_unknown_source_context_is_refused():
     with pytest.raises(AnalysisError, match="source context 'table:9'"):
         robustness_transfer(neighbourhood_robustness(TRIALS), "table:9")
+
+
+def test_per_context_mean_counts_only_parents_with_a_defined_robustness():
+    per = robustness_per_context(neighbourhood_robustness(TRIALS))
+    assert list(per.columns) == [
+        "object", "gripper", "preshape", "context", "parents", "mean_robustness"
+    ]  # fmt: skip
+    assert list(per["context"]) == ["free_float", "table:0"]
+    # free_float: parents 1, 2, 3 with 3/4, 1/4 and 2/2; table:0: parents 1, 2 with 1/4 and 0
+    # (parent 3 collided everywhere there and is not counted).
+    assert list(per["parents"]) == [3, 2]
+    assert per["mean_robustness"].tolist() == pytest.approx([(3 / 4 + 1 / 4 + 1) / 3, 1 / 8])
+
+
+def test_per_context_of_a_context_where_every_neighbour_collided_has_no_parents():
+    only_collisions = _trials({"table:0": {1: [C, C], 2: [C, C, C]}})
+    (row,) = robustness_per_context(neighbourhood_robustness(only_collisions)).itertuples()
+    assert row.context == "table:0" and row.parents == 0 and np.isnan(row.mean_robustness)
+
+
+def test_per_context_needs_the_robustness_table():
+    with pytest.raises(AnalysisError, match=r"lacks column\(s\) \['robustness'\]"):
+        robustness_per_context(TRIALS)

@@ -150,3 +150,15 @@ def test_a_plain_frame_needs_a_kind(mcc4):
     with pytest.raises(AnalysisError, match="table kind None unknown"):
         to_text(plain)
     assert "0.13" in to_text(plain, kind="mcc")
+
+
+def test_markdown_of_a_flat_frame_is_its_columns_and_cells_as_written():
+    flat = pd.DataFrame(
+        {"metric": ["epsilon", "gws|volume"], "n": [7, 2], "auc": ["0.812", "-"]},
+        index=[5, 9],  # the index is not printed
+    )
+    expected = (
+        "| metric | n | auc |\n|---|---|---|\n| epsilon | 7 | 0.812 |\n| gws\\|volume | 2 | - |\n"
+    )
+    assert to_markdown(flat, kind="flat") == expected
+    assert to_markdown(flat, kind="flat", title=False) == expected

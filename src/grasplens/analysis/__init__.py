@@ -2,11 +2,16 @@
 
 :mod:`~grasplens.analysis.transfer` counts the confusion matrices and their MCC,
 :mod:`~grasplens.analysis.tables` lays them out and renders seed 001's Tables 2-4,
-:mod:`~grasplens.analysis.metrics` scores analytic metrics against simulated outcomes.
+:mod:`~grasplens.analysis.metrics` scores analytic metrics against simulated outcomes,
+:mod:`~grasplens.analysis.robustness` gives the neighbourhood robustness per parent and context.
 """
 
 from grasplens.analysis.metrics import DEFAULT_METRICS, auc, cross_context_auc, metric_auc
-from grasplens.analysis.robustness import neighbourhood_robustness, robustness_transfer
+from grasplens.analysis.robustness import (
+    neighbourhood_robustness,
+    robustness_per_context,
+    robustness_transfer,
+)
 from grasplens.analysis.tables import (
     TABLE_KINDS,
     TRANSFER_TABLES,
@@ -50,6 +55,7 @@ __all__ = [
     "precision",
     "precision_table",
     "success_table",
+    "robustness_per_context",
     "robustness_transfer",
     "to_csv",
     "to_json_dict",

@@ -20,7 +20,7 @@ from grasplens.outcomes import COLLISION_OUTCOMES
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["neighbourhood_robustness", "robustness_transfer"]
+__all__ = ["neighbourhood_robustness", "robustness_per_context", "robustness_transfer"]
 
 
 def neighbourhood_robustness(df: pd.DataFrame) -> pd.DataFrame:
@@ -56,6 +56,29 @@ def neighbourhood_robustness(df: pd.DataFrame) -> pd.DataFrame:
     out["robustness"] = out["n_success"] / simulated.where(simulated > 0)
     out["parent_id"] = out["parent_id"].astype(np.int64)
     return out
+
+
+def robustness_per_context(robustness: pd.DataFrame) -> pd.DataFrame:
+    """The mean robustness of the parents in each context.
+
+    robustness : :func:`neighbourhood_robustness`'s output.
+    Returns one row per (object, gripper, preshape, context), sorted, with ``parents``: the
+    parents whose robustness is defined there (a parent all of whose neighbours collided is not
+    counted) and ``mean_robustness``: the mean of their robustness (NaN when no parent is
+    counted). A context where every neighbour collided keeps its row, with 0 parents.
+    """
+    keys = [*GROUP_COLUMNS, "context"]
+    missing = [c for c in [*keys, "robustness"] if c not in robustness.columns]
+    if missing:
+        raise AnalysisError(
+            f"robustness table lacks column(s) {missing}; expected the output of "
+            "neighbourhood_robustness"
+        )
+    return (
+        robustness.groupby(keys, sort=True)["robustness"]
+        .agg(parents="count", mean_robustness="mean")
+        .reset_index()
+    )
 
 
 def robustness_transfer(robustness: pd.DataFrame, source: str) -> pd.DataFrame:

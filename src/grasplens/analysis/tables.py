@@ -11,7 +11,7 @@ TP/(TP+FP) with two, undefined values as ``-`` (null in JSON, empty in CSV). The
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -43,6 +43,8 @@ __all__ = [
 ]
 
 UNDEFINED = "-"
+#: The ``kind`` of :func:`to_markdown` that prints a flat frame as it is.
+FLAT = "flat"
 
 #: Row labels of one Table 3 cell (the target's outcome) and its column labels (the source's).
 CELL_ROWS: tuple[str, ...] = ("target success", "target failure")
@@ -94,7 +96,7 @@ def _tag(frame: pd.DataFrame, kind: str, source: str | None) -> pd.DataFrame:
 
 def _context_order(contexts: Sequence[str], source: str | None) -> list[str]:
     rest = sorted(c for c in contexts if c != source)
-    return ([source] if source in contexts else []) + rest
+    return ([source] if source is not None and source in contexts else []) + rest
 
 
 def success_table(df: pd.DataFrame, source: str | None = None) -> pd.DataFrame:
@@ -305,7 +307,14 @@ def _grid(frame: pd.DataFrame, kind: str | None) -> tuple[list[str], list[list[s
 
 
 def to_markdown(frame: pd.DataFrame, *, kind: str | None = None, title: bool = True) -> str:
-    """A GitHub-flavoured Markdown table of a frame from this module (no tabulate needed)."""
+    """A GitHub-flavoured Markdown table of a frame from this module (no tabulate needed).
+
+    ``kind="flat"`` prints any flat frame as it is instead: one header row of its column names,
+    one row per frame row with each value as ``str(value)`` (format numbers first), the index
+    left out, no title. In every kind a ``|`` inside a cell is escaped as ``\\|``.
+    """
+    if kind == FLAT:
+        return _flat_markdown(frame)
     header, body = _grid(frame, kind)
     n_keys = frame.index.nlevels
 
@@ -316,6 +325,15 @@ def to_markdown(frame: pd.DataFrame, *, kind: str | None = None, title: bool = T
     lines = [line(header), line(align), *(line(r) for r in body)]
     if title:
         lines.insert(0, f"**{frame.attrs.get('title', TABLE_KINDS[_kind(frame, kind)][0])}**\n")
+    return "\n".join(lines) + "\n"
+
+
+def _flat_markdown(frame: pd.DataFrame) -> str:
+    def line(cells: Iterable[Any]) -> str:
+        return "| " + " | ".join(str(c).replace("|", "\\|") for c in cells) + " |"
+
+    lines = [line(frame.columns), "|" + "---|" * len(frame.columns)]
+    lines += [line(row) for row in frame.itertuples(index=False)]
     return "\n".join(lines) + "\n"
 
 
