@@ -435,9 +435,9 @@ def test_explain_writes_pictures_and_sentences(capsys, soft_db, tmp_path):
 
 
 def test_json_output_writes_numpy_values_as_numbers_and_names_a_type_it_cannot_write(capsys):
-    from grasplens.cli import _echo_json
+    from grasplens.cli.common import echo_json
 
-    _echo_json({"n": np.int64(3), "q": np.float32(0.5), "xyz": np.array([1.0, 2.0])})
+    echo_json({"n": np.int64(3), "q": np.float32(0.5), "xyz": np.array([1.0, 2.0])})
     assert json.loads(capsys.readouterr().out) == {"n": 3, "q": 0.5, "xyz": [1.0, 2.0]}
     with pytest.raises(TypeError, match="not JSON serialisable: set"):
-        _echo_json({"ids": {1, 2}})
+        echo_json({"ids": {1, 2}})

@@ -1,0 +1,18 @@
+"""The ``grasplens`` command: one subcommand per step, each with --help and examples.
+
+Errors a user can cause (a wrong name, path or value) end the command with one line naming the
+problem and a non-zero exit status, never a traceback. The work is done by the library; this
+package only parses options, shows progress and prints results.
+
+:mod:`~grasplens.cli.common` holds the root group :data:`cli`, the shared options and output
+formats and :func:`main`; each command group has its own module, imported here so that it
+registers its commands: :mod:`~grasplens.cli.objects` (``objects``),
+:mod:`~grasplens.cli.simulate` (``simulate``, ``robustness``), :mod:`~grasplens.cli.db`
+(``db``), :mod:`~grasplens.cli.transfer` (``transfer``), :mod:`~grasplens.cli.learn`
+(``metrics``, ``train``, ``explain``) and :mod:`~grasplens.cli.report` (``report``, ``demo``).
+"""
+
+from grasplens.cli import db, learn, objects, report, simulate, transfer  # noqa: F401  (register)
+from grasplens.cli.common import cli, main
+
+__all__ = ["main", "cli"]

@@ -1,0 +1,7 @@
+"""``python -m grasplens.cli``: the same as the ``grasplens`` console script."""
+
+import sys
+
+from grasplens.cli import main
+
+sys.exit(main())

@@ -1,0 +1,200 @@
+"""What every ``grasplens`` subcommand shares: the root group, the options used in more than one
+place, the output formats (JSON, progress bar, one-line warnings) and :func:`main`, which turns
+errors into one line and an exit status.
+
+It holds no command; each command group has its own module in this package and registers itself
+on :data:`cli` when the package is imported.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import time
+import warnings
+from collections.abc import Callable
+from typing import Any, TextIO, TypeVar, cast
+
+import click
+
+from grasplens.errors import GraspLensError
+
+__all__ = [
+    "CONTEXT_HELP",
+    "EXIT_ERROR",
+    "EXIT_USAGE",
+    "Progress",
+    "cli",
+    "context_filter_option",
+    "contexts_option",
+    "echo_json",
+    "main",
+    "one_line_warning",
+    "shows_database_warnings",
+]
+
+EXIT_USAGE = 2
+EXIT_ERROR = 1
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+@click.version_option(package_name="grasplens")
+def cli() -> None:
+    """grasplens: how likely a grasp is to hold, why, and whether it transfers between contexts.
+
+    \b
+    Examples:
+      grasplens demo --out demo-out
+      grasplens objects list
+      grasplens simulate mug --context free_float --context table:0 --hypotheses 500 --out mug-db
+      grasplens db summary mug-db
+      grasplens transfer mug-db --source free_float
+      grasplens train soft-db --features q1,q2 --out models
+    """
+
+
+# --------------------------------------------------------------------------------------- options
+#: Help of the contexts a run simulates; the one place that lists the context kinds.
+CONTEXT_HELP = "free_float or table:K (K-th most probable stable pose). Repeatable."
+
+#: ``--context`` of the commands that simulate: the contexts of a run (repeatable).
+contexts_option = click.option("--context", "contexts", multiple=True, help=CONTEXT_HELP)
+
+#: ``--context`` of the commands that read stored trials: keep one context's trials.
+context_filter_option = click.option(
+    "--context", default=None, help="Use the trials of this context only."
+)
+
+
+# ---------------------------------------------------------------------------------------- output
+def echo_json(data: Any) -> None:
+    """Print ``data`` as indented JSON; numpy scalars and arrays become numbers and lists."""
+    click.echo(json.dumps(data, indent=2, default=_json_default))
+
+
+def _json_default(value: Any) -> Any:
+    import numpy as np
+
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+
+
+class Progress:
+    """A rich progress bar with trials/s and ETA, on stderr; called as ``bar(done, total)``."""
+
+    def __init__(self, description: str, enabled: bool = True) -> None:
+        from rich.console import Console
+        from rich.progress import (
+            BarColumn,
+            MofNCompleteColumn,
+            TaskID,
+            TaskProgressColumn,
+            TextColumn,
+            TimeElapsedColumn,
+            TimeRemainingColumn,
+        )
+        from rich.progress import Progress as RichProgress
+
+        self._progress = RichProgress(
+            TextColumn("[bold]{task.description}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TaskProgressColumn(),
+            TextColumn("{task.fields[rate]}"),
+            TimeElapsedColumn(),
+            TextColumn("ETA"),
+            TimeRemainingColumn(),
+            console=Console(stderr=True),
+            disable=not enabled,
+            # Redrawn on each update instead of by a refresh thread: a process without extra
+            # threads can fork its workers (see grasplens.runner.local.start_method).
+            auto_refresh=False,
+        )
+        self._description = description
+        self._task: TaskID | None = None
+        self._start = 0.0
+
+    def __enter__(self) -> Progress:
+        self._progress.__enter__()
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self._progress.__exit__(*exc)
+
+    def __call__(self, done: int, total: int) -> None:
+        if self._task is None:
+            self._task = self._progress.add_task(self._description, total=total, rate="")
+            self._start = time.perf_counter()
+        elapsed = time.perf_counter() - self._start
+        rate = f"{done / elapsed:.0f} trials/s" if elapsed > 0 and done else ""
+        self._progress.update(self._task, completed=done, total=total, rate=rate, refresh=True)
+
+
+def shows_database_warnings(func: F) -> F:
+    """Run a command that reads databases so that each IncompleteDatabaseWarning of its reads
+    is one ``warning:`` line on stderr, printed once however often the database is read."""
+
+    @functools.wraps(func)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        from grasplens.errors import IncompleteDatabaseWarning
+
+        shown: set[str] = set()
+        with warnings.catch_warnings():
+            previous = warnings.showwarning
+
+            def show(
+                message: Warning | str,
+                category: type[Warning],
+                filename: str,
+                lineno: int,
+                file: TextIO | None = None,
+                line: str | None = None,
+            ) -> None:
+                if not issubclass(category, IncompleteDatabaseWarning):
+                    previous(message, category, filename, lineno, file, line)
+                elif str(message) not in shown:
+                    shown.add(str(message))
+                    click.echo(f"warning: {message}", err=True)
+
+            warnings.showwarning = show
+            warnings.simplefilter("always", IncompleteDatabaseWarning)
+            return func(*args, **kwargs)
+
+    return cast(F, wrapper)
+
+
+def one_line_warning(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    line: str | None = None,
+) -> str:
+    """A warning as ``warning: MESSAGE``, for :data:`warnings.formatwarning`."""
+    return f"warning: {message}\n"
+
+
+# ------------------------------------------------------------------------------------------ main
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the console script; returns the exit status."""
+    # A warning is one line for a person, not Python's file:line and source excerpt.
+    warnings.formatwarning = one_line_warning
+    try:
+        cli.main(args=argv, prog_name="grasplens", standalone_mode=False)
+    except click.exceptions.Exit as exc:
+        return exc.exit_code
+    except click.ClickException as exc:
+        click.echo(f"error: {exc.format_message()}", err=True)
+        return EXIT_USAGE
+    except GraspLensError as exc:
+        click.echo(f"error: {exc}", err=True)
+        return EXIT_ERROR
+    except (KeyboardInterrupt, click.Abort):  # click turns a Ctrl-C into Abort
+        click.echo("interrupted; rerun the same command to resume", err=True)
+        return 130
+    return 0

@@ -1,0 +1,87 @@
+"""``grasplens report`` and ``grasplens demo``: the self-contained HTML report of databases, and
+both papers' experiments on built-in objects run into one such report."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from grasplens.cli.common import Progress, cli, shows_database_warnings
+
+__all__ = ["demo", "report"]
+
+
+@cli.command()
+@click.argument("outs", nargs=-1, required=True, metavar="OUT...")
+@click.option(
+    "--html",
+    "html_path",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=Path("report.html"),
+    show_default=True,
+    help="Where to write the report.",
+)
+@click.option(
+    "--source",
+    default="free_float",
+    show_default=True,
+    help="Source context of the transfer section.",
+)
+@click.option("--title", default="grasplens report", show_default=True)
+@shows_database_warnings
+def report(outs: tuple[str, ...], html_path: Path, source: str, title: str) -> None:
+    """Write a self-contained HTML report (opens offline) of one or several databases.
+
+    Success rates per context, the successful grasp positions around each object per context
+    (seed 001 Fig. 7), and the transfer from --source to the other contexts (Tables 2-4, MCC
+    heat-map).
+
+    \b
+    Examples:
+      grasplens report mug-db --html mug.html
+      grasplens report demo-out/mug demo-out/box --source free_float --html both.html
+    """
+    from grasplens.report import write_simulation_report
+
+    path = write_simulation_report(list(outs), html_path, title=title, source=source)
+    click.echo(f"report: {path}")
+
+
+@cli.command()
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=Path("demo-out"),
+              show_default=True, help="Output folder: databases and report.html.")  # fmt: skip
+@click.option("--hypotheses", type=click.IntRange(min=1), default=2000, show_default=True)
+@click.option(
+    "--soft-hypotheses",
+    type=click.IntRange(min=1),
+    default=150,
+    show_default=True,
+    help="Soft-hand grasps per planar shape.",
+)
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
+@click.option("--workers", type=click.IntRange(min=1), default=None,
+              help="Worker processes (default: number of cores).")  # fmt: skip
+@click.option("--progress/--no-progress", default=True, show_default=True)
+def demo(out: Path, hypotheses: int, soft_hypotheses: int, seed: int, workers: int | None,
+         progress: bool) -> None:  # fmt: skip
+    """Run both papers' experiments on built-in objects and write one HTML report.
+
+    Seed 001: the mug and the box with the parallel jaw in free_float, table:0 and table:1
+    (OUT/mug, OUT/box): success rates, successful grasp positions per context (Fig. 7), the
+    transfer tables and MCC heat-map. Seed 000: the soft hand lowered onto four planar shapes
+    (OUT/soft): which of Q1-Q3 predicts success next to the paper's finding, classifiers with
+    ROC curves and confusion matrix, and explanations with pictures from below the table.
+    Writes OUT/report.html. Rerunning resumes.
+
+    \b
+    Examples:
+      grasplens demo --out demo-out
+      grasplens demo --out demo-out --hypotheses 5000 --workers 2
+    """
+    from grasplens.demo import run_demo
+
+    path = run_demo(out, hypotheses=hypotheses, soft_hypotheses=soft_hypotheses, seed=seed,
+                    workers=workers,
+                    progress_factory=lambda name: Progress(name, enabled=progress))  # fmt: skip
+    click.echo(f"report: {path}")

@@ -1,0 +1,301 @@
+"""``grasplens simulate`` and ``grasplens robustness``: the commands that run trials into a
+database, with the options of a run and the line of statistics they print when done.
+
+The neighbourhood numbers ``robustness`` prints are computed by
+:mod:`grasplens.analysis.robustness`; this module only picks the parents and prints.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import click
+
+from grasplens.cli.common import Progress, cli, contexts_option, echo_json, shows_database_warnings
+
+if TYPE_CHECKING:
+    from grasplens.runner import RunConfig
+
+__all__ = ["robustness", "simulate"]
+
+
+def simulation_options(func: Callable[..., Any]) -> Callable[..., Any]:
+    """The options of a run (gripper, contexts, hypotheses, seed, physics, backend), in the
+    order ``--help`` lists them."""
+    options = [
+        click.option("--gripper", default="parallel_jaw", show_default=True, help="Gripper name."),
+        click.option(
+            "--preshape",
+            "preshapes",
+            multiple=True,
+            help="Gripper preshape (repeatable; 'all' = every one). Default: the gripper's first.",
+        ),
+        contexts_option,
+        click.option("--hypotheses", type=click.IntRange(min=1, max=10**9), default=1000,
+                     show_default=True, help="Hypotheses per object, context and preshape."),
+        click.option("--seed", type=click.IntRange(min=0, max=2**63 - 1), default=0,
+                     show_default=True, help="Seed of every random draw (0 .. 2**63-1)."),
+        click.option(
+            "--workers",
+            type=click.IntRange(min=1),
+            default=None,
+            help="Worker processes (default: number of cores). Results do not depend on it.",
+        ),
+        click.option(
+            "--friction",
+            type=click.FloatRange(min=0),
+            default=None,
+            help="Object-finger sliding friction (default 0.8).",
+        ),
+        click.option(
+            "--table-friction",
+            type=click.FloatRange(min=0),
+            default=None,
+            help="Object-table sliding friction (default 0.3).",
+        ),
+        click.option("--mass", type=click.FloatRange(min=0, min_open=True), default=None,
+                     help="Object mass in kg (default: density x volume)."),
+        click.option("--density", type=click.FloatRange(min=0, min_open=True), default=500.0,
+                     show_default=True, help="Object density, kg/m^3."),
+        click.option("--grip-force", type=click.FloatRange(min=0, min_open=True), default=None,
+                     help="Per-finger grip force in N (parallel jaw default 80)."),
+        click.option("--max-faces", type=click.IntRange(min=1), default=200_000,
+                     show_default=True,
+                     help="Refuse mesh files with more faces (simplify big scans first)."),
+        click.option("--decomposition", type=click.Choice(["coacd", "vhacd", "hull"]),
+                     default="coacd", show_default=True,
+                     help="Convex decomposition of mesh files for collisions."),
+        click.option("--sampler", type=click.Choice(["surface", "top_down"]), default="surface",
+                     show_default=True,
+                     help="surface: seed 001 eq. 2 around the object; top_down: straight down "
+                          "onto a flat object on the table (the soft-hand experiment)."),
+        click.option("--backend", type=click.Choice(["local", "ray"]), default="local",
+                     show_default=True,
+                     help="local: processes here; ray: Ray tasks (pip install grasplens[ray])."),
+        click.option("--address", default=None,
+                     help="Ray cluster address (e.g. auto); default: a local Ray instance."),
+        click.option("--progress/--no-progress", default=True, show_default=True),
+    ]  # fmt: skip
+    for option in reversed(options):
+        func = option(func)
+    return func
+
+
+def run_config(objects: Sequence[str], gripper: str, preshapes: Sequence[str],
+               contexts: Sequence[str], hypotheses: int, seed: int, friction: float | None,
+               table_friction: float | None, mass: float | None, density: float,
+               grip_force: float | None, decomposition: str, sampler: str,
+               max_faces: int = 200_000) -> RunConfig:  # fmt: skip
+    """The run the options describe; mesh paths made absolute so that a resume finds them."""
+    from grasplens.runner import RunConfig
+    from grasplens.sim.contexts import DEFAULT_TABLE_FRICTION
+    from grasplens.sim.scene import DEFAULT_FRICTION
+
+    resolved = []
+    for spec in objects:
+        path = Path(spec)
+        resolved.append(str(path.resolve()) if path.suffix and path.exists() else spec)
+    return RunConfig(
+        objects=tuple(resolved),
+        contexts=tuple(contexts) or ("free_float",),
+        hypotheses=hypotheses,
+        seed=seed,
+        gripper=gripper,
+        preshapes=tuple(preshapes),
+        gripper_params={} if grip_force is None else {"grip_force": grip_force},
+        friction=DEFAULT_FRICTION if friction is None else friction,
+        table_friction=DEFAULT_TABLE_FRICTION if table_friction is None else table_friction,
+        mass=mass,
+        density=density,
+        decomposition=decomposition,
+        sampler=sampler,
+        max_faces=max_faces,
+    )
+
+
+def print_stats(stats: Any, out: Path) -> None:
+    """One line on stderr: trials simulated and skipped, wall time, rate and the database."""
+    rate = stats.done / stats.wall_time if stats.wall_time > 0 else 0.0
+    click.echo(
+        f"{stats.done} trials simulated, {stats.skipped} already stored, "
+        f"{stats.wall_time:.1f} s ({rate:.0f} trials/s) -> {out}",
+        err=True,
+    )
+
+
+@cli.command()
+@click.argument("objects", nargs=-1, required=True, metavar="OBJECT...")
+@simulation_options
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), required=True,
+              help="Database folder (created; rerunning the same command resumes).")  # fmt: skip
+def simulate(objects: tuple[str, ...], gripper: str, preshapes: tuple[str, ...],
+             contexts: tuple[str, ...], hypotheses: int, seed: int, workers: int | None,
+             friction: float | None, table_friction: float | None, mass: float | None,
+             density: float, grip_force: float | None, max_faces: int, decomposition: str,
+             sampler: str, backend: str, address: str | None, progress: bool,
+             out: Path) -> None:  # fmt: skip
+    """Simulate grasp hypotheses around OBJECT(s) in one or more contexts into a database.
+
+    Hypothesis i is the same pose in every context (drawn from seed and i), so contexts can be
+    compared grasp by grasp. Rerunning the same command on the same --out resumes: stored
+    hypotheses are skipped. A different configuration on an existing --out is refused.
+
+    \b
+    Examples:
+      grasplens simulate mug --context free_float --context table:0 --hypotheses 500 --out mug-db
+      grasplens simulate box:0.05x0.15x0.2 --context table:0 --friction 0.5 --out box-db
+      grasplens simulate my_part.obj --mass 0.25 --context table:1 --workers 2 --out part-db
+      grasplens simulate triangle star blob zigzag --gripper soft_hand --sampler top_down \\
+          --context table:0 --hypotheses 200 --out soft-db
+      grasplens simulate mug --context free_float --hypotheses 1000000 --backend ray \\
+          --address auto --out mug-big
+    """
+    from grasplens.runner import simulate as run_simulation
+
+    config = run_config(objects, gripper, preshapes, contexts, hypotheses, seed, friction,
+                        table_friction, mass, density, grip_force, decomposition,
+                        sampler, max_faces)  # fmt: skip
+    with Progress("simulate", enabled=progress) as bar:
+        stats = run_simulation(
+            config, out, workers=workers, backend=backend, address=address, progress=bar
+        )
+    print_stats(stats, out)
+
+
+# ------------------------------------------------------------------------------------ robustness
+def parent_ids(
+    db: Path,
+    ids: str | None,
+    successes: int | None,
+    in_context: str | None,
+    contexts: tuple[str, ...],
+) -> tuple[int, ...]:
+    """The parents of a neighbourhood run: the ``--ids`` given, or the first ``--successes``
+    hypotheses that succeeded in ``--in`` (default: the run's first context)."""
+    from grasplens.database import read
+
+    if (ids is None) == (successes is None):
+        raise click.UsageError("give exactly one of --ids and --successes")
+    if ids is not None:
+        try:
+            return tuple(int(v) for v in ids.split(","))
+        except ValueError:
+            raise click.BadParameter(
+                f"{ids!r}; expected ids like 3,17,42", param_hint="--ids"
+            ) from None
+    trials = read(db, columns=["context", "hypothesis_id", "outcome"])
+    context = in_context or contexts[0]
+    chosen = trials[(trials["context"] == context) & (trials["outcome"] == "success")]
+    if chosen.empty:
+        raise click.UsageError(
+            f"no successful hypothesis in context {context!r} of {db}; expected --in to name a "
+            f"context of the run with successes ({', '.join(contexts)}), or give --ids"
+        )
+    return tuple(sorted(int(i) for i in chosen["hypothesis_id"].unique())[:successes])
+
+
+@cli.command()
+@click.argument("db", metavar="OUT", type=click.Path(path_type=Path))
+@click.option("--ids", default=None, help="Parent hypothesis ids, comma-separated.")
+@click.option(
+    "--successes",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Use the first N hypotheses that succeeded in --in as parents.",
+)
+@click.option(
+    "--in",
+    "in_context",
+    default=None,
+    help="Context whose successes --successes picks (default: the run's first).",
+)
+@click.option(
+    "--k",
+    type=click.IntRange(min=1),
+    default=10,
+    show_default=True,
+    help="Perturbed neighbours per parent.",
+)
+@click.option(
+    "--translation",
+    type=click.FloatRange(min=0),
+    default=0.005,
+    show_default=True,
+    help="Translation noise, standard deviation per axis, metres.",
+)
+@click.option(
+    "--rotation",
+    type=click.FloatRange(min=0),
+    default=0.05,
+    show_default=True,
+    help="Rotation noise, standard deviation per axis, radians.",
+)
+@click.option(
+    "--source",
+    default=None,
+    help="Context the transfer compares from (default: free_float if simulated, else the first).",
+)
+@click.option(
+    "--out",
+    "nb_out",
+    type=click.Path(file_okay=False, path_type=Path),
+    required=True,
+    help="Neighbourhood database folder (rerun resumes).",
+)
+@click.option("--workers", type=click.IntRange(min=1), default=None)
+@click.option("--json", "as_json", is_flag=True, help="Print JSON.")
+@click.option("--progress/--no-progress", default=True, show_default=True)
+@shows_database_warnings
+def robustness(db: Path, ids: str | None, successes: int | None, in_context: str | None,
+               k: int, translation: float, rotation: float, source: str | None, nb_out: Path,
+               workers: int | None, as_json: bool, progress: bool) -> None:  # fmt: skip
+    """Neighbourhood robustness: simulate k small perturbations of chosen hypotheses of OUT
+    in the same contexts, and report their mean success per context and its transfer.
+
+    The neighbours are stored in their own database (--out), each linked to its parent by
+    parent_id; the object, gripper, contexts, seed and physics are those of OUT's run.
+
+    \b
+    Examples:
+      grasplens robustness mug-db --successes 20 --in free_float --out mug-nb
+      grasplens robustness mug-db --ids 3,17,42 --k 25 --translation 0.003 --out mug-nb3 --json
+    """
+    from grasplens.analysis import (
+        neighbourhood_robustness,
+        robustness_per_context,
+        robustness_transfer,
+    )
+    from grasplens.database import read
+    from grasplens.runner import Neighbourhood
+    from grasplens.runner import simulate as run_simulation
+    from grasplens.runner.config import load_run_config
+
+    base = load_run_config(db)
+    parents = parent_ids(db, ids, successes, in_context, base.contexts)
+    config = base.with_neighbourhood(Neighbourhood(parents, k, translation, rotation))
+    with Progress("neighbourhood", enabled=progress) as bar:
+        stats = run_simulation(config, nb_out, workers=workers, progress=bar)
+    print_stats(stats, nb_out)
+    rob = neighbourhood_robustness(read(nb_out))
+    contexts = list(config.contexts)
+    source = source or ("free_float" if "free_float" in contexts else contexts[0])
+    change = robustness_transfer(rob, source)
+    per_context = robustness_per_context(rob)
+    if as_json:
+        echo_json(
+            {
+                "parents": list(parents),
+                "per_parent": json.loads(rob.to_json(orient="records")),
+                "per_context": json.loads(per_context.to_json(orient="records")),
+                "transfer": json.loads(change.to_json(orient="records")),
+            }
+        )
+        return
+    click.echo("Mean neighbourhood robustness per context (successes / non-colliding neighbours)")
+    click.echo(per_context.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+    click.echo()
+    click.echo(f"Robustness transfer from {source}")
+    click.echo(change.to_string(index=False, float_format=lambda v: f"{v:.3f}"))

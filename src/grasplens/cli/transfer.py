@@ -1,0 +1,91 @@
+"""``grasplens transfer``: how well outcomes in one context predict those in the others (seed
+001's Tables 2-4 and TP/(TP+FP)), or the AUC of analytic metrics, as text, Markdown, CSV or JSON.
+
+The tables are built and rendered by :mod:`grasplens.analysis.tables`; this module picks the
+format.
+"""
+
+from __future__ import annotations
+
+import json
+
+import click
+
+from grasplens.cli.common import cli, echo_json, shows_database_warnings
+
+__all__ = ["transfer"]
+
+
+@cli.command()
+@click.argument("outs", nargs=-1, required=True, metavar="OUT...")
+@click.option(
+    "--source",
+    default="free_float",
+    show_default=True,
+    help="The context whose outcomes are taken to predict the others.",
+)
+@click.option(
+    "--target",
+    "targets",
+    multiple=True,
+    help="Target context (repeatable). Default: every other context.",
+)
+@click.option("--json", "fmt", flag_value="json", help="Print JSON (undefined MCC is null).")
+@click.option("--markdown", "fmt", flag_value="markdown", help="Print Markdown tables.")
+@click.option("--csv", "fmt", flag_value="csv", help="Print CSV blocks, one per table.")
+@click.option(
+    "--metrics",
+    is_flag=True,
+    help="Instead: AUC of analytic quality metrics computed from the source contacts "
+    "against the outcome in each context.",
+)
+@shows_database_warnings
+def transfer(outs: tuple[str, ...], source: str, targets: tuple[str, ...], fmt: str | None,
+             metrics: bool) -> None:  # fmt: skip
+    """How well outcomes in --source predict outcomes in other contexts (seed 001).
+
+    Prints Table 2 (success % without / with colliding hypotheses), Table 3 (confusion
+    matrices: rows target success / failure, columns source success / failure), Table 4 (the
+    Matthews correlation coefficient; "-" where undefined) and TP/(TP+FP), the chance that a
+    source success also succeeds in the target. Hypotheses colliding in either context are
+    left out. Several OUT folders (e.g. one per object) are analysed together.
+
+    \b
+    Examples:
+      grasplens transfer mug-db --source free_float
+      grasplens transfer demo-out/mug demo-out/box --markdown
+      grasplens transfer mug-db --json > transfer.json
+      grasplens transfer mug-db --metrics
+    """
+    from grasplens.analysis import TRANSFER_TABLES, to_csv, to_json_dict, to_markdown, to_text
+    from grasplens.analysis.pipeline import load_trials, source_metric_auc
+
+    if metrics:
+        table = source_metric_auc(list(outs), source)
+        if fmt == "json":
+            echo_json(json.loads(table.to_json(orient="records")))
+        elif fmt == "csv":
+            click.echo(table.to_csv(index=False), nl=False)
+        else:
+            shown = table.copy()
+            shown["auc"] = shown["auc"].map(lambda v: "-" if v != v else f"{v:.3f}")
+            shown = shown.fillna("")
+            if fmt == "markdown":
+                click.echo(to_markdown(shown, kind="flat"), nl=False)
+            else:
+                click.echo(shown.to_string(index=False))
+        return
+    from grasplens.analysis import transfer_tables
+
+    tables = transfer_tables(load_trials(list(outs)), source, list(targets) or None)
+    if fmt == "json":
+        echo_json({"source": source, **{k: to_json_dict(tables[k]) for k in TRANSFER_TABLES}})
+        return
+    render = {"markdown": to_markdown, "csv": None}.get(fmt or "text", to_text)
+    for name in TRANSFER_TABLES:
+        if render is None:
+            click.echo(f"# {name}")
+            click.echo(to_csv(tables[name]), nl=False)
+        else:
+            click.echo(render(tables[name]))
+        click.echo()
