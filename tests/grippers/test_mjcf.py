@@ -234,7 +234,7 @@ def test_open_and_closed_shapes_follow_the_adapter(gripper):
     assert gripper.opening(gripper.open_qpos("wide")) == pytest.approx(0.07)
     assert gripper.opening(gripper.closed_qpos("wide")) == pytest.approx(0.01)
     with pytest.raises(GripperError, match="no preshape 'c0'"):
-        gripper.open_ctrl("c0")
+        gripper.close_ctrl("c0")
 
 
 def test_opening_is_nan_without_opening_joints(tmp_path):

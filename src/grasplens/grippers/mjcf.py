@@ -144,9 +144,6 @@ class MjcfGripper(Gripper):
     def open_qpos(self, preshape: str) -> np.ndarray:
         return np.array(self._shape(preshape).open_qpos)
 
-    def open_ctrl(self, preshape: str) -> np.ndarray:
-        return np.array(self._shape(preshape).open_ctrl)
-
     def close_ctrl(self, preshape: str) -> np.ndarray:
         return np.array(self._shape(preshape).close_ctrl)
 
