@@ -79,3 +79,14 @@ def test_an_unknown_grasp_is_named_with_how_many_grasps_can_be_explained(tmp_pat
         match=re.escape(f"grasp(s) ['c'] not among the {usable} grasps with finite ['q1', 'q2']"),
     ):
         explain_to_folder(SumAbove(), table, ["q1", "q2"], tmp_path / "why", grasps=["c"])
+
+
+def test_explanations_that_cannot_be_written_name_the_file(tmp_path):
+    table = metrics(["metrics.csv/0", "metrics.csv/1"])
+    folder = tmp_path / "why"
+    (folder / "explanations.json" / "keep").mkdir(parents=True)  # a folder where the file goes
+    target = folder / "explanations.json"
+    with pytest.raises(ExplainError, match=re.escape(f"cannot write {str(target)!r}: ")):
+        explain_to_folder(SumAbove(), table, ["q1", "q2"], folder, grasps=["metrics.csv/0"])
+    assert (folder / "000.json").is_file()
+    assert not [p for p in folder.iterdir() if p.name.startswith(".tmp-")]

@@ -7,6 +7,9 @@ import io
 import itertools
 import json
 import re
+import signal
+import subprocess
+import sys
 import zipfile
 from pathlib import Path
 
@@ -368,3 +371,42 @@ def test_unreadable_threshold_json_names_the_file(broken, tmp_path):
         LearnError, match=re.escape(f"cannot read metric-sum classifier JSON '{path}': ")
     ):
         load_model(path)
+
+
+_SAVE_UNDER_A_FILE_SIZE_LIMIT = """
+import resource, signal, sys
+import numpy as np, pandas as pd
+from grasplens.errors import LearnError
+from grasplens.learn.models import make_model
+from grasplens.learn.persistence import save_model
+
+name, path = sys.argv[1], sys.argv[2]
+rng = np.random.default_rng(3)
+X = pd.DataFrame(rng.random((200, 2)), columns=["q1", "q2"])
+model = make_model(name).fit(X, (X.sum(axis=1) > 1.0).astype(int))
+# Every write past 200 bytes fails (EFBIG) as on a full disk; the old file is larger than that.
+signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+resource.setrlimit(resource.RLIMIT_FSIZE, (200, resource.RLIM_INFINITY))
+try:
+    save_model(model, path)
+except LearnError as exc:
+    print(exc)
+    sys.exit(3)
+"""
+
+
+@pytest.mark.skipif(not hasattr(signal, "SIGXFSZ"), reason="needs RLIMIT_FSIZE (POSIX)")
+@pytest.mark.parametrize("name", ["dt.skops", "threshold.json"])
+def test_a_save_that_fails_mid_write_keeps_the_previous_model_whole(name, data, tmp_path):
+    X, y = data
+    path = save_model(make_model(name.split(".")[0]).fit(X, y), tmp_path / name)
+    before = path.read_bytes()
+    assert len(before) > 200
+    child = subprocess.run(
+        [sys.executable, "-c", _SAVE_UNDER_A_FILE_SIZE_LIMIT, name.split(".")[0], str(path)],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert child.returncode == 3, child.stderr
+    assert f"'{path}'" in child.stdout and "File too large" in child.stdout
+    assert path.read_bytes() == before
+    assert [p.name for p in tmp_path.iterdir()] == [name]  # the temp file was removed

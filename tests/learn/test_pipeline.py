@@ -42,3 +42,21 @@ def test_a_missing_feature_lists_the_metric_columns_there_are(tmp_path):
         ),
     ):
         training_table([path], ["q1", "q3"])
+
+
+def test_an_evaluation_that_cannot_be_written_names_the_file(tmp_path):
+    from grasplens.learn.pipeline import train_to_folder
+
+    path = tmp_path / "metrics.csv"
+    rows = 40
+    pd.DataFrame(
+        {"q1": [i / rows for i in range(rows)], "label": [int(i >= rows // 2) for i in range(rows)]}
+    ).to_csv(path, index=False)
+    out = tmp_path / "models"
+    (out / "evaluation.json").mkdir(parents=True)  # a folder where the file should go
+    (out / "evaluation.json" / "keep").write_text("")
+    target = out / "evaluation.json"
+    with pytest.raises(LearnError, match=re.escape(f"cannot write '{target}': ")):
+        train_to_folder(training_table([path], ["q1"]), ["q1"], ["threshold"], out)
+    assert (out / "threshold.json").is_file() and (out / "roc.png").is_file()
+    assert not [p for p in out.iterdir() if p.name.startswith(".tmp-")]

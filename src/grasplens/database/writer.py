@@ -29,6 +29,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
+from grasplens._files import write_atomic
 from grasplens.database.layout import (
     LOCK_FILE,
     PARQUET_WRITE_OPTIONS,
@@ -107,13 +108,7 @@ def _diff(old: Any, new: Any, prefix: str = "") -> list[str]:
 
 
 def _write_atomic(path: Path, data: bytes) -> None:
-    tmp = path.parent / f"{TEMP_PREFIX}{uuid.uuid4().hex[:8]}-{path.name}"
-    with open(tmp, "wb") as f:
-        f.write(data)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
-    _fsync_dir(path.parent)
+    write_atomic(path, data, prefix=TEMP_PREFIX)
 
 
 def _fsync_dir(path: Path) -> None:

@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 import skops.io as sio
 
+from grasplens._files import atomic_writer, write_atomic
 from grasplens.errors import LearnError
 from grasplens.learn.threshold import MetricSumClassifier
 
@@ -79,13 +80,15 @@ _SCHEMA = "schema.json"
 def save_model(model: Any, path: str | Path) -> Path:
     """Write fitted ``model`` to ``path`` as a skops file (``.skops`` by convention).
 
-    A path ending in ``.json`` writes the JSON form instead (metric-sum classifier only).
+    A path ending in ``.json`` writes the JSON form instead (metric-sum classifier only). The
+    file is replaced atomically: a failed or killed save leaves the previous model whole.
     """
     path = Path(path)
     if path.suffix.lower() == ".json":
         return save_threshold_json(model, path)
     try:
-        sio.dump(model, path)
+        with atomic_writer(path) as handle:
+            sio.dump(model, handle)
     except (OSError, TypeError, ValueError) as exc:
         raise LearnError(f"cannot save {type(model).__name__} to '{path}': {exc}") from exc
     return path
@@ -270,10 +273,11 @@ def threshold_from_dict(data: dict[str, Any]) -> MetricSumClassifier:
 
 
 def save_threshold_json(model: MetricSumClassifier, path: str | Path) -> Path:
-    """Write a fitted :class:`MetricSumClassifier` to ``path`` as JSON."""
+    """Write a fitted :class:`MetricSumClassifier` to ``path`` as JSON (replaced atomically)."""
     path = Path(path)
+    document = json.dumps(threshold_to_dict(model), indent=2)
     try:
-        path.write_text(json.dumps(threshold_to_dict(model), indent=2))
+        write_atomic(path, document)
     except OSError as exc:
         raise LearnError(f"cannot write '{path}': {exc}") from exc
     return path

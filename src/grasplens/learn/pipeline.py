@@ -2,33 +2,123 @@
 
 A training table comes from grasp databases (simulated, non-colliding trials whose metrics are
 defined; label = outcome is ``success``) or from a CSV/Parquet table such as the one
-``grasplens metrics`` writes for annotated photos (a ``label`` column, or ``outcome``).
+``grasplens metrics`` writes for annotated photos (a ``label`` column, or ``outcome``). A
+simulated grasp is named across databases by its :class:`GraspKey`
+(``object/gripper/preshape/context/id``), the one format ``grasplens explain`` reads back.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import re
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
+from grasplens._files import write_atomic
 from grasplens.errors import LearnError
+from grasplens.figures import save_png
 from grasplens.learn.evaluation import EvaluationResult, train_and_evaluate
 from grasplens.learn.persistence import save_model
 from grasplens.learn.plots import confusion_figure, roc_figure
 from grasplens.outcomes import COLLISION_OUTCOMES
 
-__all__ = ["grasp_key", "training_table", "train_to_folder"]
+__all__ = ["GraspKey", "grasp_key", "training_table", "train_to_folder"]
 
 TABLE_SUFFIXES = (".csv", ".parquet")
 
+_KEY_FORM = "object/gripper/preshape/context/id"
+_NAME_FIELDS = ("object", "gripper", "preshape", "context")
+_MAX_ID = 2**63 - 1  # hypothesis ids are stored as int64
+_ESCAPED = re.compile("%(25|2F)", re.IGNORECASE)
 
-def grasp_key(row) -> str:
-    """The id of a simulated grasp across databases: ``object/gripper/preshape/context/id``."""
-    return f"{row.object}/{row.gripper}/{row.preshape}/{row.context}/{int(row.hypothesis_id)}"
+
+def _escape(name: str) -> str:
+    return name.replace("%", "%25").replace("/", "%2F")
+
+
+def _unescape(part: str) -> str:
+    return _ESCAPED.sub(lambda m: "%" if m.group(1) == "25" else "/", part)
+
+
+@dataclass(frozen=True)
+class GraspKey:
+    """The id of one simulated grasp across databases: ``object/gripper/preshape/context/id``.
+
+    The index of the training table ``grasplens train`` reads (:func:`training_table`) and the
+    grasp ids ``grasplens explain --grasp`` takes. A ``/`` or ``%`` inside a name (a context
+    file's or a user gripper's name may hold one) is written ``%2F`` / ``%25``, so every key
+    parses back to the names it was made from; other names are written as they are.
+
+    object, gripper, preshape, context : the names trials are stored under (non-empty).
+    hypothesis_id : 0 .. 2**63 - 1.
+    """
+
+    object: str
+    gripper: str
+    preshape: str
+    context: str
+    hypothesis_id: int
+
+    def __post_init__(self) -> None:
+        for name in _NAME_FIELDS:
+            value = getattr(self, name)
+            if not isinstance(value, str) or not value:
+                raise LearnError(
+                    f"grasp key {name} {value!r} is not a name; expected a non-empty string"
+                )
+        hid = self.hypothesis_id
+        if isinstance(hid, bool) or not isinstance(hid, int) or not 0 <= hid <= _MAX_ID:
+            raise LearnError(
+                f"grasp key hypothesis_id {hid!r} is invalid; expected an integer from 0 to "
+                f"{_MAX_ID}"
+            )
+
+    @classmethod
+    def from_row(cls, row: Any) -> GraspKey:
+        """The key of a trials-table row (any object with the five key attributes)."""
+        return cls(
+            str(row.object), str(row.gripper), str(row.preshape), str(row.context),
+            int(row.hypothesis_id),
+        )  # fmt: skip
+
+    def format(self) -> str:
+        """``object/gripper/preshape/context/id``, names escaped (see the class)."""
+        names = "/".join(_escape(getattr(self, name)) for name in _NAME_FIELDS)
+        return f"{names}/{self.hypothesis_id}"
+
+    @classmethod
+    def parse(cls, text: str) -> GraspKey:
+        """The key :meth:`format` wrote.
+
+        Raises
+        ------
+        LearnError
+            ``text`` is not five ``/``-separated parts with non-empty names and a decimal id
+            (a photo's id such as ``metrics.csv/3`` is not a simulated grasp).
+        """
+        parts = text.split("/") if isinstance(text, str) else []
+        hid = parts[-1] if len(parts) == 5 else ""
+        if not (hid.isascii() and hid.isdigit() and int(hid) <= _MAX_ID and all(parts[:4])):
+            raise LearnError(
+                f"grasp {text!r} is not a simulated grasp; expected {_KEY_FORM} (names not "
+                f"empty, id an integer from 0 to {_MAX_ID}; a '/' inside a name written %2F)"
+            )
+        obj, gripper, preshape, context = map(_unescape, parts[:4])
+        return cls(obj, gripper, preshape, context, int(hid))
+
+    def __str__(self) -> str:
+        return self.format()
+
+
+def grasp_key(row: Any) -> str:
+    """The formatted :class:`GraspKey` of a trials-table row."""
+    return GraspKey.from_row(row).format()
 
 
 def _read_table(path: Path) -> pd.DataFrame:
@@ -95,9 +185,7 @@ def train_to_folder(
     random_state: int = 0,
 ) -> EvaluationResult:
     """Train and evaluate ``models``; write ``out/<model>.skops`` (and ``threshold.json``),
-    ``roc.png``, ``confusion.png`` and ``evaluation.json``."""
-    from grasplens.report.plots import save_png
-
+    ``roc.png``, ``confusion.png`` and ``evaluation.json``, each replaced atomically."""
     result = train_and_evaluate(
         table, features, label="label", models=models, test_size=test_size,
         random_state=random_state,
@@ -112,5 +200,8 @@ def train_to_folder(
     confusion_model = "threshold" if "threshold" in result.models else next(iter(result.models))
     save_png(confusion_figure(result, model=confusion_model), out / "confusion.png")
     report = {"features": list(features), **json.loads(result.to_json())}
-    (out / "evaluation.json").write_text(json.dumps(report, indent=2))
+    try:
+        write_atomic(out / "evaluation.json", json.dumps(report, indent=2))
+    except OSError as exc:
+        raise LearnError(f"cannot write '{out / 'evaluation.json'}': {exc}") from exc
     return result

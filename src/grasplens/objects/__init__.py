@@ -4,26 +4,18 @@
 (``"box:0.05x0.15x0.2"``) or a mesh file (OBJ/STL/PLY/GLB) — into an :class:`ObjectModel`:
 watertight mesh, mass, centre of mass, inertia and collision parts (MuJoCo primitives for
 built-ins, a cached convex decomposition for meshes). Stable resting poses come from
-:func:`stable_poses`. Not for building MuJoCo scenes (see ``grasplens.sim``).
+:func:`stable_poses`. This package only re-exports; each concept has its own module (``library``
+joins them into :func:`load_object`). Not for building MuJoCo scenes (see ``grasplens.sim``).
 """
 
 from __future__ import annotations
 
-from os import PathLike
-from pathlib import Path
-
-from grasplens.errors import ConfigError
-from grasplens.objects.builtin import (
-    BUILTIN_DESCRIPTIONS,
-    BUILTIN_OBJECTS,
-    PLANAR_OBJECTS,
-    builtin_geometry,
-    is_builtin_spec,
-)
+from grasplens.objects.builtin import BUILTIN_DESCRIPTIONS, BUILTIN_OBJECTS, PLANAR_OBJECTS
 from grasplens.objects.decomposition import DECOMPOSITION_METHODS, convex_decomposition
+from grasplens.objects.library import GENERIC_MESH_STEMS, describe, load_object, object_name
 from grasplens.objects.loading import MAX_FACES, SUPPORTED_EXTENSIONS, check_max_faces, load_mesh
 from grasplens.objects.mass import DEFAULT_DENSITY, MassProperties, mass_properties
-from grasplens.objects.model import CollisionPart, ObjectModel, describe, mesh_hash
+from grasplens.objects.model import CollisionPart, ObjectModel, mesh_hash
 from grasplens.objects.stable_poses import StablePose, stable_poses
 
 __all__ = [
@@ -49,115 +41,3 @@ __all__ = [
     "object_name",
     "stable_poses",
 ]
-
-#: File stems that say nothing about the object (dataset conventions such as YCB's
-#: ``<Object>/textured_simple_reoriented.obj``): the parent folder names the object instead.
-GENERIC_MESH_STEMS: frozenset[str] = frozenset(
-    {
-        "textured_simple_reoriented",
-        "textured_simple",
-        "textured",
-        "model",
-        "model_normalized",
-        "mesh",
-        "nontextured",
-        "google_16k",
-        "visual",
-        "collision",
-    }
-)
-
-
-def object_name(path: str | PathLike[str]) -> str:
-    """Name of an object loaded from ``path``: the file stem, or the folder name when the stem
-    is generic (``YcbTomatoSoupCan/textured_simple_reoriented.obj`` → ``"YcbTomatoSoupCan"``)."""
-    file = Path(path)
-    if file.stem.lower() in GENERIC_MESH_STEMS and file.resolve().parent.name:
-        return file.resolve().parent.name
-    return file.stem
-
-
-def load_object(
-    spec: str | PathLike[str],
-    *,
-    mass: float | None = None,
-    density: float = DEFAULT_DENSITY,
-    decomposition: str = "coacd",
-    cache_dir: str | PathLike[str] | None = None,
-    max_faces: int = MAX_FACES,
-) -> ObjectModel:
-    """Build an :class:`ObjectModel` from a built-in spec or a mesh file.
-
-    Parameters
-    ----------
-    spec : ``"box"``, ``"cylinder"``, ``"sphere"``, ``"mug"``, a built-in with sizes in metres
-        (``"box:0.12x0.12x0.12"`` full extents, ``"cylinder:0.03x0.10"`` radius x height,
-        ``"sphere:0.035"`` radius), or the path of an OBJ/STL/PLY/GLB file in metres.
-    mass : kg; default ``density`` x volume.
-    density : kg/m^3, used when ``mass`` is None.
-    decomposition : ``"coacd"``, ``"vhacd"`` or ``"hull"``; for meshes only (built-ins collide
-        through MuJoCo primitives).
-    cache_dir : convex decomposition cache folder (see
-        :func:`~grasplens.objects.decomposition.cache_directory`).
-    max_faces : most faces a mesh file may have (as stored, before repair), checked right after
-        reading and before repair, decomposition or stable poses; built-ins are not limited
-        (their meshes are small and fixed).
-
-    Returns
-    -------
-    The object in its own frame: the file's frame for meshes (not re-centred); for built-ins
-    the bounding-box centre is the origin.
-
-    Raises
-    ------
-    ConfigError
-        Unknown name that is not a mesh path, bad built-in size syntax, bad mass or density,
-        unknown decomposition method, ``max_faces`` not a positive integer.
-    MeshError
-        The mesh file cannot be loaded, repaired or decomposed, or has more than ``max_faces``
-        faces.
-    """
-    max_faces = check_max_faces(max_faces)
-    if decomposition not in DECOMPOSITION_METHODS:
-        raise ConfigError(
-            f"decomposition {decomposition!r} is unknown; expected one of {DECOMPOSITION_METHODS}"
-        )
-    text = str(spec)
-    if not isinstance(spec, PathLike) and is_builtin_spec(text):
-        geometry = builtin_geometry(text)
-        props = mass_properties(geometry.mesh, mass=mass, density=density)
-        return ObjectModel(
-            name=geometry.name,
-            mesh=geometry.mesh,
-            mass=props.mass,
-            com=props.com,
-            inertia=props.inertia,
-            parts=geometry.parts,
-            source=geometry.spec,
-            mesh_hash=mesh_hash(geometry.mesh.vertices, geometry.mesh.faces),
-        )
-
-    path = Path(text).expanduser()
-    if path.suffix.lower() not in SUPPORTED_EXTENSIONS and not path.is_file():
-        raise ConfigError(
-            f"object {text!r} is neither a built-in ({', '.join(BUILTIN_OBJECTS)}, optionally "
-            "with sizes such as 'box:0.05x0.15x0.2') nor an existing mesh file "
-            f"({', '.join(SUPPORTED_EXTENSIONS)})"
-        )
-    mesh = load_mesh(path, max_faces=max_faces)
-    props = mass_properties(mesh, mass=mass, density=density)
-    name = object_name(path)
-    pieces = convex_decomposition(
-        mesh, method=decomposition, cache_dir=cache_dir, name=mesh.metadata["file_path"]
-    )
-    parts = tuple(CollisionPart("mesh", vertices=v, faces=f) for v, f in pieces)
-    return ObjectModel(
-        name=name,
-        mesh=mesh,
-        mass=props.mass,
-        com=props.com,
-        inertia=props.inertia,
-        parts=parts,
-        source=mesh.metadata["file_path"],
-        mesh_hash=mesh_hash(mesh.vertices, mesh.faces),
-    )

@@ -11,11 +11,7 @@ MuJoCo primitives (see :mod:`grasplens.objects.builtin`).
 
 from __future__ import annotations
 
-import hashlib
 import importlib.metadata
-import json
-import os
-import tempfile
 import warnings
 from collections.abc import Callable
 from os import PathLike
@@ -26,19 +22,17 @@ import numpy as np
 import trimesh
 
 from grasplens.errors import ConfigError, MeshError
+from grasplens.objects.cache import CACHE_ENV_VAR, cache_directory, cache_file, write_cache
 from grasplens.objects.model import mesh_hash
 
 __all__ = [
-    "CACHE_ENV_VAR",
+    "CACHE_ENV_VAR",  # re-exported from grasplens.objects.cache, its home
     "COACD_SETTINGS",
     "DECOMPOSITION_METHODS",
     "VHACD_SETTINGS",
-    "cache_directory",
+    "cache_directory",  # re-exported from grasplens.objects.cache, its home
     "convex_decomposition",
 ]
-
-#: Environment variable naming the cache folder (used when ``cache_dir`` is not given).
-CACHE_ENV_VAR = "GRASPLENS_CACHE_DIR"
 
 #: CoACD settings besides ``threshold`` and ``max_parts``. CoACD's defaults take about a minute
 #: on a 16k-face YCB mesh; with preprocessing (manifold remeshing) off — loaded meshes are
@@ -68,19 +62,6 @@ VHACD_SETTINGS: dict[str, Any] = {
 _CACHE_FORMAT = 1
 
 Part = tuple[np.ndarray, np.ndarray]
-
-
-def cache_directory(cache_dir: str | PathLike[str] | None = None) -> Path:
-    """The folder the decomposition cache uses.
-
-    ``cache_dir`` when given, else ``$GRASPLENS_CACHE_DIR``, else ``~/.cache/grasplens/convex``.
-    """
-    if cache_dir is not None:
-        return Path(cache_dir).expanduser()
-    env = os.environ.get(CACHE_ENV_VAR)
-    if env:
-        return Path(env).expanduser()
-    return Path.home() / ".cache" / "grasplens" / "convex"
 
 
 def _version(package: str) -> str:
@@ -149,9 +130,10 @@ def _convex_pieces(pieces: list[Part]) -> list[Part]:
     return out
 
 
-def _cache_key(digest: str, method: str, threshold: float, max_parts: int) -> str:
+def _cache_key(digest: str, method: str, threshold: float, max_parts: int) -> dict[str, Any]:
+    """Everything a decomposition depends on: it names the cache file."""
     settings = {"coacd": COACD_SETTINGS, "vhacd": VHACD_SETTINGS}.get(method, {})
-    payload = {
+    return {
         "format": _CACHE_FORMAT,
         "mesh": digest,
         "method": method,
@@ -160,7 +142,6 @@ def _cache_key(digest: str, method: str, threshold: float, max_parts: int) -> st
         "settings": settings,
         "version": _version(_METHODS[method][1]),
     }
-    return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()
 
 
 def _read_cache(file: Path) -> list[Part] | None:
@@ -174,20 +155,12 @@ def _read_cache(file: Path) -> list[Part] | None:
 
 
 def _write_cache(file: Path, pieces: list[Part]) -> None:
-    file.parent.mkdir(parents=True, exist_ok=True)
-    arrays: dict[str, np.ndarray] = {"n_parts": np.array(len(pieces))}
+    # Any: numpy's stubs would match a str -> ndarray mapping against savez's allow_pickle.
+    arrays: dict[str, Any] = {"n_parts": np.array(len(pieces))}
     for i, (vertices, faces) in enumerate(pieces):
         arrays[f"vertices_{i}"] = vertices
         arrays[f"faces_{i}"] = faces
-    # Write beside the target then rename: concurrent workers never read half a file.
-    fd, tmp = tempfile.mkstemp(dir=file.parent, prefix=file.stem, suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            np.savez(handle, **arrays)
-        os.replace(tmp, file)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_cache(file, lambda handle: np.savez(handle, **arrays))
 
 
 def convex_decomposition(
@@ -241,7 +214,7 @@ def convex_decomposition(
     file = None
     if method != "hull":
         key = _cache_key(digest, method, threshold, max_parts)
-        file = cache_directory(cache_dir) / f"{method}-{key[:32]}.npz"
+        file = cache_file(method, key, ".npz", cache_dir)
         cached = _read_cache(file)
         if cached is not None:
             return cached

@@ -3,9 +3,9 @@
 An :class:`ObjectModel` is what the simulator, the grasp sampler and the reports receive: the
 visual/sampling mesh, mass, centre of mass, inertia and the collision geometry
 (:class:`CollisionPart`, MuJoCo primitives or convex mesh pieces), all in the object frame.
-This module holds the values and their summary (:func:`describe`); it does not load, repair or
-decompose meshes (see :mod:`grasplens.objects.loading` and
-:mod:`grasplens.objects.decomposition`).
+This module holds the values; it does not load, repair, decompose or summarise meshes (see
+:mod:`grasplens.objects.loading`, :mod:`grasplens.objects.decomposition` and
+:mod:`grasplens.objects.library`).
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ import trimesh
 from grasplens.errors import ConfigError
 from grasplens.geometry.se3 import quat_canonical
 
-__all__ = ["PART_KINDS", "CollisionPart", "ObjectModel", "describe", "mesh_hash"]
+__all__ = ["PART_KINDS", "CollisionPart", "ObjectModel", "mesh_hash"]
 
 #: Collision part kinds and the length of their ``size`` tuple (MuJoCo's geom convention).
 PART_KINDS: dict[str, int] = {"box": 3, "sphere": 1, "cylinder": 2, "capsule": 2, "mesh": 0}
@@ -136,39 +136,3 @@ class ObjectModel:
             f"ObjectModel(name={self.name!r}, extents_m={ext}, mass_kg={self.mass:.4g}, "
             f"parts={len(self.parts)}, source={self.source!r})"
         )
-
-
-def describe(obj: ObjectModel, *, max_poses: int = 8) -> dict[str, Any]:
-    """A JSON-friendly summary of an object (for ``grasplens objects show``).
-
-    Every number is a plain ``float``/``int``; lengths in metres, mass in kg, poses as
-    ``T_world_obj`` resting on the plane z = 0 (position metres, quaternion wxyz).
-    """
-    from grasplens.objects.stable_poses import stable_poses
-
-    kinds: dict[str, int] = {}
-    for part in obj.parts:
-        kinds[part.kind] = kinds.get(part.kind, 0) + 1
-    return {
-        "name": obj.name,
-        "source": obj.source,
-        "mass_kg": float(obj.mass),
-        "volume_m3": float(obj.volume),
-        "extents_m": [float(v) for v in obj.extents],
-        "com_m": [float(v) for v in obj.com],
-        "inertia_kg_m2": [[float(v) for v in row] for row in obj.inertia],
-        "n_faces": int(len(obj.mesh.faces)),
-        "n_collision_parts": len(obj.parts),
-        "n_convex_parts": kinds.get("mesh", 0),
-        "collision_part_kinds": kinds,
-        "mesh_hash": obj.mesh_hash,
-        "stable_poses": [
-            {
-                "index": pose.index,
-                "probability": float(pose.probability),
-                "pos_m": [float(v) for v in pose.transform.pos],
-                "quat_wxyz": [float(v) for v in pose.transform.quat],
-            }
-            for pose in stable_poses(obj, max_poses=max_poses)
-        ],
-    }

@@ -5,17 +5,14 @@ A table context places the object in one of these poses. :func:`stable_poses` wr
 share of random drop orientations that settle on it), without its random perturbation so the
 result is the same on every call and every worker, and caches it per object. Not a dynamic drop
 simulation: bouncing and rolling are ignored. The poses are also kept on disk, beside the convex
-decompositions (:func:`grasplens.objects.decomposition.cache_directory`), keyed by the mesh hash,
+decompositions (:func:`grasplens.objects.cache.cache_directory`), keyed by the mesh hash,
 the centre of mass and trimesh's version, so a new process does not compute them again.
 """
 
 from __future__ import annotations
 
 import functools
-import hashlib
 import json
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -25,7 +22,7 @@ import trimesh
 
 from grasplens.errors import ConfigError
 from grasplens.geometry.se3 import SE3
-from grasplens.objects.decomposition import cache_directory
+from grasplens.objects.cache import cache_file, write_cache
 
 if TYPE_CHECKING:
     from grasplens.objects.model import ObjectModel
@@ -73,8 +70,7 @@ def _cache_file(key: _Key) -> Path:
         "key": [key.value[0], list(key.value[1])],
         "trimesh": trimesh.__version__,
     }
-    digest = hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()
-    return cache_directory() / f"stable-poses-{digest[:32]}.json"
+    return cache_file("stable-poses", payload, ".json")
 
 
 def _read_cache(file: Path) -> tuple[StablePose, ...] | None:
@@ -95,12 +91,9 @@ def _write_cache(file: Path, poses: tuple[StablePose, ...]) -> None:
         {"pos": list(p.transform.pos), "quat": list(p.transform.quat), "probability": p.probability}
         for p in poses
     ]
+    data = json.dumps(entries).encode()
     try:
-        file.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=file.parent, prefix=file.stem, suffix=".tmp")
-        with os.fdopen(fd, "w") as handle:
-            json.dump(entries, handle)
-        os.replace(tmp, file)
+        write_cache(file, lambda handle: handle.write(data))
     except OSError:  # a read-only cache folder only costs the next run the computation
         pass
 

@@ -15,7 +15,6 @@ import html
 import json
 import os
 import re
-import uuid
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,6 +23,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from grasplens._files import write_atomic
 from grasplens.errors import ReportError
 from grasplens.report.plots import PNG_SIGNATURE
 
@@ -215,7 +215,8 @@ def write_report(
     sections: Sequence[Section],
     meta: Mapping[str, Any],
 ) -> Path:
-    """Render the report and write it atomically (temp file beside it, then ``os.replace``).
+    """Render the report and write it atomically, as UTF-8 (see
+    :func:`grasplens._files.write_atomic`); the folder is created if needed.
 
     Raises
     ------
@@ -224,15 +225,8 @@ def write_report(
     """
     path = Path(path)
     document = render_report(title, sections, meta=meta)
-    tmp = path.with_name(f".tmp-{uuid.uuid4().hex[:8]}-{path.name}")
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp.write_text(document, encoding="utf-8")
-        os.replace(tmp, path)
+        return write_atomic(path, document)
     except OSError as exc:
-        try:
-            tmp.unlink(missing_ok=True)
-        except OSError:
-            pass
         raise ReportError(f"cannot write report {str(path)!r}: {exc}") from exc
-    return path

@@ -9,11 +9,7 @@ own figure for that) and not for reading databases (see :mod:`grasplens.database
 
 from __future__ import annotations
 
-import io
-import os
-import uuid
 from collections.abc import Sequence
-from pathlib import Path
 
 import matplotlib
 import numpy as np
@@ -23,9 +19,10 @@ from matplotlib.figure import Figure
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
 from grasplens.errors import ReportError
-from grasplens.figures import new_figure
+from grasplens.figures import PNG_SIGNATURE, figure_to_png, new_figure, save_png
 from grasplens.outcomes import COLLISION_OUTCOMES
 
+# PNG_SIGNATURE, figure_to_png and save_png live in grasplens.figures; re-exported here.
 __all__ = [
     "MAX_MESH_FACES",
     "PNG_SIGNATURE",
@@ -43,8 +40,6 @@ MeshLike = trimesh.Trimesh | tuple[np.ndarray, np.ndarray]
 
 #: At most this many faces of the object mesh are drawn; more make the PNG slow and no clearer.
 MAX_MESH_FACES = 3000
-
-PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 #: TCP position columns of the trial table: metres, object frame.
 POSITION_COLUMNS: tuple[str, ...] = ("pos_x", "pos_y", "pos_z")
@@ -338,26 +333,6 @@ def success_rate_figure(
     axes[1].legend(title="context", fontsize=8, title_fontsize=8, loc="upper right")
     fig.tight_layout()
     return fig
-
-
-def figure_to_png(fig: Figure, *, dpi: float = 100) -> bytes:
-    """The figure rendered as PNG bytes (they start with :data:`PNG_SIGNATURE`)."""
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=dpi)
-    return buffer.getvalue()
-
-
-def save_png(fig: Figure, path: str | os.PathLike[str], *, dpi: float = 100) -> Path:
-    """Write the figure as a PNG file atomically (temp file, then ``os.replace``); its path."""
-    path = Path(path)
-    tmp = path.with_name(f".tmp-{uuid.uuid4().hex[:8]}-{path.name}")
-    try:
-        tmp.write_bytes(figure_to_png(fig, dpi=dpi))
-        os.replace(tmp, path)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        raise ReportError(f"cannot write PNG {str(path)!r}: {exc}") from exc
-    return path
 
 
 def mcc_heatmap_figure(mcc_df: pd.DataFrame) -> Figure:
