@@ -7,7 +7,17 @@ import pyarrow as pa
 import pytest
 
 from grasplens.database import COLUMN_DOCS, OUTCOMES, TRIAL_SCHEMA, empty_table, rows_to_table
-from grasplens.database.schema import REQUIRED_COLUMNS, conform_table
+from grasplens.database.schema import (
+    CONTACT_COLUMNS,
+    REQUIRED_COLUMNS,
+    RESULT_COLUMNS,
+    TRIAL_COLUMNS,
+    Column,
+    Origin,
+    conform_table,
+    names_of,
+    schema_of,
+)
 from grasplens.errors import DatabaseError
 
 EXPECTED_COLUMNS = [
@@ -132,3 +142,63 @@ def test_conform_table_uncastable_column_is_named(make_row) -> None:
     )
     with pytest.raises(DatabaseError, match="column 'pos_x' of type list<item: double>"):
         conform_table(table)
+
+
+# The stored type of every column: a change here changes the files every database holds.
+STORED_TYPES = {
+    "hypothesis_id": "int64", "object": "string", "gripper": "string", "preshape": "string",
+    "context": "string", "outcome": "string", "reason": "string",
+    **dict.fromkeys(["pos_x", "pos_y", "pos_z", "quat_w", "quat_x", "quat_y", "quat_z",
+                     "offset_d", "surface_x", "surface_y", "surface_z"], "double"),
+    "contact_pos": "list<item: fixed_size_list<item: double>[3]>",
+    "contact_normal": "list<item: fixed_size_list<item: double>[3]>",
+    "contact_force": "list<item: double>", "contact_finger": "list<item: int16>",
+    "n_contacts": "int32",
+    **dict.fromkeys(["finger_opening_cmd", "finger_opening", "disp_close", "disp_lift", "q1",
+                     "q2", "q3", "sim_time", "wall_time"], "double"),
+    "steps": "int32", "seed": "int64", "parent_id": "int64",
+}  # fmt: skip
+
+
+def test_stored_columns_keep_their_names_order_and_types() -> None:
+    assert [(f.name, str(f.type)) for f in TRIAL_SCHEMA] == list(STORED_TYPES.items())
+    assert all(f.nullable for f in TRIAL_SCHEMA)
+
+
+def test_schema_docs_and_column_roles_all_come_from_the_one_table() -> None:
+    assert TRIAL_SCHEMA.equals(schema_of(TRIAL_COLUMNS), check_metadata=True)
+    assert list(COLUMN_DOCS) == [c.name for c in TRIAL_COLUMNS] == TRIAL_SCHEMA.names
+    for column in TRIAL_COLUMNS:
+        field = TRIAL_SCHEMA.field(column.name)
+        assert field.type == column.type
+        assert field.metadata == {b"doc": column.doc.encode()}
+        assert COLUMN_DOCS[column.name] == column.doc
+    assert REQUIRED_COLUMNS == tuple(c.name for c in TRIAL_COLUMNS if c.required)
+    assert CONTACT_COLUMNS == names_of(Origin.CONTACTS) == (
+        "contact_pos", "contact_normal", "contact_force", "contact_finger",
+    )  # fmt: skip
+    assert RESULT_COLUMNS == names_of(Origin.RESULT)
+    # Every column comes from exactly one place.
+    assert sum(len(names_of(origin)) for origin in Origin) == len(TRIAL_COLUMNS)
+
+
+def test_a_column_added_to_the_table_is_in_the_schema_with_its_type_and_doc() -> None:
+    added = Column("grip_margin", pa.float64(), "force margin before slip, newtons", Origin.RESULT)
+    columns = (*TRIAL_COLUMNS, added)
+    schema = schema_of(columns)
+    assert schema.names == [*TRIAL_SCHEMA.names, "grip_margin"]
+    assert schema.field("grip_margin").type == pa.float64()
+    assert schema.field("grip_margin").metadata == {b"doc": b"force margin before slip, newtons"}
+    assert names_of(Origin.RESULT, columns)[-1] == "grip_margin"
+
+
+@pytest.mark.parametrize(
+    "origin, source, expected",
+    [
+        ("HYPOTHESIS", None, "expected a source"),
+        ("RESULT", ("pos", 0), "expected no source"),
+    ],
+)
+def test_a_column_whose_source_does_not_fit_its_origin_is_refused(origin, source, expected):
+    with pytest.raises(DatabaseError, match=f"column 'x' of origin {origin} .*{expected}"):
+        Column("x", pa.float64(), "doc", Origin[origin], source=source)

@@ -33,7 +33,7 @@ def _reset_far(scene, preshape: str):
     m.body_pos[scene.tcp_body] = [0.0, 0.0, 0.5]  # nowhere near the object
     m.body_quat[scene.tcp_body] = [1.0, 0.0, 0.0, 0.0]
     d.qpos[scene.joint_qpos] = SDH2.open_qpos(preshape)
-    d.ctrl[scene.actuators] = SDH2.open_ctrl(preshape)
+    d.ctrl[scene.actuators] = SDH2.open_qpos(preshape)[1:]  # one servo drives both base hinges
     mujoco.mj_forward(m, d)
 
 

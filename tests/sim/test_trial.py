@@ -4,16 +4,29 @@ from __future__ import annotations
 
 import dataclasses
 
+import mujoco
 import numpy as np
 import pandas as pd
+import pyarrow as pa
 import pytest
 
+from grasplens.database.schema import TRIAL_COLUMNS, Column, Origin, names_of, schema_of
 from grasplens.geometry import SE3
 from grasplens.grippers import PG70
 from grasplens.objects import load_object
 from grasplens.runner.config import load_run_objects
-from grasplens.sim import SimOptions, build_scene, parse_context, run_batch, run_trial
-from grasplens.sim.trial import minimum_jerk
+from grasplens.sim import (
+    SimOptions,
+    SurfaceSampler,
+    TrialResult,
+    build_scene,
+    close_grasp,
+    parse_context,
+    run_batch,
+    run_trial,
+)
+from grasplens.sim.batch import trial_table
+from grasplens.sim.trial import minimum_jerk, run_trial_world, tcp_in_world
 
 STANDING = "table:4"  # the box standing on its 5 x 15 cm face: 5 cm across, 20 cm tall
 
@@ -239,3 +252,89 @@ def test_a_stored_hypothesis_replays_its_stored_trial_bit_for_bit(tmp_path):
         result = run_trial(scene, pose, row.preshape)
         assert (result.outcome, result.steps) == (row.outcome, row.steps)
         assert result.contact_force.tolist() == list(row.contact_force)
+
+
+def test_trial_result_has_an_attribute_for_every_stored_result_column():
+    stored = [c for c in TRIAL_COLUMNS if c.origin in (Origin.RESULT, Origin.CONTACTS)]
+    result = TrialResult("success")
+    for column in stored:
+        value = getattr(result, column.name)
+        # Each default is storable as its column's type (an empty contact array as []).
+        plain = value.tolist() if isinstance(value, np.ndarray) else value
+        assert len(pa.array([plain], type=column.type)) == 1, column.name
+    # Nothing a trial records is left out of the database.
+    assert {f.name for f in dataclasses.fields(TrialResult)} <= {c.name for c in stored}
+
+
+@dataclasses.dataclass
+class _WithMargin(TrialResult):
+    """A trial result with one more measurement, as a new stored metric adds it."""
+
+    grip_margin: float = float("nan")
+
+
+def test_a_column_added_to_the_one_definition_is_stored_in_every_row(box):
+    added = Column("grip_margin", pa.float64(), "force margin before slip, newtons", Origin.RESULT)
+    columns = (*TRIAL_COLUMNS, added)
+    scene = _scene(box, STANDING)
+    ids = np.arange(40)
+    hypotheses = SurfaceSampler().sample(box.mesh, 5, ids)
+    pos, quat = tcp_in_world(scene, hypotheses.pos, hypotheses.quat)
+    results = []
+    for k in range(len(ids)):
+        plain = run_trial_world(scene, pos[k], quat[k], "c0")
+        fields = {f.name: getattr(plain, f.name) for f in dataclasses.fields(plain)}
+        results.append(_WithMargin(**fields, grip_margin=0.5 * k))
+    table = trial_table(scene, box.name, "c0", 5, hypotheses, results, columns=columns)
+
+    assert table.schema.equals(schema_of(columns), check_metadata=True)
+    assert table.column("grip_margin").to_pylist() == [0.5 * k for k in range(len(ids))]
+    # Every result column holds the attribute of the same name, row by row.
+    df = table.to_pandas()
+    for name in names_of(Origin.RESULT, columns):
+        expected = pd.Series([getattr(r, name) for r in results], name=name)
+        pd.testing.assert_series_equal(df[name], expected, check_dtype=False, check_exact=True)
+    assert {r.outcome for r in results} > {"object_collision"}  # some trials really ran
+    # The stored columns are exactly those of an ordinary batch.
+    ordinary = run_batch(scene, box.mesh, box.name, "c0", 5, ids, prefilter=False)
+    pd.testing.assert_frame_equal(
+        table.drop_columns(["grip_margin", "wall_time"]).to_pandas(),
+        ordinary.drop_columns(["wall_time"]).to_pandas(),
+        check_exact=True,
+    )
+
+
+def test_run_batch_takes_the_prefilter_switch_by_name_only(box):
+    scene = _scene(box)
+    with pytest.raises(TypeError, match="positional"):
+        run_batch(scene, box.mesh, box.name, "c0", 0, np.arange(2), None, False)
+
+
+def test_a_scene_keeps_what_its_trials_share_in_named_fields(box, top_grasp):
+    scene = _scene(box, STANDING)
+    assert scene.cache.views is None and not scene.cache.plans
+    run_batch(scene, box.mesh, box.name, "c0", 0, np.arange(30))
+    cache = scene.cache
+    assert set(cache.qpos0) == set(cache.plans) == set(cache.overlap_filters) == {"c0"}
+    assert not cache.qpos0["c0"].flags.writeable  # shared by every trial
+    first = run_trial(scene, top_grasp(scene, box), "c0")
+    # A replaced MjData gets views of its own, and the same result.
+    scene.data = mujoco.MjData(scene.model)
+    again = run_trial(scene, top_grasp(scene, box), "c0")
+    assert scene.cache.views is not None and scene.cache.views.data is scene.data
+    assert (again.outcome, again.steps) == (first.outcome, first.steps) == ("success", again.steps)
+    np.testing.assert_array_equal(again.contact_force, first.contact_force)
+
+
+def test_close_grasp_leaves_the_scene_where_the_trial_lifts_from(box, top_grasp):
+    scene = _scene(box, STANDING)
+    pose = top_grasp(scene, box)
+    result = run_trial(scene, pose, "c0")
+    assert result.outcome == "success"
+    assert close_grasp(scene, pose, "c0") is None
+    d = scene.data
+    # The fingers stopped on the box as in the trial; nothing has been lifted yet.
+    assert scene.gripper.opening(d.qpos[scene.joint_qpos]) == result.finger_opening
+    assert d.time < result.sim_time and abs(d.qpos[scene.lift_qpos]) < 1e-4  # m
+    inside = SE3((0.0, 0.0, 0.0), pose.quat)  # the open gripper around the box's centre
+    assert close_grasp(scene, inside, "c0") == "object_collision"

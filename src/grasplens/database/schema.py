@@ -1,13 +1,18 @@
 """The Arrow schema of one simulated grasp trial, and the checks that turn rows into a table of it.
 
 This module is the single definition of what a row of the grasp database holds (names, types,
-units, frames) and the boundary where caller data is validated before it is written. It does not
-touch the disk; :mod:`grasplens.database.writer` and :mod:`grasplens.database.reader` do.
+units, frames) and the boundary where caller data is validated before it is written. One table,
+:data:`TRIAL_COLUMNS`, lists the columns with where their values come from; the schema, the
+column docs, the required and contact columns and the rows :func:`grasplens.sim.batch.trial_table`
+builds are all derived from it. It does not touch the disk; :mod:`grasplens.database.writer` and
+:mod:`grasplens.database.reader` do.
 """
 
 from __future__ import annotations
 
+import enum
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -24,10 +29,16 @@ __all__ = [
     "OUTCOMES",
     "PARTITION_COLUMNS",
     "REQUIRED_COLUMNS",
+    "RESULT_COLUMNS",
+    "TRIAL_COLUMNS",
     "TRIAL_SCHEMA",
+    "Column",
+    "Origin",
     "conform_table",
     "empty_table",
+    "names_of",
     "rows_to_table",
+    "schema_of",
 ]
 
 
@@ -37,74 +48,140 @@ PARTITION_COLUMNS: tuple[str, ...] = ("object", "gripper", "context")
 #: A trial is identified by these; also the stable sort order of everything the reader returns.
 KEY_COLUMNS: tuple[str, ...] = ("object", "gripper", "preshape", "context", "hypothesis_id")
 
-#: A row without one of these (or with a null in it) is refused.
-REQUIRED_COLUMNS: tuple[str, ...] = (
-    "hypothesis_id",
-    "object",
-    "gripper",
-    "preshape",
-    "context",
-    "outcome",
-)
 
-#: Per-contact list columns; in one row they all have the same length (``n_contacts``).
-CONTACT_COLUMNS: tuple[str, ...] = (
-    "contact_pos",
-    "contact_normal",
-    "contact_force",
-    "contact_finger",
-)
+class Origin(enum.Enum):
+    """Where a column's values come from when a batch of finished trials becomes rows."""
+
+    TASK = "task"  # one value for the whole batch: what was simulated, with which seed
+    HYPOTHESIS = "hypothesis"  # one component of an array of the sampled hypotheses
+    RESULT = "result"  # the attribute of the same name of each trial's result
+    CONTACTS = "contacts"  # a per-contact array attribute of each trial's result, same name
+
+
+@dataclass(frozen=True)
+class Column:
+    """One column of the grasp database: everything the schema, the docs and the rows use.
+
+    name : column name; for ``Origin.RESULT`` and ``Origin.CONTACTS`` also the attribute of
+        :class:`grasplens.sim.TrialResult` it is read from.
+    type : Arrow type. doc : meaning, unit and frame (stored in the field's metadata).
+    origin : where the values come from (:class:`Origin`).
+    required : a row without a value here is refused.
+    source : for ``Origin.HYPOTHESIS``, the array of :class:`grasplens.sim.Hypotheses` and its
+        column (None: the array is one-dimensional). A null array gives nulls.
+    """
+
+    name: str
+    type: pa.DataType
+    doc: str
+    origin: Origin
+    required: bool = False
+    source: tuple[str, int | None] | None = None
+
+    def __post_init__(self) -> None:
+        if (self.source is None) == (self.origin is Origin.HYPOTHESIS):
+            expected = (
+                "a source (array of Hypotheses, column or None)"
+                if self.origin is Origin.HYPOTHESIS
+                else "no source (only Origin.HYPOTHESIS columns have one)"
+            )
+            raise DatabaseError(
+                f"column {self.name!r} of origin {self.origin.name} has source "
+                f"{self.source!r}; expected {expected}"
+            )
+
 
 _VEC3 = pa.list_(pa.float64(), 3)
+_F64 = pa.float64()
+_TASK, _HYP, _RES, _CON = Origin.TASK, Origin.HYPOTHESIS, Origin.RESULT, Origin.CONTACTS
 
-# (name, type, doc): units and frames live here, next to the type, and go into field metadata.
-_COLUMNS: tuple[tuple[str, pa.DataType, str], ...] = (
-    ("hypothesis_id", pa.int64(), "grasp hypothesis id, shared across contexts"),
-    ("object", pa.string(), "object name (partition column)"),
-    ("gripper", pa.string(), "gripper name (partition column)"),
-    ("preshape", pa.string(), "gripper preshape name"),
-    ("context", pa.string(), "context name, e.g. 'free_float' or 'table:0' (partition column)"),
-    ("outcome", pa.string(), f"one of {', '.join(OUTCOMES)}"),
-    ("reason", pa.string(), "why the outcome, e.g. the MuJoCo warning of a sim_failure; nullable"),
-    ("pos_x", pa.float64(), "TCP position x, metres, object frame"),
-    ("pos_y", pa.float64(), "TCP position y, metres, object frame"),
-    ("pos_z", pa.float64(), "TCP position z, metres, object frame"),
-    ("quat_w", pa.float64(), "TCP orientation quaternion w (scalar first), object frame"),
-    ("quat_x", pa.float64(), "TCP orientation quaternion x, object frame"),
-    ("quat_y", pa.float64(), "TCP orientation quaternion y, object frame"),
-    ("quat_z", pa.float64(), "TCP orientation quaternion z, object frame"),
-    ("offset_d", pa.float64(), "sampled TCP offset d along the approach (seed 001 eq. 2), metres"),
-    ("surface_x", pa.float64(), "sampled surface point x, metres, object frame"),
-    ("surface_y", pa.float64(), "sampled surface point y, metres, object frame"),
-    ("surface_z", pa.float64(), "sampled surface point z, metres, object frame"),
-    ("contact_pos", pa.list_(_VEC3), "(n_contacts, 3) contact points after closing, m, object"),
-    (
-        "contact_normal",
-        pa.list_(_VEC3),
-        "(n_contacts, 3) unit contact normals, object frame, from the finger into the object",
-    ),
-    ("contact_force", pa.list_(pa.float64()), "(n_contacts,) normal contact force, newtons"),
-    ("contact_finger", pa.list_(pa.int16()), "(n_contacts,) index of the touching finger"),
-    ("n_contacts", pa.int32(), "number of finger-object contacts after closing"),
-    ("finger_opening_cmd", pa.float64(), "commanded finger opening, metres"),
-    ("finger_opening", pa.float64(), "finger opening reached after closing, metres"),
-    ("disp_close", pa.float64(), "object displacement during closing, metres"),
-    ("disp_lift", pa.float64(), "object displacement relative to the gripper during lift, m"),
-    ("q1", pa.float64(), "seed 000 Q1: regularity of the grasp polygon seen from below, 0-1"),
-    ("q2", pa.float64(), "seed 000 Q2: 1 - |com - polygon centroid| / d_max, seen from below"),
-    ("q3", pa.float64(), "seed 000 Q3: area of the grasp polygon seen from below, m^2"),
-    ("sim_time", pa.float64(), "simulated time of the trial, seconds"),
-    ("wall_time", pa.float64(), "wall-clock time of the trial, seconds"),
-    ("steps", pa.int32(), "MuJoCo steps the trial took"),
-    ("seed", pa.int64(), "random seed of the trial"),
-    ("parent_id", pa.int64(), "hypothesis a neighbourhood trial perturbs; null otherwise"),
-)
+#: The one definition of a trial row, in stored column order. Adding a stored metric: one
+#: ``Column(name, type, doc, Origin.RESULT)`` here and the attribute (with its default) on
+#: :class:`grasplens.sim.TrialResult`, which a test checks against this table.
+TRIAL_COLUMNS: tuple[Column, ...] = (
+    Column("hypothesis_id", pa.int64(), "grasp hypothesis id, shared across contexts", _HYP,
+           required=True, source=("ids", None)),
+    Column("object", pa.string(), "object name (partition column)", _TASK, required=True),
+    Column("gripper", pa.string(), "gripper name (partition column)", _TASK, required=True),
+    Column("preshape", pa.string(), "gripper preshape name", _TASK, required=True),
+    Column("context", pa.string(),
+           "context name, e.g. 'free_float' or 'table:0' (partition column)", _TASK,
+           required=True),
+    Column("outcome", pa.string(), f"one of {', '.join(OUTCOMES)}", _RES, required=True),
+    Column("reason", pa.string(),
+           "why the outcome, e.g. the MuJoCo warning of a sim_failure; nullable", _RES),
+    Column("pos_x", _F64, "TCP position x, metres, object frame", _HYP, source=("pos", 0)),
+    Column("pos_y", _F64, "TCP position y, metres, object frame", _HYP, source=("pos", 1)),
+    Column("pos_z", _F64, "TCP position z, metres, object frame", _HYP, source=("pos", 2)),
+    Column("quat_w", _F64, "TCP orientation quaternion w (scalar first), object frame", _HYP,
+           source=("quat", 0)),
+    Column("quat_x", _F64, "TCP orientation quaternion x, object frame", _HYP,
+           source=("quat", 1)),
+    Column("quat_y", _F64, "TCP orientation quaternion y, object frame", _HYP,
+           source=("quat", 2)),
+    Column("quat_z", _F64, "TCP orientation quaternion z, object frame", _HYP,
+           source=("quat", 3)),
+    Column("offset_d", _F64,
+           "sampled TCP offset d along the approach (seed 001 eq. 2), metres", _HYP,
+           source=("offset", None)),
+    Column("surface_x", _F64, "sampled surface point x, metres, object frame", _HYP,
+           source=("surface", 0)),
+    Column("surface_y", _F64, "sampled surface point y, metres, object frame", _HYP,
+           source=("surface", 1)),
+    Column("surface_z", _F64, "sampled surface point z, metres, object frame", _HYP,
+           source=("surface", 2)),
+    Column("contact_pos", pa.list_(_VEC3),
+           "(n_contacts, 3) contact points after closing, m, object", _CON),
+    Column("contact_normal", pa.list_(_VEC3),
+           "(n_contacts, 3) unit contact normals, object frame, from the finger into the object",
+           _CON),
+    Column("contact_force", pa.list_(_F64), "(n_contacts,) normal contact force, newtons", _CON),
+    Column("contact_finger", pa.list_(pa.int16()), "(n_contacts,) index of the touching finger",
+           _CON),
+    Column("n_contacts", pa.int32(), "number of finger-object contacts after closing", _RES),
+    Column("finger_opening_cmd", _F64, "commanded finger opening, metres", _RES),
+    Column("finger_opening", _F64, "finger opening reached after closing, metres", _RES),
+    Column("disp_close", _F64, "object displacement during closing, metres", _RES),
+    Column("disp_lift", _F64,
+           "object displacement relative to the gripper during lift, m", _RES),
+    Column("q1", _F64, "seed 000 Q1: regularity of the grasp polygon seen from below, 0-1", _RES),
+    Column("q2", _F64, "seed 000 Q2: 1 - |com - polygon centroid| / d_max, seen from below",
+           _RES),
+    Column("q3", _F64, "seed 000 Q3: area of the grasp polygon seen from below, m^2", _RES),
+    Column("sim_time", _F64, "simulated time of the trial, seconds", _RES),
+    Column("wall_time", _F64, "wall-clock time of the trial, seconds", _RES),
+    Column("steps", pa.int32(), "MuJoCo steps the trial took", _RES),
+    Column("seed", pa.int64(), "random seed of the trial", _TASK),
+    Column("parent_id", pa.int64(),
+           "hypothesis a neighbourhood trial perturbs; null otherwise", _HYP,
+           source=("parent_ids", None)),
+)  # fmt: skip
 
-COLUMN_DOCS: dict[str, str] = {name: doc for name, _, doc in _COLUMNS}
 
-TRIAL_SCHEMA: pa.Schema = pa.schema(
-    [pa.field(name, typ, nullable=True, metadata={"doc": doc}) for name, typ, doc in _COLUMNS]
-)
+def names_of(origin: Origin, columns: Sequence[Column] = TRIAL_COLUMNS) -> tuple[str, ...]:
+    """The names of the ``columns`` whose values come from ``origin``, in column order."""
+    return tuple(c.name for c in columns if c.origin is origin)
+
+
+def schema_of(columns: Sequence[Column]) -> pa.Schema:
+    """The Arrow schema of ``columns``: nullable fields, each doc in its metadata."""
+    return pa.schema(
+        [pa.field(c.name, c.type, nullable=True, metadata={"doc": c.doc}) for c in columns]
+    )
+
+
+#: A row without one of these (or with a null in it) is refused.
+REQUIRED_COLUMNS: tuple[str, ...] = tuple(c.name for c in TRIAL_COLUMNS if c.required)
+
+#: Per-contact list columns; in one row they all have the same length (``n_contacts``).
+CONTACT_COLUMNS: tuple[str, ...] = names_of(Origin.CONTACTS)
+
+#: The columns that are one attribute each of a trial's result, by the same name.
+RESULT_COLUMNS: tuple[str, ...] = names_of(Origin.RESULT)
+
+COLUMN_DOCS: dict[str, str] = {c.name: c.doc for c in TRIAL_COLUMNS}
+
+TRIAL_SCHEMA: pa.Schema = schema_of(TRIAL_COLUMNS)
 
 _ALLOWED = ", ".join(repr(o) for o in OUTCOMES)
 

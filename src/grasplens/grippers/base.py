@@ -1,8 +1,10 @@
 """The interface every gripper implements: how to build it, its preshapes, how to open and close it.
 
 A gripper is configuration (a frozen dataclass) plus a builder that adds its bodies to an
-``MjSpec`` under a kinematic (mocap) base whose frame is the TCP: +z is the approach direction,
-the fingers close along ±x. Simulation logic lives in ``grasplens.sim``, not here.
+``MjSpec`` under a base body whose frame is the TCP: +z is the approach direction, the fingers
+close along ±x. The scene (:mod:`grasplens.sim.scene`) sets that body's pose per hypothesis and
+carries it on an actuated vertical lift joint, not a mocap body, so that it moves with a real
+velocity and friction can carry the object. Simulation logic lives in ``grasplens.sim``, not here.
 """
 
 from __future__ import annotations
@@ -77,10 +79,6 @@ class Gripper(abc.ABC):
     @abc.abstractmethod
     def open_qpos(self, preshape: str) -> np.ndarray:
         """Joint positions of the open preshape, ordered as ``GripperBuild.joints``."""
-
-    @abc.abstractmethod
-    def open_ctrl(self, preshape: str) -> np.ndarray:
-        """Actuator controls that hold the preshape open, ordered as ``GripperBuild.actuators``."""
 
     @abc.abstractmethod
     def close_ctrl(self, preshape: str) -> np.ndarray:

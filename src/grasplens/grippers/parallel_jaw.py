@@ -155,10 +155,6 @@ class ParallelJaw(Gripper):
         self.check_preshape(preshape)
         return np.zeros(2)
 
-    def open_ctrl(self, preshape: str) -> np.ndarray:
-        self.check_preshape(preshape)
-        return np.zeros(1)
-
     def close_ctrl(self, preshape: str) -> np.ndarray:
         self.check_preshape(preshape)
         return np.array([2 * self.stroke])

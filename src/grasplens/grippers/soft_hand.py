@@ -197,10 +197,6 @@ class SoftHand(Gripper):
         self.check_preshape(preshape)
         return np.full(_FINGERS * self.n_links, self.rest_angle)
 
-    def open_ctrl(self, preshape: str) -> np.ndarray:
-        self.check_preshape(preshape)
-        return np.zeros(1)
-
     def close_ctrl(self, preshape: str) -> np.ndarray:
         self.check_preshape(preshape)
         return np.ones(1)

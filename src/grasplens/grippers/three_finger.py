@@ -285,9 +285,6 @@ class ThreeFinger(Gripper):
         p = PRESHAPES[self.check_preshape(preshape)]
         return self._qpos(p.base_rotation, p.open)
 
-    def open_ctrl(self, preshape: str) -> np.ndarray:
-        return self.open_qpos(preshape)[1:]  # one base actuator drives both coupled joints
-
     def close_ctrl(self, preshape: str) -> np.ndarray:
         return self.closed_qpos(preshape)[1:]
 

@@ -13,10 +13,11 @@ one unit — metres in the table plane for simulation (the view from below), pix
   not necessarily a convex one.
 - Q1 = 1 − (1/θmax) Σ|θi − θref|, θi the interior angles in degrees, θref = 180(n−2)/n,
   θmax = (n−2)(180 − θref) + 2θref, n the number of polygon vertices. θi is the true interior
-  angle of that simple polygon, so a non-convex order has a reflex angle (> 180°) and Q1 can
-  then drop below 0 (θmax is the deviation of the degenerate line, the worst *convex* case);
-  it is not clipped. Two distinct contacts or collinear ones: Q1 = 0 (the degenerate polygon);
-  fewer than two distinct contacts: NaN.
+  angle of that simple polygon, so a non-convex order has a reflex angle (> 180°) and the
+  formula can then drop below 0 (θmax is the deviation of the degenerate line, the worst
+  *convex* case); Q1 is clipped at 0 there, since such a polygon is no better than the line,
+  so Q1 lies in [0, 1]. Two distinct contacts or collinear ones: Q1 = 0 (the degenerate
+  polygon); fewer than two distinct contacts: NaN.
 - Q2 = 1 − ‖p − p_c‖ / d_max, p the centre of mass, p_c the vertex mean of the distinct contact
   points (not the polygon's area centroid; DESIGN says "the centroid of the contact points"),
   d_max the largest distance from p to the contour. The farthest point of a polygon's boundary
@@ -186,8 +187,9 @@ def q1_regularity(points: Any) -> float:
 
     points : (n, 2) float, contact points in any order (m or px).
 
-    Returns 1 for a regular polygon, 0 for two distinct contacts or collinear ones, < 0 only
-    for a non-convex polygon; NaN for fewer than two distinct contacts or non-finite input.
+    Returns a value in [0, 1]: 1 for a regular polygon, 0 for two distinct contacts, collinear
+    ones, or a non-convex polygon whose raw value would be negative (clipped); NaN for fewer
+    than two distinct contacts or non-finite input.
 
     Raises
     ------

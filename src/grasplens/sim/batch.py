@@ -9,15 +9,27 @@ cache of compiled scenes, which never changes a result.
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from operator import attrgetter
+from typing import Any
 
 import numpy as np
 import pyarrow as pa
+import trimesh
 
+from grasplens.database.schema import (
+    TRIAL_COLUMNS,
+    TRIAL_SCHEMA,
+    Column,
+    Origin,
+    names_of,
+    schema_of,
+)
 from grasplens.sim.prefilter import OverlapFilter
 from grasplens.sim.sampler import Hypotheses, NeighbourhoodSampler, SurfaceSampler
 from grasplens.sim.scene import Scene
+from grasplens.sim.scene_cache import OverlapTest
 from grasplens.sim.trial import TrialResult, collision_result, run_trial_world, tcp_in_world
 
 __all__ = ["BatchTask", "run_batch", "trial_table"]
@@ -40,15 +52,20 @@ def trial_table(
     seed: int,
     hypotheses: Hypotheses,
     results: list[TrialResult],
+    *,
+    columns: Sequence[Column] = TRIAL_COLUMNS,
 ) -> pa.Table:
     """The database rows (``grasplens.database.TRIAL_SCHEMA``) of a batch of finished trials.
+
+    Every column comes from where ``columns`` says (:class:`grasplens.database.schema.Origin`):
+    the task, the hypotheses, or the attribute of the same name of each result. ``columns`` is
+    the stored table (:data:`~grasplens.database.schema.TRIAL_COLUMNS`) unless a test extends it.
 
     Built column by column: one Arrow array per column is much cheaper than one dict per row.
     Rows that share one result object (every pre-filtered rejection of a batch does) are read
     once: a column is built from the distinct results and then taken row by row.
     """
-    from grasplens.database.schema import TRIAL_SCHEMA
-
+    schema = TRIAL_SCHEMA if columns is TRIAL_COLUMNS else schema_of(columns)
     n = len(results)
     # Distinct results by identity, in order of first occurrence, and each row's index among
     # them (loops in C: a batch has thousands of rows).
@@ -58,102 +75,82 @@ def trial_table(
     slot = {key: j for j, key in enumerate(first)}
     rows = np.array(list(map(slot.__getitem__, ids)), dtype=np.int64)
     take = pa.array(rows)
-
-    def each(name: str, values) -> pa.Array:
-        return pa.array(values, type=TRIAL_SCHEMA.field(name).type).take(take)
-
-    def constant(name: str, value) -> pa.Array:
-        # pa.repeat fills the array in C: converting a list of n equal values costs far more.
-        return pa.repeat(pa.scalar(value, type=TRIAL_SCHEMA.field(name).type), n)
-
-    counts = np.array([len(r.contact_force) for r in distinct], dtype=np.int32)
-    arrays = {
-        "hypothesis_id": pa.array(hypotheses.ids, type=pa.int64()),
-        "object": constant("object", object_name),
-        "gripper": constant("gripper", scene.gripper.name),
-        "preshape": constant("preshape", preshape),
-        "context": constant("context", scene.context.name),
-        "seed": constant("seed", int(seed)),
-        "parent_id": pa.array(hypotheses.parent_ids, type=pa.int64())
-        if hypotheses.parent_ids is not None
-        else pa.nulls(n, type=pa.int64()),
-        "n_contacts": each("n_contacts", counts),
-        **{
-            name: pa.array(values, type=pa.float64())
-            for name, values in (
-                ("pos_x", hypotheses.pos[:, 0]),
-                ("pos_y", hypotheses.pos[:, 1]),
-                ("pos_z", hypotheses.pos[:, 2]),
-                ("quat_w", hypotheses.quat[:, 0]),
-                ("quat_x", hypotheses.quat[:, 1]),
-                ("quat_y", hypotheses.quat[:, 2]),
-                ("quat_z", hypotheses.quat[:, 3]),
-                ("offset_d", hypotheses.offset),
-                ("surface_x", hypotheses.surface[:, 0]),
-                ("surface_y", hypotheses.surface[:, 1]),
-                ("surface_z", hypotheses.surface[:, 2]),
-            )
-        },
-        **{
-            name: each(name, values)
-            for name, values in zip(_RESULT_COLUMNS, _result_columns(distinct), strict=True)
-        },
+    task = {
+        "object": object_name,
+        "gripper": scene.gripper.name,
+        "preshape": preshape,
+        "context": scene.context.name,
+        "seed": int(seed),
     }
+
+    arrays: dict[str, pa.Array] = {}
+    for column in columns:
+        if column.origin is Origin.TASK:
+            # pa.repeat fills the array in C: converting a list of n equal values costs more.
+            arrays[column.name] = pa.repeat(pa.scalar(task[column.name], type=column.type), n)
+        elif column.origin is Origin.HYPOTHESIS:
+            arrays[column.name] = _hypothesis_column(hypotheses, column)
+    result_names = names_of(Origin.RESULT, columns)
+    for name, values in zip(result_names, _result_columns(distinct, result_names), strict=True):
+        arrays[name] = pa.array(values, type=schema.field(name).type).take(take)
     # Contact lists, in row order: only rows with contacts add values.
+    counts = np.array([len(r.contact_force) for r in distinct], dtype=np.int32)
     row_counts = counts[rows]
     offsets = pa.array(np.concatenate([[0], np.cumsum(row_counts)]).astype(np.int32))
     holders = [distinct[j] for j in rows[row_counts > 0]]
-    for name, width, dtype in (
-        ("contact_pos", 3, np.float64),
-        ("contact_normal", 3, np.float64),
-        ("contact_force", None, np.float64),
-        ("contact_finger", None, np.int16),
-    ):
-        parts = [getattr(r, name) for r in holders]
-        flat = np.concatenate(parts).astype(dtype).reshape(-1) if parts else np.zeros(0, dtype)
-        values = pa.array(flat, type=pa.from_numpy_dtype(dtype))  # no type inference pass
-        if width is not None:
-            values = pa.FixedSizeListArray.from_arrays(values, width)
-        arrays[name] = pa.ListArray.from_arrays(offsets, values)
+    for column in columns:
+        if column.origin is Origin.CONTACTS:
+            arrays[column.name] = _contact_column(holders, column, offsets)
     # Every column is built with its schema type, so the table is in the schema as it stands;
     # the database writer still validates what it is given.
-    return pa.Table.from_arrays([arrays[name] for name in TRIAL_SCHEMA.names], schema=TRIAL_SCHEMA)
+    return pa.Table.from_arrays([arrays[name] for name in schema.names], schema=schema)
 
 
-# The columns that are one attribute of a TrialResult each, by the same name.
-_RESULT_COLUMNS = (
-    "outcome",
-    "reason",
-    "finger_opening_cmd",
-    "finger_opening",
-    "disp_close",
-    "disp_lift",
-    "q1",
-    "q2",
-    "q3",
-    "sim_time",
-    "wall_time",
-    "steps",
-)
-_read_result = attrgetter(*_RESULT_COLUMNS)
+def _hypothesis_column(hypotheses: Hypotheses, column: Column) -> pa.Array:
+    """The column that ``column.source`` names: (array of Hypotheses, column or None)."""
+    assert column.source is not None, f"column {column.name!r} names no source"
+    attribute, index = column.source
+    values = getattr(hypotheses, attribute)
+    if values is None:  # e.g. parent_ids outside a neighbourhood run
+        return pa.nulls(len(hypotheses), type=column.type)
+    return pa.array(values if index is None else values[:, index], type=column.type)
 
 
-def _result_columns(results: list[TrialResult]) -> list[tuple]:
-    """The values of each of _RESULT_COLUMNS, one tuple per column, in ``results`` order (one
-    pass over the results, transposed in C)."""
+def _contact_column(holders: list[TrialResult], column: Column, offsets: pa.Array) -> pa.Array:
+    """A per-contact list column: the attribute ``column.name`` of each result with contacts,
+    in row order, cut at ``offsets`` ((rows + 1,) int32)."""
+    item = column.type.value_type  # a list's item: a number, or a fixed-size list of them
+    width = item.list_size if pa.types.is_fixed_size_list(item) else None
+    leaf = item.value_type if width is not None else item
+    dtype = leaf.to_pandas_dtype()
+    parts = [getattr(r, column.name) for r in holders]
+    flat = np.concatenate(parts).astype(dtype).reshape(-1) if parts else np.zeros(0, dtype)
+    values = pa.array(flat, type=leaf)  # no type inference pass
+    if width is not None:
+        values = pa.FixedSizeListArray.from_arrays(values, width)
+    return pa.ListArray.from_arrays(offsets, values)
+
+
+def _result_columns(results: list[TrialResult], names: tuple[str, ...]) -> list[tuple[Any, ...]]:
+    """The values of the attributes ``names`` of ``results``, one tuple per name, in
+    ``results`` order (one pass over the results, transposed in C)."""
     if not results:
-        return [()] * len(_RESULT_COLUMNS)
-    return list(zip(*map(_read_result, results), strict=True))
+        return [()] * len(names)
+    read = attrgetter(*names)
+    if len(names) == 1:  # attrgetter of one name gives the value, not a 1-tuple
+        return [tuple(map(read, results))]
+    return list(zip(*map(read, results), strict=True))
 
 
 def run_batch(
     scene: Scene,
-    mesh,
+    mesh: trimesh.Trimesh,
     object_name: str,
     preshape: str,
     seed: int,
     ids: np.ndarray,
     sampler: SurfaceSampler | NeighbourhoodSampler | None = None,
+    *,
     prefilter: bool = True,
 ) -> pa.Table:
     """Sample and simulate hypotheses ``ids`` in ``scene``; rows in the database schema.
@@ -165,11 +162,11 @@ def run_batch(
     hypotheses = (sampler or SurfaceSampler()).sample(mesh, seed, np.asarray(ids, dtype=np.int64))
     pos_world, quat_world = tcp_in_world(scene, hypotheses.pos, hypotheses.quat)
     sure = np.zeros(len(hypotheses), dtype=bool)
-    rejected = None  # the result of every flagged hypothesis: one object, shared by their rows
+    # The result of every flagged hypothesis: one object, shared by their rows.
+    rejected = collision_result("object_collision")
     if prefilter and len(hypotheses):
         start = time.perf_counter()
         sure = _overlap_filter(scene, preshape).sure_object_overlap(pos_world, quat_world)
-        rejected = collision_result("object_collision")
         rejected.wall_time = (time.perf_counter() - start) / len(hypotheses)
     results = [
         rejected if flagged else run_trial_world(scene, pos, quat, preshape)
@@ -178,9 +175,9 @@ def run_batch(
     return trial_table(scene, object_name, preshape, seed, hypotheses, results)
 
 
-def _overlap_filter(scene: Scene, preshape: str) -> OverlapFilter:
+def _overlap_filter(scene: Scene, preshape: str) -> OverlapTest:
     """The scene's overlap pre-filter for one preshape, built once."""
-    key = ("overlap_filter", preshape)
-    if key not in scene.extra:
-        scene.extra[key] = OverlapFilter.from_scene(scene, preshape)
-    return scene.extra[key]
+    filters = scene.cache.overlap_filters
+    if preshape not in filters:
+        filters[preshape] = OverlapFilter.from_scene(scene, preshape)
+    return filters[preshape]

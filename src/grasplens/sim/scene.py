@@ -29,6 +29,7 @@ from grasplens.grippers.base import (
     Gripper,
 )
 from grasplens.sim.contexts import Context
+from grasplens.sim.scene_cache import SceneCache
 
 __all__ = [
     "DEFAULT_FRICTION",
@@ -100,7 +101,7 @@ class Scene:
     pair_kind: np.ndarray  # (ngeom, ngeom) PAIR_* code of a contact between two geoms
     n_fingers: int
     hull_obj: np.ndarray  # (h, 3) vertices of the object's convex hull, m, object frame
-    extra: dict = field(default_factory=dict)
+    cache: SceneCache = field(default_factory=SceneCache)  # what trials make once
 
 
 def _pair_kinds(geom_role: np.ndarray) -> np.ndarray:

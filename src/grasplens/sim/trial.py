@@ -11,15 +11,18 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from typing import Any, NamedTuple
 
 import mujoco
 import numpy as np
+from numpy.typing import ArrayLike
 
 from grasplens._small_arrays import all_, any_, largest, norm
 from grasplens.geometry.se3 import SE3, quat_multiply, rotate
 from grasplens.outcomes import OUTCOMES
 from grasplens.quality.visual import finger_centroids_unchecked, visual_quality_unchecked
-from grasplens.sim.scene import PAIR_GRIPPER_ENV, PAIR_GRIPPER_OBJECT, Scene
+from grasplens.sim.scene import PAIR_GRIPPER_ENV, PAIR_GRIPPER_OBJECT, PAIR_OTHER, Scene
+from grasplens.sim.scene_cache import TrialPlan, TrialViews
 
 __all__ = [
     "OUTCOMES",
@@ -45,6 +48,8 @@ _COLLISION_REASONS = {
     "object_collision": "open gripper overlaps the object",
     "collision": "open gripper overlaps the environment",
 }
+# The collision outcome of the worst penetrating pair (see _worst_penetration).
+_COLLISION_OF_PAIR = {PAIR_GRIPPER_OBJECT: "object_collision", PAIR_GRIPPER_ENV: "collision"}
 _NO_POINTS = np.zeros((0, 3))
 _NO_VALUES = np.zeros(0)
 _NO_FINGERS = np.zeros(0, dtype=np.int16)
@@ -62,6 +67,9 @@ def minimum_jerk(s: np.ndarray | float) -> np.ndarray | float:
 class TrialResult:
     """The outcome of one hypothesis in one context, and what was measured on the way.
 
+    Each attribute is the stored column of the same name (units and frames in
+    :data:`grasplens.database.schema.TRIAL_COLUMNS`, the columns of origin ``RESULT`` and
+    ``CONTACTS``; a test checks that the two agree). outcome is one of :data:`OUTCOMES`.
     contact_pos, contact_normal : (c, 3) float, object frame (m; unit, from finger into object).
     contact_force : (c,) float, N, normal force. contact_finger : (c,) int, finger index.
     """
@@ -83,31 +91,14 @@ class TrialResult:
     wall_time: float = 0.0
     steps: int = 0
 
+    @property
+    def n_contacts(self) -> int:
+        """Finger-object contacts after closing (the length of each contact array)."""
+        return len(self.contact_force)
+
 
 class _SimFailure(Exception):
     """Internal: the physics went wrong; becomes a sim_failure outcome."""
-
-
-class _Views:
-    """What a trial reads or writes every few steps, fetched once per scene (see _views).
-
-    Each attribute access on MjData or MjModel builds a new array wrapper; these arrays are
-    views into buffers MuJoCo never moves while the scene lives. Contacts and constraint
-    forces live in MjData's arena, whose size changes every step: they are read afresh.
-    """
-
-    def __init__(self, scene: Scene):
-        m, d = scene.model, scene.data
-        oq, tcp = scene.object_qpos, scene.tcp_body
-        self.data = d  # the MjData these views belong to
-        self.qpos, self.qvel, self.ctrl = d.qpos, d.qvel, d.ctrl
-        self.warnings = d.warning.number
-        self.speed = np.empty_like(d.qvel)  # scratch: |qvel| at the last check
-        self.object_qpos = d.qpos[oq : oq + 7]  # the object's free joint: position, quaternion
-        self.tcp_pos = d.xpos[tcp]
-        self.tcp_rot_t = d.xmat[tcp].reshape(3, 3).T  # world → TCP frame
-        self.tcp_body_pos, self.tcp_body_quat = m.body_pos[tcp], m.body_quat[tcp]
-        self.pair_sign, self.pair_finger = _finger_pairs(scene.geom_finger, scene.geom_role)
 
 
 def _finger_pairs(geom_finger: np.ndarray, geom_role: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -122,15 +113,32 @@ def _finger_pairs(geom_finger: np.ndarray, geom_role: np.ndarray) -> tuple[np.nd
     return sign, finger
 
 
-def _views(scene: Scene) -> _Views:
-    """The scene's _Views, made at its first trial (again if its MjData was replaced)."""
-    views = scene.extra.get("views")
+def _views(scene: Scene) -> TrialViews:
+    """The scene's TrialViews, made at its first trial (again if its MjData was replaced)."""
+    views = scene.cache.views
     if views is None or views.data is not scene.data:
-        views = scene.extra["views"] = _Views(scene)
+        m, d = scene.model, scene.data
+        oq, tcp = scene.object_qpos, scene.tcp_body
+        pair_sign, pair_finger = _finger_pairs(scene.geom_finger, scene.geom_role)
+        views = scene.cache.views = TrialViews(
+            data=d,
+            qpos=d.qpos,
+            qvel=d.qvel,
+            ctrl=d.ctrl,
+            warnings=d.warning.number,
+            speed=np.empty_like(d.qvel),
+            object_qpos=d.qpos[oq : oq + 7],
+            tcp_pos=d.xpos[tcp],
+            tcp_rot_t=d.xmat[tcp].reshape(3, 3).T,
+            tcp_body_pos=m.body_pos[tcp],
+            tcp_body_quat=m.body_quat[tcp],
+            pair_sign=pair_sign,
+            pair_finger=pair_finger,
+        )
     return views
 
 
-def _check_physics(v: _Views) -> None:
+def _check_physics(v: TrialViews) -> None:
     """Raise _SimFailure on any MuJoCo warning, non-finite state or runaway speed."""
     counts = v.warnings
     if any_(counts):
@@ -141,7 +149,7 @@ def _check_physics(v: _Views) -> None:
     _check_speed(v)
 
 
-def _check_speed(v: _Views) -> np.ndarray:
+def _check_speed(v: TrialViews) -> np.ndarray:
     """The cheap check run every few steps (returns |qvel|, valid until the next call); the
     full one ends each phase.
 
@@ -157,18 +165,19 @@ def _check_speed(v: _Views) -> np.ndarray:
     return speed
 
 
-def _penetrations(scene: Scene) -> tuple[bool, bool]:
-    """(gripper overlaps object, gripper overlaps environment) in the current configuration."""
+def _worst_penetration(scene: Scene) -> int:
+    """The highest ``PAIR_*`` code among the pairs that penetrate deeper than the collision
+    tolerance in the current configuration (gripper-object outranks gripper-environment);
+    PAIR_OTHER when nothing does."""
     d = scene.data
     if d.ncon == 0:
-        return False, False
+        return PAIR_OTHER
     contact = d.contact  # a new wrapper at each access: read once
     deep = contact.dist < -scene.options.collision_tolerance
     if not any_(deep):
-        return False, False
+        return PAIR_OTHER
     geom = contact.geom[deep]
-    worst = largest(scene.pair_kind[geom[:, 0], geom[:, 1]])
-    return bool(worst == PAIR_GRIPPER_OBJECT), bool(worst == PAIR_GRIPPER_ENV)
+    return int(largest(scene.pair_kind[geom[:, 0], geom[:, 1]]))
 
 
 def initial_qpos(scene: Scene, preshape: str) -> np.ndarray:
@@ -176,33 +185,47 @@ def initial_qpos(scene: Scene, preshape: str) -> np.ndarray:
 
     Cached per preshape in the scene and shared by every trial, so it is read-only.
     """
-    key = ("qpos0", preshape)
-    if key not in scene.extra:
+    cached = scene.cache.qpos0
+    if preshape not in cached:
         qpos = scene.model.qpos0.copy()
         oq = scene.object_qpos
         qpos[oq : oq + 3] = scene.pose_world_obj.pos
         qpos[oq + 3 : oq + 7] = scene.pose_world_obj.quat
         qpos[scene.joint_qpos] = scene.gripper.open_qpos(preshape)
         qpos.flags.writeable = False
-        scene.extra[key] = qpos
-    return scene.extra[key]
+        cached[preshape] = qpos
+    return cached[preshape]
 
 
-def _finger_contacts(scene: Scene, v: _Views, pos_obj: np.ndarray, rot_obj: np.ndarray):
-    """Contacts between finger geoms and the object, in the object frame.
+class _FingerContacts(NamedTuple):
+    """The c contacts between finger geoms and the object at one instant."""
+
+    pos_obj: np.ndarray  # (c, 3) float, m, object frame
+    normal_obj: np.ndarray  # (c, 3) float, unit, object frame, from the finger into the object
+    force: np.ndarray  # (c,) float, N, normal force
+    finger: np.ndarray  # (c,) int16, finger index
+    pos_world: np.ndarray  # (c, 3) float, m, world frame
+
+
+_NO_CONTACTS = _FingerContacts(_NO_POINTS, _NO_POINTS, _NO_VALUES, _NO_FINGERS, _NO_POINTS)
+
+
+def _finger_contacts(
+    scene: Scene, v: TrialViews, pos_obj: np.ndarray, rot_obj: np.ndarray
+) -> _FingerContacts:
+    """Contacts between finger geoms and the object, in the object frame (and the world's).
 
     pos_obj, rot_obj : the object's world position (3,) and rotation matrix (3, 3).
-    Returns (positions, normals, normal forces, finger indices); also the world positions.
     """
     m, d = scene.model, scene.data
     if d.ncon == 0:
-        return _NO_POINTS, _NO_POINTS, _NO_VALUES, _NO_FINGERS, _NO_POINTS
+        return _NO_CONTACTS
     contact = d.contact  # a new wrapper at each access: read once
     geom1, geom2 = contact.geom.T
     sign = v.pair_sign[geom1, geom2]
     (chosen,) = sign.nonzero()
     if len(chosen) == 0:
-        return _NO_POINTS, _NO_POINTS, _NO_VALUES, _NO_FINGERS, _NO_POINTS
+        return _NO_CONTACTS
     if m.opt.cone == _ELLIPTIC:
         # With elliptic cones a contact's first constraint row is its normal force, which is
         # what mj_contactForce copies out (a contact outside the constraints has none).
@@ -219,28 +242,31 @@ def _finger_contacts(scene: Scene, v: _Views, pos_obj: np.ndarray, rot_obj: np.n
     pos_world = contact.pos[chosen]
     fingers = v.pair_finger[geom1[chosen], geom2[chosen]]
     # Row vectors: v @ R is R^T v, world → object frame.
-    return (pos_world - pos_obj) @ rot_obj, normal @ rot_obj, force, fingers, pos_world
+    return _FingerContacts(
+        (pos_world - pos_obj) @ rot_obj, normal @ rot_obj, force, fingers, pos_world
+    )
 
 
-def _visual_metrics(scene: Scene, contacts, pos_obj: np.ndarray, rot_obj: np.ndarray) -> dict:
+def _visual_metrics(
+    scene: Scene, contacts: _FingerContacts, pos_obj: np.ndarray, rot_obj: np.ndarray
+) -> dict[str, float]:
     """Q1-Q3 of the grasp after closing, as a camera under a clear table would see it.
 
     One point per finger (the force-weighted centroid of its contacts), the object's centre of
     mass and outline (its convex-hull vertices: the farthest outline point from the centre of
     mass, which Q2 needs, is always one of them), all projected on the world x-y plane.
     """
-    _, _, force, finger, pos_world = contacts
-    if len(force) == 0:
+    if len(contacts.force) == 0:
         return {}
     # The arrays are the trial's own, well formed: skip the public functions' validation.
-    points = finger_centroids_unchecked(pos_world[:, :2], force, finger)
+    points = finger_centroids_unchecked(contacts.pos_world[:, :2], contacts.force, contacts.finger)
     com = scene.data.xipos[scene.object_body][:2]
     outline = (scene.hull_obj @ rot_obj.T + pos_obj)[:, :2]
     quality = visual_quality_unchecked(points, com, outline)
     return {"q1": quality.q1, "q2": quality.q2, "q3": quality.q3}
 
 
-def _object_pose(v: _Views) -> tuple[np.ndarray, np.ndarray]:
+def _object_pose(v: TrialViews) -> tuple[np.ndarray, np.ndarray]:
     """The object's world position (3,) and rotation matrix (3, 3), from its free joint."""
     q = v.object_qpos
     rot = np.empty(9)
@@ -248,7 +274,7 @@ def _object_pose(v: _Views) -> tuple[np.ndarray, np.ndarray]:
     return q[:3].copy(), rot.reshape(3, 3)
 
 
-def _object_in_tcp(v: _Views) -> np.ndarray:
+def _object_in_tcp(v: TrialViews) -> np.ndarray:
     """Object origin expressed in the TCP frame (m)."""
     return v.tcp_rot_t @ (v.object_qpos[:3] - v.tcp_pos)
 
@@ -265,7 +291,7 @@ def run_trial(scene: Scene, pose_obj_tcp: SE3, preshape: str) -> TrialResult:
 
 
 def tcp_in_world(
-    scene: Scene, pos_obj_tcp: np.ndarray, quat_obj_tcp: np.ndarray
+    scene: Scene, pos_obj_tcp: ArrayLike, quat_obj_tcp: ArrayLike
 ) -> tuple[np.ndarray, np.ndarray]:
     """TCP poses from the object frame to the world: (..., 3) m and (..., 4) wxyz, row by row.
 
@@ -317,10 +343,7 @@ def open_gripper_collision(
     v.qpos[:] = initial_qpos(scene, preshape)
     mujoco.mj_kinematics(m, d)
     mujoco.mj_collision(m, d)
-    hits_object, hits_env = _penetrations(scene)
-    if hits_object:
-        return "object_collision"
-    return "collision" if hits_env else None
+    return _COLLISION_OF_PAIR.get(_worst_penetration(scene))
 
 
 def collision_result(outcome: str) -> TrialResult:
@@ -333,35 +356,26 @@ def close_grasp(scene: Scene, pose_obj_tcp: SE3, preshape: str) -> str | None:
     trial lifts from (for pictures of the grasp). Returns the collision outcome, or None.
     """
     pos_world, quat_world = tcp_in_world(scene, pose_obj_tcp.pos, pose_obj_tcp.quat)
+    collision = open_gripper_collision(scene, pos_world, quat_world, preshape)
+    if collision is not None:
+        return collision
     try:
-        result = _run(scene, pos_world, quat_world, preshape, False)
+        _close(scene, preshape)
     except _SimFailure:
         return "sim_failure"
-    return result.outcome if result.outcome in ("collision", "object_collision") else None
+    return None
 
 
-@dataclass(frozen=True)
-class _Plan:
-    """What every trial of one (scene, preshape) does the same way, worked out once."""
-
-    close_ctrl: np.ndarray  # ctrl of the gripper's actuators while closing
-    opening_cmd: float  # finger opening the closing target asks for, m
-    max_close: int  # steps
-    min_close: int  # steps before fingers may count as stopped
-    lift_speeds: np.ndarray  # (chunks,) lift actuator ctrl of each chunk of the lift, m/s
-    hold_steps: int
-
-
-def _plan(scene: Scene, preshape: str) -> _Plan:
-    key = ("plan", preshape)
-    plan = scene.extra.get(key)
+def _trial_plan(scene: Scene, preshape: str) -> TrialPlan:
+    """The scene's TrialPlan of ``preshape``, worked out at its first trial."""
+    plan = scene.cache.plans.get(preshape)
     if plan is None:
         opts, gripper = scene.options, scene.gripper
         # The lift actuator integrates its ctrl (a speed): holding each chunk's mean speed of
         # the minimum-jerk profile puts the target exactly on the profile at every chunk's end.
         chunks = max(1, int(round(opts.lift_time / opts.timestep)) // _CHECK_EVERY)
         heights = scene.context.lift_height * minimum_jerk(np.arange(chunks + 1) / chunks)
-        plan = scene.extra[key] = _Plan(
+        plan = scene.cache.plans[preshape] = TrialPlan(
             close_ctrl=np.asarray(gripper.close_ctrl(preshape), dtype=float),
             opening_cmd=gripper.opening(gripper.closed_qpos(preshape)),
             max_close=int(round(opts.close_time_max / opts.timestep)),
@@ -373,24 +387,47 @@ def _plan(scene: Scene, preshape: str) -> _Plan:
 
 
 def _run(
-    scene: Scene,
-    pos_world_tcp: np.ndarray,
-    quat_world_tcp: np.ndarray,
-    preshape: str,
-    lift: bool = True,
+    scene: Scene, pos_world_tcp: np.ndarray, quat_world_tcp: np.ndarray, preshape: str
 ) -> TrialResult:
-    m, d, opts, gripper = scene.model, scene.data, scene.options, scene.gripper
+    """Place the open gripper, close, lift and hold; the trial's result."""
     collision = open_gripper_collision(scene, pos_world_tcp, quat_world_tcp, preshape)
     if collision is not None:
         return collision_result(collision)
+    closed = _close(scene, preshape)
+    if len(closed.contacts.finger) == 0:
+        return TrialResult(
+            "failure_missed",
+            reason="no finger touches the object after closing",
+            sim_time=scene.data.time,
+            steps=closed.steps,
+            **closed.measured,
+        )
+    return _lift_and_hold(scene, closed)
 
+
+@dataclass(frozen=True)
+class _Closed:
+    """Where a trial stands once the fingers have closed: what the lift starts from."""
+
+    plan: TrialPlan
+    steps: int  # MuJoCo steps taken since the reset
+    contacts: _FingerContacts  # finger-object contacts after closing
+    measured: dict[str, Any]  # TrialResult attributes measured up to here, by name
+
+
+def _close(scene: Scene, preshape: str) -> _Closed:
+    """Reset the trial and close the fingers until they stop (or time runs out).
+
+    The open gripper must already be placed, without collision, by
+    :func:`open_gripper_collision`. Raises _SimFailure.
+    """
+    m, d = scene.model, scene.data
     v = _views(scene)
     qpos0 = initial_qpos(scene, preshape)
     mujoco.mj_resetData(m, d)
     v.qpos[:] = qpos0
 
-    # Close until the fingers stop (or time runs out).
-    plan = _plan(scene, preshape)
+    plan = _trial_plan(scene, preshape)
     start_obj = v.object_qpos[:3].copy()
     v.ctrl[scene.actuators] = plan.close_ctrl
     joint_dof = scene.joint_dof
@@ -403,31 +440,27 @@ def _run(
             break
     _check_physics(v)
     disp_close = norm(v.object_qpos[:3] - start_obj)
-    opening = gripper.opening(v.qpos[scene.joint_qpos])
+    opening = scene.gripper.opening(v.qpos[scene.joint_qpos])
     pos_now, rot_now = _object_pose(v)
     contacts = _finger_contacts(scene, v, pos_now, rot_now)
-    base = dict(
+    measured = dict(
         **_visual_metrics(scene, contacts, pos_now, rot_now),
-        contact_pos=contacts[0],
-        contact_normal=contacts[1],
-        contact_force=contacts[2],
-        contact_finger=contacts[3],
+        contact_pos=contacts.pos_obj,
+        contact_normal=contacts.normal_obj,
+        contact_force=contacts.force,
+        contact_finger=contacts.finger,
         finger_opening_cmd=plan.opening_cmd,
         finger_opening=opening,
         disp_close=disp_close,
     )
-    if not lift:
-        return TrialResult("closed", sim_time=d.time, steps=steps, **base)
-    if len(contacts[3]) == 0:
-        return TrialResult(
-            "failure_missed",
-            reason="no finger touches the object after closing",
-            sim_time=d.time,
-            steps=steps,
-            **base,
-        )
+    return _Closed(plan, steps, contacts, measured)
 
-    # Lift along world +z on a minimum-jerk profile (chunk by chunk, see _plan), then hold.
+
+def _lift_and_hold(scene: Scene, closed: _Closed) -> TrialResult:
+    """Lift along world +z on a minimum-jerk profile (chunk by chunk, see _trial_plan), hold,
+    and judge. Raises _SimFailure."""
+    m, d, opts = scene.model, scene.data, scene.options
+    v, plan, steps, base = _views(scene), closed.plan, closed.steps, closed.measured
     rel0 = _object_in_tcp(v)
     rel0_list = rel0.tolist()  # math.dist reads floats, faster from a list than from an array
     lift_actuator, drop_limit = scene.lift_actuator, 2 * opts.drop_tolerance
@@ -450,17 +483,23 @@ def _run(
     steps += len(plan.lift_speeds) * _CHECK_EVERY + plan.hold_steps
     _check_physics(v)
     disp_lift = norm(_object_in_tcp(v) - rel0)
-    held = _finger_contacts(scene, v, *_object_pose(v))[3]
+    held = _finger_contacts(scene, v, *_object_pose(v)).finger
     n_touching = len(set(held.tolist()))
-    base["disp_lift"] = disp_lift
     if (
-        n_touching >= min(gripper.min_contact_fingers, scene.n_fingers)
+        n_touching >= min(scene.gripper.min_contact_fingers, scene.n_fingers)
         and disp_lift < opts.drop_tolerance
     ):
-        return TrialResult("success", sim_time=d.time, steps=steps, **base)
+        return TrialResult("success", sim_time=d.time, steps=steps, disp_lift=disp_lift, **base)
     reason = (
         f"object moved {disp_lift * 1000:.0f} mm relative to the gripper"
         if disp_lift >= opts.drop_tolerance
         else f"only {n_touching} finger(s) touch the object after the lift"
     )
-    return TrialResult("failure_dropped", reason=reason, sim_time=d.time, steps=steps, **base)
+    return TrialResult(
+        "failure_dropped",
+        reason=reason,
+        sim_time=d.time,
+        steps=steps,
+        disp_lift=disp_lift,
+        **base,
+    )
