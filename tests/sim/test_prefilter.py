@@ -387,3 +387,189 @@ def test_a_batch_gives_the_same_rows_with_and_without_the_filter(gripper, presha
     )
     pd.testing.assert_frame_equal(fast, slow)
     assert (fast.outcome == "object_collision").sum() > 100
+
+
+# --- the environment: planes, boxes and meshes of any context --------------------------------
+
+_BESIDE = None  # set by _user_context
+
+
+def _user_context():
+    """A user context: a tilted support, a box obstacle beside the object, a mesh rock."""
+    from grasplens.geometry.se3 import SE3
+    from grasplens.sim.contexts import Box, Context, MeshElement, Placement, Plane
+
+    rock = ((0.0, 0.0, 0.0), (0.05, 0.0, 0.0), (0.0, 0.05, 0.0), (0.0, 0.0, 0.05))
+    return Context(
+        "beside_box",
+        gravity=9.81,
+        elements=(
+            Plane("ground", SE3(pos=(0.0, 0.0, -0.002), quat=(0.999, 0.02, 0.01, 0.0))),
+            Box("crate", (0.03, 0.1, 0.06), SE3(pos=(0.09, 0.0, 0.06), quat=(0.98, 0, 0, 0.2))),
+            MeshElement("rock", rock, pose=SE3(pos=(-0.12, 0.0, 0.0))),
+        ),
+        placement=Placement.resting(0),
+    )
+
+
+@functools.cache
+def _env_case(gripper: str, obj: str, context: str):
+    """(config, scene, world TCP positions, world TCP quaternions): the run's hypotheses and as
+    many random poses near the object (many graze the elements)."""
+    config = RunConfig(objects=(obj,), contexts=("free_float",), hypotheses=1000, gripper=gripper)
+    model = load_run_objects(config)[0]
+    ctx = _user_context() if context == "user" else config.context(context)
+    scene = build_scene(model, config.make_gripper(), ctx, config.sim)
+    h = config.make_sampler(scene.pose_world_obj).sample(model.mesh, 0, np.arange(1000))
+    w = scene.pose_world_obj
+    rng = np.random.default_rng(5)
+    direction = rng.normal(size=(1000, 3))
+    direction /= np.linalg.norm(direction, axis=1, keepdims=True)
+    pos_world = np.concatenate(
+        [
+            h.pos @ w.rotation.T + w.translation,
+            w.translation + direction * rng.uniform(0, 0.2, (1000, 1)),
+        ]
+    )
+    quat_world = np.concatenate(
+        [quat_multiply(np.array(w.quat), h.quat), random_quaternion(rng, 1000)]
+    )
+    return config, scene, pos_world, quat_world
+
+
+ENV_SCENES = [
+    ("parallel_jaw", "mug", "table:0"),
+    ("parallel_jaw", "mug", "bin:0"),
+    ("parallel_jaw", "box", "shelf:0"),
+    ("parallel_jaw", "cylinder", "user"),
+    ("sdh", "mug", "bin:0"),
+    ("sdh", "box", "shelf:0"),
+    ("soft_hand", "mug", "shelf:0"),
+    ("soft_hand", "box", "user"),
+]
+
+
+@pytest.mark.parametrize(("gripper", "obj", "context"), ENV_SCENES)
+def test_environment_flags_are_collisions_by_mujoco(gripper, obj, context):
+    config, scene, pos_world, quat_world = _env_case(gripper, obj, context)
+    preshape = config.resolved_preshapes()[0]
+    overlap = OverlapFilter.from_scene(scene, preshape)
+    assert overlap.n_environment_pairs > 0
+    on_env = overlap.sure_environment_collision(pos_world, quat_world)
+    on_object = overlap.sure_object_overlap(pos_world, quat_world)
+    assert on_env.shape == (len(pos_world),) and on_env.dtype == bool
+    verdicts = np.array(
+        [
+            open_gripper_collision(scene, p, q, preshape) or "none"
+            for p, q in zip(pos_world, quat_world, strict=True)
+        ]
+    )
+    wrong = {int(k): verdicts[k] for k in np.flatnonzero(on_env & (verdicts != "collision"))}
+    assert not wrong, f"flagged as environment collisions but MuJoCo says: {wrong}"
+    wrong = {
+        int(k): verdicts[k] for k in np.flatnonzero(on_object & (verdicts != "object_collision"))
+    }
+    assert not wrong, f"flagged as object collisions but MuJoCo says: {wrong}"
+    assert not (on_env & on_object).any()
+    # Not vacuous: it finds a good share of MuJoCo's environment collisions.
+    assert on_env.sum() > 0.5 * (verdicts == "collision").sum() > 0
+
+
+def test_a_batch_with_environment_rejections_gives_the_same_rows():
+    # What run_batch would store if it also rejected the flagged environment collisions: the
+    # same rows as MuJoCo's own check (wall time aside).
+    from grasplens.sim.trial import collision_result
+
+    config, scene, pos_world, quat_world = _env_case("sdh", "mug", "bin:0")
+    preshape = config.resolved_preshapes()[0]
+    overlap = OverlapFilter.from_scene(scene, preshape)
+    flags = overlap.sure_environment_collision(pos_world, quat_world)
+    rejected = collision_result("collision")
+    for k in np.flatnonzero(flags):
+        simulated = run_trial_world(scene, pos_world[k], quat_world[k], preshape)
+        assert (simulated.outcome, simulated.reason) == (rejected.outcome, rejected.reason)
+        assert (simulated.steps, simulated.sim_time, len(simulated.contact_force)) == (0, 0.0, 0)
+
+
+def test_mesh_elements_are_left_to_mujoco():
+    from grasplens.geometry.se3 import SE3
+    from grasplens.sim.contexts import Context, MeshElement
+
+    rock = ((0.0, 0.0, 0.0), (0.3, 0.0, 0.0), (0.0, 0.3, 0.0), (0.0, 0.0, 0.3))
+    ctx = Context("rock", elements=(MeshElement("rock", rock, pose=SE3((0.05, 0.0, 0.0))),))
+    config = RunConfig(objects=("box",), hypotheses=10)
+    scene = build_scene(load_run_objects(config)[0], config.make_gripper(), ctx, config.sim)
+    overlap = OverlapFilter.from_scene(scene, "c0")
+    assert overlap.n_environment_pairs == 0
+    assert not overlap.sure_environment_collision(np.zeros((3, 3)), np.tile(IDENTITY, (3, 1))).any()
+
+
+def test_free_float_and_disabled_contacts_decide_no_environment():
+    _, scene, pos_world, quat_world = _case("parallel_jaw", "box", "free_float")
+    overlap = OverlapFilter.from_scene(scene, "c0")
+    assert overlap.n_environment_pairs == 0
+    assert not overlap.sure_environment_collision(pos_world, quat_world).any()
+    _, scene, pos_world, quat_world = _env_case("parallel_jaw", "mug", "bin:0")
+    m = scene.model
+    saved = m.opt.disableflags
+    try:
+        m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+        overlap = OverlapFilter.from_scene(scene, "c0")
+    finally:
+        m.opt.disableflags = saved
+    assert overlap.n_environment_pairs == 0
+    assert not overlap.sure_environment_collision(pos_world, quat_world).any()
+
+
+def test_environment_test_checks_shapes_and_ignores_bad_values():
+    _, scene, _, _ = _env_case("parallel_jaw", "mug", "table:0")
+    overlap = OverlapFilter.from_scene(scene, "c0")
+    with pytest.raises(SimulationError, match=r"pos_world_tcp has shape \(3,\); expected \(B, 3\)"):
+        overlap.sure_environment_collision(np.zeros(3), np.zeros((1, 4)))
+    deep = np.array([[0.3, 0.3, -0.5]] * 3)  # far below the table, far from the object
+    quat = np.array([IDENTITY, [np.nan, 0, 0, 0], [0, 0, 0, 0]])
+    np.testing.assert_array_equal(
+        overlap.sure_environment_collision(deep, quat), [True, False, False]
+    )
+
+
+@functools.cache
+def _plane_and_box() -> tuple[mujoco.MjModel, mujoco.MjData]:
+    xml = """<mujoco><worldbody>
+      <geom type="plane" size="0 0 1"/>
+      <body><freejoint/><geom type="box" size="0.5 0.5 0.5"/></body>
+    </worldbody></mujoco>"""
+    model = mujoco.MjModel.from_xml_string(xml)
+    return model, mujoco.MjData(model)
+
+
+def _half_space_flag(threshold, half, pos, quat) -> bool:
+    """Whether the half-space test flags a box (half extents, TCP pose) below the plane z = 0."""
+    from grasplens.sim.overlap_tests import HalfSpaces
+
+    gripper = (np.array([BOX]), np.zeros((1, 3)), np.eye(3)[None], np.array([half]))
+    planes = HalfSpaces(threshold, *gripper, np.array([[0.0, 0.0, 1.0]]), np.zeros(1), [(0, 0)])
+    rot = quat_to_matrix(np.asarray(quat, float)[None] / np.linalg.norm(quat))
+    return bool(planes.sure(np.asarray(pos, float)[None], rot)[0])
+
+
+def test_half_space_depth_never_exceeds_what_mujoco_reports():
+    # The safety claim for planes: at a threshold just above MuJoCo's deepest plane-box contact
+    # nothing is flagged, for random boxes, including the ties (a cube turned 45 degrees puts
+    # corners level with its centre, and MuJoCo's first four corners may miss the deepest).
+    rng = np.random.default_rng(13)
+    m, d = _plane_and_box()
+    found = 0
+    cases = [(np.full(3, 0.05), _quat_about("x", np.pi / 4)), (np.full(3, 0.05), IDENTITY)]
+    cases += [(rng.uniform(0.002, 0.1, 3), random_quaternion(rng)) for _ in range(400)]
+    for half, quat in cases:
+        m.geom_size[1] = half
+        m.geom_rbound[1] = np.linalg.norm(half)
+        pos = np.array([0.0, 0.0, rng.uniform(-0.1, 0.1)])
+        d.qpos[:] = np.concatenate([pos, quat])
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_collision(m, d)
+        mj_depth = max([-d.contact.dist[i] for i in range(d.ncon)], default=0.0)
+        assert not _half_space_flag(mj_depth + 1e-9, half, pos, quat)
+        found += mj_depth > 1e-6 and _half_space_flag(mj_depth - 1e-6, half, pos, quat)
+    assert found > 150  # and most of the time it finds that very depth

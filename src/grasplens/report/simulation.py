@@ -38,6 +38,7 @@ from grasplens.report.plots import (
 )
 
 __all__ = [
+    "context_table",
     "load_meshes",
     "simulation_meta",
     "simulation_sections",
@@ -79,14 +80,53 @@ def _open(outs: Outs) -> list[_Database]:
     return databases
 
 
+def _stored_contexts(db: _Database) -> list[str]:
+    """The context names a run stores trials under: its plan's (a context file's ``name``, not
+    its path), else the configuration's (older run.json files)."""
+    plan = db.run.get("plan")
+    names = plan.get("contexts") if isinstance(plan, Mapping) else None
+    return [str(c) for c in (names if isinstance(names, list) else db.config.get("contexts", []))]
+
+
 def _context_order(databases: Sequence[_Database], present: Sequence[str]) -> list[str]:
     """Contexts in run-configuration order, then any others found in the data, sorted."""
     order: list[str] = []
     for db in databases:
-        for c in db.config.get("contexts", []):
+        for c in _stored_contexts(db):
             if c not in order:
-                order.append(str(c))
+                order.append(c)
     return [c for c in order if c in set(present)] + sorted(set(present) - set(order))
+
+
+def context_table(databases: Sequence[tuple[str, Mapping[str, Any]]]) -> pd.DataFrame:
+    """What each context of the given run configurations holds: one row per context.
+
+    databases : ``(label, run configuration)`` pairs. Columns ``context`` (the stored name),
+    ``environment`` (gravity, placement, elements; :meth:`~grasplens.sim.contexts.Context.
+    describe`) and ``source`` (the name or context file it was given as). A context that cannot
+    be rebuilt (a context file since removed) is described by why.
+    """
+    from grasplens.sim.context_files import resolve_context
+    from grasplens.sim.contexts import DEFAULT_TABLE_FRICTION
+
+    rows: list[dict[str, str]] = []
+    seen: set[str] = set()
+    for _label, config in databases:
+        friction = config.get("table_friction", DEFAULT_TABLE_FRICTION)
+        for spec in config.get("contexts", []):
+            if str(spec) in seen:
+                continue
+            seen.add(str(spec))
+            try:
+                context = resolve_context(str(spec), table_friction=friction)
+            except Exception as exc:  # only this description is lost
+                rows.append({"context": str(spec), "environment": f"not shown: {exc}",
+                             "source": str(spec)})  # fmt: skip
+                continue
+            rows.append(
+                {"context": context.name, "environment": context.describe(), "source": str(spec)}
+            )
+    return pd.DataFrame(rows, columns=["context", "environment", "source"])
 
 
 def _percent(rate: float) -> str:
@@ -197,6 +237,10 @@ def simulation_sections(
     contexts = _context_order(databases, table["context"].unique())
 
     rates = [
+        table_html(
+            context_table([(db.name, db.config) for db in databases]),
+            caption="Contexts: the world each grasp was tried in",
+        ),
         paragraph_html(
             "Success rate without colliding grasps (successes / simulated, collisions never "
             "simulated) / with colliding grasps (successes / all trials), as in seed 001 "

@@ -19,7 +19,8 @@ from grasplens.errors import ConfigError
 from grasplens.geometry.se3 import SE3
 from grasplens.grippers import Gripper, get_gripper
 from grasplens.objects.loading import MAX_FACES
-from grasplens.sim.contexts import DEFAULT_TABLE_FRICTION, Context, parse_context
+from grasplens.sim.context_files import resolve_context
+from grasplens.sim.contexts import CONTEXT_KINDS, DEFAULT_TABLE_FRICTION, Context, is_context_file
 
 if TYPE_CHECKING:
     from grasplens.runner.plan import RunPlan
@@ -87,7 +88,9 @@ class RunConfig:
 
     objects : object specs (built-in name, size syntax or mesh path).
     preshapes : gripper preshapes; empty means the gripper's default, ("all",) every preshape.
-    contexts : context names (``free_float``, ``table:K``).
+    contexts : context names (``free_float``, ``table:K``, ``bin:K``, ``shelf:K``) or TOML context
+        files (paths ending in ``.toml``); kept canonical (``table:0``; a file's absolute path).
+        Trials are stored under each context's name (:meth:`context_names`).
     hypotheses : hypothesis ids 0 .. hypotheses-1 are run in every context and preshape.
     gripper_params : overrides of the gripper's parameters (e.g. ``grip_force``).
     neighbourhood : instead of ids 0 .. hypotheses-1, the perturbed neighbours of these parent
@@ -127,15 +130,21 @@ class RunConfig:
             raise ConfigError(f"object {twice[0]!r} is given twice; give each object once")
         if not self.contexts:
             raise ConfigError("a run needs at least one context")
-        # Canonical names (' table:00' -> 'table:0') before anything is stored or looked up.
-        canonical = tuple(parse_context(c).name for c in self.contexts)
-        for i, name in enumerate(canonical):
-            if name in canonical[:i]:
-                first = self.contexts[canonical.index(name)]
+        # Canonical names (' table:00' -> 'table:0', a context file's absolute path) before
+        # anything is stored or looked up; two contexts stored under one name are refused.
+        given = tuple(os.fspath(c) if isinstance(c, os.PathLike) else c for c in self.contexts)
+        parsed = [resolve_context(c, table_friction=self.table_friction) for c in given]
+        names = [context.name for context in parsed]
+        for i, name in enumerate(names):
+            if name in names[:i]:
+                first = given[names.index(name)]
                 raise ConfigError(
-                    f"contexts {first!r} and {self.contexts[i]!r} are both {name!r}; give each "
-                    "context once"
+                    f"contexts {first!r} and {given[i]!r} are both {name!r}; give each context once"
                 )
+        canonical = tuple(
+            str(Path(c.strip()).expanduser().resolve()) if is_context_file(c) else context.name
+            for c, context in zip(given, parsed, strict=True)
+        )
         object.__setattr__(self, "contexts", canonical)
         _check_count("hypotheses", self.hypotheses, 1, MAX_HYPOTHESES)
         _check_count("seed", self.seed, 0, MAX_SEED)
@@ -157,8 +166,6 @@ class RunConfig:
                 f"parents x {nb.k} neighbours; build it with RunConfig.with_neighbourhood"
             )
         # Fail early, at the boundary, on names that would only fail inside a worker.
-        for name in self.contexts:
-            self.context(name)
         self.resolved_preshapes()
 
     def with_neighbourhood(self, neighbourhood: Neighbourhood) -> RunConfig:
@@ -215,7 +222,21 @@ class RunConfig:
         return self.preshapes
 
     def context(self, name: str) -> Context:
-        return parse_context(name, table_friction=self.table_friction)
+        """The context ``name``: a built-in name (``table:0``), a context file's path, or the
+        stored name of one of this run's context files (the file is read again)."""
+        kind = name.strip().partition(":")[0] if isinstance(name, str) else None
+        if isinstance(name, str) and not is_context_file(name) and kind not in CONTEXT_KINDS:
+            for spec in self.contexts:
+                if is_context_file(spec):
+                    context = resolve_context(spec)
+                    if context.name == name:
+                        return context
+        return resolve_context(name, table_friction=self.table_friction)
+
+    def context_names(self) -> tuple[str, ...]:
+        """The names the run's trials are stored under, in ``contexts`` order (a context
+        file's ``name``, not its path)."""
+        return tuple(resolve_context(c).name if is_context_file(c) else c for c in self.contexts)
 
     @classmethod
     def from_dict(cls, d: dict) -> RunConfig:

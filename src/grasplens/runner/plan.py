@@ -23,7 +23,7 @@ import numpy as np
 from grasplens.errors import ConfigError
 from grasplens.geometry.se3 import SE3
 from grasplens.grippers import Gripper
-from grasplens.sim.contexts import Context
+from grasplens.sim.contexts import Context, is_context_file
 
 if TYPE_CHECKING:
     from grasplens.objects import ObjectModel
@@ -57,7 +57,8 @@ class RunPlan:
     contexts : parsed contexts, in ``config.contexts`` order.
     preshapes : the preshapes every hypothesis is tried with.
     inputs : for every input file (object meshes, a user gripper's model, adapter and the files
-        they reference): ``{"role", "name", "path", "sha256"}``; built-ins have no file.
+        they reference, context files): ``{"role", "name", "path", "sha256"}``; built-ins have
+        no file.
     key : sha256 of :meth:`identity` and the configuration; names this plan in per-process caches.
     """
 
@@ -213,6 +214,25 @@ def _check_distinct_names(specs: tuple[str, ...], objects: list[ObjectModel]) ->
         first[obj.name] = spec
 
 
+def _contexts(config: RunConfig) -> tuple[tuple[Context, ...], list[dict[str, Any]]]:
+    """The run's contexts, and an input entry for each context file (hashed from the very
+    bytes its context was read from)."""
+    from grasplens.sim.context_files import read_context_file
+
+    contexts, inputs = [], []
+    for spec in config.contexts:
+        if not is_context_file(spec):
+            contexts.append(config.context(spec))
+            continue
+        read = read_context_file(spec)
+        contexts.append(read.context)
+        inputs.append(
+            {"role": "context file", "name": read.context.name, "path": read.path,
+             "sha256": read.sha256}
+        )  # fmt: skip
+    return tuple(contexts), inputs
+
+
 def resolve_plan(config: RunConfig) -> RunPlan:
     """Load the objects and build the gripper of ``config`` once: see :meth:`RunConfig.resolve`."""
     from grasplens.runner.config import load_run_objects
@@ -221,10 +241,11 @@ def resolve_plan(config: RunConfig) -> RunPlan:
     _check_distinct_names(config.objects, objects)
     gripper = config.make_gripper()
     preshapes = config.resolved_preshapes(gripper)
-    contexts = tuple(config.context(name) for name in config.contexts)
+    contexts, context_inputs = _contexts(config)
     inputs = tuple(
         [_object_input(s, o) for s, o in zip(config.objects, objects, strict=True)]
         + _gripper_inputs(gripper)
+        + context_inputs
     )
     plan = RunPlan(config, tuple(objects), gripper, contexts, preshapes, inputs)
     identity = {"plan": plan.identity(), "config": plan.config_dict()}

@@ -27,6 +27,19 @@ Why a flag is safe
     margin (1 mm by default), which absorbs rounding and the small error of skipping the
     edge-edge axes of nearly parallel edges (of the order of 1e-9 x the box size).
 
+The environment
+    :meth:`OverlapFilter.sure_environment_collision` decides the other rejection, ``collision``
+    (the open gripper penetrates an element of the context and not the object, which would
+    win). It reads each element's shape from the scene, the same data the scene was built
+    from: a plane is a half-space, and a gripper box's depth in it is what MuJoCo's plane-box
+    collider reports (the deepest of the corners on the plane's side of the box's centre; when
+    rounding could make MuJoCo pick other corners, only the centre's depth, which every corner
+    it reports exceeds, is trusted); a sphere's is its radius minus its centre's height; box
+    elements are tested like object boxes above. A pose is flagged only if, besides, a
+    separating axis keeps every gripper geom's bounding box (MuJoCo's ``geom_aabb``) more than
+    the safety margin from every object geom's: then no object contact exists at all. Mesh
+    elements, and gripper geoms other than boxes and spheres, are left to MuJoCo.
+
 What it does not decide
     ``False`` means "not sure", never "free": every hypothesis not flagged, every undecided
     pair type and every model the filter cannot reason about (explicit ``<pair>`` elements,
@@ -41,73 +54,28 @@ import numpy as np
 
 from grasplens.errors import SimulationError
 from grasplens.geometry.se3 import quat_to_matrix
-from grasplens.sim.scene import Scene
+from grasplens.sim.overlap_tests import (
+    BOX,
+    PLANE,
+    SPHERE,
+    HalfSpaces,
+    box_box_deeper,
+    check_poses,
+    collidable,
+    dynamic_contacts_only,
+    excluded,
+    sphere_in_box,
+)
+from grasplens.sim.scene import GeomRole, Scene
 from grasplens.sim.trial import initial_qpos
 
 __all__ = ["OverlapFilter"]
 
-_BOX = int(mujoco.mjtGeom.mjGEOM_BOX)
-_SPHERE = int(mujoco.mjtGeom.mjGEOM_SPHERE)
+_BOX, _SPHERE, _PLANE = BOX, SPHERE, PLANE
 _BLOCK = 1024  # hypotheses per block of work
 # Pair kinds, gripper geom first; -1: not decided.
 _BOX_BOX, _BOX_SPHERE, _SPHERE_BOX = 0, 1, 2
 _KINDS = {(_BOX, _BOX): _BOX_BOX, (_BOX, _SPHERE): _BOX_SPHERE, (_SPHERE, _BOX): _SPHERE_BOX}
-# Edge-edge axes shorter than this (the sine of the angle between the edges) are skipped; the
-# remaining axes then bound the depth to within about this fraction of the boxes' size.
-_MIN_EDGE_AXIS = 1e-9
-
-
-def _collidable(m: mujoco.MjModel, g: int, o: int) -> bool:
-    """Whether MuJoCo's dynamic collision detection may test geoms ``g`` and ``o``.
-
-    The contype/conaffinity rule and the body filters (same weld body, parent-child welds).
-    Explicit exclusions are handled by the caller.
-    """
-    if not (
-        (m.geom_contype[g] & m.geom_conaffinity[o]) or (m.geom_contype[o] & m.geom_conaffinity[g])
-    ):
-        return False
-    weld_g = int(m.body_weldid[m.geom_bodyid[g]])
-    weld_o = int(m.body_weldid[m.geom_bodyid[o]])
-    if weld_g == weld_o:
-        return False
-    parent_g = int(m.body_weldid[m.body_parentid[weld_g]])
-    parent_o = int(m.body_weldid[m.body_parentid[weld_o]])
-    filter_parent = not (m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_FILTERPARENT)
-    if filter_parent and weld_g and weld_o and (weld_g == parent_o or weld_o == parent_g):
-        return False
-    return True
-
-
-def _excluded(m: mujoco.MjModel, g: int, o: int) -> bool:
-    """Conservative: whether an ``<exclude>`` names the geoms' bodies or their weld bodies."""
-    if m.nexclude == 0:
-        return False
-    signature = np.asarray(m.exclude_signature, dtype=np.int64)
-    named = set(zip((signature >> 16).tolist(), (signature & 0xFFFF).tolist(), strict=True))
-    bg, bo = int(m.geom_bodyid[g]), int(m.geom_bodyid[o])
-    for a in (bg, int(m.body_weldid[bg])):
-        for b in (bo, int(m.body_weldid[bo])):
-            if (a, b) in named or (b, a) in named:
-                return True
-    return False
-
-
-def _dynamic_contacts_only(m: mujoco.MjModel) -> bool:
-    """Whether contacts come only from contype/conaffinity pairs, as the filter assumes.
-
-    False (the filter then decides nothing) with explicit ``<pair>`` elements, contacts
-    disabled, a contact-filter callback installed, or sleeping or IPC enabled (features whose
-    effect on which contacts exist the filter does not model).
-    """
-    disabled = mujoco.mjtDisableBit.mjDSBL_CONTACT | mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
-    enabled = mujoco.mjtEnableBit.mjENBL_SLEEP | mujoco.mjtEnableBit.mjENBL_IPC
-    return not (
-        m.npair
-        or m.opt.disableflags & disabled
-        or m.opt.enableflags & enabled
-        or mujoco.get_mjcb_contactfilter() is not None
-    )
 
 
 def _half_extents(geom_type: np.ndarray, size: np.ndarray) -> np.ndarray:
@@ -135,6 +103,8 @@ class OverlapFilter:
         object_rot: np.ndarray,
         object_size: np.ndarray,
         pairs: np.ndarray | None = None,
+        *,
+        environment: _Environment | None = None,
     ) -> None:
         """Low-level constructor from geometry; scenes use :meth:`from_scene`.
 
@@ -150,8 +120,13 @@ class OverlapFilter:
         pairs : (p, 2) int, optional
             (gripper index, object index) of the pairs that can collide; default all. Pairs
             of types other than box-box and box-sphere are ignored.
+        environment : what :meth:`sure_environment_collision` decides with (made by
+            :meth:`from_scene`); None decides nothing there.
         """
         self.threshold = float(threshold)
+        self._environment = environment
+        #: (gripper geom, environment element) pairs the environment test decides.
+        self.n_environment_pairs = 0 if environment is None else environment.n_pairs
         g_type = np.asarray(gripper_type, dtype=int).reshape(-1)
         o_type = np.asarray(object_type, dtype=int).reshape(-1)
         n_g, n_o = len(g_type), len(o_type)
@@ -164,7 +139,7 @@ class OverlapFilter:
         used_g = np.flatnonzero((kind >= 0).any(axis=1))
         used_o = np.flatnonzero((kind >= 0).any(axis=0))
         self._kind = kind[np.ix_(used_g, used_o)]
-        self.n_pairs = int((self._kind >= 0).sum())
+        self.n_pairs: int = int((self._kind >= 0).sum())
         g_type, o_type = g_type[used_g], o_type[used_o]
         self._g_pos = np.asarray(gripper_pos, dtype=float).reshape(n_g, 3)[used_g]
         self._g_rot = np.asarray(gripper_rot, dtype=float).reshape(n_g, 3, 3)[used_g]
@@ -239,25 +214,48 @@ class OverlapFilter:
         geom_pos = (d.geom_xpos - frame_pos) @ frame_rot
         geom_rot = frame_rot.T @ d.geom_xmat.reshape(-1, 3, 3)
 
-        gripper = np.flatnonzero(scene.geom_role == 1)
-        objects = np.flatnonzero(scene.geom_role == 0)
-        pairs = []
-        if _dynamic_contacts_only(m):
-            for i, g in enumerate(gripper):
-                for k, o in enumerate(objects):
-                    if _collidable(m, g, o) and not _excluded(m, g, o):
-                        pairs.append((i, k))
-        return cls(
-            threshold=scene.options.collision_tolerance + float(safety),
+        gripper = np.flatnonzero(scene.geom_role == GeomRole.GRIPPER)
+        objects = np.flatnonzero(scene.geom_role == GeomRole.OBJECT)
+        elements = np.flatnonzero(scene.geom_role == GeomRole.ENVIRONMENT)
+        decides = dynamic_contacts_only(m)
+
+        def can_touch(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+            """(len(a), len(b)) bool: which geom pairs MuJoCo's collision detection tests."""
+            touch = np.zeros((len(a), len(b)), dtype=bool)
+            for i, g in enumerate(a if decides else ()):
+                for k, o in enumerate(b):
+                    touch[i, k] = collidable(m, g, o) and not excluded(m, g, o)
+            return touch
+
+        threshold = scene.options.collision_tolerance + float(safety)
+        to_object = can_touch(gripper, objects)
+        in_tcp = dict(
             gripper_type=m.geom_type[gripper],
             gripper_pos=geom_pos[gripper],
             gripper_rot=geom_rot[gripper],
             gripper_size=m.geom_size[gripper],
+        )
+        environment = None
+        if decides and len(elements):
+            environment = _environment(
+                threshold,
+                in_tcp,
+                element_type=m.geom_type[elements],
+                element_pos=geom_pos[elements],
+                element_rot=geom_rot[elements],
+                element_size=m.geom_size[elements],
+                to_element=can_touch(gripper, elements),
+                clearance=_clearance(m, gripper, objects, geom_pos, geom_rot, to_object, safety),
+            )
+        return cls(
+            threshold=threshold,
+            **in_tcp,
             object_type=m.geom_type[objects],
             object_pos=geom_pos[objects],
             object_rot=geom_rot[objects],
             object_size=m.geom_size[objects],
-            pairs=np.array(pairs, dtype=np.intp).reshape(-1, 2),
+            pairs=np.argwhere(to_object).astype(np.intp).reshape(-1, 2),
+            environment=environment,
         )
 
     def sure_object_overlap(
@@ -279,17 +277,7 @@ class OverlapFilter:
             True where MuJoCo's check will report an object collision; False means undecided.
             Poses with non-finite values or a zero quaternion are never flagged.
         """
-        pos = np.asarray(pos_world_tcp, dtype=float)
-        quat = np.asarray(quat_world_tcp, dtype=float)
-        if pos.ndim != 2 or pos.shape[1] != 3:
-            raise SimulationError(f"pos_world_tcp has shape {pos.shape}; expected (B, 3)")
-        if quat.ndim != 2 or quat.shape[1] != 4:
-            raise SimulationError(f"quat_world_tcp has shape {quat.shape}; expected (B, 4)")
-        if len(pos) != len(quat):
-            raise SimulationError(
-                f"pos_world_tcp has {len(pos)} rows and quat_world_tcp {len(quat)}; "
-                "expected (B, 3) and (B, 4) with the same B"
-            )
+        pos, quat = check_poses(pos_world_tcp, quat_world_tcp)
         flags = np.zeros(len(pos), dtype=bool)
         if self.n_pairs == 0:
             return flags
@@ -297,6 +285,25 @@ class OverlapFilter:
         for start in range(0, len(pos), _BLOCK):
             block = slice(start, start + _BLOCK)
             flags[block] = self._block(pos[block], quat[block])
+        return flags
+
+    def sure_environment_collision(
+        self, pos_world_tcp: np.ndarray, quat_world_tcp: np.ndarray
+    ) -> np.ndarray:
+        """(B,3) m and (B,4) wxyz world TCP poses -> (B,) bool: True only where the open gripper
+        surely penetrates an element of the context deeper than the collision tolerance and
+        surely touches no object geom, so MuJoCo's check calls the pose a ``collision``.
+
+        Shapes, units and bad values as :meth:`sure_object_overlap`; a pose it flags is never
+        one that method flags. False means undecided.
+        """
+        pos, quat = check_poses(pos_world_tcp, quat_world_tcp)
+        flags = np.zeros(len(pos), dtype=bool)
+        if self._environment is None or self.n_environment_pairs == 0:
+            return flags
+        for start in range(0, len(pos), _BLOCK):
+            block = slice(start, start + _BLOCK)
+            flags[block] = self._environment.block(pos[block], quat[block])
         return flags
 
     def _block(self, pos: np.ndarray, quat: np.ndarray) -> np.ndarray:
@@ -379,7 +386,7 @@ class OverlapFilter:
         sure = np.zeros(len(row), dtype=bool)
         sel = np.flatnonzero(kind == _SPHERE_BOX)  # the gripper sphere's centre in the box
         if len(sel):
-            depth = _sphere_in_box(centre[sel], self._o_size[obj[sel]], self._g_size[grip[sel], 0])
+            depth = sphere_in_box(centre[sel], self._o_size[obj[sel]], self._g_size[grip[sel], 0])
             sure[sel] = depth > self.threshold
         sel = np.flatnonzero(kind != _SPHERE_BOX)
         if len(sel):
@@ -388,74 +395,98 @@ class OverlapFilter:
             axes = self._o_rot_t[o] @ turn[row[sel]]
             box = kind[sel] == _BOX_BOX
             if box.all():
-                sure[sel] = self._box_box(centre[sel], axes, self._o_size[o], self._g_size[g])
+                sure[sel] = box_box_deeper(
+                    centre[sel], axes, self._o_size[o], self._g_size[g], self.threshold
+                )
             else:
                 b, s = np.flatnonzero(box), np.flatnonzero(~box)
-                sure[sel[b]] = self._box_box(
-                    centre[sel[b]], axes[b], self._o_size[o[b]], self._g_size[g[b]]
+                sure[sel[b]] = box_box_deeper(
+                    centre[sel[b]], axes[b], self._o_size[o[b]], self._g_size[g[b]], self.threshold
                 )
                 # The object sphere's centre in the gripper box's frame.
                 inside = -np.einsum("nji,nj->ni", axes[s], centre[sel[s]])
-                depth = _sphere_in_box(inside, self._g_size[g[s]], self._o_size[o[s], 0])
+                depth = sphere_in_box(inside, self._g_size[g[s]], self._o_size[o[s], 0])
                 sure[sel[s]] = depth > self.threshold
         return sure
 
-    def _box_box(
-        self, centre: np.ndarray, axes: np.ndarray, half_1: np.ndarray, half_2: np.ndarray
-    ) -> np.ndarray:
-        """(n,) bool: box 2 penetrates box 1 deeper than the threshold (separating axes).
 
-        Box 1 is axis-aligned at the origin with half extents ``half_1`` (n, 3); box 2 has
-        centre ``centre`` (n, 3), axes the columns of ``axes`` (n, 3, 3) and ``half_2``.
-        """
-        # Structure of arrays: rows of n values, with index 3 and 4 repeating 0 and 1 so that
-        # cyclic shifts of the axes are slices (views), not copies: r[i, j] for i, j < 5.
-        n = len(centre)
-        r = np.empty((5, 5, n))
-        r[:3, :3] = np.moveaxis(axes, 0, -1)
-        r[3:, :3] = r[:2, :3]
-        r[:, 3:] = r[:, :2]
-        vectors = np.empty((3, 5, n))
-        vectors[0, :3], vectors[1, :3], vectors[2, :3] = centre.T, half_1.T, half_2.T
-        vectors[:, 3:] = vectors[:, :2]
-        t, h1, h2 = vectors
-        abs_r = np.abs(r)
-        r3, abs_r3 = r[:3, :3], abs_r[:3, :3]
-        # Face normals of box 1, then of box 2: overlap = radius 1 + radius 2 - centre distance.
-        face_1 = h1[:3] + (abs_r3 * h2[None, :3]).sum(axis=1) - np.abs(t[:3])
-        face_2 = (abs_r3 * h1[:3, None]).sum(axis=0) - np.abs((r3 * t[:3, None]).sum(axis=0))
-        face_2 += h2[:3]
-        sure = (face_1.min(axis=0) > self.threshold) & (face_2.min(axis=0) > self.threshold)
-        keep = np.flatnonzero(sure)
-        if len(keep) == 0:
-            return sure
-        if len(keep) < n:
-            r, abs_r, t, h1, h2 = (
-                r[..., keep],
-                abs_r[..., keep],
-                t[:, keep],
-                h1[:, keep],
-                h2[:, keep],
-            )
-        # Edge axes L[i, j] = e_i x B_j (box 1 axis i, box 2 axis j). With k = i + 1 and
-        # m = i + 2 (mod 3), L_k = -r[m, j] and L_m = r[k, j]; its projection on B_l follows
-        # from B_j x B_(j+1) = B_(j+2), as r is a rotation.
-        r_k, r_m = r[1:4, :3], r[2:5, :3]  # r[i + 1, j], r[i + 2, j]
-        length = np.sqrt(r_k * r_k + r_m * r_m)
-        radius = h1[1:4, None] * abs_r[2:5, :3] + h1[2:5, None] * abs_r[1:4, :3]
-        radius += h2[None, 1:4] * abs_r[:3, 2:5] + h2[None, 2:5] * abs_r[:3, 1:4]
-        radius -= np.abs(t[2:5, None] * r_k - t[1:4, None] * r_m)
-        radius -= self.threshold * length
-        # Nearly parallel edges: the other axes already bound the depth (see _MIN_EDGE_AXIS).
-        ok = (radius > 0) | (length <= _MIN_EDGE_AXIS)
-        sure[keep] = ok.all(axis=(0, 1))
+class _Environment:
+    """The parts of :meth:`OverlapFilter.sure_environment_collision`: half-spaces, element
+    boxes (an :class:`OverlapFilter` whose "object" geoms are the elements) and the object's
+    clearance (an :class:`OverlapFilter` of the geoms' bounding boxes at a negative threshold:
+    it flags every pose where some gripper geom may touch some object geom)."""
+
+    def __init__(self, planes: HalfSpaces, boxes: OverlapFilter, clearance: OverlapFilter):
+        self.planes, self.boxes, self.clearance = planes, boxes, clearance
+        self.n_pairs: int = planes.n_pairs + boxes.n_pairs
+
+    def block(self, pos: np.ndarray, quat: np.ndarray) -> np.ndarray:
+        """(B,) bool of validated (B, 3) and (B, 4) arrays."""
+        with np.errstate(invalid="ignore", divide="ignore"):
+            rot = quat_to_matrix(quat / np.linalg.norm(quat, axis=1, keepdims=True))
+            sure = self.planes.sure(pos, rot)
+            if self.boxes.n_pairs:
+                sure |= self.boxes._block(pos, quat)
+            candidates = np.flatnonzero(sure)
+            if len(candidates):
+                near = self.clearance._block(pos[candidates], quat[candidates])
+                sure[candidates] = ~near
         return sure
 
 
-def _sphere_in_box(centre: np.ndarray, half: np.ndarray, radius: np.ndarray) -> np.ndarray:
-    """(n,) depth of spheres in boxes: radius minus the signed distance from the sphere's
-    centre (n, 3), in the box frame, to the surface of the box (half extents (n, 3))."""
-    outside = np.abs(centre) - half
-    distance = np.sqrt(np.square(np.maximum(outside, 0.0)).sum(axis=1))
-    inside = np.minimum(outside.max(axis=1), 0.0)  # minus the distance to the nearest face
-    return radius - distance - inside
+def _clearance(
+    m: mujoco.MjModel,
+    gripper: np.ndarray,
+    objects: np.ndarray,
+    geom_pos: np.ndarray,
+    geom_rot: np.ndarray,
+    touch: np.ndarray,
+    safety: float,
+) -> OverlapFilter:
+    """A filter that flags every pose where a gripper geom's bounding box comes within
+    ``safety`` of an object geom's (``touch``: the (g, o) pairs MuJoCo tests). Where it flags
+    nothing, no gripper-object contact exists: each geom (a mesh as its convex hull, which
+    MuJoCo collides) lies inside its box, and a separating axis separates them.
+
+    Boxes are MuJoCo's ``geom_aabb`` (centre offset and half sizes in the geom frame).
+    """
+
+    def boxes(geoms: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Type, centre, rotation and half extents of the geoms' bounding boxes."""
+        aabb, rot = m.geom_aabb[geoms], geom_rot[geoms]
+        centre = geom_pos[geoms] + np.einsum("nij,nj->ni", rot, aabb[:, :3])
+        return np.full(len(geoms), _BOX), centre, rot, aabb[:, 3:]
+
+    pairs = np.argwhere(touch).astype(np.intp).reshape(-1, 2)
+    return OverlapFilter(-float(safety), *boxes(gripper), *boxes(objects), pairs=pairs)
+
+
+def _environment(
+    threshold: float,
+    in_tcp: dict,
+    *,
+    element_type: np.ndarray,
+    element_pos: np.ndarray,
+    element_rot: np.ndarray,
+    element_size: np.ndarray,
+    to_element: np.ndarray,
+    clearance: OverlapFilter,
+) -> _Environment:
+    """The environment test of a scene: planes as half-spaces, boxes by separating axes."""
+    planes = np.flatnonzero(element_type == _PLANE)
+    normal = element_rot[planes, :, 2]  # the plane frame's z axis, (p, 3)
+    offset = np.einsum("pi,pi->p", normal, element_pos[planes])
+    pairs = np.argwhere(to_element[:, planes]).tolist()
+    grip = [in_tcp[f"gripper_{k}"] for k in ("type", "pos", "rot", "size")]
+    half_spaces = HalfSpaces(threshold, grip[0], grip[1], grip[2], grip[3], normal, offset, pairs)
+    others = np.flatnonzero(element_type != _PLANE)  # boxes decided, meshes left to MuJoCo
+    boxes = OverlapFilter(
+        threshold,
+        **in_tcp,
+        object_type=element_type[others],
+        object_pos=element_pos[others],
+        object_rot=element_rot[others],
+        object_size=element_size[others],
+        pairs=np.argwhere(to_element[:, others]).astype(np.intp).reshape(-1, 2),
+    )
+    return _Environment(half_spaces, boxes, clearance)

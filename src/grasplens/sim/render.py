@@ -9,6 +9,8 @@ the mirror image of a top view: world +x to the right, +y down. When no OpenGL c
 made (no EGL/OSMesa, no display), it falls back to :func:`fallback_bottom_view`, a matplotlib
 drawing of the same things: the object's footprint (its collision geoms projected on the
 table), contacts and centre of mass, and warns once with a :class:`RenderFallbackWarning`.
+The context's other elements are drawn translucent (a bin's walls, a shelf's board behind the
+object); planes and the supports the object rests on are see-through, as the clear table.
 Which path was used is returned with the image. Not for annotating real photographs (see
 ``grasplens.quality``).
 
@@ -38,7 +40,7 @@ import mujoco.gl_context  # noqa: E402
 import numpy as np  # noqa: E402
 
 from grasplens.errors import GraspLensWarning  # noqa: E402
-from grasplens.sim.scene import Scene  # noqa: E402
+from grasplens.sim.scene import GeomRole, Scene  # noqa: E402
 
 __all__ = [
     "FINGER_COLOURS",
@@ -62,6 +64,9 @@ _MARK_GAP = 0.002  # m: markers this far below the object's lowest point, in fro
 _DOT_RADIUS = 0.004  # m
 _CROSS_HALF = 0.012  # m, half-length of each bar of the centre-of-mass cross
 _VIEW_MARGIN = 1.3  # field of view / footprint size
+_ELEMENT_ALPHA = 0.35  # environment elements seen from below: translucent, the object shows
+_ELEMENT_COLOUR = (0.55, 0.6, 0.65)  # the fallback's fill of an environment element
+_SUPPORT_GAP = 1e-3  # m: an element whose top is this close below the object holds it up
 _PROBE_TIMEOUT_S = 60.0  # s, the one-off check that a GLFW context can be made
 # Run in a subprocess: makes one tiny offscreen context; on failure prints why (GLFW's own
 # message, which names the display, is more telling than MuJoCo's) and exits 1.
@@ -214,7 +219,7 @@ def _finger_contacts_world(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
         g1, g2 = d.contact.geom[i]
         f1, f2 = scene.geom_finger[g1], scene.geom_finger[g2]
         r1, r2 = scene.geom_role[g1], scene.geom_role[g2]
-        if (f1 >= 0 and r2 == 0) or (f2 >= 0 and r1 == 0):
+        if (f1 >= 0 and r2 == GeomRole.OBJECT) or (f2 >= 0 and r1 == GeomRole.OBJECT):
             pos.append(d.contact.pos[i].copy())
             finger.append(int(f1 if f1 >= 0 else f2))
     if not pos:
@@ -222,29 +227,50 @@ def _finger_contacts_world(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
     return np.array(pos), np.array(finger, dtype=int)
 
 
+def _geom_points_world(scene: Scene, g: int) -> np.ndarray:
+    """(k, 3) float, m, world frame: points outlining geom ``g`` (not a plane)."""
+    m, d = scene.model, scene.data
+    size = m.geom_size[g]
+    kind = m.geom_type[g]
+    if kind == mujoco.mjtGeom.mjGEOM_MESH:
+        mesh = m.geom_dataid[g]
+        start, count = m.mesh_vertadr[mesh], m.mesh_vertnum[mesh]
+        local = m.mesh_vert[start : start + count].astype(float)
+    elif kind == mujoco.mjtGeom.mjGEOM_BOX:
+        local = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T * size
+    else:  # sphere, cylinder, capsule: rings about the geom's z axis
+        radius = size[0]
+        half = 0.0 if kind == mujoco.mjtGeom.mjGEOM_SPHERE else size[1]
+        angle = np.linspace(0, 2 * np.pi, 32, endpoint=False)
+        ring = np.column_stack([radius * np.cos(angle), radius * np.sin(angle)])
+        local = np.concatenate(
+            [np.column_stack([ring, np.full(len(ring), z)]) for z in (-half, half)]
+        )
+    return local @ d.geom_xmat[g].reshape(3, 3).T + d.geom_xpos[g]
+
+
 def _object_points_world(scene: Scene) -> list[np.ndarray]:
     """Points outlining each collision geom of the object, world frame (list of (k, 3), m)."""
-    m, d = scene.model, scene.data
-    out = []
-    for g in np.flatnonzero(scene.geom_role == 0):
-        size = m.geom_size[g]
-        kind = m.geom_type[g]
-        if kind == mujoco.mjtGeom.mjGEOM_MESH:
-            mesh = m.geom_dataid[g]
-            start, count = m.mesh_vertadr[mesh], m.mesh_vertnum[mesh]
-            local = m.mesh_vert[start : start + count].astype(float)
-        elif kind == mujoco.mjtGeom.mjGEOM_BOX:
-            local = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T * size
-        else:  # sphere, cylinder, capsule: rings about the geom's z axis
-            radius = size[0]
-            half = 0.0 if kind == mujoco.mjtGeom.mjGEOM_SPHERE else size[1]
-            angle = np.linspace(0, 2 * np.pi, 32, endpoint=False)
-            ring = np.column_stack([radius * np.cos(angle), radius * np.sin(angle)])
-            local = np.concatenate(
-                [np.column_stack([ring, np.full(len(ring), z)]) for z in (-half, half)]
-            )
-        out.append(local @ d.geom_xmat[g].reshape(3, 3).T + d.geom_xpos[g])
-    return out
+    objects = np.flatnonzero(scene.geom_role == GeomRole.OBJECT).tolist()
+    return [_geom_points_world(scene, g) for g in objects]
+
+
+def _drawn_elements(scene: Scene, object_bottom: float) -> tuple[list[int], list[int]]:
+    """The environment geoms seen from below: (translucent ones, see-through ones).
+
+    See-through: planes (the clear table, a bin's floor) and supports (elements whose top is
+    at most _SUPPORT_GAP above ``object_bottom``, the object's lowest z in m); the others (walls,
+    boards, obstacles) are drawn translucent.
+    """
+    drawn, clear = [], []
+    for g in np.flatnonzero(scene.geom_role == GeomRole.ENVIRONMENT).tolist():
+        if scene.model.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE:
+            clear.append(g)
+        elif _geom_points_world(scene, g)[:, 2].max() <= object_bottom + _SUPPORT_GAP:
+            clear.append(g)
+        else:
+            drawn.append(g)
+    return drawn, clear
 
 
 def _look_up_camera(scene: Scene) -> mujoco.MjvCamera:
@@ -278,15 +304,18 @@ def _add_marker(scene: mujoco.MjvScene, kind, size, pos, mat, rgba) -> None:
 
 def _render_gl(renderer: mujoco.Renderer, scene: Scene, marks: bool) -> np.ndarray:
     m = scene.model
-    table = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "table")
-    saved = m.geom_rgba[table].copy() if table >= 0 else None
+    bottom = np.concatenate(_object_points_world(scene))[:, 2].min()
+    drawn, clear = _drawn_elements(scene, bottom)
+    saved = {g: m.geom_rgba[g].copy() for g in drawn + clear}
     try:
-        if table >= 0:
-            m.geom_rgba[table, 3] = 0.0  # the clear table
+        for g in clear:
+            m.geom_rgba[g, 3] = 0.0  # the clear table (and any other support)
+        for g in drawn:
+            m.geom_rgba[g, 3] = _ELEMENT_ALPHA
         renderer.update_scene(scene.data, camera=_look_up_camera(scene))
     finally:
-        if saved is not None:
-            m.geom_rgba[table] = saved
+        for g, rgba in saved.items():
+            m.geom_rgba[g] = rgba
     view = renderer.scene
     view.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
     view.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
@@ -335,13 +364,18 @@ def fallback_bottom_view(
     axes = figure.add_axes((0, 0, 1, 1))
     axes.set_facecolor("black")
     points = _object_points_world(scene)
-    for outline in points:
+    drawn, _ = _drawn_elements(scene, np.concatenate(points)[:, 2].min())
+    outlines: list[tuple[np.ndarray, tuple[float, ...], float]] = [
+        (_geom_points_world(scene, g), _ELEMENT_COLOUR, _ELEMENT_ALPHA) for g in drawn
+    ]
+    outlines += [(outline, (0.8, 0.55, 0.3), 1.0) for outline in points]  # the object on top
+    for outline, colour, alpha in outlines:
         xy = outline[:, :2]
         try:
             xy = xy[ConvexHull(xy).vertices]
         except QhullError:  # a degenerate (flat-on-edge) geom: draw nothing for it
             continue
-        axes.add_patch(Polygon(xy, closed=True, facecolor=(0.8, 0.55, 0.3), edgecolor="none"))
+        axes.add_patch(Polygon(xy, closed=True, facecolor=colour, alpha=alpha, edgecolor="none"))
     everything = np.concatenate(points)[:, :2]
     centre = (everything.min(axis=0) + everything.max(axis=0)) / 2
     half = max(_VIEW_MARGIN * float(np.max(np.ptp(everything, axis=0))) / 2, 0.025)

@@ -4,20 +4,26 @@ A scene is compiled once per worker and reused for every hypothesis: a trial res
 and moves the kinematic gripper base, it never rebuilds the model. What a trial needs to find in
 the compiled model (ids, address ranges, which geom belongs to which finger) is resolved here.
 
+The environment is whatever the context lists (:mod:`grasplens.sim.contexts`): each element
+becomes one geom of the world body, in the context's order, before the object; elements fitted
+around the object are sized from its resting bounding box first.
+
 Friction: MuJoCo mixes two geoms' friction by their maximum unless their ``priority`` differs, in
 which case the higher-priority geom's parameters are used. The object outranks the fingers and
-the table outranks the object, so object-finger contacts use the object's friction and
-object-table contacts use the table's, exactly as the user sets them.
+every environment element outranks the object, so object-finger contacts use the object's
+friction and object-environment contacts use the element's, exactly as the user sets them.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from enum import IntEnum
 
 import mujoco
 import numpy as np
 
-from grasplens.errors import SimulationError
+from grasplens.errors import GraspLensError, SimulationError
 from grasplens.geometry.se3 import SE3
 from grasplens.grippers.base import (
     ENV_CONAFFINITY,
@@ -28,13 +34,16 @@ from grasplens.grippers.base import (
     OBJECT_GROUP,
     Gripper,
 )
-from grasplens.sim.contexts import Context
+from grasplens.sim.contexts import Box, Context, MeshElement, Plane
 from grasplens.sim.scene_cache import SceneCache
 
 __all__ = [
     "DEFAULT_FRICTION",
     "PAIR_GRIPPER_ENV",
     "PAIR_GRIPPER_OBJECT",
+    "PAIR_OTHER",
+    "GeomRole",
+    "PairKind",
     "Scene",
     "SimOptions",
     "build_scene",
@@ -53,8 +62,30 @@ LIFT_KV = 2.0e3
 CONTACT_SOLREF = (0.005, 1.0)
 CONTACT_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
 
-# What a contact between two geoms means for the collision filter (higher codes win).
-PAIR_OTHER, PAIR_GRIPPER_ENV, PAIR_GRIPPER_OBJECT = 0, 1, 2
+
+class GeomRole(IntEnum):
+    """What a geom of a compiled scene belongs to (``Scene.geom_role`` holds these values)."""
+
+    OTHER = -1  # e.g. the lift's mass, gripper geoms that collide with nothing
+    OBJECT = 0
+    GRIPPER = 1
+    ENVIRONMENT = 2  # an element of the context
+
+
+class PairKind(IntEnum):
+    """What a contact between two geoms means for the collision filter (higher codes win)."""
+
+    OTHER = 0
+    GRIPPER_ENV = 1
+    GRIPPER_OBJECT = 2
+
+
+PAIR_OTHER, PAIR_GRIPPER_ENV, PAIR_GRIPPER_OBJECT = PairKind
+# Every environment element's contact parameters; the table of seed 001 used these.
+ENV_PRIORITY = 2  # outranks the object (1): object-element contacts use the element's friction
+ENV_CONDIM = 3
+ENV_FRICTION_ROLLING = (0.005, 0.0001)  # torsional (m), rolling (m)
+ENV_RGBA = (0.7, 0.7, 0.7, 1.0)
 
 _PRIMITIVES = {
     "box": mujoco.mjtGeom.mjGEOM_BOX,
@@ -96,7 +127,7 @@ class Scene:
     joint_qpos: np.ndarray  # (j,) qpos addresses of the gripper joints
     joint_dof: np.ndarray  # (j,) qvel addresses of the gripper joints
     actuators: np.ndarray  # (a,) actuator ids
-    geom_role: np.ndarray  # (ngeom,) 0 object, 1 gripper, 2 environment, -1 other
+    geom_role: np.ndarray  # (ngeom,) int, GeomRole of each geom
     geom_finger: np.ndarray  # (ngeom,) finger index of gripper geoms, -1 otherwise
     pair_kind: np.ndarray  # (ngeom, ngeom) PAIR_* code of a contact between two geoms
     n_fingers: int
@@ -105,30 +136,112 @@ class Scene:
 
 
 def _pair_kinds(geom_role: np.ndarray) -> np.ndarray:
-    """(ngeom, ngeom) lookup: gripper-object, gripper-environment or other, either order."""
+    """(ngeom, ngeom) PairKind lookup: gripper-object, gripper-environment or other, either
+    order."""
     a, b = geom_role[:, None], geom_role[None, :]
-    gripper = (a == 1) | (b == 1)
-    kinds = np.full((len(geom_role), len(geom_role)), PAIR_OTHER, dtype=np.int8)
-    kinds[gripper & ((a == 2) | (b == 2))] = PAIR_GRIPPER_ENV
-    kinds[gripper & ((a == 0) | (b == 0))] = PAIR_GRIPPER_OBJECT
+    gripper = (a == GeomRole.GRIPPER) | (b == GeomRole.GRIPPER)
+    kinds = np.full((len(geom_role), len(geom_role)), PairKind.OTHER, dtype=np.int8)
+    env = (a == GeomRole.ENVIRONMENT) | (b == GeomRole.ENVIRONMENT)
+    kinds[gripper & env] = PairKind.GRIPPER_ENV
+    kinds[gripper & ((a == GeomRole.OBJECT) | (b == GeomRole.OBJECT))] = PairKind.GRIPPER_OBJECT
     return kinds
 
 
-def object_pose_in_context(obj, context: Context) -> SE3:
-    """T_world_obj: where the object rests in ``context``."""
-    if context.stable_pose is None:
-        return SE3()
+def _resting_pose(obj, context: Context) -> SE3:
+    from grasplens.errors import ConfigError
     from grasplens.objects import stable_poses
 
+    placement = context.placement
+    index = placement.stable_pose
+    assert index is not None  # Placement checks it for this kind
     poses = stable_poses(obj)
-    if context.stable_pose >= len(poses):
-        from grasplens.errors import ConfigError
-
+    if index >= len(poses):
         raise ConfigError(
             f"context {context.name!r}: object {obj.name!r} has {len(poses)} stable poses; "
             f"expected an index from 0 to {len(poses) - 1}"
         )
-    return poses[context.stable_pose].transform
+    pose = poses[index].transform  # its lowest point at z = 0
+    if placement.support_height == 0:
+        return pose
+    x, y, z = pose.pos
+    return SE3(pos=(x, y, z + placement.support_height), quat=pose.quat)
+
+
+def _given_pose(obj, context: Context) -> SE3:
+    pose = context.placement.pose
+    assert pose is not None  # Placement checks it for this kind
+    return pose
+
+
+#: Placement kind -> T_world_obj of an object in a context.
+_PLACEMENTS: dict[str, Callable[[object, Context], SE3]] = {
+    "free": lambda obj, context: SE3(),
+    "stable_pose": _resting_pose,
+    "pose": _given_pose,
+}
+
+
+def object_pose_in_context(obj, context: Context) -> SE3:
+    """T_world_obj: where the object starts in ``context`` (its :class:`Placement`)."""
+    return _PLACEMENTS[context.placement.kind](obj, context)
+
+
+def object_bounds_world(obj, pose_world_obj: SE3) -> np.ndarray:
+    """(2, 3) float, m, world frame: lowest and highest corner of the object's mesh at a pose."""
+    verts = pose_world_obj.apply(np.asarray(obj.mesh.vertices, dtype=float))
+    return np.stack([verts.min(axis=0), verts.max(axis=0)])
+
+
+def _env_geom(spec: mujoco.MjSpec, element, **shape) -> None:
+    """Add one environment element's geom to the world body (common contact parameters)."""
+    spec.worldbody.add_geom(
+        name=element.name,
+        pos=list(element.pose.pos),
+        quat=list(element.pose.quat),
+        contype=ENV_CONTYPE,
+        conaffinity=ENV_CONAFFINITY,
+        group=ENV_GROUP,
+        priority=ENV_PRIORITY,
+        condim=ENV_CONDIM,
+        friction=[element.friction, *ENV_FRICTION_ROLLING],
+        solref=CONTACT_SOLREF,
+        solimp=CONTACT_SOLIMP,
+        rgba=list(ENV_RGBA),
+        **shape,
+    )
+
+
+def _add_plane(spec: mujoco.MjSpec, plane: Plane) -> None:
+    # size: rendering only (0 = infinite); MuJoCo collides a plane as a half-space.
+    _env_geom(spec, plane, type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 1])
+
+
+def _add_box(spec: mujoco.MjSpec, box: Box) -> None:
+    _env_geom(spec, box, type=mujoco.mjtGeom.mjGEOM_BOX, size=list(box.half_extents))
+
+
+def _add_mesh(spec: mujoco.MjSpec, element: MeshElement) -> None:
+    mesh = spec.add_mesh(name=f"env_mesh_{element.name}")
+    mesh.uservert = np.asarray(element.vertices, dtype=float).reshape(-1)
+    if element.faces:
+        mesh.userface = np.asarray(element.faces, dtype=np.int32).reshape(-1)
+    _env_geom(spec, element, type=mujoco.mjtGeom.mjGEOM_MESH, meshname=mesh.name)
+
+
+#: Element type -> the builder that adds its geom (a new element type adds one entry).
+_ELEMENT_BUILDERS: dict[type, Callable] = {Plane: _add_plane, Box: _add_box, MeshElement: _add_mesh}
+
+
+def _add_environment(
+    spec: mujoco.MjSpec, obj, context: Context, pose_world_obj: SE3
+) -> tuple[str, ...]:
+    """Every element of ``context`` as a world geom, in order (fitted boxes resolved first);
+    the geoms' names."""
+    bounds = object_bounds_world(obj, pose_world_obj) if context.fitted else None
+    elements = context.resolve_elements(bounds)
+    for element in elements:
+        _ELEMENT_BUILDERS[type(element)](spec, element)
+    return tuple(e.name for e in elements)
 
 
 def _add_object(spec: mujoco.MjSpec, obj, friction: float) -> mujoco.MjsBody:
@@ -181,7 +294,8 @@ def _add_object(spec: mujoco.MjSpec, obj, friction: float) -> mujoco.MjsBody:
 def build_scene(
     obj, gripper: Gripper, context: Context, options: SimOptions = SimOptions()
 ) -> Scene:
-    """Build and compile the scene: object on its free joint, gripper on a mocap base, table."""
+    """Build and compile the scene: the context's elements, the object on its free joint where
+    the context places it, the gripper on its lift."""
     spec = mujoco.MjSpec()
     spec.modelname = f"{obj.name}-{gripper.name}-{context.name}"
     spec.option.timestep = options.timestep
@@ -190,22 +304,7 @@ def build_scene(
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     pose_world_obj = object_pose_in_context(obj, context)
 
-    if context.table:
-        spec.worldbody.add_geom(
-            name="table",
-            type=mujoco.mjtGeom.mjGEOM_PLANE,
-            size=[0, 0, 1],
-            pos=[0, 0, 0],
-            contype=ENV_CONTYPE,
-            conaffinity=ENV_CONAFFINITY,
-            group=ENV_GROUP,
-            priority=2,
-            condim=3,
-            friction=[context.table_friction, 0.005, 0.0001],
-            solref=CONTACT_SOLREF,
-            solimp=CONTACT_SOLIMP,
-            rgba=[0.7, 0.7, 0.7, 1],
-        )
+    environment = _add_environment(spec, obj, context, pose_world_obj)
     _add_object(spec, obj, options.friction)
     # The gripper hangs from a "lift" body on a vertical slide joint. A mocap base would move by
     # teleporting, with zero velocity, so friction could not carry the object along; an
@@ -237,7 +336,15 @@ def build_scene(
         biasprm=[0, -LIFT_KP, -LIFT_KV] + [0] * 7,
     )
     base = lift.add_body(name="tcp", gravcomp=1.0)
-    build = gripper.build(spec, base)
+    try:
+        build = gripper.build(spec, base)
+    except ValueError as exc:  # MjSpec refuses e.g. a geom name an element already took
+        if isinstance(exc, GraspLensError):
+            raise
+        raise SimulationError(
+            f"cannot build scene of object {obj.name!r}, gripper {gripper.name!r}, context "
+            f"{context.name!r}: {exc}; if the name is one of the context's elements, rename it"
+        ) from exc
     try:
         model = spec.compile()
     except Exception as exc:  # MuJoCo raises ValueError with its compiler message
@@ -256,19 +363,19 @@ def build_scene(
     obj_body = _id(mujoco.mjtObj.mjOBJ_BODY, "object")
     free = _id(mujoco.mjtObj.mjOBJ_JOINT, "object_free")
     joints = np.array([_id(mujoco.mjtObj.mjOBJ_JOINT, j) for j in build.joints], dtype=int)
-    geom_role = np.full(model.ngeom, -1, dtype=int)
-    geom_role[model.geom_bodyid == obj_body] = 0
+    geom_role = np.full(model.ngeom, GeomRole.OTHER, dtype=int)
+    geom_role[model.geom_bodyid == obj_body] = GeomRole.OBJECT
     geom_finger = np.full(model.ngeom, -1, dtype=int)
     tcp_body = _id(mujoco.mjtObj.mjOBJ_BODY, "tcp")
     # Every geom of the gripper's subtree is gripper; finger geoms are named by the gripper.
     root = model.body_rootid[model.geom_bodyid]
     lift_body = _id(mujoco.mjtObj.mjOBJ_BODY, "lift")
-    geom_role[(root == lift_body) & (model.geom_contype > 0)] = 1
+    geom_role[(root == lift_body) & (model.geom_contype > 0)] = GeomRole.GRIPPER
     for finger, names in enumerate(build.finger_geoms):
         for name in names:
             geom_finger[_id(mujoco.mjtObj.mjOBJ_GEOM, name)] = finger
-    if context.table:
-        geom_role[_id(mujoco.mjtObj.mjOBJ_GEOM, "table")] = 2
+    for name in environment:
+        geom_role[_id(mujoco.mjtObj.mjOBJ_GEOM, name)] = GeomRole.ENVIRONMENT
     return Scene(
         pair_kind=_pair_kinds(geom_role),
         model=model,

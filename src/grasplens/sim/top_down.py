@@ -36,9 +36,9 @@ class TopDownSampler:
     height_fraction : where the TCP (for the soft hand: the open fingertips) sits between the
         object's lowest (0) and highest (1) point in the world, 0.5 = mid-thickness.
     pose_world_obj : T_world_obj of the object as the scene places it; it MUST be the context's
-        pose (``scene.pose_world_obj``, i.e. ``stable_poses(obj)[k].transform`` for ``table:k``),
-        because the sampler sees only the mesh and returns poses in the object frame. None means
-        the object frame is the world frame.
+        pose (``scene.pose_world_obj``, e.g. ``stable_poses(obj)[k].transform`` for ``table:k``
+        or ``bin:k``), because the sampler sees only the mesh and returns poses in the object
+        frame. None means the object frame is the world frame.
 
     The footprint centre is the mesh's centre of mass projected on the table: for a plate of
     uniform thickness it is the centroid of the footprint polygon. ``surface`` is where the
