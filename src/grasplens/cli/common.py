@@ -57,7 +57,10 @@ def cli() -> None:
 
 # --------------------------------------------------------------------------------------- options
 #: Help of the contexts a run simulates; the one place that lists the context kinds.
-CONTEXT_HELP = "free_float or table:K (K-th most probable stable pose). Repeatable."
+CONTEXT_HELP = (
+    "free_float, table:K (on a table), bin:K (inside an open box), shelf:K (a board above), or "
+    "a context file path/to/context.toml. K: the K-th most probable stable pose. Repeatable."
+)
 
 #: ``--context`` of the commands that simulate: the contexts of a run (repeatable).
 contexts_option = click.option("--context", "contexts", multiple=True, help=CONTEXT_HELP)

@@ -274,13 +274,13 @@ def robustness(db: Path, ids: str | None, successes: int | None, in_context: str
     from grasplens.runner.config import load_run_config
 
     base = load_run_config(db)
-    parents = parent_ids(db, ids, successes, in_context, base.contexts)
+    parents = parent_ids(db, ids, successes, in_context, base.context_names())
     config = base.with_neighbourhood(Neighbourhood(parents, k, translation, rotation))
     with Progress("neighbourhood", enabled=progress) as bar:
         stats = run_simulation(config, nb_out, workers=workers, progress=bar)
     print_stats(stats, nb_out)
     rob = neighbourhood_robustness(read(nb_out))
-    contexts = list(config.contexts)
+    contexts = list(config.context_names())
     source = source or ("free_float" if "free_float" in contexts else contexts[0])
     change = robustness_transfer(rob, source)
     per_context = robustness_per_context(rob)

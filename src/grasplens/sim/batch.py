@@ -155,22 +155,30 @@ def run_batch(
 ) -> pa.Table:
     """Sample and simulate hypotheses ``ids`` in ``scene``; rows in the database schema.
 
-    prefilter : reject the hypotheses whose open gripper surely overlaps the object in one
-        vectorised test (:class:`grasplens.sim.prefilter.OverlapFilter`) before MuJoCo's own
-        check. It gives the same rows (except ``wall_time``), only faster; False is for tests.
+    prefilter : reject the hypotheses whose open gripper surely overlaps the object, or surely
+        collides with the context's environment only, in one vectorised test
+        (:class:`grasplens.sim.prefilter.OverlapFilter`) before MuJoCo's own check. It gives the
+        same rows (except ``wall_time``), only faster; False is for tests.
     """
     hypotheses = (sampler or SurfaceSampler()).sample(mesh, seed, np.asarray(ids, dtype=np.int64))
     pos_world, quat_world = tcp_in_world(scene, hypotheses.pos, hypotheses.quat)
-    sure = np.zeros(len(hypotheses), dtype=bool)
-    # The result of every flagged hypothesis: one object, shared by their rows.
-    rejected = collision_result("object_collision")
+    # 0: simulate; 1: surely overlaps the object; 2: surely collides with the environment only.
+    verdict = np.zeros(len(hypotheses), dtype=np.int8)
+    # The result of every flagged hypothesis of a kind: one object, shared by their rows.
+    rejected = {1: collision_result("object_collision"), 2: collision_result("collision")}
     if prefilter and len(hypotheses):
         start = time.perf_counter()
-        sure = _overlap_filter(scene, preshape).sure_object_overlap(pos_world, quat_world)
-        rejected.wall_time = (time.perf_counter() - start) / len(hypotheses)
+        overlap = _overlap_filter(scene, preshape)
+        on_object = overlap.sure_object_overlap(pos_world, quat_world)
+        on_environment = overlap.sure_environment_collision(pos_world, quat_world)
+        verdict[on_environment & ~on_object] = 2
+        verdict[on_object] = 1
+        per_hypothesis = (time.perf_counter() - start) / len(hypotheses)
+        for result in rejected.values():
+            result.wall_time = per_hypothesis
     results = [
-        rejected if flagged else run_trial_world(scene, pos, quat, preshape)
-        for flagged, pos, quat in zip(sure.tolist(), pos_world, quat_world, strict=True)
+        rejected[flag] if flag else run_trial_world(scene, pos, quat, preshape)
+        for flag, pos, quat in zip(verdict.tolist(), pos_world, quat_world, strict=True)
     ]
     return trial_table(scene, object_name, preshape, seed, hypotheses, results)
 

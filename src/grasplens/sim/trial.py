@@ -21,7 +21,13 @@ from grasplens._small_arrays import all_, any_, largest, norm
 from grasplens.geometry.se3 import SE3, quat_multiply, rotate
 from grasplens.outcomes import OUTCOMES
 from grasplens.quality.visual import finger_centroids_unchecked, visual_quality_unchecked
-from grasplens.sim.scene import PAIR_GRIPPER_ENV, PAIR_GRIPPER_OBJECT, PAIR_OTHER, Scene
+from grasplens.sim.scene import (
+    PAIR_GRIPPER_ENV,
+    PAIR_GRIPPER_OBJECT,
+    PAIR_OTHER,
+    GeomRole,
+    Scene,
+)
 from grasplens.sim.scene_cache import TrialPlan, TrialViews
 
 __all__ = [
@@ -106,8 +112,8 @@ def _finger_pairs(geom_finger: np.ndarray, geom_role: np.ndarray) -> tuple[np.nd
     sign +1.0 when geom1 is the finger's geom and geom2 the object's, -1.0 the other way round,
     0.0 for any other pair; and the finger's index (-1 for other pairs)."""
     f1, f2 = geom_finger[:, None], geom_finger[None, :]
-    first = (f1 >= 0) & (geom_role[None, :] == 0)
-    second = ~first & (f2 >= 0) & (geom_role[:, None] == 0)
+    first = (f1 >= 0) & (geom_role[None, :] == GeomRole.OBJECT)
+    second = ~first & (f2 >= 0) & (geom_role[:, None] == GeomRole.OBJECT)
     sign = np.where(first, 1.0, np.where(second, -1.0, 0.0))
     finger = np.where(first, f1, np.where(second, f2, -1)).astype(np.int16)
     return sign, finger
