@@ -414,3 +414,19 @@ def test_an_integer_too_long_to_read_is_a_file_error(tmp_path):
         match=re.escape(f"annotation file '{path}' is not valid JSON: Exceeds the limit (4300 "),
     ):
         load_annotations(path)
+
+
+def test_a_metrics_table_that_fails_to_write_leaves_the_old_file_whole(tmp_path):
+    import pandas as pd
+
+    from grasplens.errors import AnnotationError
+    from grasplens.quality import write_metrics_table
+
+    path = tmp_path / "metrics.parquet"
+    write_metrics_table(pd.DataFrame({"q1": [0.5]}), path)
+    before = path.read_bytes()
+    unwritable = pd.DataFrame({"q1": [1, "a"]})  # mixed types: no Parquet column type for it
+    with pytest.raises(AnnotationError, match="cannot write metrics table"):
+        write_metrics_table(unwritable, path)
+    assert path.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["metrics.parquet"]  # no temp file left

@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from grasplens._files import write_atomic
 from grasplens.analysis.transfer import (
     GROUP_COLUMNS,
     _check_columns,
@@ -369,8 +370,7 @@ def to_csv(
     flat.columns = [_label(c) for c in frame.columns]
     text = flat.reset_index().to_csv(index=False, na_rep="", lineterminator="\n")
     if path is not None:
-        with open(path, "w", encoding="utf-8", newline="") as fh:
-            fh.write(text)
+        write_atomic(path, text)
     return text
 
 

@@ -39,10 +39,11 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, BinaryIO
 
 import numpy as np
 
+from grasplens._files import atomic_writer
 from grasplens.errors import AnnotationError
 from grasplens.quality.annotation_file import AnnotationEntry, AnnotationProblem, load_annotations
 from grasplens.quality.annotation_schema import (
@@ -201,9 +202,9 @@ def annotation_metrics(path: str | Path) -> pd.DataFrame:
     )
 
 
-_WRITERS: dict[str, Callable[[pd.DataFrame, Path], None]] = {
-    ".csv": lambda df, p: df.to_csv(p, index=False),
-    ".parquet": lambda df, p: df.to_parquet(p, index=False),
+_WRITERS: dict[str, Callable[[pd.DataFrame, BinaryIO], None]] = {
+    ".csv": lambda df, handle: df.to_csv(handle, index=False),
+    ".parquet": lambda df, handle: df.to_parquet(handle, index=False),
 }
 
 
@@ -226,7 +227,8 @@ def write_metrics_table(df: pd.DataFrame, path: str | Path) -> Path:
         )
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        writer(df, path)
+        with atomic_writer(path) as handle:  # a failed write leaves the old file whole
+            writer(df, handle)
     except (OSError, ValueError, ImportError) as exc:
         raise AnnotationError(f"cannot write metrics table '{path}': {exc}") from exc
     return path
