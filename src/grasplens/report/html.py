@@ -47,6 +47,7 @@ table { border-collapse: collapse; margin: 0.8em 0; font-size: 0.9em; }
 th, td { border: 1px solid #ccc; padding: 0.25em 0.6em; text-align: right; }
 th { background: #f2f2f2; text-align: center; }
 tbody th { text-align: left; }
+td.prose { text-align: left; }
 caption { caption-side: top; text-align: left; font-weight: 600; padding-bottom: 0.3em; }
 figure { margin: 1em 0; } figure img { max-width: 100%; height: auto; border: 1px solid #eee; }
 figcaption { font-size: 0.9em; color: #555; }
@@ -120,6 +121,14 @@ def _header_rows(columns: pd.Index, index_names: Sequence[Any] | None) -> list[s
     return rows
 
 
+_PROSE_LENGTH = 40  # characters: a text cell this long is prose, read from the left
+
+
+def _align(value: Any) -> str:
+    """Numbers and short labels stay right-aligned (columns of figures line up); prose does not."""
+    return ' class="prose"' if isinstance(value, str) and len(value) > _PROSE_LENGTH else ""
+
+
 def table_html(
     df: pd.DataFrame,
     *,
@@ -145,7 +154,7 @@ def table_html(
         if index:
             keys = key if isinstance(key, tuple) else (key,)
             cells.extend(f"<th>{escape(k)}</th>" for k in keys)
-        cells.extend(f"<td>{_cell(v, float_format, na_rep)}</td>" for v in row)
+        cells.extend(f"<td{_align(v)}>{_cell(v, float_format, na_rep)}</td>" for v in row)
         body.append("<tr>" + "".join(cells) + "</tr>")
     cap = f"<caption>{escape(caption)}</caption>" if caption else ""
     return f"<table>{cap}<thead>{''.join(head)}</thead><tbody>{''.join(body)}</tbody></table>"
