@@ -54,7 +54,7 @@ def simulation_options(func: Callable[..., Any]) -> Callable[..., Any]:
             "--table-friction",
             type=click.FloatRange(min=0),
             default=None,
-            help="Object-table sliding friction (default 0.3).",
+            help="Friction of the table, bin and shelf surfaces with the object (default 0.3).",
         ),
         click.option("--mass", type=click.FloatRange(min=0, min_open=True), default=None,
                      help="Object mass in kg (default: density x volume)."),
@@ -147,6 +147,8 @@ def simulate(objects: tuple[str, ...], gripper: str, preshapes: tuple[str, ...],
     Examples:
       grasplens simulate mug --context free_float --context table:0 --hypotheses 500 --out mug-db
       grasplens simulate box:0.05x0.15x0.2 --context table:0 --friction 0.5 --out box-db
+      grasplens simulate mug --context free_float --context bin:0 --context shelf:0 \\
+          --context my_context.toml --out mug-places
       grasplens simulate my_part.obj --mass 0.25 --context table:1 --workers 2 --out part-db
       grasplens simulate triangle star blob zigzag --gripper soft_hand --sampler top_down \\
           --context table:0 --hypotheses 200 --out soft-db
