@@ -18,10 +18,13 @@ import numpy as np
 __all__ = [
     "ENV_GROUP",
     "GRIPPER_GROUP",
+    "LIMIT_SOLIMP",
+    "LIMIT_SOLREF",
     "OBJECT_GROUP",
     "Gripper",
     "GripperBuild",
     "check_positive",
+    "hard_limits",
 ]
 
 # Collision bitmasks: gripper geoms never collide with each other; everything else collides.
@@ -31,6 +34,17 @@ ENV_CONTYPE, ENV_CONAFFINITY = 1, 3
 
 # Geom groups (for rendering and for telling parts apart in a compiled model).
 OBJECT_GROUP, GRIPPER_GROUP, ENV_GROUP = 0, 1, 2
+
+# Joint limits that act as hard stops. MuJoCo's default limit (solref 0.02 s, solimp dmax 0.95)
+# is a spring: a joint pressed into it settles past the limit by about
+# (force / effective mass) x (1 - d) / (d k), k = 1 / (dmax timeconst)^2, which for the jaw's
+# 80 N per finger on 1.1 kg is 1.4 mm per finger, so an empty close ended at -3 mm and the
+# pads passed through each other. A 4 ms time constant (MuJoCo raises it to 2 timesteps if the
+# step is longer) and an impedance of 0.99-0.999 leave a few micrometres at 0.002 s steps and
+# under 0.1 mm at 0.005 s. A limit acts only while its joint is past it, so grasps that stop on
+# the object are unchanged.
+LIMIT_SOLREF: tuple[float, float] = (0.004, 1.0)
+LIMIT_SOLIMP: tuple[float, float, float, float, float] = (0.99, 0.999, 0.001, 0.5, 2.0)
 
 
 def check_positive(gripper: object, label: str, names: tuple[str, ...]) -> None:
@@ -42,6 +56,13 @@ def check_positive(gripper: object, label: str, names: tuple[str, ...]) -> None:
         is_real = isinstance(value, (int, float, np.integer, np.floating))
         if isinstance(value, bool) or not (is_real and np.isfinite(value) and value > 0):
             raise GripperError(f"{label} {name}={value!r}; expected a positive number")
+
+
+def hard_limits(joint: mujoco.MjsJoint) -> mujoco.MjsJoint:
+    """Give a limited joint the hard-stop limit of every built-in gripper (LIMIT_SOLREF/SOLIMP)."""
+    joint.solref_limit = LIMIT_SOLREF
+    joint.solimp_limit = LIMIT_SOLIMP
+    return joint
 
 
 @dataclass(frozen=True)

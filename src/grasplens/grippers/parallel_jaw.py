@@ -18,6 +18,7 @@ from grasplens.grippers.base import (
     Gripper,
     GripperBuild,
     check_positive,
+    hard_limits,
 )
 
 __all__ = ["ParallelJaw", "PG70"]
@@ -93,6 +94,9 @@ class ParallelJaw(Gripper):
                 damping=self.grip_force / self.close_speed,
                 armature=self.finger_armature,
             )
+            # Closed, the actuator keeps pushing (its target lies past closure so that the
+            # force limit sets the squeeze): only a hard limit stops the pads at opening 0.
+            hard_limits(joint)
             joints.append(joint.name)
             x_pad = side * (self.max_opening / 2 + half_t)
             finger.add_geom(

@@ -26,6 +26,7 @@ from grasplens.grippers.base import (
     Gripper,
     GripperBuild,
     check_positive,
+    hard_limits,
 )
 
 __all__ = ["SOFT_HAND", "SoftHand", "fingertip_positions"]
@@ -153,7 +154,7 @@ class SoftHand(Gripper):
                     gravcomp=1.0,
                 )
                 joint = f"finger{k}_joint{j}"
-                link.add_joint(
+                hinge = link.add_joint(
                     name=joint,
                     type=mujoco.mjtJoint.mjJNT_HINGE,
                     axis=[0, 1, 0],  # +angle tips the link's +z towards local +x (inwards)
@@ -164,6 +165,7 @@ class SoftHand(Gripper):
                     damping=self.joint_stiffness * self.settle_time,
                     armature=self.armature,
                 )
+                hard_limits(hinge)
                 link.add_geom(
                     name=joint.replace("joint", "link"),
                     type=mujoco.mjtGeom.mjGEOM_BOX,

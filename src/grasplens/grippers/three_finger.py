@@ -24,6 +24,7 @@ from grasplens.grippers.base import (
     Gripper,
     GripperBuild,
     check_positive,
+    hard_limits,
 )
 
 __all__ = ["Preshape", "PRESHAPES", "SDH2", "ThreeFinger", "pad_positions"]
@@ -202,7 +203,7 @@ class ThreeFinger(Gripper):
                 gravcomp=1.0,
             )
             if k > 0:  # fingers 1 and 2 turn in opposite directions about +z
-                root.add_joint(
+                joint = root.add_joint(
                     name=f"base{k}_rot",
                     type=mujoco.mjtJoint.mjJNT_HINGE,
                     axis=[0, 0, 1.0 if k == 1 else -1.0],
@@ -211,6 +212,7 @@ class ThreeFinger(Gripper):
                     damping=self.base_torque / self.close_speed,
                     armature=self.finger_armature,
                 )
+                hard_limits(joint)
                 root.add_geom(  # the knuckle that turns: also gives the body its inertia
                     name=f"finger{k}_knuckle",
                     type=mujoco.mjtGeom.mjGEOM_CYLINDER,
@@ -234,7 +236,7 @@ class ThreeFinger(Gripper):
                     pos=[0, 0, 0 if j == 0 else self.proximal_length],
                     gravcomp=1.0,
                 )
-                link.add_joint(
+                joint = link.add_joint(
                     name=f"finger{k}_{part}",
                     type=mujoco.mjtJoint.mjJNT_HINGE,
                     axis=[0, 1, 0],  # +angle tips the link's +z towards local +x (inwards)
@@ -243,6 +245,7 @@ class ThreeFinger(Gripper):
                     damping=torque / self.close_speed,
                     armature=self.finger_armature,
                 )
+                hard_limits(joint)
                 link.add_geom(
                     name=f"finger{k}_{part}",
                     type=mujoco.mjtGeom.mjGEOM_BOX,

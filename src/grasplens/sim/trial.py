@@ -32,9 +32,11 @@ from grasplens.sim.scene_cache import TrialPlan, TrialViews
 
 __all__ = [
     "OUTCOMES",
+    "SUNK_SHARE_LIMIT",
     "TrialResult",
     "close_grasp",
     "collision_result",
+    "fingers_sank_through",
     "initial_qpos",
     "minimum_jerk",
     "open_gripper_collision",
@@ -48,6 +50,10 @@ _CHECK_EVERY = 10  # steps between checks of the stop conditions
 _STOP_SPEED = 0.005  # m/s (or rad/s): fingers slower than this have stopped
 _MIN_CLOSE_TIME = 0.05  # s: let the actuator build up before judging that fingers stopped
 _DIVERGED_SPEED = 50.0  # m/s: faster than anything a grasp does
+_OPPOSED = -0.5  # cosine: contact normals more than 120° apart push against each other
+# Two fingers that sank through more than this share of the object between them have all but
+# met inside it (seen: 0.95 to 1.01 on light spheres; grips of solid objects stay under 0.6).
+SUNK_SHARE_LIMIT = 0.75
 _BADQACC = int(mujoco.mjtWarning.mjWARN_BADQACC)
 _ELLIPTIC = int(mujoco.mjtCone.mjCONE_ELLIPTIC)
 _COLLISION_REASONS = {
@@ -253,6 +259,54 @@ def _finger_contacts(
     )
 
 
+def fingers_sank_through(scene: Scene, v: TrialViews | None = None) -> tuple[float, float] | None:
+    """Whether two fingers sank through most of the object between them (passed through it).
+
+    MuJoCo's contacts are soft, and their stiffness in newtons per metre scales with the mass
+    they push: a squeeze far above a light or thin object's weight sinks the fingers into it,
+    up to meeting inside (the jaw's pads 4 mm deep in an 8 mm sphere, from both sides). Such an
+    object is held by the overlap, not by its surface. For every two contacts k, l on different
+    fingers whose normals oppose (more than 120° apart) and that face each other (l's surface
+    point within 45° of k's normal from k's), the object's thickness between them is taken
+    along k's normal, from one object surface to the other (the contact point lies half-way
+    between the finger's and the object's surface, so each surface is half a penetration depth
+    away from it). Returns (depth the two fingers sank, that thickness), m, for the pair that
+    sank through the largest share, when that share is above :data:`SUNK_SHARE_LIMIT`, else
+    None. Such a trial is a ``sim_failure``.
+    """
+    d = scene.data
+    if d.ncon < 2:
+        return None
+    v = v or _views(scene)
+    contact = d.contact  # a new wrapper at each access: read once
+    geom1, geom2 = contact.geom.T
+    sign = v.pair_sign[geom1, geom2]
+    (chosen,) = sign.nonzero()
+    if len(chosen) < 2:
+        return None
+    finger = v.pair_finger[geom1[chosen], geom2[chosen]]
+    normal = contact.frame[chosen, :3] * sign[chosen, None]  # from the finger into the object
+    opposed = (normal @ normal.T < _OPPOSED) & (finger[:, None] != finger[None, :])
+    if not opposed.any():
+        return None
+    depth = np.maximum(-contact.dist[chosen], 0.0)
+    # The object's surface at contact k, and the thickness from k's surface to l's along k's
+    # normal: thickness[k, l]; the two fingers sank depth[k] + depth[l] into it.
+    surface = contact.pos[chosen] - normal * (depth / 2)[:, None]
+    between = surface[None, :, :] - surface[:, None, :]  # [k, l]: from k's surface to l's
+    thickness = np.einsum("kli,ki->kl", between, normal)
+    lateral = np.sqrt(np.maximum(np.einsum("kli,kli->kl", between, between) - thickness**2, 0))
+    # Only contacts that face each other across the object (within 45° of k's push): a pinch
+    # of a thin wall by pads at an angle has contacts side by side, not through the wall.
+    facing = opposed & (lateral <= thickness)
+    sunk = depth[:, None] + depth[None, :]
+    share = np.where(facing, sunk / np.maximum(thickness, 1e-12), 0.0)
+    worst = np.unravel_index(int(np.argmax(share)), share.shape)
+    if share[worst] <= SUNK_SHARE_LIMIT:
+        return None
+    return float(sunk[worst]), float(max(thickness[worst], 0.0))
+
+
 def _visual_metrics(
     scene: Scene, contacts: _FingerContacts, pos_obj: np.ndarray, rot_obj: np.ndarray
 ) -> dict[str, float]:
@@ -445,6 +499,13 @@ def _close(scene: Scene, preshape: str) -> _Closed:
         if steps >= plan.min_close and largest(speed[joint_dof]) < _STOP_SPEED:
             break
     _check_physics(v)
+    sank = fingers_sank_through(scene, v)
+    if sank is not None:
+        raise _SimFailure(
+            f"two fingers sank {sank[0] * 1000:.1f} mm into {sank[1] * 1000:.1f} mm of the "
+            "object between them at the end of closing: the soft contacts could not carry "
+            "the squeeze of this light or thin object"
+        )
     disp_close = norm(v.object_qpos[:3] - start_obj)
     opening = scene.gripper.opening(v.qpos[scene.joint_qpos])
     pos_now, rot_now = _object_pose(v)
