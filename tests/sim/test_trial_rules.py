@@ -1,20 +1,29 @@
 """The rules that decide an outcome where the physics alone would mislead (README, "What a
-trial does"): fingers that pass through an object never hold it."""
+trial does"): fingers that pass through an object never hold it; a hold without a squeeze is
+``caged``, not ``success``."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from grasplens.grippers import PG70
+from grasplens.grippers import PG70, SDH2
 from grasplens.objects import load_object
 from grasplens.sim import SimOptions, build_scene, parse_context, run_batch
+from grasplens.sim.grip import grip_squeeze, is_grip, squeeze
 from grasplens.sim.trial import SUNK_SHARE_LIMIT
 
 
-def _rows(obj, gripper, preshape: str, context: str, n: int, seed: int = 0):
+def _rows(obj, gripper, preshape: str, context: str, n, seed: int = 0):
+    """Rows of hypotheses ``range(n)`` (or the ids in ``n``) of seed ``seed``."""
     scene = build_scene(obj, gripper, parse_context(context), SimOptions())
-    return run_batch(scene, obj.mesh, obj.name, preshape, seed, np.arange(n)).to_pandas()
+    ids = np.arange(n) if isinstance(n, int) else np.asarray(n)
+    return run_batch(scene, obj.mesh, obj.name, preshape, seed, ids).to_pandas()
+
+
+@pytest.fixture(scope="module")
+def mug():
+    return load_object("mug")
 
 
 @pytest.fixture(scope="module")
@@ -43,3 +52,30 @@ def test_a_heavy_object_squeezed_by_the_jaw_is_not_taken_for_a_pass_through():
     assert (rows["outcome"] == "success").sum() > 5
     assert not rows["reason"].fillna("").str.startswith("two fingers sank").any()
     assert 0.5 < SUNK_SHARE_LIMIT < 1.0
+
+
+# Hypotheses of seed 0 that the SDH holds through the lift without squeezing the mug: the
+# fingers hook its rim or handle, or enclose it (squeeze after closing 0.0-0.2 N).
+HOOKED = {("cparsmall", "table:0"): [2116], ("cparsmall", "free_float"): [4553, 15137]}
+
+
+@pytest.mark.parametrize(("preshape", "context"), list(HOOKED))
+def test_a_mug_held_without_a_squeeze_is_caged_not_a_success(mug, preshape, context):
+    rows = _rows(mug, SDH2, preshape, context, HOOKED[preshape, context])
+    assert list(rows["outcome"]) == ["caged"] * len(rows)
+    assert rows["reason"].str.contains("hooked, wedged or caged").all()
+    for _, row in rows.iterrows():
+        pressed = squeeze(np.stack(row.contact_normal), row.contact_force, row.contact_finger)
+        assert pressed < grip_squeeze(mug.mass, SimOptions().friction)
+
+
+def test_every_stored_success_is_a_grip_and_every_caged_hold_is_not(mug):
+    rows = _rows(mug, SDH2, "cpar", "table:0", 1500)
+    held = rows[rows["outcome"].isin(["success", "caged"])]
+    assert (held["outcome"] == "success").sum() > 10
+    friction = SimOptions().friction
+    for _, row in held.iterrows():
+        grip = is_grip(
+            np.stack(row.contact_normal), row.contact_force, row.contact_finger, mug.mass, friction
+        )
+        assert grip == (row.outcome == "success"), row.hypothesis_id

@@ -236,7 +236,7 @@ def confusion(
     Rows of the two contexts are joined on (object, gripper, preshape, hypothesis_id). A
     hypothesis whose outcome is ``collision`` or ``object_collision`` in *either* context is left
     out (seed 001, §5.3) and counted in ``n_dropped``. Success is ``outcome == "success"``; every
-    other simulated outcome (``failure_missed``, ``failure_dropped`` and, by default,
+    other simulated outcome (``caged``, ``failure_missed``, ``failure_dropped`` and, by default,
     ``sim_failure``) is a failure. With ``sim_failure="drop"`` a hypothesis that is a
     ``sim_failure`` in either context is left out instead. Either way ``n_sim_failure`` counts the
     non-colliding hypotheses that were a ``sim_failure`` in either context, so the choice can be

@@ -21,6 +21,7 @@ from grasplens._small_arrays import all_, any_, largest, norm
 from grasplens.geometry.se3 import SE3, quat_multiply, rotate
 from grasplens.outcomes import OUTCOMES
 from grasplens.quality.visual import finger_centroids_unchecked, visual_quality_unchecked
+from grasplens.sim.grip import grip_squeeze, squeeze
 from grasplens.sim.scene import (
     PAIR_GRIPPER_ENV,
     PAIR_GRIPPER_OBJECT,
@@ -556,7 +557,18 @@ def _lift_and_hold(scene: Scene, closed: _Closed) -> TrialResult:
         n_touching >= min(scene.gripper.min_contact_fingers, scene.n_fingers)
         and disp_lift < opts.drop_tolerance
     ):
-        return TrialResult("success", sim_time=d.time, steps=steps, disp_lift=disp_lift, **base)
+        contacts = closed.contacts
+        pressed = squeeze(contacts.normal_obj, contacts.force, contacts.finger)
+        needed = grip_squeeze(float(scene.model.body_mass[scene.object_body]), opts.friction)
+        if pressed >= needed:
+            return TrialResult("success", sim_time=d.time, steps=steps, disp_lift=disp_lift, **base)
+        reason = (
+            f"held, but squeezed with {pressed:.2f} N after closing (a grip needs "
+            f"{needed:.2f} N): hooked, wedged or caged"
+        )
+        return TrialResult(
+            "caged", reason=reason, sim_time=d.time, steps=steps, disp_lift=disp_lift, **base
+        )
     reason = (
         f"object moved {disp_lift * 1000:.0f} mm relative to the gripper"
         if disp_lift >= opts.drop_tolerance
