@@ -9,6 +9,7 @@ large arrays, where the wrappers cost nothing.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -19,10 +20,10 @@ all_ = np.logical_and.reduce
 max_ = np.maximum.reduce
 
 
-def largest(x: np.ndarray):
+def largest(x: np.ndarray) -> Any:
     """x.max() of an array without signed zeros (|qvel|, integer codes), NaN if x has one, at a
     third of its cost for a few numbers: argmax is a plain C method (it also picks the first
-    NaN), max a ufunc reduction behind a Python wrapper."""
+    NaN), max a ufunc reduction behind a Python wrapper. A NumPy scalar of x's dtype."""
     return x[x.argmax()]
 
 

@@ -7,8 +7,9 @@ their sections to the same report.
 from __future__ import annotations
 
 from collections.abc import Callable
-from contextlib import nullcontext
+from contextlib import AbstractContextManager, nullcontext
 from pathlib import Path
+from typing import TypeAlias
 
 from grasplens.runner import RunConfig, simulate
 
@@ -19,6 +20,11 @@ DEMO_CONTEXTS = ("free_float", "table:0", "table:1")
 #: Seed 000's experiment: the soft hand lowered onto four planar shapes on the table.
 SOFT_OBJECTS = ("triangle", "star", "blob", "zigzag")
 
+#: Called with a run's name; entering it gives simulate's ``progress(done, total)`` (or None).
+ProgressFactory: TypeAlias = Callable[
+    [str], AbstractContextManager[Callable[[int, int], None] | None]
+]
+
 
 def run_demo(
     out: str | Path,
@@ -27,7 +33,7 @@ def run_demo(
     soft_hypotheses: int = 150,
     seed: int = 0,
     workers: int | None = None,
-    progress_factory: Callable[[str], object] | None = None,
+    progress_factory: ProgressFactory | None = None,
 ) -> Path:
     """Simulate the demo into ``out`` and write ``out/report.html``.
 

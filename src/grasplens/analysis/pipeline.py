@@ -10,6 +10,7 @@ from __future__ import annotations
 import os
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, TypeAlias
 
 import numpy as np
 import pandas as pd
@@ -17,9 +18,12 @@ import pandas as pd
 from grasplens.analysis.metrics import DEFAULT_METRICS, cross_context_auc
 from grasplens.errors import AnalysisError
 
+if TYPE_CHECKING:
+    from grasplens.objects.model import ObjectModel
+
 __all__ = ["load_trials", "run_objects", "source_metric_auc"]
 
-Outs = str | os.PathLike[str] | Sequence[str | os.PathLike[str]]
+Outs: TypeAlias = str | os.PathLike[str] | Sequence[str | os.PathLike[str]]
 
 
 def _as_list(outs: Outs) -> list[Path]:
@@ -47,11 +51,11 @@ def load_trials(outs: Outs) -> pd.DataFrame:
     return df
 
 
-def run_objects(outs: Outs) -> dict:
+def run_objects(outs: Outs) -> dict[str, ObjectModel]:
     """{object name: ObjectModel} of the objects the runs simulated, loaded as they were."""
     from grasplens.runner.config import load_run_config, load_run_objects
 
-    models = {}
+    models: dict[str, ObjectModel] = {}
     for out in _as_list(outs):
         for model in load_run_objects(load_run_config(out)):
             models.setdefault(model.name, model)

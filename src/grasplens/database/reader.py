@@ -17,7 +17,7 @@ import os
 import warnings
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypeAlias
 
 import numpy as np
 import pyarrow as pa
@@ -49,7 +49,7 @@ __all__ = ["read", "read_run_config", "read_run_plan", "read_table", "summary"]
 
 #: Outcomes that were never simulated because the gripper started in collision.
 
-Filters = ds.Expression | Sequence[Any] | None
+Filters: TypeAlias = ds.Expression | Sequence[Any] | None
 
 
 def _check_database(out: str | os.PathLike[str]) -> tuple[Path, dict[str, Any]]:
@@ -163,11 +163,10 @@ def _check_keys(out: Path, doc: Mapping[str, Any], keys: pa.Table) -> None:
         raise DatabaseError(
             f"{str(out)!r} fails verification: " + "; ".join(problems) + f"; {_verify_advice(out)}"
         )
-    if found.planned is not None and found.complete_rows < found.planned:
+    planned, complete = found.planned, found.complete_rows  # both None without a plan
+    if planned is not None and complete is not None and complete < planned:
         warnings.warn(
-            incomplete_text(
-                str(out), found.complete_rows, found.planned, resume_command(doc["config"])
-            ),
+            incomplete_text(str(out), complete, planned, resume_command(doc["config"])),
             IncompleteDatabaseWarning,
             stacklevel=3,
         )

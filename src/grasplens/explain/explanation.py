@@ -77,7 +77,11 @@ def _as_python(value: Any) -> Any:
     return value.item() if isinstance(value, np.generic) else value
 
 
-def _prepare(model: Any, X: Any, ids: Sequence[Hashable] | None, features: Sequence[str]):
+def _prepare(
+    model: Any, X: Any, ids: Sequence[Hashable] | None, features: Sequence[str]
+) -> tuple[list[str], np.ndarray, list[Hashable], np.ndarray, np.ndarray | None]:
+    """(features, values (N, k) float, ids (N,), predictions (N,) int 0/1, P(success) (N,) or
+    None) of checked inputs."""
     features = [str(f) for f in features]
     default_ids = None
     if isinstance(X, pd.DataFrame):
@@ -128,7 +132,14 @@ def _prepare(model: Any, X: Any, ids: Sequence[Hashable] | None, features: Seque
     return features, values, ids, predictions, probability
 
 
-def _explain_row(q, features, values, ids, predictions, probability) -> Explanation:
+def _explain_row(
+    q: int,
+    features: Sequence[str],
+    values: np.ndarray,
+    ids: Sequence[Hashable],
+    predictions: np.ndarray,
+    probability: np.ndarray | None,
+) -> Explanation:
     prediction = int(predictions[q])
     j = most_salient_feature(values[q], values, prediction, features)
     i = select_alternative(
@@ -207,5 +218,5 @@ def explain_all_failures(
     features, values, ids, predictions, probability = _prepare(model, X, ids, features)
     return [
         _explain_row(q, features, values, ids, predictions, probability)
-        for q in np.flatnonzero(predictions == 0)
+        for q in np.flatnonzero(predictions == 0).tolist()
     ]

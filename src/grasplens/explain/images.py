@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import textwrap
 from collections.abc import Mapping
+from typing import TypeAlias
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -27,7 +28,7 @@ __all__ = ["GraspDrawing", "explanation_figure"]
 
 #: A fallback drawing: ``{"contour": (k, 2) float, "contacts": (m, 2) float, "com": (2,) float}``,
 #: all in one image-plane frame (pixels or metres, as annotated).
-GraspDrawing = Mapping[str, np.ndarray]
+GraspDrawing: TypeAlias = Mapping[str, np.ndarray]
 
 _PREDICTION_WORDS = {1: "predicted success", 0: "predicted failure"}
 _CONTOUR_COLOR = "#4d4d4d"
@@ -44,7 +45,9 @@ def _check_image(image: np.ndarray, which: str) -> np.ndarray:
     return image
 
 
-def _points(drawing: GraspDrawing, key: str, shape: tuple[int | None, ...], which: str):
+def _points(
+    drawing: GraspDrawing, key: str, shape: tuple[int | None, ...], which: str
+) -> np.ndarray:
     want = "(k, 2)" if len(shape) == 2 else "(2,)"
     try:
         raw = drawing[key]

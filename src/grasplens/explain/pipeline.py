@@ -12,6 +12,7 @@ import json
 import os
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -54,7 +55,7 @@ def _database_of(key: GraspKey, outs: Sequence[Path]) -> Path:
     )
 
 
-def grasp_picture(outs: Sequence[str | os.PathLike[str]], key: str, size: int = 320):
+def grasp_picture(outs: Sequence[str | os.PathLike[str]], key: str, size: int = 320) -> np.ndarray:
     """(H, W, 3) uint8 bottom view of the simulated grasp ``key`` (a formatted
     :class:`~grasplens.learn.pipeline.GraspKey`), re-simulated up to the end of closing.
 
@@ -78,7 +79,7 @@ def grasp_picture(outs: Sequence[str | os.PathLike[str]], key: str, size: int = 
 
 
 def explain_to_folder(
-    model,
+    model: Any,
     table: pd.DataFrame,
     features: Sequence[str],
     out: str | os.PathLike[str],

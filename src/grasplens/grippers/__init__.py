@@ -1,6 +1,6 @@
 """Gripper models: the ``Gripper`` interface, the built-in grippers and user MJCF/URDF models."""
 
-from typing import Any
+from typing import Any, TypeAlias
 
 from grasplens.errors import GripperError
 from grasplens.grippers.base import Gripper, GripperBuild
@@ -29,7 +29,10 @@ __all__ = [
     "load_mjcf_gripper",
 ]
 
-GRIPPERS: dict[str, Gripper] = {"parallel_jaw": PG70, "sdh": SDH2, "soft_hand": SOFT_HAND}
+# The built-ins are frozen dataclasses, so get_gripper can list their fields and replace them.
+BuiltinGripper: TypeAlias = ParallelJaw | ThreeFinger | SoftHand
+
+GRIPPERS: dict[str, BuiltinGripper] = {"parallel_jaw": PG70, "sdh": SDH2, "soft_hand": SOFT_HAND}
 
 
 def get_gripper(name: str, **overrides: Any) -> Gripper:

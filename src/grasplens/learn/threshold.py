@@ -9,6 +9,7 @@ fit on the training scores (Platt scaling). Not a general linear model: every me
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
@@ -20,6 +21,10 @@ from sklearn.utils.multiclass import check_classification_targets, type_of_targe
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from grasplens.errors import LearnError
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+    from sklearn.utils import Tags
 
 __all__ = ["MetricSumClassifier", "best_gmean_threshold", "platt_scaling"]
 
@@ -107,12 +112,12 @@ class MetricSumClassifier(ClassifierMixin, BaseEstimator):
     def __init__(self, features: Sequence[str] | None = None) -> None:
         self.features = features
 
-    def __sklearn_tags__(self):
+    def __sklearn_tags__(self) -> Tags:
         tags = super().__sklearn_tags__()
         tags.classifier_tags.multi_class = False
         return tags
 
-    def _select(self, X):
+    def _select(self, X: pd.DataFrame | ArrayLike) -> pd.DataFrame | ArrayLike:
         if isinstance(X, pd.DataFrame) and self.features is not None:
             missing = [f for f in self.features if f not in X.columns]
             if missing:
@@ -122,7 +127,7 @@ class MetricSumClassifier(ClassifierMixin, BaseEstimator):
             return X[list(self.features)]
         return X
 
-    def fit(self, X, y) -> MetricSumClassifier:
+    def fit(self, X: pd.DataFrame | ArrayLike, y: ArrayLike) -> MetricSumClassifier:
         """Fit the threshold and the calibration on ``X (n, k)`` metric values and labels ``y``."""
         X, y = validate_data(self, self._select(X), y, dtype=np.float64)
         check_classification_targets(y)
@@ -158,18 +163,18 @@ class MetricSumClassifier(ClassifierMixin, BaseEstimator):
         self.calibration_intercept_ = intercept
         return self
 
-    def score_samples(self, X) -> np.ndarray:
+    def score_samples(self, X: pd.DataFrame | ArrayLike) -> np.ndarray:
         """Metric sum ``(n,) float`` of each row of ``X``."""
         check_is_fitted(self)
         X = validate_data(self, self._select(X), reset=False, dtype=np.float64)
         return X.sum(axis=1)
 
-    def predict(self, X) -> np.ndarray:
+    def predict(self, X: pd.DataFrame | ArrayLike) -> np.ndarray:
         """``classes_[1]`` where the metric sum is ``>= threshold_``, else ``classes_[0]``."""
         positive = self.score_samples(X) >= self.threshold_
         return self.classes_[positive.astype(int)]
 
-    def predict_proba(self, X) -> np.ndarray:
+    def predict_proba(self, X: pd.DataFrame | ArrayLike) -> np.ndarray:
         """``(n, 2)`` Platt-scaled probabilities, columns in the order of ``classes_``."""
         score = self.score_samples(X)
         p = expit(self.calibration_coef_ * score + self.calibration_intercept_)

@@ -20,6 +20,7 @@ import re
 from collections.abc import Callable
 from dataclasses import dataclass
 from types import MappingProxyType
+from typing import TYPE_CHECKING
 
 import numpy as np
 import trimesh
@@ -27,6 +28,9 @@ import trimesh
 from grasplens.errors import ConfigError, MeshError
 from grasplens.geometry.se3 import matrix_to_quat
 from grasplens.objects.model import CollisionPart
+
+if TYPE_CHECKING:
+    from shapely.geometry import Polygon
 
 __all__ = [
     "BUILTIN_DESCRIPTIONS",
@@ -88,7 +92,8 @@ def _quat_z_to(direction: np.ndarray) -> tuple[float, float, float, float]:
     x = np.cross(helper, z)
     x /= np.linalg.norm(x)
     rot = np.column_stack([x, np.cross(z, x), z])
-    return tuple(float(v) for v in matrix_to_quat(rot))
+    w, qx, qy, qz = (float(v) for v in matrix_to_quat(rot))
+    return w, qx, qy, qz
 
 
 def _centred(
@@ -242,7 +247,7 @@ _OUTLINES: dict[str, list[tuple[float, float]]] = {
 }
 
 
-def planar_polygon(name: str):
+def planar_polygon(name: str) -> Polygon:
     """The outline of planar built-in ``name`` as a shapely Polygon (m, not yet centred)."""
     from shapely.geometry import Polygon
 
@@ -251,7 +256,7 @@ def planar_polygon(name: str):
     return Polygon(_OUTLINES[name])
 
 
-def convex_pieces(polygon) -> list:
+def convex_pieces(polygon: Polygon) -> list[Polygon]:
     """Split a simple polygon into a few convex polygons (shapely Polygons covering it).
 
     A constrained Delaunay triangulation, then greedy merging of neighbours whose union stays
@@ -279,7 +284,7 @@ def convex_pieces(polygon) -> list:
     return pieces
 
 
-def _prism_part(piece, thickness: float) -> CollisionPart:
+def _prism_part(piece: Polygon, thickness: float) -> CollisionPart:
     """A convex polygon extruded from z = 0 to ``thickness`` as a convex mesh part."""
     xy = np.asarray(piece.exterior.coords)[:-1]
     corners = np.concatenate([np.column_stack([xy, np.full(len(xy), z)]) for z in (0, thickness)])
@@ -287,7 +292,7 @@ def _prism_part(piece, thickness: float) -> CollisionPart:
     return CollisionPart("mesh", vertices=prism.vertices, faces=prism.faces)
 
 
-def _planar(name: str):
+def _planar(name: str) -> Callable[[str, tuple[float, ...]], BuiltinGeometry]:
     def build(spec: str, size: tuple[float, ...]) -> BuiltinGeometry:
         polygon = planar_polygon(name)
         mesh = trimesh.creation.extrude_polygon(polygon, PLANAR_THICKNESS)

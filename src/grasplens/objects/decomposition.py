@@ -16,7 +16,7 @@ import warnings
 from collections.abc import Callable
 from os import PathLike
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeAlias
 
 import numpy as np
 import trimesh
@@ -61,7 +61,7 @@ VHACD_SETTINGS: dict[str, Any] = {
 # Bumped when the cache layout or the post-processing of pieces changes.
 _CACHE_FORMAT = 1
 
-Part = tuple[np.ndarray, np.ndarray]
+Part: TypeAlias = tuple[np.ndarray, np.ndarray]
 
 
 def _version(package: str) -> str:

@@ -71,7 +71,9 @@ def finger_centroids_unchecked(
     return _centroids(points, forces, fingers, sorted(set(fingers.tolist())))
 
 
-def _centroids(pts: np.ndarray, f: np.ndarray, labels: np.ndarray, unique) -> np.ndarray:
+def _centroids(
+    pts: np.ndarray, f: np.ndarray, labels: np.ndarray, unique: np.ndarray | list[Any]
+) -> np.ndarray:
     """finger_centroids of valid arrays; ``unique``: the distinct labels in output order."""
     if len(unique) > PAIRWISE_MAX and not (labels.dtype.kind == "f" and np.isnan(labels).any()):
         return _centroids_sorted(pts, f, labels, unique)
@@ -88,7 +90,9 @@ def _centroids(pts: np.ndarray, f: np.ndarray, labels: np.ndarray, unique) -> np
     return out
 
 
-def _centroids_sorted(pts: np.ndarray, f: np.ndarray, labels: np.ndarray, unique) -> np.ndarray:
+def _centroids_sorted(
+    pts: np.ndarray, f: np.ndarray, labels: np.ndarray, unique: np.ndarray | list[Any]
+) -> np.ndarray:
     """:func:`_centroids` of many fingers in O(m log m) instead of one pass per finger.
 
     A stable sort groups each finger's contacts in their input order, so every centroid reduces

@@ -274,7 +274,12 @@ def _quality(
     """The metrics of valid arrays; ``no_q2`` is why Q2 is NaN when com or contour is missing."""
     q1, r1 = _q1(contacts)
     q3, r3 = _q3(contacts)
-    q2, r2 = (math.nan, no_q2) if no_q2 is not None else _q2(contacts, com, contour)
+    r2: str | None
+    if no_q2 is not None:
+        q2, r2 = math.nan, no_q2
+    else:
+        assert com is not None and contour is not None, "no_q2 says why either is missing"
+        q2, r2 = _q2(contacts, com, contour)
     reasons = [r for r in (r1, r3, r2) if r is not None]
     return VisualQuality(q1, q2, q3, len(contacts.pts), "; ".join(dict.fromkeys(reasons)) or None)
 

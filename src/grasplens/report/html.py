@@ -18,7 +18,7 @@ import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeAlias
 
 import numpy as np
 import pandas as pd
@@ -83,7 +83,7 @@ def paragraph_html(text: str, *, note: bool = False) -> str:
     return f"<p{cls}>{escape(text)}</p>"
 
 
-Formatter = str | Callable[[float], str]
+Formatter: TypeAlias = str | Callable[[float], str]
 
 
 def _cell(value: Any, float_format: Formatter, na_rep: str) -> str:
@@ -101,7 +101,7 @@ def _header_rows(columns: pd.Index, index_names: Sequence[Any] | None) -> list[s
     tuples = [c if isinstance(c, tuple) else (c,) for c in columns]
     rows = []
     for level in range(levels):
-        cells = []
+        cells: list[str] = []
         if index_names is not None:
             if level == levels - 1:
                 cells.extend(f"<th>{escape('' if n is None else n)}</th>" for n in index_names)
@@ -150,7 +150,7 @@ def table_html(
     head = _header_rows(df.columns, index_names)
     body = []
     for key, row in zip(df.index, df.itertuples(index=False, name=None), strict=True):
-        cells = []
+        cells: list[str] = []
         if index:
             keys = key if isinstance(key, tuple) else (key,)
             cells.extend(f"<th>{escape(k)}</th>" for k in keys)

@@ -10,6 +10,7 @@ own figure for that) and not for reading databases (see :mod:`grasplens.database
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import TypeAlias
 
 import matplotlib
 import numpy as np
@@ -17,6 +18,7 @@ import pandas as pd
 import trimesh
 from matplotlib.figure import Figure
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+from numpy.typing import ArrayLike
 
 from grasplens.errors import ReportError
 from grasplens.figures import PNG_SIGNATURE, figure_to_png, new_figure, save_png
@@ -36,7 +38,7 @@ __all__ = [
 ]
 
 #: A mesh in the object frame: a trimesh, or ``(vertices (n, 3) float metres, faces (m, 3) int)``.
-MeshLike = trimesh.Trimesh | tuple[np.ndarray, np.ndarray]
+MeshLike: TypeAlias = trimesh.Trimesh | tuple[np.ndarray, np.ndarray]
 
 #: At most this many faces of the object mesh are drawn; more make the PNG slow and no clearer.
 MAX_MESH_FACES = 3000
@@ -61,6 +63,8 @@ def mesh_arrays(mesh: MeshLike) -> tuple[np.ndarray, np.ndarray]:
         ``mesh`` is neither a trimesh nor a ``(vertices, faces)`` pair of the right shapes, or a
         face indexes a vertex that does not exist.
     """
+    vertices: ArrayLike
+    faces: ArrayLike
     if isinstance(mesh, trimesh.Trimesh):
         vertices, faces = mesh.vertices, mesh.faces
     elif isinstance(mesh, (tuple, list)) and len(mesh) == 2:
@@ -198,7 +202,8 @@ def grasp_positions_figure(
         cutoff = int(ids[max_points - 1])
         success = success[success["hypothesis_id"] <= cutoff]
 
-    vertices = faces = None
+    vertices: np.ndarray | None = None
+    faces = np.zeros((0, 3), dtype=np.int64)  # none drawn without a mesh
     if mesh is not None:
         vertices, faces = mesh_arrays(mesh)
         faces = _limit_faces(faces, max_faces)

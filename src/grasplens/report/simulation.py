@@ -14,7 +14,7 @@ import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeAlias
 
 import pandas as pd
 
@@ -49,7 +49,7 @@ __all__ = [
 _KEYS = ["object", "gripper", "preshape", "context"]
 _FIG7_COLUMNS = ["hypothesis_id", *_KEYS, "outcome", *POSITION_COLUMNS]
 
-Outs = str | os.PathLike[str] | Sequence[str | os.PathLike[str]]
+Outs: TypeAlias = str | os.PathLike[str] | Sequence[str | os.PathLike[str]]
 
 
 @dataclass(frozen=True)

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
+from typing import TypeAlias
 
 import numpy as np
 import pandas as pd
@@ -16,7 +17,7 @@ from grasplens.report.plots import figure_to_png, mcc_heatmap_figure
 
 __all__ = ["transfer_sections"]
 
-Outs = str | os.PathLike[str] | Sequence[str | os.PathLike[str]]
+Outs: TypeAlias = str | os.PathLike[str] | Sequence[str | os.PathLike[str]]
 
 
 def _flat_columns(frame: pd.DataFrame) -> pd.DataFrame:

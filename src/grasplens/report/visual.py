@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
+from typing import Any, TypeAlias
 
 import numpy as np
 import pandas as pd
@@ -23,7 +24,7 @@ __all__ = ["PAPER_FINDING", "visual_sections"]
 #: Seed 000, section II.B and IV: which visual metrics predicted the real soft hand's success.
 PAPER_FINDING = {"q1": "predictive", "q2": "predictive", "q3": "not predictive"}
 
-Outs = str | os.PathLike[str] | Sequence[str | os.PathLike[str]]
+Outs: TypeAlias = str | os.PathLike[str] | Sequence[str | os.PathLike[str]]
 
 
 def _auc_table(table: pd.DataFrame) -> pd.DataFrame:
@@ -34,7 +35,13 @@ def _auc_table(table: pd.DataFrame) -> pd.DataFrame:
     return auc[["metric", "n", "n_success", "n_failure", "auc", "paper (seed 000)"]]
 
 
-def _explanations(model, table, features, outs, n: int) -> list[str]:
+def _explanations(
+    model: Any,
+    table: pd.DataFrame,
+    features: Sequence[str],
+    outs: Sequence[str | os.PathLike[str]],
+    n: int,
+) -> list[str]:
     """HTML of up to ``n`` explanations: predicted failures first, then predicted successes."""
     from grasplens.explain import explain, explanation_figure
     from grasplens.explain.pipeline import grasp_picture

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -23,8 +24,9 @@ from grasplens.sim.context_files import resolve_context
 from grasplens.sim.contexts import CONTEXT_KINDS, DEFAULT_TABLE_FRICTION, Context, is_context_file
 
 if TYPE_CHECKING:
+    from grasplens.objects.model import ObjectModel
     from grasplens.runner.plan import RunPlan
-from grasplens.sim.sampler import SAMPLER_VERSION, NeighbourhoodSampler, SurfaceSampler
+from grasplens.sim.sampler import SAMPLER_VERSION, NeighbourhoodSampler, Sampler, SurfaceSampler
 from grasplens.sim.scene import SimOptions
 
 __all__ = [
@@ -43,13 +45,16 @@ MAX_SEED = 2**63 - 1
 MAX_HYPOTHESES = 10**9
 
 
-def _top_down(pose_world_obj: SE3):
+def _top_down(pose_world_obj: SE3) -> Sampler:
     from grasplens.sim.top_down import TopDownSampler
 
     return TopDownSampler(pose_world_obj=pose_world_obj)
 
 
-SAMPLERS = {"surface": lambda pose_world_obj: SurfaceSampler(), "top_down": _top_down}
+SAMPLERS: dict[str, Callable[[SE3], Sampler]] = {
+    "surface": lambda pose_world_obj: SurfaceSampler(),
+    "top_down": _top_down,
+}
 
 
 @dataclass(frozen=True)
@@ -200,7 +205,7 @@ class RunConfig:
 
         return resolve_plan(self)
 
-    def make_sampler(self, pose_world_obj: SE3):
+    def make_sampler(self, pose_world_obj: SE3) -> Sampler:
         """The sampler of this run in a context where the object rests at ``pose_world_obj``."""
         base = SAMPLERS[self.sampler](pose_world_obj)
         if self.neighbourhood is None:
@@ -286,7 +291,7 @@ class RunConfig:
         return d
 
 
-def load_run_objects(config: RunConfig) -> list:
+def load_run_objects(config: RunConfig) -> list[ObjectModel]:
     """The run's objects, loaded as the configuration says (mass, density, decomposition)."""
     from grasplens.objects import load_object
 

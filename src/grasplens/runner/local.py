@@ -19,6 +19,7 @@ from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from itertools import chain, islice
 from pathlib import Path
+from typing import TypeAlias
 
 import numpy as np
 import pyarrow as pa
@@ -156,19 +157,26 @@ def _pool(
     return WritingPool(plan, out, workers, method, flush_rows, flush_seconds)
 
 
-def _ray_backend(address: str | None):
+#: What runs a run's tasks: (plan, tasks, workers) -> each task's rows, in any order.
+Backend: TypeAlias = Callable[[RunPlan, Iterable[BatchTask], int], Iterable[pa.Table]]
+
+
+def _ray_backend(address: str | None) -> Backend:
     from grasplens.runner.ray_backend import RayBackend
 
     return RayBackend(address)
 
 
-def _local_backend(address: str | None):
+def _local_backend(address: str | None) -> Backend:
     if address is not None:
         raise ConfigError(f"--address {address!r} needs --backend ray; the local backend has none")
     return _run_tasks
 
 
-BACKENDS = {"local": _local_backend, "ray": _ray_backend}
+BACKENDS: dict[str, Callable[[str | None], Backend]] = {
+    "local": _local_backend,
+    "ray": _ray_backend,
+}
 
 
 def simulate(
@@ -179,7 +187,7 @@ def simulate(
     backend: str = "local",
     address: str | None = None,
     progress: Callable[[int, int], None] | None = None,
-    execute_tasks: Callable[[RunPlan, Iterable[BatchTask], int], Iterable[pa.Table]] | None = None,
+    execute_tasks: Backend | None = None,
     flush_rows: int = FLUSH_ROWS,
     flush_seconds: float = FLUSH_SECONDS,
 ) -> RunStats:

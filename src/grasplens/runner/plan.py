@@ -28,6 +28,7 @@ from grasplens.sim.contexts import Context, is_context_file
 if TYPE_CHECKING:
     from grasplens.objects import ObjectModel
     from grasplens.runner.config import RunConfig
+    from grasplens.sim.sampler import Sampler
     from grasplens.sim.scene import Scene
 
 __all__ = ["RunPlan", "check_inputs", "file_sha256", "resolve_plan"]
@@ -84,7 +85,7 @@ class RunPlan:
             f"{', '.join(c.name for c in self.contexts)}"
         )
 
-    def make_sampler(self, pose_world_obj: SE3):
+    def make_sampler(self, pose_world_obj: SE3) -> Sampler:
         """The run's hypothesis sampler where the object rests at ``pose_world_obj``."""
         return self.config.make_sampler(pose_world_obj)
 

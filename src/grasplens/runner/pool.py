@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import multiprocessing.connection
+import os
 import pickle
 import signal
 import sys
@@ -29,6 +30,7 @@ import traceback
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from itertools import chain, islice
+from typing import TYPE_CHECKING, NoReturn
 
 import pyarrow as pa
 import pyarrow.compute as pc
@@ -37,6 +39,10 @@ from grasplens.errors import GraspLensError
 from grasplens.runner.plan import RunPlan
 from grasplens.runner.worker import execute
 from grasplens.sim.batch import BatchTask
+
+if TYPE_CHECKING:
+    from multiprocessing.connection import Connection
+    from multiprocessing.process import BaseProcess
 
 __all__ = ["BatchDone", "RowBuffer", "WritingPool", "outcome_counts", "peak_rss"]
 
@@ -82,7 +88,7 @@ class RowBuffer:
     """Finished batches on their way to the database: written once ``flush_rows`` rows are
     held or ``flush_seconds`` have passed since the last write, and on :meth:`flush`."""
 
-    def __init__(self, out: str, flush_rows: int, flush_seconds: float) -> None:
+    def __init__(self, out: str | os.PathLike[str], flush_rows: int, flush_seconds: float) -> None:
         self.out, self.flush_rows, self.flush_seconds = out, flush_rows, flush_seconds
         self._tables: list[pa.Table] = []
         self._rows = 0
@@ -109,7 +115,7 @@ class RowBuffer:
 
 
 def _worker(
-    plan: RunPlan, out: str, conn, flush_rows: int, flush_seconds: float
+    plan: RunPlan, out: str, conn: Connection, flush_rows: int, flush_seconds: float
 ) -> None:  # pragma: no cover - runs in the worker processes (covered by the pool's tests)
     """A worker's life: run tasks from ``conn`` until None, write as it goes, report each one."""
     _die_with_parent()
@@ -145,7 +151,7 @@ class WritingPool:
     def __init__(
         self,
         plan: RunPlan,
-        out: str,
+        out: str | os.PathLike[str],
         workers: int,
         method: str,
         flush_rows: int,
@@ -159,7 +165,7 @@ class WritingPool:
         self.flush_seconds = flush_seconds
         self.peak_rss = 0
         self._queue: Iterator[BatchTask] = iter(())  # tasks not yet handed out (made lazily)
-        self._stopped: set = set()  # connections already told to stop
+        self._stopped: set[Connection] = set()  # connections already told to stop
 
     def run(self, tasks: Iterable[BatchTask]) -> Iterator[BatchDone]:
         """Run every task once; yields each as it finishes (in any order).
@@ -170,12 +176,14 @@ class WritingPool:
         tasks = iter(tasks)
         first = list(islice(tasks, self.workers))
         self._queue, self._stopped = chain(first, tasks), set()
-        procs: dict = {}  # connection to the worker → its process
-        running: dict = {}  # the same, for the workers that have not closed yet
+        procs: dict[Connection, BaseProcess] = {}  # connection to the worker → its process
+        running: dict[Connection, BaseProcess] = {}  # the same, for the workers not yet closed
         try:
             for _ in range(len(first)):
                 here, there = ctx.Pipe()
-                proc = ctx.Process(
+                # typeshed's get_context(str) returns BaseContext, which declares no Process;
+                # every context it really returns (fork, spawn, forkserver) has one.
+                proc = ctx.Process(  # type: ignore[attr-defined]
                     target=_worker,
                     args=(self.plan, self.out, there, self.flush_rows, self.flush_seconds),
                     daemon=True,
@@ -199,7 +207,7 @@ class WritingPool:
                 proc.join()
                 conn.close()
 
-    def _hand_out(self, conn) -> None:
+    def _hand_out(self, conn: Connection) -> None:
         """Send the next task, or once the queue is empty None (write what you hold, stop)."""
         try:
             task = next(self._queue, None)
@@ -211,7 +219,7 @@ class WritingPool:
         except OSError:  # the worker is gone (a broken pipe): its sentinel says how
             pass
 
-    def _wind_down(self, running: dict) -> None:
+    def _wind_down(self, running: dict[Connection, BaseProcess]) -> None:
         """Hand out nothing more, and give each running worker up to STOP_GRACE seconds to
         finish the tasks it was sent and write its rows."""
         self._queue = iter(())
@@ -226,7 +234,7 @@ class WritingPool:
             except (EOFError, OSError):  # it has died meanwhile
                 pass
 
-    def _collect(self, running: dict) -> Iterator[BatchDone]:
+    def _collect(self, running: dict[Connection, BaseProcess]) -> Iterator[BatchDone]:
         """Read the workers' reports until every worker has closed."""
         while running:
             # Only the running workers' sentinels: a closed worker's would stay ready for ever.
@@ -238,19 +246,21 @@ class WritingPool:
                     if done is not None:
                         yield done
             for sentinel in ready:
-                conn = by_sentinel.get(sentinel)
-                if conn in running and not conn.poll():  # ended without a word
-                    self._died(running[conn])
+                owner = by_sentinel.get(sentinel) if isinstance(sentinel, int) else None
+                if owner is not None and owner in running and not owner.poll():  # no last word
+                    self._died(running[owner])
 
     @staticmethod
-    def _died(proc) -> None:
+    def _died(proc: BaseProcess) -> NoReturn:
         proc.join(timeout=5)
         raise GraspLensError(
             f"worker process {proc.pid} died (exit code {proc.exitcode}) while running a "
             "batch; the rows written so far are kept and a rerun simulates the rest"
         )
 
-    def _message(self, conn, running: dict) -> BatchDone | None:
+    def _message(
+        self, conn: Connection, running: dict[Connection, BaseProcess]
+    ) -> BatchDone | None:
         """Act on one report: a finished batch (returned), a goodbye, or an error (raised)."""
         try:
             kind, *body = conn.recv()

@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 from collections.abc import Callable, Iterable, Iterator
 from itertools import islice
+from types import ModuleType
 
 import pyarrow as pa
 
@@ -25,7 +26,7 @@ TASK_RETRIES = 3  # attempts after a worker dies (node loss, OOM kill, segfault)
 IN_FLIGHT_PER_CPU = 2  # tasks submitted ahead per cluster CPU: busy CPUs, bounded driver memory
 
 
-def import_ray():
+def import_ray() -> ModuleType:
     """The ray module, or a clear error saying how to install it."""
     try:
         import ray
@@ -90,11 +91,11 @@ class RayBackend:
             if started_here:
                 ray.shutdown()
 
-    def _init(self, ray, workers: int) -> None:
+    def _init(self, ray: ModuleType, workers: int) -> None:
         if self.address is None:
             # A local instance needs no authentication and no dashboard (offline machines).
             os.environ.setdefault("RAY_AUTH_MODE", "disabled")
-            kwargs = {"num_cpus": workers}
+            kwargs: dict[str, int | str] = {"num_cpus": workers}
         else:
             kwargs = {"address": self.address}
         try:

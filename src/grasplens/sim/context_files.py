@@ -128,7 +128,9 @@ class _Reader:
             raise self.error(key, what, value)
         return float(value)
 
-    def vector(self, value: Any, key: str, n: int, what: str, ok: Callable[[float], bool]):
+    def vector(
+        self, value: Any, key: str, n: int, what: str, ok: Callable[[float], bool]
+    ) -> list[float]:
         if not (isinstance(value, list) and len(value) == n and all(map(_is_number, value))):
             raise self.error(key, what, value)
         numbers = [float(v) for v in value]
@@ -155,16 +157,16 @@ class _Reader:
             )
             quat = matrix_to_quat(_rpy_matrix(*rpy))
         else:
-            quat = self.vector(
+            given = self.vector(
                 value.get("quaternion", [1.0, 0.0, 0.0, 0.0]),
                 f"{key}.quaternion",
                 4,
                 "4 numbers w, x, y, z, not all 0",
                 lambda v: abs(v) <= 1e6,
             )
-            if not any(quat):
-                raise self.error(f"{key}.quaternion", "4 numbers w, x, y, z, not all 0", quat)
-            quat = np.asarray(quat) / np.linalg.norm(quat)
+            if not any(given):
+                raise self.error(f"{key}.quaternion", "4 numbers w, x, y, z, not all 0", given)
+            quat = np.asarray(given) / np.linalg.norm(given)
         w, x, y, z = (float(q) for q in quat)
         return SE3(pos=(position[0], position[1], position[2]), quat=(w, x, y, z))
 
@@ -225,7 +227,7 @@ def _placement(r: _Reader, value: Any) -> Placement:
     return Placement.resting(index, height)
 
 
-def _element(r: _Reader, value: Any, i: int, names: set[str]):
+def _element(r: _Reader, value: Any, i: int, names: set[str]) -> Plane | Box | MeshElement:
     key = f"elements[{i}]"
     if not isinstance(value, dict):
         raise r.error(key, "a table with type = 'plane', 'box' or 'mesh'", value)
@@ -259,11 +261,14 @@ def _element(r: _Reader, value: Any, i: int, names: set[str]):
             "3 positive numbers (half-extents, m)",
             lambda v: 0 < v <= MAX_LENGTH,
         )
-        return Box(name, tuple(size), pose, friction)
+        x, y, z = size
+        return Box(name, (x, y, z), pose, friction)
     return _mesh(r, value, key, name, pose, friction)
 
 
-def _mesh(r: _Reader, value: dict, key: str, name: str, pose: SE3, friction: float):
+def _mesh(
+    r: _Reader, value: dict[str, Any], key: str, name: str, pose: SE3, friction: float
+) -> MeshElement:
     vertices = value.get("vertices")
     expected = f"4 to {MAX_MESH_VERTICES:,} points [x, y, z] (m) within ±{MAX_LENGTH:g}"
     if not isinstance(vertices, list) or not 4 <= len(vertices) <= MAX_MESH_VERTICES:
@@ -287,7 +292,8 @@ def _mesh(r: _Reader, value: dict, key: str, name: str, pose: SE3, friction: flo
             )
         rows.append(tuple(face))
     try:
-        return MeshElement(name, tuple(map(tuple, points)), tuple(rows), pose, friction)
+        vertex_triples = tuple((x, y, z) for x, y, z in points)
+        return MeshElement(name, vertex_triples, tuple(rows), pose, friction)
     except ConfigError as exc:  # e.g. coplanar vertices
         raise ConfigError(f"{r.path!r}: {key}: {exc}") from exc
 

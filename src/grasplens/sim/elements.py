@@ -14,6 +14,7 @@ import math
 import re
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TypeAlias
 
 import numpy as np
 
@@ -184,7 +185,7 @@ class MeshElement:
         _check_friction(label, self.friction)
 
 
-Side = tuple[str, float]
+Side: TypeAlias = tuple[str, float]
 
 
 @dataclass(frozen=True)
@@ -248,7 +249,7 @@ class FittedBox:
         return Box(self.name, tuple(half.tolist()), SE3(pos=tuple(centre.tolist())), self.friction)
 
 
-Element = Plane | Box | MeshElement | FittedBox
+Element: TypeAlias = Plane | Box | MeshElement | FittedBox
 #: The classes a context's ``elements`` may hold.
 ELEMENT_TYPES = (Plane, Box, MeshElement, FittedBox)
 

@@ -150,7 +150,9 @@ def box_box_deeper(
     return sure
 
 
-def check_poses(pos_world_tcp: np.ndarray, quat_world_tcp: np.ndarray):
+def check_poses(
+    pos_world_tcp: np.ndarray, quat_world_tcp: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """The (B, 3) and (B, 4) float arrays of a batch of TCP poses, or SimulationError."""
     pos = np.asarray(pos_world_tcp, dtype=float)
     quat = np.asarray(quat_world_tcp, dtype=float)

@@ -38,6 +38,7 @@ from typing import NamedTuple  # noqa: E402
 import mujoco  # noqa: E402
 import mujoco.gl_context  # noqa: E402
 import numpy as np  # noqa: E402
+from numpy.typing import ArrayLike  # noqa: E402
 
 from grasplens.errors import GraspLensWarning  # noqa: E402
 from grasplens.sim.scene import GeomRole, Scene  # noqa: E402
@@ -288,7 +289,16 @@ def _look_up_camera(scene: Scene) -> mujoco.MjvCamera:
     return camera
 
 
-def _add_marker(scene: mujoco.MjvScene, kind, size, pos, mat, rgba) -> None:
+def _add_marker(
+    scene: mujoco.MjvScene,
+    kind: mujoco.mjtGeom,
+    size: ArrayLike,
+    pos: ArrayLike,
+    mat: ArrayLike,
+    rgba: ArrayLike,
+) -> None:
+    """A marker geom of ``kind`` at ``pos`` (3,) m with rotation ``mat`` (3, 3), ``size`` (3,)
+    m and colour ``rgba`` (4,) (the type, size, pos, mat and rgba of mjv_initGeom)."""
     if scene.ngeom >= scene.maxgeom:
         return  # a full scene drops markers rather than failing the picture
     mujoco.mjv_initGeom(

@@ -10,16 +10,22 @@ same ``sample`` call.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 import trimesh
+from numpy.typing import ArrayLike
 
 from grasplens.geometry.se3 import quat_canonical, quat_to_matrix, quaternions_from_uniforms
+
+if TYPE_CHECKING:  # the TypedDict numpy's stubs declare for Philox.state (no runtime name)
+    from numpy.random._philox import _PhiloxState
 
 __all__ = [
     "SAMPLER_VERSION",
     "Hypotheses",
     "NeighbourhoodSampler",
+    "Sampler",
     "SurfaceSampler",
     "hypothesis_rng",
     "hypothesis_uniforms",
@@ -35,7 +41,7 @@ SAMPLER_VERSION = 3
 STREAM_HYPOTHESES, STREAM_NEIGHBOURHOOD = 0, 1
 
 
-def _stream_state(seed: int, hypothesis_id: int, stream: int = STREAM_HYPOTHESES) -> dict:
+def _stream_state(seed: int, hypothesis_id: int, stream: int = STREAM_HYPOTHESES) -> _PhiloxState:
     """Philox state whose counter starts at the hypothesis's own block of the seed's stream."""
     if not 0 <= int(hypothesis_id) < 2**64:
         raise ValueError(f"hypothesis id {hypothesis_id} outside 0 .. 2**64 - 1")
@@ -74,13 +80,13 @@ def hypothesis_uniforms(
     blocks of all ids are computed at once in numpy, the way NumPy's generator computes them one
     by one (a test compares the two).
     """
-    ids = [int(hid) for hid in ids]
-    if not ids:
+    id_list = [int(hid) for hid in ids]
+    if not id_list:
         return np.empty((0, n))
-    for hid in (min(ids), max(ids)):
+    for hid in (min(id_list), max(id_list)):
         _stream_state(seed, hid, stream)  # raises for an id outside the counter's range
     blocks = -(-n // 4)  # Philox4x64 gives 4 words per counter value
-    shape = (len(ids), blocks)
+    shape = (len(id_list), blocks)
     # NumPy increments the counter's first word before each block: blocks 1 .. `blocks`.
     counter = np.broadcast_to(np.arange(1, blocks + 1, dtype=np.uint64), shape)
     words = _philox4x64(
@@ -89,12 +95,12 @@ def hypothesis_uniforms(
         (
             counter,
             np.zeros(shape, dtype=np.uint64),
-            np.broadcast_to(np.array(ids, dtype=np.uint64)[:, None], shape),
+            np.broadcast_to(np.array(id_list, dtype=np.uint64)[:, None], shape),
             np.full(shape, stream, dtype=np.uint64),
         ),
     )
     # NumPy's double: the top 53 bits of a word, times 2**-53.
-    return (words.reshape(len(ids), -1)[:, :n] >> np.uint64(11)) * 2.0**-53
+    return (words.reshape(len(id_list), -1)[:, :n] >> np.uint64(11)) * 2.0**-53
 
 
 # Philox4x64-10 constants (Salmon et al. 2011, "Parallel random numbers: as easy as 1, 2, 3").
@@ -147,6 +153,13 @@ class Hypotheses:
         return len(self.ids)
 
 
+class Sampler(Protocol):
+    """What the runner asks of a sampler: the hypotheses of ``ids`` on ``mesh`` for ``seed``,
+    each reproducible from (seed, id) alone."""
+
+    def sample(self, mesh: trimesh.Trimesh, seed: int, ids: np.ndarray) -> Hypotheses: ...
+
+
 @dataclass(frozen=True)
 class SurfaceSampler:
     """Eq. 2 of seed 001: surface point, uniform rotation, offset along the approach axis."""
@@ -197,9 +210,9 @@ class NeighbourhoodSampler:
     k: int = 10
     translation: float = 0.005
     rotation: float = 0.05
-    base: object = SurfaceSampler()  # any sampler with the same ``sample`` call
+    base: Sampler = SurfaceSampler()  # any sampler with the same ``sample`` call
 
-    def neighbour_ids(self, parents) -> np.ndarray:
+    def neighbour_ids(self, parents: ArrayLike) -> np.ndarray:
         """(len(parents) * k,) ids of the neighbours of ``parents``."""
         parents = np.asarray(parents, dtype=np.int64).reshape(-1, 1)
         return (parents * self.k + np.arange(self.k)).reshape(-1)

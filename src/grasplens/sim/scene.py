@@ -19,6 +19,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import IntEnum
+from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
@@ -36,6 +37,9 @@ from grasplens.grippers.base import (
 )
 from grasplens.sim.contexts import Box, Context, MeshElement, Plane
 from grasplens.sim.scene_cache import SceneCache
+
+if TYPE_CHECKING:
+    from grasplens.objects.model import ObjectModel
 
 __all__ = [
     "DEFAULT_FRICTION",
@@ -147,7 +151,7 @@ def _pair_kinds(geom_role: np.ndarray) -> np.ndarray:
     return kinds
 
 
-def _resting_pose(obj, context: Context) -> SE3:
+def _resting_pose(obj: ObjectModel, context: Context) -> SE3:
     from grasplens.errors import ConfigError
     from grasplens.objects import stable_poses
 
@@ -167,32 +171,32 @@ def _resting_pose(obj, context: Context) -> SE3:
     return SE3(pos=(x, y, z + placement.support_height), quat=pose.quat)
 
 
-def _given_pose(obj, context: Context) -> SE3:
+def _given_pose(obj: ObjectModel, context: Context) -> SE3:
     pose = context.placement.pose
     assert pose is not None  # Placement checks it for this kind
     return pose
 
 
 #: Placement kind -> T_world_obj of an object in a context.
-_PLACEMENTS: dict[str, Callable[[object, Context], SE3]] = {
+_PLACEMENTS: dict[str, Callable[[ObjectModel, Context], SE3]] = {
     "free": lambda obj, context: SE3(),
     "stable_pose": _resting_pose,
     "pose": _given_pose,
 }
 
 
-def object_pose_in_context(obj, context: Context) -> SE3:
+def object_pose_in_context(obj: ObjectModel, context: Context) -> SE3:
     """T_world_obj: where the object starts in ``context`` (its :class:`Placement`)."""
     return _PLACEMENTS[context.placement.kind](obj, context)
 
 
-def object_bounds_world(obj, pose_world_obj: SE3) -> np.ndarray:
+def object_bounds_world(obj: ObjectModel, pose_world_obj: SE3) -> np.ndarray:
     """(2, 3) float, m, world frame: lowest and highest corner of the object's mesh at a pose."""
     verts = pose_world_obj.apply(np.asarray(obj.mesh.vertices, dtype=float))
     return np.stack([verts.min(axis=0), verts.max(axis=0)])
 
 
-def _env_geom(spec: mujoco.MjSpec, element, **shape) -> None:
+def _env_geom(spec: mujoco.MjSpec, element: Plane | Box | MeshElement, **shape: Any) -> None:
     """Add one environment element's geom to the world body (common contact parameters)."""
     spec.worldbody.add_geom(
         name=element.name,
@@ -233,7 +237,7 @@ _ELEMENT_BUILDERS: dict[type, Callable] = {Plane: _add_plane, Box: _add_box, Mes
 
 
 def _add_environment(
-    spec: mujoco.MjSpec, obj, context: Context, pose_world_obj: SE3
+    spec: mujoco.MjSpec, obj: ObjectModel, context: Context, pose_world_obj: SE3
 ) -> tuple[str, ...]:
     """Every element of ``context`` as a world geom, in order (fitted boxes resolved first);
     the geoms' names."""
@@ -244,7 +248,7 @@ def _add_environment(
     return tuple(e.name for e in elements)
 
 
-def _add_object(spec: mujoco.MjSpec, obj, friction: float) -> mujoco.MjsBody:
+def _add_object(spec: mujoco.MjSpec, obj: ObjectModel, friction: float) -> mujoco.MjsBody:
     body = spec.worldbody.add_body(name="object")
     body.add_freejoint(name="object_free")
     body.explicitinertial = True
@@ -292,7 +296,7 @@ def _add_object(spec: mujoco.MjSpec, obj, friction: float) -> mujoco.MjsBody:
 
 
 def build_scene(
-    obj, gripper: Gripper, context: Context, options: SimOptions = SimOptions()
+    obj: ObjectModel, gripper: Gripper, context: Context, options: SimOptions = SimOptions()
 ) -> Scene:
     """Build and compile the scene: the context's elements, the object on its free joint where
     the context places it, the gripper on its lift."""

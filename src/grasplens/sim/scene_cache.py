@@ -64,6 +64,13 @@ class OverlapTest(Protocol):
         """(B, 3) m and (B, 4) wxyz world TCP poses -> (B,) bool, True where surely colliding."""
         ...
 
+    def sure_environment_collision(
+        self, pos_world_tcp: np.ndarray, quat_world_tcp: np.ndarray
+    ) -> np.ndarray:
+        """(B, 3) m and (B, 4) wxyz world TCP poses -> (B,) bool, True where surely colliding
+        with the context's elements only (never where :meth:`sure_object_overlap` is True)."""
+        ...
+
 
 @dataclass(eq=False)
 class SceneCache:
