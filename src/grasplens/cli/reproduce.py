@@ -1,0 +1,85 @@
+"""``grasplens reproduce``: rerun a paper's experiment and print its tables beside the paper's.
+
+The protocol and the comparison are :mod:`grasplens.reproduce`'s; this module parses the options,
+shows a progress bar per database and prints the result as text or JSON.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from grasplens.cli.common import Progress, cli, echo_json, shows_database_warnings
+
+__all__ = ["reproduce"]
+
+#: The experiments ``reproduce`` knows.
+EXPERIMENTS = ("seed001",)
+
+
+@cli.command()
+@click.argument("experiment", type=click.Choice(EXPERIMENTS))
+@click.option("--object", "objects", multiple=True, required=True, metavar="NAME=SPEC",
+              help="One of the paper's objects (corny, cup, tomato) = a built-in or mesh path. "
+                   "Repeatable.")  # fmt: skip
+@click.option("--mass", "masses", multiple=True, metavar="NAME=KG",
+              help="Mass of an object in kg (default: density x volume). Repeatable.")  # fmt: skip
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), required=True,
+              help="Output folder: one database per object and gripper, seed001.json, "
+                   "report.html (rerunning resumes).")  # fmt: skip
+@click.option("--hypotheses", type=click.IntRange(min=1, max=10**9), default=2000,
+              show_default=True, help="Hypotheses per object, context and preshape.")  # fmt: skip
+@click.option("--seed", type=click.IntRange(min=0, max=2**63 - 1), default=0, show_default=True,
+              help="Seed of every random draw.")  # fmt: skip
+@click.option(
+    "--workers",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Worker processes (default: number of cores). Results do not depend on it.",
+)
+@click.option(
+    "--json", "as_json", is_flag=True, help="Print JSON (also written to OUT/seed001.json)."
+)
+@click.option("--progress/--no-progress", default=True, show_default=True)
+@shows_database_warnings
+def reproduce(experiment: str, objects: tuple[str, ...], masses: tuple[str, ...], out: Path,
+              hypotheses: int, seed: int, workers: int | None, as_json: bool,
+              progress: bool) -> None:  # fmt: skip
+    """Run a paper's experiment and lay its tables beside the paper's own numbers.
+
+    seed001: each object with the parallel jaw (PG 70, c0) and the SDH-2-like hand (cpar,
+    cparsmall, cball, ccyl), the same hypotheses free-floating and on a table in two stable
+    poses: upright (object +z within 30 deg of up) and side (object z within 30 deg of
+    horizontal), the most probable of each; the chosen poses are printed. Prints Tables 2, 3
+    and 4 with the paper's value, ours and the difference in every cell, and tests the paper's
+    findings on both. Writes OUT/<object>-<gripper> databases, OUT/seed001.json and
+    OUT/report.html.
+
+    \b
+    Examples:
+      grasplens reproduce seed001 --object cup=mug --object tomato=sphere:0.033 \\
+          --object corny=box:0.07x0.19x0.28 --hypotheses 500 --out seed001-out
+      grasplens reproduce seed001 --out ycb-out --hypotheses 2000 --workers 2 \\
+          --object corny=ycb/YcbCrackerBox/textured_simple_reoriented.obj --mass corny=0.411 \\
+          --object tomato=ycb/YcbTomatoSoupCan/textured_simple_reoriented.obj \\
+          --mass tomato=0.349 --object cup=mug
+      grasplens reproduce seed001 --object cup=mug --out cup-out --json > cup.json
+    """
+    from grasplens.reproduce import parse_mass, parse_object, reproduce_seed001
+
+    specs = [parse_object(text) for text in objects]
+    weights = dict(parse_mass(text) for text in masses)
+    result = reproduce_seed001(
+        specs, out, hypotheses=hypotheses, seed=seed, workers=workers, masses=weights,
+        progress_factory=lambda name: Progress(name, enabled=progress),
+        on_poses=lambda pose: click.echo(f"pose: {pose.describe()}", err=True),
+    )  # fmt: skip
+    click.echo(
+        f"{result.simulated} trials simulated, {result.stored} already stored -> {out}", err=True
+    )
+    if as_json:
+        echo_json(result.to_json_dict())
+        return
+    click.echo(result.text(), nl=False)
+    click.echo(f"\njson: {result.json_path}\nreport: {result.report_path}")
