@@ -28,7 +28,13 @@ from grasplens.sim.contexts import (
     Placement,
     Plane,
 )
-from grasplens.sim.scene import CONTACT_SOLIMP, CONTACT_SOLREF, GeomRole, object_bounds_world
+from grasplens.sim.scene import (
+    CONTACT_SOLIMP,
+    CONTACT_SOLREF,
+    GeomRole,
+    free_joint_qpos,
+    object_bounds_world,
+)
 
 TETRAHEDRON = ((0.0, 0.0, 0.0), (0.06, 0.0, 0.0), (0.0, 0.06, 0.0), (0.0, 0.0, 0.06))
 
@@ -45,8 +51,7 @@ def test_builtin_objects_compile_and_rest(name, context):
     np.testing.assert_allclose(m.body_mass[scene.object_body], obj.mass)
     mujoco.mj_resetData(m, d)
     q = scene.object_qpos
-    d.qpos[q : q + 3] = scene.pose_world_obj.pos
-    d.qpos[q + 3 : q + 7] = scene.pose_world_obj.quat
+    d.qpos[q : q + 7] = free_joint_qpos(scene.com_obj, scene.pose_world_obj)
     m.body_pos[scene.tcp_body] = [0.0, 0.0, 1.0]  # gripper out of the way
     start = d.qpos[q : q + 3].copy()
     mujoco.mj_step(m, d, 250)  # 0.5 s
@@ -165,12 +170,12 @@ def test_every_element_type_compiles_and_steps(element):
         np.testing.assert_allclose(m.geom_pos[g], element.pose.pos, atol=1e-12)
     mujoco.mj_resetData(m, d)
     q = scene.object_qpos
-    d.qpos[q : q + 3] = scene.pose_world_obj.pos
-    d.qpos[q + 3 : q + 7] = scene.pose_world_obj.quat
+    start = free_joint_qpos(scene.com_obj, scene.pose_world_obj)
+    d.qpos[q : q + 7] = start
     m.body_pos[scene.tcp_body] = [0.0, 0.0, 1.0]  # gripper out of the way
     mujoco.mj_step(m, d, 250)
     assert np.all(np.isfinite(d.qpos))
-    assert np.linalg.norm(d.qpos[q : q + 3] - scene.pose_world_obj.pos) < 2e-3
+    assert np.linalg.norm(d.qpos[q : q + 3] - start[:3]) < 2e-3
 
 
 def test_placements_put_the_object_where_they_say():

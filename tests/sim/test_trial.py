@@ -26,6 +26,7 @@ from grasplens.sim import (
     run_trial,
 )
 from grasplens.sim.batch import trial_table
+from grasplens.sim.scene import free_joint_qpos
 from grasplens.sim.trial import minimum_jerk, run_trial_world, tcp_in_world
 
 STANDING = "table:4"  # the box standing on its 5 x 15 cm face: 5 cm across, 20 cm tall
@@ -96,8 +97,8 @@ def test_friction_given_is_the_friction_in_the_contacts(box, top_grasp):
     m, d = table_scene.model, table_scene.data
     mujoco.mj_resetData(m, d)
     q = table_scene.object_qpos
-    d.qpos[q : q + 3] = np.array(table_scene.pose_world_obj.pos) - [0, 0, 1e-4]
-    d.qpos[q + 3 : q + 7] = table_scene.pose_world_obj.quat
+    d.qpos[q : q + 7] = free_joint_qpos(table_scene.com_obj, table_scene.pose_world_obj)
+    d.qpos[q + 2] -= 1e-4
     m.body_pos[table_scene.tcp_body] = [0.0, 0.0, 1.0]  # gripper well away
     mujoco.mj_forward(m, d)
     roles = table_scene.geom_role[d.contact.geom[: d.ncon]]

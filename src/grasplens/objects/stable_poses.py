@@ -61,7 +61,10 @@ class _Key:
 
 
 # Bumped when what is cached, or how it is computed, changes.
-_CACHE_FORMAT = 2
+_CACHE_FORMAT = 3
+# Probabilities that agree to this many decimals are a tie (the faces of a symmetric object
+# differ by rounding only); ties are ordered by the direction that points down.
+_TIE_DECIMALS = 9
 
 
 def _cache_file(key: _Key) -> Path:
@@ -111,19 +114,29 @@ def _compute(key: _Key) -> tuple[StablePose, ...]:
 
 
 def _from_trimesh(key: _Key) -> tuple[StablePose, ...]:
-    # Resting depends only on the convex hull; giving it directly skips trimesh's own hull.
+    # Resting depends only on the convex hull; giving it directly skips trimesh's own hull. It
+    # is taken about the centre of mass, and ties are broken by the face that points down, so
+    # the poses do not depend on where the mesh lies in its file (a cube's six equal faces
+    # came out in a different order once the cube was moved).
     hull = key.mesh.convex_hull
+    centred = trimesh.Trimesh(hull.vertices - key.com, hull.faces, process=False)
     transforms, probabilities = trimesh.poses.compute_stable_poses(
-        hull, center_mass=key.com, sigma=0.0, n_samples=1
+        centred, center_mass=np.zeros(3), sigma=0.0, n_samples=1
     )
-    order = np.argsort(-np.asarray(probabilities), kind="stable")
+    rotations = [np.array(t, dtype=float)[:3, :3] for t in transforms]
+    # Rounded, so that tied poses carry one probability and the ranking is exactly descending.
+    rounded = [round(float(p), _TIE_DECIMALS) for p in probabilities]
+    # The object-frame direction that points down in each pose: -(third row of R).
+    downs = [np.round(-r[2], _TIE_DECIMALS) + 0.0 for r in rotations]
+    order = sorted(range(len(rotations)), key=lambda i: (-rounded[i], *downs[i].tolist()))
     poses = []
     for rank, i in enumerate(order):
-        matrix = np.array(transforms[i], dtype=float)
+        matrix = np.eye(4)
+        matrix[:3, :3] = rotations[i]
         rotated = hull.vertices @ matrix[:3, :3].T
         com_world = matrix[:3, :3] @ key.com
         matrix[:3, 3] = (-com_world[0], -com_world[1], -rotated[:, 2].min())
-        poses.append(StablePose(rank, SE3.from_matrix(matrix), float(probabilities[i])))
+        poses.append(StablePose(rank, SE3.from_matrix(matrix), rounded[i]))
     return tuple(poses)
 
 
@@ -137,8 +150,10 @@ def stable_poses(obj: ObjectModel, *, max_poses: int = 8) -> tuple[StablePose, .
 
     Returns
     -------
-    Poses sorted by probability, descending; ``index`` is the rank. Deterministic and cached
-    per (mesh hash, centre of mass), in memory and on disk.
+    Poses sorted by probability (rounded to 9 decimals), descending; ``index`` is the rank.
+    Equal probabilities (symmetric faces) are ordered by the object-frame direction that points
+    down, so the ranking does not depend on where the mesh lies in its file. Deterministic and
+    cached per (mesh hash, centre of mass), in memory and on disk.
     """
     if int(max_poses) != max_poses or max_poses < 1:
         raise ConfigError(f"max_poses {max_poses!r} is invalid; expected an integer >= 1")

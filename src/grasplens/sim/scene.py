@@ -12,6 +12,14 @@ Friction: MuJoCo mixes two geoms' friction by their maximum unless their ``prior
 which case the higher-priority geom's parameters are used. The object outranks the fingers and
 every environment element outranks the object, so object-finger contacts use the object's
 friction and object-environment contacts use the element's, exactly as the user sets them.
+
+Frames: the object's MuJoCo body sits at its centre of mass (axes those of the object frame),
+not at the origin of its mesh file, and the built-in placements put that centre of mass above
+the world origin (free: at it). The free joint's position is then the centre of mass, which is
+what a trial's drop and speed checks measure, and an object whose mesh lies far from its
+file's origin simulates as it would at the origin (a body frame metres away from the mass
+turns every small rotation into a large, fast motion of the frame). ``Scene.pose_world_obj``
+stays the object frame's pose: hypotheses and everything stored are in the object frame.
 """
 
 from __future__ import annotations
@@ -51,6 +59,7 @@ __all__ = [
     "Scene",
     "SimOptions",
     "build_scene",
+    "free_joint_qpos",
     "object_pose_in_context",
 ]
 
@@ -136,6 +145,7 @@ class Scene:
     pair_kind: np.ndarray  # (ngeom, ngeom) PAIR_* code of a contact between two geoms
     n_fingers: int
     hull_obj: np.ndarray  # (h, 3) vertices of the object's convex hull, m, object frame
+    com_obj: np.ndarray  # (3,) centre of mass, m, object frame: where the object body sits
     cache: SceneCache = field(default_factory=SceneCache)  # what trials make once
 
 
@@ -179,14 +189,15 @@ def _given_pose(obj: ObjectModel, context: Context) -> SE3:
 
 #: Placement kind -> T_world_obj of an object in a context.
 _PLACEMENTS: dict[str, Callable[[ObjectModel, Context], SE3]] = {
-    "free": lambda obj, context: SE3(),
+    "free": lambda obj, context: SE3(pos=tuple(-np.asarray(obj.com, dtype=float))),
     "stable_pose": _resting_pose,
     "pose": _given_pose,
 }
 
 
 def object_pose_in_context(obj: ObjectModel, context: Context) -> SE3:
-    """T_world_obj: where the object starts in ``context`` (its :class:`Placement`)."""
+    """T_world_obj: where the object starts in ``context`` (its :class:`Placement`). A free
+    object has its centre of mass at the world origin, a resting one above it."""
     return _PLACEMENTS[context.placement.kind](obj, context)
 
 
@@ -248,12 +259,21 @@ def _add_environment(
     return tuple(e.name for e in elements)
 
 
+def free_joint_qpos(com_obj: np.ndarray, pose_world_obj: SE3) -> np.ndarray:
+    """The object's free-joint qpos (7,) (centre of mass in the world, m; quaternion wxyz) when
+    its object frame is at ``pose_world_obj``. com_obj : (3,) float, m, object frame."""
+    com_world = pose_world_obj.apply(np.asarray(com_obj, dtype=float)[None, :])[0]
+    return np.concatenate([com_world, pose_world_obj.quat])
+
+
 def _add_object(spec: mujoco.MjSpec, obj: ObjectModel, friction: float) -> mujoco.MjsBody:
+    # The body frame is the centre of mass (see the module docstring); parts move with it.
+    com = np.asarray(obj.com, dtype=float)
     body = spec.worldbody.add_body(name="object")
     body.add_freejoint(name="object_free")
     body.explicitinertial = True
     body.mass = float(obj.mass)
-    body.ipos = np.asarray(obj.com, dtype=float)
+    body.ipos = np.zeros(3)
     inertia = np.asarray(obj.inertia, dtype=float)
     body.fullinertia = [
         inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1], inertia[0, 2], inertia[1, 2]
@@ -278,7 +298,7 @@ def _add_object(spec: mujoco.MjSpec, obj: ObjectModel, friction: float) -> mujoc
                 name=f"object_geom{k}",
                 type=mujoco.mjtGeom.mjGEOM_MESH,
                 meshname=mesh.name,
-                pos=part.pos,
+                pos=np.asarray(part.pos, dtype=float) - com,
                 quat=part.quat,
                 **common,
             )
@@ -288,7 +308,7 @@ def _add_object(spec: mujoco.MjSpec, obj: ObjectModel, friction: float) -> mujoc
                 name=f"object_geom{k}",
                 type=_PRIMITIVES[part.kind],
                 size=size,
-                pos=part.pos,
+                pos=np.asarray(part.pos, dtype=float) - com,
                 quat=part.quat,
                 **common,
             )
@@ -401,4 +421,5 @@ def build_scene(
         geom_finger=geom_finger,
         n_fingers=len(build.finger_geoms),
         hull_obj=np.asarray(obj.mesh.convex_hull.vertices, dtype=float),
+        com_obj=np.asarray(obj.com, dtype=float),
     )

@@ -28,6 +28,7 @@ from grasplens.sim.scene import (
     PAIR_OTHER,
     GeomRole,
     Scene,
+    free_joint_qpos,
 )
 from grasplens.sim.scene_cache import TrialPlan, TrialViews
 
@@ -85,6 +86,8 @@ class TrialResult:
     ``CONTACTS``; a test checks that the two agree). outcome is one of :data:`OUTCOMES`.
     contact_pos, contact_normal : (c, 3) float, object frame (m; unit, from finger into object).
     contact_force : (c,) float, N, normal force. contact_finger : (c,) int, finger index.
+    disp_close, disp_lift : m, how far the object's centre of mass moved while closing (world)
+    and, relative to the TCP, from the start of the lift to its end (or to the drop).
     """
 
     outcome: str
@@ -202,8 +205,7 @@ def initial_qpos(scene: Scene, preshape: str) -> np.ndarray:
     if preshape not in cached:
         qpos = scene.model.qpos0.copy()
         oq = scene.object_qpos
-        qpos[oq : oq + 3] = scene.pose_world_obj.pos
-        qpos[oq + 3 : oq + 7] = scene.pose_world_obj.quat
+        qpos[oq : oq + 7] = free_joint_qpos(scene.com_obj, scene.pose_world_obj)
         qpos[scene.joint_qpos] = scene.gripper.open_qpos(preshape)
         qpos.flags.writeable = False
         cached[preshape] = qpos
@@ -327,16 +329,23 @@ def _visual_metrics(
     return {"q1": quality.q1, "q2": quality.q2, "q3": quality.q3}
 
 
-def _object_pose(v: TrialViews) -> tuple[np.ndarray, np.ndarray]:
-    """The object's world position (3,) and rotation matrix (3, 3), from its free joint."""
+def _object_pose(v: TrialViews, com_obj: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The object frame's world position (3,) and rotation matrix (3, 3), from its free joint
+    (which holds the centre of mass, com_obj (3,) m in the object frame: the frame's origin
+    is that far behind it)."""
     q = v.object_qpos
-    rot = np.empty(9)
-    mujoco.mju_quat2Mat(rot, q[3:])
-    return q[:3].copy(), rot.reshape(3, 3)
+    flat = np.empty(9)
+    mujoco.mju_quat2Mat(flat, q[3:])
+    rot = flat.reshape(3, 3)
+    return q[:3] - rot @ com_obj, rot
 
 
 def _object_in_tcp(v: TrialViews) -> np.ndarray:
-    """Object origin expressed in the TCP frame (m)."""
+    """The object's centre of mass expressed in the TCP frame (m).
+
+    The centre of mass, not the object frame's origin: the origin can lie anywhere in the mesh
+    file, and metres from the mass a small rotation would move it centimetres.
+    """
     return v.tcp_rot_t @ (v.object_qpos[:3] - v.tcp_pos)
 
 
@@ -509,7 +518,7 @@ def _close(scene: Scene, preshape: str) -> _Closed:
         )
     disp_close = norm(v.object_qpos[:3] - start_obj)
     opening = scene.gripper.opening(v.qpos[scene.joint_qpos])
-    pos_now, rot_now = _object_pose(v)
+    pos_now, rot_now = _object_pose(v, scene.com_obj)
     contacts = _finger_contacts(scene, v, pos_now, rot_now)
     measured = dict(
         **_visual_metrics(scene, contacts, pos_now, rot_now),
@@ -551,7 +560,7 @@ def _lift_and_hold(scene: Scene, closed: _Closed) -> TrialResult:
     steps += len(plan.lift_speeds) * _CHECK_EVERY + plan.hold_steps
     _check_physics(v)
     disp_lift = norm(_object_in_tcp(v) - rel0)
-    held = _finger_contacts(scene, v, *_object_pose(v)).finger
+    held = _finger_contacts(scene, v, *_object_pose(v, scene.com_obj)).finger
     n_touching = len(set(held.tolist()))
     if (
         n_touching >= min(scene.gripper.min_contact_fingers, scene.n_fingers)
