@@ -342,7 +342,9 @@ def _finger_bases(hand: ThreeFinger) -> list[tuple[np.ndarray, float]]:
     return out
 
 
-def _pad_in_finger(hand: ThreeFinger, proximal, distal) -> tuple[np.ndarray, np.ndarray]:
+def _pad_in_finger(
+    hand: ThreeFinger, proximal: np.ndarray | float, distal: np.ndarray | float
+) -> tuple[np.ndarray, np.ndarray]:
     """(inward, up) position of the distal pad's face centre from the finger base (m).
 
     proximal, distal : (...) float, rad.

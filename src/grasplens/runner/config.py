@@ -28,6 +28,7 @@ if TYPE_CHECKING:
     from grasplens.runner.plan import RunPlan
 from grasplens.sim.sampler import SAMPLER_VERSION, NeighbourhoodSampler, Sampler, SurfaceSampler
 from grasplens.sim.scene import SimOptions
+from grasplens.sim.trial import TRIAL_VERSION
 
 __all__ = [
     "MAX_HYPOTHESES",
@@ -254,7 +255,8 @@ class RunConfig:
         """
         _check_config_dict(d)
         d = dict(d)
-        d.pop("sampler_version", None)  # checked by the resume comparison, not a field
+        d.pop("sampler_version", None)  # checked by the resume comparison, not fields
+        d.pop("trial_version", None)
         d["sim"] = SimOptions(**d["sim"])
         d["gripper_params"] = {
             k: tuple(v) if isinstance(v, list) else v
@@ -288,6 +290,7 @@ class RunConfig:
         if self.max_faces == MAX_FACES:  # run.json written before the limit stay resumable
             del d["max_faces"]
         d["sampler_version"] = SAMPLER_VERSION
+        d["trial_version"] = TRIAL_VERSION
         return d
 
 
@@ -370,7 +373,7 @@ def _check_config_dict(d: Any) -> None:
         isinstance(d["max_faces"], bool) or not isinstance(d["max_faces"], int)
     ):
         raise ConfigError(f"run configuration key 'max_faces' is {d['max_faces']!r}; expected int")
-    unknown = set(d) - set(_CONFIG_TYPES) - {"sampler_version", "max_faces"}
+    unknown = set(d) - set(_CONFIG_TYPES) - {"sampler_version", "trial_version", "max_faces"}
     if unknown:
         raise ConfigError(
             f"run configuration has unknown keys {sorted(unknown)}; expected only RunConfig keys"

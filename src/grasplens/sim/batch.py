@@ -27,7 +27,7 @@ from grasplens.database.schema import (
     schema_of,
 )
 from grasplens.sim.prefilter import OverlapFilter
-from grasplens.sim.sampler import Hypotheses, NeighbourhoodSampler, SurfaceSampler
+from grasplens.sim.sampler import Hypotheses, Sampler, SurfaceSampler
 from grasplens.sim.scene import Scene
 from grasplens.sim.scene_cache import OverlapTest
 from grasplens.sim.trial import TrialResult, collision_result, run_trial_world, tcp_in_world
@@ -149,7 +149,7 @@ def run_batch(
     preshape: str,
     seed: int,
     ids: np.ndarray,
-    sampler: SurfaceSampler | NeighbourhoodSampler | None = None,
+    sampler: Sampler | None = None,
     *,
     prefilter: bool = True,
 ) -> pa.Table:

@@ -35,6 +35,7 @@ from grasplens.sim.scene_cache import TrialPlan, TrialViews
 __all__ = [
     "OUTCOMES",
     "SUNK_SHARE_LIMIT",
+    "TRIAL_VERSION",
     "TrialResult",
     "close_grasp",
     "collision_result",
@@ -47,6 +48,11 @@ __all__ = [
     "tcp_in_world",
 ]
 
+
+#: The trial protocol's version, recorded in run.json: a database is not resumed with outcomes
+#: judged another way. 2: hard joint limits, the 'caged' outcome, displacements of the centre of
+#: mass, fingers that sank through the object give sim_failure.
+TRIAL_VERSION = 2
 
 _CHECK_EVERY = 10  # steps between checks of the stop conditions
 _STOP_SPEED = 0.005  # m/s (or rad/s): fingers slower than this have stopped
@@ -63,7 +69,11 @@ _COLLISION_REASONS = {
     "collision": "open gripper overlaps the environment",
 }
 # The collision outcome of the worst penetrating pair (see _worst_penetration).
-_COLLISION_OF_PAIR = {PAIR_GRIPPER_OBJECT: "object_collision", PAIR_GRIPPER_ENV: "collision"}
+# Keyed by plain ints: _worst_penetration returns the code as an int (no enum call per trial).
+_COLLISION_OF_PAIR: dict[int, str] = {
+    PAIR_GRIPPER_OBJECT: "object_collision",
+    PAIR_GRIPPER_ENV: "collision",
+}
 _NO_POINTS = np.zeros((0, 3))
 _NO_VALUES = np.zeros(0)
 _NO_FINGERS = np.zeros(0, dtype=np.int16)
