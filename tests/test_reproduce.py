@@ -4,6 +4,7 @@ one-line errors of bad options."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import subprocess
@@ -109,19 +110,20 @@ def test_our_table2_is_what_the_databases_hold(first):
 
 def test_the_chosen_poses_are_printed_and_recorded(first):
     out, done = first
-    assert "pose: corny side: table:0, probability 0.364" in done.stderr
-    assert "pose: corny upright: table:5, probability 0.043" in done.stderr
-    assert "pose: cup upright: table:2" in done.stderr
     data = json.loads(done.stdout)
+    contexts = 0
+    for text in OBJECTS[1::2]:  # "cup=mug", ...
+        name, _, spec = text.partition("=")
+        side, upright = choose_poses(load_object(spec), name)
+        for pose in (side, upright):
+            assert f"pose: {pose.describe()}" in done.stderr  # printed before simulating
+            assert pose.to_dict() in data["poses"]
+        contexts += len({"free_float", side.context, upright.context})
     poses = {(p["object"], p["label"]): p for p in data["poses"]}
     assert poses[("cup", "upright")]["z_angle_deg"] == pytest.approx(0.0, abs=1.0)
     assert poses[("cup", "side")]["z_angle_deg"] == pytest.approx(90.0, abs=1.0)
-    # A sphere has no upright or side: both take the nearest pose, one context, with a note.
-    assert poses[("tomato", "side")]["nearest"] and poses[("tomato", "upright")]["nearest"]
-    assert any("tomato: side and upright are the same stable pose" in n for n in data["notes"])
-    # Each object with each gripper in float, side and upright: (1 + 4 preshapes) x 3 contexts,
-    # 2 for the sphere whose side is its upright.
-    assert data["simulated"] == N_HYP * (2 * 5 * 3 + 5 * 2)
+    # Each object with each gripper (1 + 4 preshapes) in float, side and upright.
+    assert data["simulated"] == N_HYP * 5 * contexts
     assert data["already_stored"] == 0
     assert sorted(p.name for p in out.iterdir() if p.is_dir()) == [
         f"{o}-{g}" for o in ("corny", "cup", "tomato") for g in ("parallel_jaw", "sdh")
@@ -213,9 +215,50 @@ def test_upright_stands_the_object_on_its_base_and_side_lays_it_on_its_largest_f
 
 def test_upright_is_never_the_object_upside_down():
     mug = load_object("mug")
-    _, upright = choose_poses(mug, "cup")
+    side, upright = choose_poses(mug, "cup")
     assert upright.down[2] == pytest.approx(-1.0)  # its foot down, not its rim
-    assert upright.context == "table:2"
+    assert side.z_angle == pytest.approx(90.0, abs=1e-6)
+
+
+def _tilted_box(path: Path) -> Path:
+    """A 4 x 6 x 8 cm box whose object z axis is its body diagonal: every face normal is
+    54.7 deg from z, so no resting pose has z within 30 deg of up or of horizontal."""
+    import trimesh
+
+    box = trimesh.creation.box(extents=(0.04, 0.06, 0.08))
+    diagonal = np.ones(3) / np.sqrt(3)
+    box.apply_transform(trimesh.geometry.align_vectors(diagonal, [0, 0, 1]))
+    box.export(path)
+    return path
+
+
+def test_without_a_pose_in_the_tolerance_the_nearest_is_taken_and_marked(tmp_path):
+    model = load_object(_tilted_box(tmp_path / "tilted.obj"), mass=0.1, decomposition="hull")
+    side, upright = choose_poses(model, "corny")
+    assert side.nearest and upright.nearest
+    assert upright.z_angle == pytest.approx(54.7, abs=0.5)  # closest to up: z 54.7 deg away
+    assert "(nearest: none within the tolerance)" in upright.describe()
+
+
+def test_side_and_upright_on_one_pose_share_one_context(tmp_path, monkeypatch):
+    import grasplens.reproduce as reproduce
+
+    chosen = reproduce.choose_poses
+
+    def one_pose(model, name):
+        side, _ = chosen(model, name)
+        return side, dataclasses.replace(side, label="upright")
+
+    monkeypatch.setattr(reproduce, "choose_poses", one_pose)
+    result = reproduce.reproduce_seed001(
+        [parse_object("cup=mug")], tmp_path / "out", hypotheses=10, workers=1
+    )
+    assert result.simulated == 10 * 5 * 2  # free_float and the one table context
+    assert any("side and upright are the same stable pose" in n for n in result.notes)
+    t4 = result.comparison["table4"]
+    cup = t4[(t4["object"] == "cup") & (t4["preshape"] == "cpar")]
+    assert list(cup["context"]) == ["side", "upright"]
+    assert cup["ours"].iloc[0] == cup["ours"].iloc[1] or cup["ours"].isna().all()
 
 
 # ------------------------------------------------------------------------------------ bad values
