@@ -10,7 +10,13 @@ from numpy.testing import assert_allclose
 
 from grasplens.errors import GripperError
 from grasplens.geometry.se3 import SE3
-from grasplens.grippers.soft_hand import SOFT_HAND, SoftHand, fingertip_positions
+from grasplens.grippers.soft_hand import (
+    BLOCKING_FORCE,
+    BLOCKING_FORCE_RANGE,
+    SOFT_HAND,
+    SoftHand,
+    fingertip_positions,
+)
 from grasplens.objects import load_object
 from grasplens.sim import build_scene, parse_context, run_trial
 from grasplens.sim.top_down import TopDownSampler
@@ -114,3 +120,39 @@ def test_bad_parameters_are_refused_by_name(kwargs, expected):
 def test_unknown_preshape_lists_the_choices():
     with pytest.raises(GripperError, match="expected one of open"):
         SOFT_HAND.close_ctrl("pinch")
+
+
+def _blocking_force(hand: SoftHand, seconds: float = 1.0) -> float:
+    """Tip force (N) of finger 0 at full pressure against a fixed wall at its rest pose."""
+    spec = mujoco.MjSpec()
+    spec.option.timestep = 0.001
+    build = hand.build(spec, spec.worldbody.add_body(name="base"))
+    tip = fingertip_positions(hand, hand.open_qpos("open"))[0]  # finger 0 bends towards -x
+    inner_x = tip[0] - hand.link_thickness / 2 * np.cos(hand.n_links * hand.rest_angle)
+    half = [0.005, 0.02, 0.003]  # a wall that only the last link can reach
+    spec.worldbody.add_geom(
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=half,
+        pos=[inner_x - half[0] - 2e-4, 0.0, tip[2] - half[2]],
+    )
+    m = spec.compile()
+    d = mujoco.MjData(m)
+    for name in build.joints:
+        d.qpos[m.joint(name).qposadr] = hand.rest_angle
+    d.ctrl[:] = 1.0
+    mujoco.mj_step(m, d, int(seconds / m.opt.timestep))
+    total, wrench = np.zeros(3), np.zeros(6)
+    for i in range(d.ncon):
+        mujoco.mj_contactForce(m, d, i, wrench)
+        total += d.contact[i].frame.reshape(3, 3).T @ wrench[:3]
+    return float(np.linalg.norm(total))
+
+
+def test_a_finger_blocks_at_its_documented_force_inside_real_soft_fingers_range():
+    force = _blocking_force(SOFT_HAND)
+    assert_allclose(force, BLOCKING_FORCE, rtol=0.1)
+    low, high = BLOCKING_FORCE_RANGE
+    assert low <= force <= high
+    # The force comes from the pressure: half the torque, clearly less force.
+    weaker = _blocking_force(SoftHand(joint_torque=SOFT_HAND.joint_torque / 2))
+    assert weaker < 0.7 * force

@@ -187,3 +187,15 @@ def test_collision_parts_are_hashable_values():
     assert a == CollisionPart("sphere", (0.01,)) and hash(a) == hash(
         CollisionPart("sphere", (0.01,))
     )
+
+
+@pytest.mark.parametrize("name", ["triangle", "star", "blob", "zigzag"])
+def test_planar_shapes_weigh_what_their_descriptions_say_and_less_than_solid_pla(name):
+    from grasplens.objects.builtin import PLA_DENSITY, PLANAR_MASSES
+
+    obj = load_object(name)
+    assert_allclose(obj.mass, PLANAR_MASSES[name], rtol=0.01)
+    grams = float(re.search(r"(\d+(?:\.\d)?) g\b", BUILTIN_DESCRIPTIONS[name]).group(1))
+    assert_allclose(obj.mass * 1000, grams, atol=0.5)
+    # A 3D-printed shape cannot be heavier than printed solid.
+    assert obj.mass < PLA_DENSITY * obj.mesh.volume

@@ -29,7 +29,18 @@ from grasplens.grippers.base import (
     hard_limits,
 )
 
-__all__ = ["SOFT_HAND", "SoftHand", "fingertip_positions"]
+__all__ = ["BLOCKING_FORCE", "BLOCKING_FORCE_RANGE", "SOFT_HAND", "SoftHand", "fingertip_positions"]
+
+#: Blocking force of one finger of ``SOFT_HAND`` at full pressure, N: its tip pressed against a
+#: fixed wall at the rest pose (measured in MuJoCo, tests/grippers/test_soft_hand.py). The static
+#: estimate joint_torque / finger length = 0.21 / 0.12 = 1.75 N is lower because the blocked
+#: finger buckles: its root flares out and its tip links press sideways as well.
+BLOCKING_FORCE = 2.7
+#: What cast pneumatic bending fingers of this size (the Soft Robotics Toolkit designs seed 000
+#: used, II.A) push at their tip when blocked, N: the order of magnitude measured for the
+#: toolkit's fiber-reinforced actuator (Polygerinos et al., "Modeling of Soft Fiber-Reinforced
+#: Bending Actuators", IEEE T-RO 31(3), 2015) and for PneuNet fingers; the paper gives no force.
+BLOCKING_FORCE_RANGE = (1.0, 5.0)
 
 _FINGERS = 3
 _PRESHAPES = ("open",)
@@ -47,7 +58,11 @@ class SoftHand(Gripper):
     rest_angle : angle of every joint at zero pressure (rad, springref); negative flares the
         unpressurised finger outwards, so the open hand is wider than its palm.
     joint_stiffness : N m/rad per joint; joint_torque : N m per joint at full pressure, so the
-        free curl adds joint_torque / joint_stiffness rad on every joint.
+        free curl adds joint_torque / joint_stiffness rad on every joint. With the defaults a
+        finger blocks at :data:`BLOCKING_FORCE` (2.7 N), inside the 1-5 N of real pneumatic
+        fingers (:data:`BLOCKING_FORCE_RANGE`); a grip on a planar shape presses about 6 N in
+        all, and its friction can carry about 0.19 N m of gravity torque, some 60 x the median
+        torque that the shapes' weight exerts about an off-centre grasp (README, Limits).
     settle_time : time constant damping / stiffness of a joint (s); sets the joint damping.
     armature : reflected inertia of each joint (kg m²). The links are light and MuJoCo's soft
         contacts sink in proportion to force / effective mass, so a little armature keeps the

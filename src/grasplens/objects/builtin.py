@@ -38,7 +38,9 @@ __all__ = [
     "BuiltinGeometry",
     "MUG",
     "PLANAR_OBJECTS",
+    "PLANAR_MASSES",
     "PLANAR_THICKNESS",
+    "PLA_DENSITY",
     "convex_pieces",
     "planar_polygon",
     "MugSize",
@@ -208,8 +210,20 @@ def _mug(spec: str, size: tuple[float, ...]) -> BuiltinGeometry:
     return _centred("mug", spec, mug_mesh(MUG), mug_parts(MUG))
 
 
-#: Thickness of the 3D-printed planar shapes, metres.
+#: Thickness of the 3D-printed planar shapes, metres. Seed 000 gives neither the size, thickness
+#: nor mass of its four printed shapes (III); 12 mm is a plate that three fingertips can meet.
 PLANAR_THICKNESS = 0.012
+#: Density of solid PLA, kg/m^3 (the usual printing filament; vendors' datasheets give 1.24
+#: g/cm^3). A shape printed solid weighs this x volume: the heaviest the paper's shapes can be.
+PLA_DENSITY = 1240.0
+#: Mass of each planar shape at the default density of 500 kg/m^3 (``load_object``), kg: about a
+#: 40 % effective fill of PLA, which is what an FDM print with a slicer's default 20 % infill
+#: plus solid walls and skins comes to on a 12 mm plate (a reasoned estimate: the paper states
+#: no infill). Solid PLA would weigh 2.48 x these; none of the two changes seed 000's finding in
+#: simulation (see README, Limits).
+PLANAR_MASSES = MappingProxyType(
+    {"triangle": 0.0210, "star": 0.0265, "blob": 0.0357, "zigzag": 0.0330}
+)
 
 
 def _star_outline(points: int, outer: float, inner: float) -> list[tuple[float, float]]:
@@ -322,16 +336,22 @@ _BUILDERS: dict[str, _Builder] = {
         _mug, (), "", "mug, radius 4 cm, height 9.5 cm, 5 mm wall, handle on +x (no size syntax)"
     ),
     "triangle": _Builder(
-        _planar("triangle"), (), "", "flat right triangle, legs 10 x 7 cm, 12 mm thick (seed 000)"
+        _planar("triangle"),
+        (),
+        "",
+        "flat right triangle, legs 10 x 7 cm, 12 mm thick, 21 g (seed 000)",
     ),
     "star": _Builder(
-        _planar("star"), (), "", "flat five-pointed star, 12 cm across, 12 mm thick (seed 000)"
+        _planar("star"),
+        (),
+        "",
+        "flat five-pointed star, 12 cm across, 12 mm thick, 26.5 g (seed 000)",
     ),
     "blob": _Builder(
-        _planar("blob"), (), "", "flat concave heptagon with a deep bay, ~10 cm, 12 mm thick"
+        _planar("blob"), (), "", "flat concave heptagon with a deep bay, ~10 cm, 12 mm thick, 36 g"
     ),
     "zigzag": _Builder(
-        _planar("zigzag"), (), "", "flat bent bar (boomerang), ~10 x 10 cm, 12 mm thick"
+        _planar("zigzag"), (), "", "flat bent bar (boomerang), ~10 x 10 cm, 12 mm thick, 33 g"
     ),
 }
 
