@@ -37,9 +37,10 @@ __all__ = ["BLOCKING_FORCE", "BLOCKING_FORCE_RANGE", "SOFT_HAND", "SoftHand", "f
 #: finger buckles: its root flares out and its tip links press sideways as well.
 BLOCKING_FORCE = 2.7
 #: What cast pneumatic bending fingers of this size (the Soft Robotics Toolkit designs seed 000
-#: used, II.A) push at their tip when blocked, N: the order of magnitude measured for the
-#: toolkit's fiber-reinforced actuator (Polygerinos et al., "Modeling of Soft Fiber-Reinforced
-#: Bending Actuators", IEEE T-RO 31(3), 2015) and for PneuNet fingers; the paper gives no force.
+#: used, II.A) push at their tip when blocked, N. The paper gives no force. The toolkit's
+#: fiber-reinforced actuator's blocked tip force is modelled and measured by Polygerinos et al.,
+#: "Modeling of Soft Fiber-Reinforced Bending Actuators", IEEE T-RO 31(3):778-789, 2015; this
+#: range is the commonly quoted order of magnitude, not a value read from that paper's figures.
 BLOCKING_FORCE_RANGE = (1.0, 5.0)
 
 _FINGERS = 3
