@@ -13,6 +13,8 @@ from grasplens.geometry import SE3
 from grasplens.grippers.three_finger import PRESHAPES, SDH2, pad_positions
 from grasplens.objects import load_object
 from grasplens.sim import build_scene, parse_context, run_batch, run_trial
+from grasplens.sim.sampler import SurfaceSampler
+from grasplens.sim.trial import open_gripper_collision, tcp_in_world
 
 FROM_ABOVE = (0.0, 1.0, 0.0, 0.0)  # wxyz: TCP +z (the approach) along world -z
 
@@ -87,9 +89,92 @@ def test_closing_on_nothing_reaches_the_target_with_symmetric_base(scene, presha
 
 def test_opening_is_wide_open_and_near_zero_closed():
     assert SDH2.opening(SDH2.open_qpos("cpar")) > 0.12
-    assert SDH2.opening(SDH2.open_qpos("cparsmall")) < 0.06  # too small for the 6 cm sphere
     for preshape in ("cpar", "cparsmall", "cball"):
         assert SDH2.opening(SDH2.closed_qpos(preshape)) < 0.005
+
+
+# The SDH-2 as RobWorkSim models it (the seed's simulator; SchunkHand.wc.xml and the collision
+# hulls of test/testfiles/devices/SDH2): finger axes on a 38.105 mm radius, 86.5 mm between
+# the finger's axes, 68.5 mm from the distal axis to the tip, links ~28 mm wide with their
+# inner face 14.8 mm from the axis; and its preshapes (rwsimlibs/plugins/SimTaskPlugin.cpp,
+# radians): SDH_BALL / SDH_CYL open at (-1.048, 0.174), SDH_PAR1 at (-0.296, 0.240).
+ROBWORK_OPEN = {"cparsmall": (-0.296, 0.240), "cball": (-1.048, 0.174), "ccyl": (-1.048, 0.174)}
+
+
+@pytest.mark.parametrize("preshape", sorted(ROBWORK_OPEN))
+def test_open_preshapes_are_the_seed_simulators(preshape):
+    q = SDH2.open_qpos(preshape)
+    np.testing.assert_allclose(q[2:].reshape(3, 2), [ROBWORK_OPEN[preshape]] * 3, atol=1e-3)
+    base = {"cball": np.deg2rad(60.0)}.get(preshape, 0.0)
+    np.testing.assert_allclose(q[:2], base, atol=1e-3)  # SDH_BALL: 1.047 rad, others 0
+
+
+def test_fingers_have_the_sdh2_dimensions(scene):
+    m, d = scene.model, scene.data
+    _reset_far(scene, "cball")  # base rotation 60°: the three fingers 120° apart
+    rot = d.xmat[scene.tcp_body].reshape(3, 3)
+
+    def in_tcp(body):
+        return rot.T @ (d.xpos[body] - d.xpos[scene.tcp_body])
+
+    bodies = [
+        mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"finger{k}_proximal_link") for k in range(3)
+    ]
+    axes = np.array([in_tcp(b) for b in bodies])
+    np.testing.assert_allclose(np.linalg.norm(axes[:, :2], axis=1), 0.038105, atol=1e-5)
+    np.testing.assert_allclose(np.linalg.norm(axes[0] - axes[1]), 0.066, atol=1e-4)
+    for k in range(3):
+        distal = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"finger{k}_distal")
+        proximal = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"finger{k}_proximal")
+        pad = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"finger{k}_distal_pad")
+        np.testing.assert_allclose(2 * m.geom_size[proximal, 2], 0.0865)  # axis to axis
+        np.testing.assert_allclose(2 * m.geom_size[distal, 2], 0.0685)  # axis to tip
+        np.testing.assert_allclose(2 * m.geom_size[distal, 1], 0.028)  # across the link
+        inner = m.geom_pos[pad, 0] + m.geom_size[pad, 0]  # the pad's face, from the axis
+        np.testing.assert_allclose(inner, 0.0148, atol=2e-4)
+
+
+def test_open_pad_gaps_admit_the_tomato_can():
+    # Thumb pad face to the midpoint of the other two (m): cparsmall opens to 83 mm, so the
+    # 6.7 cm can fits between its pads (the old 53 mm did not); cball and ccyl open wide.
+    gaps = {p: SDH2.opening(SDH2.open_qpos(p)) for p in SDH2.preshapes}
+    np.testing.assert_allclose(gaps["cparsmall"], 0.0832, atol=5e-4)
+    np.testing.assert_allclose(gaps["cpar"], 0.1389, atol=5e-4)
+    assert gaps["cball"] > 0.2 and gaps["ccyl"] > 0.2
+
+
+# Seed 001, Table 2, tomato in free float: success with collisions / success without, i.e. the
+# share of hypotheses whose open hand does not overlap the object.
+PAPER_FREE_SHARE = {
+    "cpar": 24.9 / 48.5,
+    "cparsmall": 5.5 / 30.4,
+    "cball": 72.0 / 84.9,
+    "ccyl": 59.9 / 72.3,
+}
+
+
+def test_non_colliding_share_on_a_tomato_can_is_near_the_papers():
+    # A cylinder of the YCB tomato soup can's size (6.7 cm across, 10.1 cm tall); eq. 2 poses.
+    can = load_object("cylinder:0.0335x0.101")
+    scene = build_scene(can, SDH2, parse_context("free_float"))
+    hypotheses = SurfaceSampler().sample(can.mesh, 0, np.arange(1500))
+    pos, quat = tcp_in_world(scene, hypotheses.pos, hypotheses.quat)
+    for preshape, paper in PAPER_FREE_SHARE.items():
+        free = np.mean(
+            [
+                open_gripper_collision(scene, p, q, preshape) is None
+                for p, q in zip(pos, quat, strict=True)
+            ]
+        )
+        assert abs(free - paper) < 0.15, (preshape, free, paper)
+
+
+@pytest.mark.parametrize("preshape", ["cpar", "cparsmall", "cball", "ccyl"])
+def test_every_preshape_grasps_the_sphere(scene, sphere, preshape):
+    table = run_batch(scene, sphere.mesh, sphere.name, preshape, 0, np.arange(60))
+    outcomes = table.column("outcome").to_pylist()
+    assert outcomes.count("success") > 0
+    assert "sim_failure" not in outcomes
 
 
 def test_pads_are_about_2_by_3_cm_with_rubber_friction(scene):
@@ -106,8 +191,9 @@ def test_hand_placed_grasp_from_above_lifts_the_sphere(scene, preshape):
         assert result.outcome == "success", result.reason
         assert set(result.contact_finger.tolist()) == {0, 1, 2}
         assert result.disp_lift < scene.options.drop_tolerance
-        # Stopped on the 6 cm sphere, not at the closed target.
-        assert result.finger_opening > 0.03 > result.finger_opening_cmd
+        # Stopped on the 6 cm sphere, not at the closed target (cball's pads stop on a circle
+        # of ~17 mm radius below the equator: opening 1.5 x 17 mm).
+        assert result.finger_opening > 0.02 > result.finger_opening_cmd
 
 
 def test_random_hypotheses_on_the_sphere_succeed_sometimes_and_never_fail_physics(scene, sphere):

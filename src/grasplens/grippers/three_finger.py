@@ -44,15 +44,24 @@ class Preshape:
 
 
 #: Seed 001, Fig. 5 (top row: open, bottom row: target). In cpar and cparsmall the distal link
-#: stays parallel to the approach axis (distal = -proximal), so the pads close like a parallel
-#: jaw; the closed targets put the pads' faces within a few millimetres of each other (the
-#: fingers pass through each other, gripper geoms never collide), so anything in the hand is
-#: met well before the target and squeezed with the full joint torque.
+#: stays (nearly) parallel to the approach axis, so the pads close like a parallel jaw; the
+#: closed targets put the pads' faces within a few millimetres of each other (the fingers pass
+#: through each other, gripper geoms never collide), so anything in the hand is met well before
+#: the target and squeezed with the full joint torque.
+#: Open angles of cparsmall, cball and ccyl: the preshapes of the seed's own simulator
+#: (RobWorkSim, rwsimlibs/plugins/SimTaskPlugin.cpp): SDH_BALL and SDH_CYL open every finger at
+#: (-1.048, 0.174) rad = (-60°, 10°) with base 1.047 rad and 0; SDH_PAR1, the small parallel
+#: preshape, opens at (-0.296, 0.240) rad = (-17°, 13.75°). RobWork's parallel preshapes fold the
+#: thumb away and close two fingers; here the thumb closes against the pair (Fig. 5). cpar's
+#: (-40°, 40°) is read off Fig. 5. cball's target bends the distal link until the three pads
+#: meet on the centre line (37.3° for the default finger; RobWork aims at 20°, which leaves them
+#: 9 mm short of the centre), which is where the TCP is. Open pad gaps (thumb pad face to the
+#: pair's midpoint): cpar 139 mm, cparsmall 83 mm (a 6.7 cm can fits).
 PRESHAPES: dict[str, Preshape] = {
     "cpar": Preshape(0.0, open=(-40.0, 40.0), closed=(9.0, -9.0)),
-    "cparsmall": Preshape(0.0, open=(-8.0, 8.0), closed=(9.0, -9.0)),
-    "cball": Preshape(60.0, open=(-30.0, 30.0), closed=(0.0, 22.0)),
-    "ccyl": Preshape(0.0, open=(-30.0, 20.0), closed=(35.0, 60.0)),
+    "cparsmall": Preshape(0.0, open=(-17.0, 13.75), closed=(9.0, -9.0)),
+    "cball": Preshape(60.0, open=(-60.0, 10.0), closed=(0.0, 37.3)),
+    "ccyl": Preshape(0.0, open=(-60.0, 10.0), closed=(35.0, 60.0)),
 }
 
 _FINGERS = 3
@@ -68,10 +77,17 @@ class ThreeFinger(Gripper):
 
     palm_size : (x, y, z) extent of the box palm (m); its +z face carries the finger bases.
     finger_spacing : distance between the three finger axes, on an equilateral triangle (m).
-    proximal_length, distal_length : joint-to-joint and joint-to-tip lengths (m). The SDH-2's
-        phalanges are 86.5 mm each, so the default finger is 17.3 cm long.
+    proximal_length, distal_length : joint-to-joint and joint-to-tip lengths (m).
     link_width, link_thickness : cross-section of the links across and along the bending
-        direction (m).
+        direction (m); the link is centred on the joint axis and the pad adds pad_thickness on
+        its inner face.
+
+    Geometry defaults are the SDH-2's, from the collision hulls of RobWorkSim's SDH2 model
+    (test/testfiles/devices/SDH2: SchunkHand.wc.xml and geometry/*_hull.stl), the simulator of
+    seed 001: finger axes on a 38.105 mm radius (66.0 mm apart); 86.5 mm between the proximal
+    and distal axes; the distal hull reaches 68.5 mm past its axis (the finger is 15.5 cm long,
+    not 2 x 86.5 mm); both links are about 28 mm wide and their inner face is 14.8 mm from the
+    axis (here 19.5 mm link + 5 mm pad; the hull's back is 14 mm from the axis, ours 9.75 mm).
     pad_size : (width, length along the link) of the rubber pads (m), one on the inner face of
         every link (six, as on the SDH-2). pad_thickness (m).
     pad_friction : sliding friction of the pads. Contacts with an object use the object's
@@ -91,16 +107,18 @@ class ThreeFinger(Gripper):
 
     The TCP frame's origin is on the palm's centre line where the three distal pads meet in the
     closed ``cball`` target (``tcp_height`` in front of the palm face): eq. 2 places it on or near
-    the object surface, so the object lies where the hand closes.
+    the object surface, so the object lies where the hand closes. For the default finger that
+    is 112 mm in front of the proximal axes; RobWork's SchunkHand TCP frame is 107.5 mm in front
+    of them (Base + 0.15 m, axes at Base + 0.0425 m).
     """
 
     name: str = "sdh"
     palm_size: tuple[float, float, float] = (0.09, 0.09, 0.04)
-    finger_spacing: float = 0.066
-    proximal_length: float = 0.0865
-    distal_length: float = 0.0865
-    link_width: float = 0.02
-    link_thickness: float = 0.018
+    finger_spacing: float = 0.066  # 38.105 mm x sqrt(3) (RobWork F1Base; schunk_description)
+    proximal_length: float = 0.0865  # Joint2 to Joint3: 0.086501 m (RobWork SchunkHand.wc.xml)
+    distal_length: float = 0.0685  # RobWorkSim SDH2 FingerTip_hull: 68.5 mm past the axis
+    link_width: float = 0.028  # FingerMid_hull 27.8 mm, FingerTip_hull 31.5 mm across
+    link_thickness: float = 0.0195  # + 5 mm pad: inner face 14.75 mm from the axis (hull 14.8)
     pad_size: tuple[float, float] = (0.02, 0.03)
     pad_thickness: float = 0.005
     pad_friction: float = 1.0
