@@ -523,28 +523,13 @@ def _setup_table(result: Reproduction) -> Any:
 
 # --- text ------------------------------------------------------------------------------------
 
-#: table -> (title, value columns shown, their headers, formatter per value column)
-_TEXT: dict[str, tuple[str, tuple[str, ...], tuple[str, ...], tuple[str, ...]]] = {
-    "table2": (
-        "Table 2: success %, ours beside the paper's (diff = ours - paper, percentage points)",
-        ("paper", "ours", "difference"),
-        ("paper", "ours", "diff"),
-        ("{:.1f}", "{:.1f}", "{:+.1f}"),
-    ),
-    "table3": (
-        "Table 3: confusion matrices (TP FN / FP TN; rows table success / failure, columns float "
-        "success / failure), counts; diff = ours - paper as a share of the matrix, points "
-        "(the JSON also has the count difference)",
-        ("paper", "ours", "share_difference"),
-        ("paper", "ours", "diff%"),
-        ("{:.0f}", "{:.0f}", "{:+.1f}"),
-    ),
-    "table4": (
-        "Table 4: MCC float -> table, ours beside the paper's (diff = ours - paper)",
-        ("paper", "ours", "difference"),
-        ("paper", "ours", "diff"),
-        ("{:.2f}", "{:.2f}", "{:+.2f}"),
-    ),
+_TITLES = {
+    "table2": "Table 2: success %, ours beside the paper's (diff = ours - paper, percentage "
+    "points)",
+    "table3": "Table 3: confusion matrices (TP FN / FP TN; rows table success / failure, columns "
+    "float success / failure), counts; diff = ours - paper as a share of the matrix, points (the "
+    "JSON also has the count difference)",
+    "table4": "Table 4: MCC float -> table, ours beside the paper's (diff = ours - paper)",
 }
 _SHORT = {"without collisions": "without coll.", "with collisions": "with coll."}
 
@@ -559,7 +544,8 @@ def comparison_text(comparison: Mapping[str, Any]) -> str:
     """Tables 2-4 of :func:`grasplens.analysis.paper_seed001.compare` as fixed-width text, one
     column group per gripper and preshape as in the paper; ``-`` where a value is undefined."""
     blocks = []
-    for name, (title, values, headers, formats) in _TEXT.items():
+    for name, title in _TITLES.items():
+        values, headers, formats = paper.DISPLAY[name]
         wide = paper.side_by_side(comparison[name], values)
         keys = list(wide.index.names)
         groups = [f"{g} {p}" for g, p in paper.COLUMNS]

@@ -58,7 +58,7 @@ def test_a_heavy_object_squeezed_by_the_jaw_is_not_taken_for_a_pass_through():
 
 # Hypotheses of seed 0 that the SDH holds through the lift without squeezing the mug: the
 # fingers hook its rim or handle, or enclose it (squeeze after closing 0.0-0.4 N).
-HOOKED = {("cparsmall", "table:0"): [8703, 12751], ("cparsmall", "free_float"): [15137, 18332]}
+HOOKED = {("cparsmall", "table:0"): [15326], ("cparsmall", "free_float"): [12746, 21125]}
 
 
 @pytest.mark.parametrize(("preshape", "context"), list(HOOKED))

@@ -34,6 +34,7 @@ __all__ = [
     "CELLS",
     "COLUMNS",
     "CONTEXTS",
+    "DISPLAY",
     "GRIPPER_LABELS",
     "MEASURES",
     "OBJECTS",
@@ -50,6 +51,27 @@ __all__ = [
     "pattern_table",
     "side_by_side",
 ]
+
+#: How each table is shown beside the paper's: the value columns of :func:`side_by_side`, their
+#: headers and number formats (Table 3's difference is a share of the matrix, in points, since
+#: the runs differ in size).
+DISPLAY: dict[str, tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...]]] = {
+    "table2": (
+        ("paper", "ours", "difference"),
+        ("paper", "ours", "diff"),
+        ("{:.1f}", "{:.1f}", "{:+.1f}"),
+    ),
+    "table3": (
+        ("paper", "ours", "share_difference"),
+        ("paper", "ours", "diff %"),
+        ("{:.0f}", "{:.0f}", "{:+.1f}"),
+    ),
+    "table4": (
+        ("paper", "ours", "difference"),
+        ("paper", "ours", "diff"),
+        ("{:.2f}", "{:.2f}", "{:+.2f}"),
+    ),
+}
 
 #: Where the numbers come from.
 PAPER = (

@@ -29,7 +29,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
-from grasplens._files import write_atomic
+from grasplens._files import fsync_dir, write_atomic
 from grasplens.database.layout import (
     LOCK_FILE,
     PARQUET_WRITE_OPTIONS,
@@ -109,20 +109,6 @@ def _diff(old: Any, new: Any, prefix: str = "") -> list[str]:
 
 def _write_atomic(path: Path, data: bytes) -> None:
     write_atomic(path, data, prefix=TEMP_PREFIX)
-
-
-def _fsync_dir(path: Path) -> None:
-    # Makes the rename itself durable across a power loss (SIGKILL alone does not need it).
-    try:
-        fd = os.open(path, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
 
 
 def _remove_temp_files(trials: Path) -> None:
@@ -306,7 +292,7 @@ def write_batch(
                 f.flush()
                 os.fsync(f.fileno())
             os.replace(tmp, final)
-            _fsync_dir(directory)
+            fsync_dir(directory)
         except (OSError, pa.ArrowException) as exc:
             try:
                 tmp.unlink(missing_ok=True)

@@ -16,35 +16,20 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from grasplens.analysis.paper_seed001 import PAPER, side_by_side
+from grasplens.analysis.paper_seed001 import DISPLAY, PAPER, side_by_side
 from grasplens.figures import figure_to_png, new_figure
 from grasplens.report.html import Section, image_html, paragraph_html, table_html
 
 __all__ = ["comparison_figure", "reproduction_sections"]
 
 #: table -> (caption, value columns, their header labels, format of each, scale of each)
-_LAYOUT: dict[str, tuple[str, tuple[str, ...], tuple[str, ...], tuple[str, ...]]] = {
-    "table2": (
-        "Table 2: success % without / with colliding grasps; diff = ours - paper "
-        "(percentage points)",
-        ("paper", "ours", "difference"),
-        ("paper", "ours", "diff"),
-        ("{:.1f}", "{:.1f}", "{:+.1f}"),
-    ),
-    "table3": (
-        "Table 3: confusion matrices, TP FN / FP TN (rows: table success / failure; columns: "
-        "float success / failure), counts; diff = ours - paper as a share of the matrix "
-        "(points), since the runs differ in size",
-        ("paper", "ours", "share_difference"),
-        ("paper", "ours", "diff %"),
-        ("{:.0f}", "{:.0f}", "{:+.1f}"),
-    ),
-    "table4": (
-        "Table 4: MCC of float -> table; diff = ours - paper; '-': undefined",
-        ("paper", "ours", "difference"),
-        ("paper", "ours", "diff"),
-        ("{:.2f}", "{:.2f}", "{:+.2f}"),
-    ),
+_TITLES = {
+    "table2": "Table 2: success % without / with colliding grasps; diff = ours - paper "
+    "(percentage points)",
+    "table3": "Table 3: confusion matrices, TP FN / FP TN (rows: table success / failure; columns: "
+    "float success / failure), counts; diff = ours - paper as a share of the matrix "
+    "(points), since the runs differ in size",
+    "table4": "Table 4: MCC of float -> table; diff = ours - paper; '-': undefined",
 }
 
 
@@ -56,7 +41,7 @@ def _text(value: Any, spec: str, scale: float) -> str:
 
 def _shown(comparison: pd.DataFrame, name: str) -> pd.DataFrame:
     """The side-by-side frame of one table with every cell already formatted as text."""
-    _, values, headers, formats = _LAYOUT[name]
+    values, headers, formats = DISPLAY[name]
     wide = side_by_side(comparison, values)
     scales = [100.0 if v == "share_difference" else 1.0 for v in values]
     shown = pd.DataFrame(index=wide.index)
@@ -160,7 +145,7 @@ def reproduction_sections(
         "table4": "Table 4 beside the paper's: MCC",
     }
     for name, title in titles.items():
-        caption = _LAYOUT[name][0]
+        caption = _TITLES[name]
         body = table_html(_shown(comparison[name], name), index=True, caption=caption)
         sections.append(Section(title, f'<div style="overflow-x:auto">{body}</div>'))
     return sections
