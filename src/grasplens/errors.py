@@ -18,6 +18,7 @@ __all__ = [
     "GripperError",
     "IncompleteDatabaseWarning",
     "LearnError",
+    "MassGuessWarning",
     "MeshError",
     "QualityError",
     "ReportError",
@@ -85,3 +86,8 @@ class GraspLensWarning(UserWarning):
 class IncompleteDatabaseWarning(GraspLensWarning):
     """A grasp database holds fewer trials than its run planned (the run was stopped early);
     what it holds is read, and rerunning the same command with the same --out finishes it."""
+
+
+class MassGuessWarning(GraspLensWarning):
+    """An object's mass is a guess, density x volume: its file gives no mass and no --mass was
+    passed (``ObjectModel.mass_source == "density"``); the run goes on with the guess."""

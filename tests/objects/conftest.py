@@ -21,3 +21,16 @@ def ycb_path() -> Callable[[str], Path]:
         return path
 
     return find
+
+
+@pytest.fixture(scope="session")
+def ycb_urdf() -> Callable[[str], Path]:
+    """A function: YCB object name → its model.urdf path; skips when shared data is absent."""
+
+    def find(name: str) -> Path:
+        path = YCB_DIR.resolve() / name / "model.urdf"
+        if not path.is_file():
+            pytest.skip(f"YCB test URDF {path} not found (shared/data/ycb is outside the repo)")
+        return path
+
+    return find

@@ -164,3 +164,52 @@ def test_cli_bounds_are_one_line_errors_before_anything_is_simulated(
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and value in err and "is not in the range" in err
     assert not out.exists()
+
+
+def _urdf(folder: Path, mass: str = "0.2") -> Path:
+    """A one-link URDF naming a 4 cm box mesh beside it, with an inertial of ``mass`` kg."""
+    _box_stl(folder / "meshes" / "part.stl")
+    path = folder / "part.urdf"
+    path.write_text(
+        f'<robot name="part"><link name="base"><inertial><mass value="{mass}"/>'
+        '<inertia ixx="5e-5" ixy="0" ixz="0" iyy="5e-5" iyz="0" izz="5e-5"/></inertial>'
+        '<visual><geometry><mesh filename="meshes/part.stl"/></geometry></visual></link></robot>'
+    )
+    return path
+
+
+def test_run_json_records_each_objects_mass_and_where_it_came_from(tmp_path):
+    urdf = _urdf(tmp_path / "obj")
+    config = RunConfig(objects=("box", str(urdf)), hypotheses=5, decomposition="hull")
+    simulate(config, tmp_path / "db", workers=1)
+    inputs = json.loads((tmp_path / "db" / "run.json").read_text())["plan"]["inputs"]
+    box, file, mesh = inputs
+    assert (box["role"], box["mass_source"], box["path"]) == ("object mesh", "density", None)
+    assert box["mass_kg"] == pytest.approx(500 * 0.05 * 0.15 * 0.2)  # the built-in box
+    assert (file["role"], file["name"], file["path"]) == ("object file", "part", str(urdf))
+    assert (file["mass_kg"], file["mass_source"], file["sha256"]) == (0.2, "file",
+                                                                     file_sha256(urdf))  # fmt: skip
+    stl = urdf.parent / "meshes" / "part.stl"
+    assert (mesh["role"], mesh["path"], mesh["sha256"]) == ("object mesh", str(stl),
+                                                            file_sha256(stl))  # fmt: skip
+    given = RunConfig(objects=("box",), hypotheses=5, mass=0.3)
+    simulate(given, tmp_path / "db2", workers=1)
+    (entry,) = json.loads((tmp_path / "db2" / "run.json").read_text())["plan"]["inputs"]
+    assert (entry["mass_kg"], entry["mass_source"]) == (0.3, "user")
+
+
+@pytest.mark.parametrize("edit", ["object file", "object mesh"])
+def test_an_edited_urdf_or_the_mesh_it_names_does_not_resume(tmp_path, edit):
+    urdf = _urdf(tmp_path / "obj")
+    out = tmp_path / "db"
+    config = RunConfig(objects=(str(urdf),), hypotheses=10, decomposition="hull")
+    simulate(config, out, workers=1)
+    before = read(out)
+    if edit == "object file":
+        _urdf(tmp_path / "obj", mass="0.25")
+        changed = urdf
+    else:
+        changed = _box_stl(urdf.parent / "meshes" / "part.stl", extents=(0.04, 0.04, 0.05))
+    with pytest.raises(ConfigError, match=re.escape(f"{edit} {str(changed)!r} changed since")):
+        simulate(config, out, workers=1)
+    assert len(read(out)) == len(before)

@@ -1,9 +1,11 @@
 """The object library: an :class:`ObjectModel` from a spec, and its summary.
 
 :func:`load_object` turns a spec — a built-in name (``"mug"``), a built-in with sizes
-(``"box:0.05x0.15x0.2"``) or a mesh file (OBJ/STL/PLY/GLB) — into an
-:class:`~grasplens.objects.model.ObjectModel`, joining the modules that each do one step
-(built-in geometry, mesh loading and repair, mass properties, convex decomposition);
+(``"box:0.05x0.15x0.2"``), a mesh file (OBJ/STL/PLY/GLB) or an object file (URDF/MJCF) — into
+an :class:`~grasplens.objects.model.ObjectModel`, joining the modules that each do one step
+(built-in geometry, object files, mesh loading and repair, mass properties, convex
+decomposition), and warns (:class:`~grasplens.errors.MassGuessWarning`) when the mass of an
+object read from a file is a density guess;
 :func:`describe` summarises one for ``grasplens objects show``. Import both from
 :mod:`grasplens.objects`. Not for the steps themselves (see :mod:`grasplens.objects.builtin`,
 :mod:`grasplens.objects.loading`, :mod:`grasplens.objects.mass`,
@@ -12,19 +14,36 @@
 
 from __future__ import annotations
 
+import warnings
 from os import PathLike
 from pathlib import Path
 from typing import Any
 
-from grasplens.errors import ConfigError
+import trimesh
+
+from grasplens.errors import ConfigError, MassGuessWarning, MeshError
 from grasplens.objects.builtin import BUILTIN_OBJECTS, builtin_geometry, is_builtin_spec
 from grasplens.objects.decomposition import DECOMPOSITION_METHODS, convex_decomposition
+from grasplens.objects.description import (
+    DESCRIPTION_EXTENSIONS,
+    ObjectDescription,
+    description_mass,
+    is_description_file,
+    read_description,
+)
 from grasplens.objects.loading import MAX_FACES, SUPPORTED_EXTENSIONS, check_max_faces, load_mesh
-from grasplens.objects.mass import DEFAULT_DENSITY, mass_properties
+from grasplens.objects.mass import DEFAULT_DENSITY, MassProperties, mass_properties
 from grasplens.objects.model import CollisionPart, ObjectModel, mesh_hash
 from grasplens.objects.stable_poses import stable_poses
 
-__all__ = ["GENERIC_MESH_STEMS", "describe", "load_object", "object_name"]
+__all__ = [
+    "GENERIC_DECLARED_NAMES",
+    "GENERIC_MESH_STEMS",
+    "describe",
+    "described_name",
+    "load_object",
+    "object_name",
+]
 
 #: File stems that say nothing about the object (dataset conventions such as YCB's
 #: ``<Object>/textured_simple_reoriented.obj``): the parent folder names the object instead.
@@ -42,6 +61,11 @@ GENERIC_MESH_STEMS: frozenset[str] = frozenset(
         "collision",
     }
 )
+#: Names an object file may declare that say nothing about the object (YCB's URDFs are all
+#: ``<robot name="model.urdf">``): the file's own name decides instead (see :func:`object_name`).
+GENERIC_DECLARED_NAMES: frozenset[str] = frozenset(
+    {"robot", "object", "body", "untitled", "unnamed", "urdf", "mujoco", "mjcf", "scene"}
+)
 
 
 def object_name(path: str | PathLike[str]) -> str:
@@ -51,6 +75,17 @@ def object_name(path: str | PathLike[str]) -> str:
     if file.stem.lower() in GENERIC_MESH_STEMS and file.resolve().parent.name:
         return file.resolve().parent.name
     return file.stem
+
+
+def described_name(description: ObjectDescription) -> str:
+    """Name of an object read from an object file: the name the file declares (URDF robot
+    name, MJCF model name) unless it is missing or generic, else :func:`object_name` of the
+    file (``YcbCrackerBox/model.urdf`` declaring ``"model.urdf"`` → ``"YcbCrackerBox"``)."""
+    declared = (description.declared_name or "").strip()
+    generic = GENERIC_MESH_STEMS | GENERIC_DECLARED_NAMES
+    if declared and not {declared.lower(), Path(declared).stem.lower()} & generic:
+        return declared
+    return object_name(description.path)
 
 
 def load_object(
@@ -68,9 +103,15 @@ def load_object(
     ----------
     spec : ``"box"``, ``"cylinder"``, ``"sphere"``, ``"mug"``, a built-in with sizes in metres
         (``"box:0.12x0.12x0.12"`` full extents, ``"cylinder:0.03x0.10"`` radius x height,
-        ``"sphere:0.035"`` radius), or the path of an OBJ/STL/PLY/GLB file in metres.
-    mass : kg; default ``density`` x volume.
-    density : kg/m^3, used when ``mass`` is None.
+        ``"sphere:0.035"`` radius), the path of an OBJ/STL/PLY/GLB file in metres, or the path
+        of a URDF (``.urdf``) or MJCF (``.xml``) file of one rigid object (see
+        :mod:`grasplens.objects.description`): its visual (else collision) mesh is the
+        geometry and its inertial the mass, centre of mass and inertia.
+    mass : kg; wins over the file's mass (an object file's centre of mass is kept, its inertia
+        scaled). Default: the object file's mass, else ``density`` x volume.
+    density : kg/m^3, used when neither ``mass`` nor the file gives a mass; the guess is then
+        announced by a :class:`~grasplens.errors.MassGuessWarning` for objects read from files
+        (built-ins are defined by their density).
     decomposition : ``"coacd"``, ``"vhacd"`` or ``"hull"``; for meshes only (built-ins collide
         through MuJoCo primitives).
     cache_dir : convex decomposition cache folder (see
@@ -81,8 +122,9 @@ def load_object(
 
     Returns
     -------
-    The object in its own frame: the file's frame for meshes (not re-centred); for built-ins
-    the bounding-box centre is the origin.
+    The object in its own frame: the file's frame for meshes (not re-centred), the link's or
+    body's frame for object files; for built-ins the bounding-box centre is the origin.
+    ``mass_source`` says where the mass came from (``"file"``, ``"user"``, ``"density"``).
 
     Raises
     ------
@@ -91,7 +133,7 @@ def load_object(
         unknown decomposition method, ``max_faces`` not a positive integer.
     MeshError
         The mesh file cannot be loaded, repaired or decomposed, or has more than ``max_faces``
-        faces.
+        faces; an object file is invalid (naming the file and the element).
     """
     max_faces = check_max_faces(max_faces)
     if decomposition not in DECOMPOSITION_METHODS:
@@ -111,31 +153,64 @@ def load_object(
             parts=geometry.parts,
             source=geometry.spec,
             mesh_hash=mesh_hash(geometry.mesh.vertices, geometry.mesh.faces),
+            mass_source="density" if mass is None else "user",
         )
 
     path = Path(text).expanduser()
-    if path.suffix.lower() not in SUPPORTED_EXTENSIONS and not path.is_file():
+    if is_description_file(path):
+        description = read_description(path)
+        mesh = _described_mesh(description, max_faces)
+        props, source = description_mass(description, mesh, mass=mass, density=density)
+        name, origin = described_name(description), str(description.path)
+    elif path.suffix.lower() not in SUPPORTED_EXTENSIONS and not path.is_file():
         raise ConfigError(
             f"object {text!r} is neither a built-in ({', '.join(BUILTIN_OBJECTS)}, optionally "
             "with sizes such as 'box:0.05x0.15x0.2') nor an existing mesh file "
-            f"({', '.join(SUPPORTED_EXTENSIONS)})"
+            f"({', '.join(SUPPORTED_EXTENSIONS)}) or object file "
+            f"({', '.join(DESCRIPTION_EXTENSIONS)})"
         )
-    mesh = load_mesh(path, max_faces=max_faces)
-    props = mass_properties(mesh, mass=mass, density=density)
-    name = object_name(path)
+    else:
+        mesh = load_mesh(path, max_faces=max_faces)
+        props = mass_properties(mesh, mass=mass, density=density)
+        source = "density" if mass is None else "user"
+        name, origin = object_name(path), mesh.metadata["file_path"]
     pieces = convex_decomposition(
         mesh, method=decomposition, cache_dir=cache_dir, name=mesh.metadata["file_path"]
     )
     parts = tuple(CollisionPart("mesh", vertices=v, faces=f) for v, f in pieces)
-    return ObjectModel(
+    obj = ObjectModel(
         name=name,
         mesh=mesh,
         mass=props.mass,
         com=props.com,
         inertia=props.inertia,
         parts=parts,
-        source=mesh.metadata["file_path"],
+        source=origin,
         mesh_hash=mesh_hash(mesh.vertices, mesh.faces),
+        mass_source=source,
+        mesh_file=mesh.metadata["file_path"],
+    )
+    if source == "density":
+        warnings.warn(_guess_warning(obj, props, density), stacklevel=2)
+    return obj
+
+
+def _described_mesh(description: ObjectDescription, max_faces: int) -> trimesh.Trimesh:
+    """The mesh an object file names, in the object frame; errors name the object file too."""
+    try:
+        return load_mesh(description.mesh_path, max_faces=max_faces,
+                         transform=description.transform)  # fmt: skip
+    except MeshError as exc:
+        raise MeshError(
+            f"{str(description.path)!r}: {description.mesh_element} names a mesh that cannot be "
+            f"used: {exc}"
+        ) from exc
+
+
+def _guess_warning(obj: ObjectModel, props: MassProperties, density: float) -> MassGuessWarning:
+    return MassGuessWarning(
+        f"object {obj.name!r} has no mass in its file; using density {density:g} kg/m^3 x "
+        f"volume = {props.mass:.4g} kg; pass --mass KG"
     )
 
 
@@ -151,7 +226,9 @@ def describe(obj: ObjectModel, *, max_poses: int = 8) -> dict[str, Any]:
     return {
         "name": obj.name,
         "source": obj.source,
+        "mesh_file": obj.mesh_file,
         "mass_kg": float(obj.mass),
+        "mass_source": obj.mass_source,
         "volume_m3": float(obj.volume),
         "extents_m": [float(v) for v in obj.extents],
         "com_m": [float(v) for v in obj.com],

@@ -55,7 +55,12 @@ def check_max_faces(max_faces: object) -> int:
     return int(max_faces)
 
 
-def load_mesh(path: str | PathLike[str], *, max_faces: int = MAX_FACES) -> trimesh.Trimesh:
+def load_mesh(
+    path: str | PathLike[str],
+    *,
+    max_faces: int = MAX_FACES,
+    transform: np.ndarray | None = None,
+) -> trimesh.Trimesh:
     """Read, repair and validate a mesh file.
 
     Parameters
@@ -64,11 +69,15 @@ def load_mesh(path: str | PathLike[str], *, max_faces: int = MAX_FACES) -> trime
         flattened with its node transforms applied.
     max_faces : most faces the file may have (counted as stored, before repair); a larger mesh
         is refused before any work is done on it.
+    transform : (4, 4) float, affine map applied to the vertices as read, before repair and
+        the size checks (an object file's mesh scale and origin, e.g. a millimetre mesh with
+        scale 0.001); None keeps the file's coordinates.
 
     Returns
     -------
     A watertight, consistently wound :class:`trimesh.Trimesh` with positive volume, in the
-    file's frame (metres). ``mesh.metadata["file_path"]`` holds the absolute path.
+    file's frame (metres), or in the frame ``transform`` maps into.
+    ``mesh.metadata["file_path"]`` holds the absolute path.
 
     Raises
     ------
@@ -104,6 +113,9 @@ def load_mesh(path: str | PathLike[str], *, max_faces: int = MAX_FACES) -> trime
             "--max-faces N"
         )
     vertices = np.asarray(getattr(raw, "vertices", np.empty((0, 3))), dtype=float).reshape(-1, 3)
+    matrix = np.eye(4) if transform is None else np.asarray(transform, dtype=float).reshape(4, 4)
+    if not np.array_equal(matrix, np.eye(4)):  # identity: the file's floats, bit for bit
+        vertices = vertices @ matrix[:3, :3].T + matrix[:3, 3]
     mesh = repair_mesh(vertices, faces, label=label)
     mesh.metadata["file_path"] = str(file)
     mesh.metadata["name"] = file.name

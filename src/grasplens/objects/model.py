@@ -20,10 +20,16 @@ import trimesh
 from grasplens.errors import ConfigError
 from grasplens.geometry.se3 import quat_canonical
 
-__all__ = ["PART_KINDS", "CollisionPart", "ObjectModel", "mesh_hash"]
+__all__ = ["MASS_SOURCES", "PART_KINDS", "CollisionPart", "ObjectModel", "mesh_hash"]
 
 #: Collision part kinds and the length of their ``size`` tuple (MuJoCo's geom convention).
 PART_KINDS: dict[str, int] = {"box": 3, "sphere": 1, "cylinder": 2, "capsule": 2, "mesh": 0}
+#: Where an object's mass came from, and what each value means.
+MASS_SOURCES: dict[str, str] = {
+    "file": "read from the object's URDF/MJCF file",
+    "user": "given by the user (--mass)",
+    "density": "a guess: density x volume (the object's file gives no mass)",
+}
 
 
 def mesh_hash(vertices: np.ndarray, faces: np.ndarray) -> str:
@@ -101,8 +107,13 @@ class ObjectModel:
     com : (3,) float, metres, object frame.
     inertia : (3, 3) float, kg m^2, about ``com``, object-frame axes.
     parts : collision geometry, object frame.
-    source : the built-in spec (e.g. ``"box:0.05x0.15x0.2"``) or the mesh's absolute path.
+    source : the built-in spec (e.g. ``"box:0.05x0.15x0.2"``), the mesh's absolute path, or
+        the absolute path of the URDF/MJCF object file.
     mesh_hash : sha256 of the mesh's vertices and faces (see :func:`mesh_hash`).
+    mass_source : one of :data:`MASS_SOURCES`: ``"file"`` (the object file's inertial),
+        ``"user"`` (given explicitly) or ``"density"`` (density x volume, a guess).
+    mesh_file : absolute path of the mesh file the geometry was read from (``source`` for a
+        mesh, the mesh an object file names); None for built-ins.
     """
 
     name: str
@@ -113,8 +124,15 @@ class ObjectModel:
     parts: tuple[CollisionPart, ...]
     source: str
     mesh_hash: str
+    mass_source: str = "user"
+    mesh_file: str | None = None
 
     def __post_init__(self) -> None:
+        if self.mass_source not in MASS_SOURCES:
+            raise ConfigError(
+                f"mass_source {self.mass_source!r} is unknown; expected one of "
+                f"{', '.join(MASS_SOURCES)}"
+            )
         object.__setattr__(self, "mass", float(self.mass))
         object.__setattr__(self, "com", _readonly(self.com, float).reshape(3))
         object.__setattr__(self, "inertia", _readonly(self.inertia, float).reshape(3, 3))
@@ -133,6 +151,7 @@ class ObjectModel:
     def __repr__(self) -> str:
         ext = "x".join(f"{e:.3f}" for e in self.extents)
         return (
-            f"ObjectModel(name={self.name!r}, extents_m={ext}, mass_kg={self.mass:.4g}, "
+            f"ObjectModel(name={self.name!r}, extents_m={ext}, mass_kg={self.mass:.4g} "
+            f"({self.mass_source}), "
             f"parts={len(self.parts)}, source={self.source!r})"
         )

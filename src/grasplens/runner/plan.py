@@ -57,9 +57,10 @@ class RunPlan:
     gripper : the built gripper.
     contexts : parsed contexts, in ``config.contexts`` order.
     preshapes : the preshapes every hypothesis is tried with.
-    inputs : for every input file (object meshes, a user gripper's model, adapter and the files
-        they reference, context files): ``{"role", "name", "path", "sha256"}``; built-ins have
-        no file.
+    inputs : for every input file (object meshes, object files, a user gripper's model, adapter
+        and the files they reference, context files): ``{"role", "name", "path", "sha256"}``;
+        built-ins have no file; an object's first entry also records ``mass_kg`` and
+        ``mass_source``.
     key : sha256 of :meth:`identity` and the configuration; names this plan in per-process caches.
     """
 
@@ -190,17 +191,34 @@ def _gripper_inputs(gripper: Gripper) -> list[dict[str, Any]]:
     return inputs
 
 
-def _object_input(spec: str, obj: ObjectModel) -> dict[str, Any]:
+def _object_input(spec: str, obj: ObjectModel) -> list[dict[str, Any]]:
+    """The input entries of one object: its mesh (role ``"object mesh"``; path and sha256 None
+    for a built-in), and first its URDF/MJCF file (``"object file"``) when it was read from
+    one. The object's first entry records its mass and where that came from (``mass_kg``,
+    ``mass_source``: ``"file"``, ``"user"`` or ``"density"``)."""
     path = Path(obj.source)
     is_file = path.is_absolute() and path.is_file()
-    return {
-        "role": "object mesh",
-        "name": obj.name,
-        "path": str(path) if is_file else None,
-        "spec": spec,
-        "sha256": file_sha256(path) if is_file else None,
-        "mesh_sha256": obj.mesh_hash,
-    }
+    # 12 digits: a resume on another machine compares equal through last-bit differences.
+    mass = {"mass_kg": float(f"{obj.mass:.12g}"), "mass_source": obj.mass_source}
+    mesh = Path(obj.mesh_file) if obj.mesh_file is not None else path
+    if is_file and mesh != path:  # an object file and the mesh it names
+        return [
+            {"role": "object file", "name": obj.name, "path": str(path), "spec": spec,
+             "sha256": file_sha256(path), **mass},
+            {"role": "object mesh", "name": obj.name, "path": str(mesh),
+             "sha256": file_sha256(mesh), "mesh_sha256": obj.mesh_hash},
+        ]  # fmt: skip
+    return [
+        {
+            "role": "object mesh",
+            "name": obj.name,
+            "path": str(path) if is_file else None,
+            "spec": spec,
+            "sha256": file_sha256(path) if is_file else None,
+            "mesh_sha256": obj.mesh_hash,
+            **mass,
+        }
+    ]
 
 
 def _check_distinct_names(specs: tuple[str, ...], objects: list[ObjectModel]) -> None:
@@ -244,7 +262,7 @@ def resolve_plan(config: RunConfig) -> RunPlan:
     preshapes = config.resolved_preshapes(gripper)
     contexts, context_inputs = _contexts(config)
     inputs = tuple(
-        [_object_input(s, o) for s, o in zip(config.objects, objects, strict=True)]
+        [i for s, o in zip(config.objects, objects, strict=True) for i in _object_input(s, o)]
         + _gripper_inputs(gripper)
         + context_inputs
     )
