@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import datetime as _dt
 import os
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,6 +22,7 @@ import pandas as pd
 import grasplens
 from grasplens.database import read, read_run_config, summary
 from grasplens.database.layout import RUN_FILE, read_run_file
+from grasplens.errors import MassGuessWarning
 from grasplens.report.html import (
     Section,
     escape,
@@ -189,7 +191,10 @@ def load_meshes(
             try:
                 # "hull" skips the convex decomposition the simulation needed: only the surface
                 # mesh is drawn, and a mesh file loads in milliseconds.
-                model = load_object(str(spec), decomposition="hull")
+                # Only the surface is drawn: its mass does not matter, so no mass warning.
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore", MassGuessWarning)
+                    model = load_object(str(spec), decomposition="hull")
             except Exception as exc:  # any failure only costs the drawing of this mesh
                 notes.append(f"mesh of object {spec!r} ({label}) not drawn: {exc}")
                 continue
