@@ -57,7 +57,7 @@ def simulation_options(func: Callable[..., Any]) -> Callable[..., Any]:
             help="Friction of the table, bin and shelf surfaces with the object (default 0.3).",
         ),
         click.option("--mass", type=click.FloatRange(min=0, min_open=True), default=None,
-                     help="Object mass in kg (default: the URDF/MJCF file's, else density x volume)."),
+                     help="Object mass in kg (default: the object file's, else density x volume)."),
         click.option("--density", type=click.FloatRange(min=0, min_open=True), default=500.0,
                      show_default=True, help="Object density, kg/m^3."),
         click.option("--grip-force", type=click.FloatRange(min=0, min_open=True), default=None,
