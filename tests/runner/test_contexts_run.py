@@ -17,7 +17,7 @@ from grasplens.errors import ConfigError
 from grasplens.report.simulation import write_simulation_report
 from grasplens.runner import RunConfig, simulate
 
-HYPOTHESES = 300
+HYPOTHESES = 600  # enough that the hand holds the cylinder in every context (MCC defined)
 USER = """
 name = "beside_box"
 placement = { stable_pose = 0 }
