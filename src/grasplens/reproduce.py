@@ -10,16 +10,11 @@ what is stored), builds our Tables 2-4 with :func:`grasplens.analysis.transfer_t
 them cell by cell with the paper's (:mod:`grasplens.analysis.paper_seed001`), and writes
 ``OUT/seed001.json`` and ``OUT/report.html``. Not for new analyses (see :mod:`grasplens.analysis`).
 
-How the two table poses are chosen (the paper shows them in Fig. 6 but gives no rule): among the
-stable poses a ``table:K`` context can name (the 8 most probable), **upright** is the most
-probable pose whose object +z axis is within :data:`AXIS_TOLERANCE` degrees of world +z (the
-object stands on its base: the cereal box on its small end, the can on its bottom, the cup on
-its foot), and **side** is the most probable pose whose object z axis is within
-:data:`AXIS_TOLERANCE` degrees of horizontal (lying on its side: the box on its largest face,
-the can on its curved side, the cup on its wall). This needs meshes whose +z is the object's
-up, as for the built-ins (cylinder and mug stand along +z) and the YCB models. When no pose is
-within the tolerance (a sphere), the pose nearest to it is taken and marked ``nearest``; when
-both labels choose the same pose, both are that one context. The choice is printed.
+How the two table poses are chosen is :mod:`grasplens.table_poses`'s rule (the choice is
+printed); the ``--object`` / ``--mass`` parsing is :mod:`grasplens.paper_objects`; the text and
+HTML layouts are :mod:`grasplens.report.reproduction_text` and :mod:`grasplens.report.reproduction`.
+The names they took from here (``ObjectSpec``, ``parse_object``, ``parse_mass``, ``PoseChoice``,
+``choose_poses``, ``AXIS_TOLERANCE``, ``comparison_text``) are still importable from here.
 """
 
 from __future__ import annotations
@@ -37,7 +32,10 @@ import numpy as np
 from grasplens._files import write_atomic
 from grasplens.analysis import paper_seed001 as paper
 from grasplens.errors import ConfigError, GraspLensError
+from grasplens.paper_objects import ObjectSpec, parse_mass, parse_object
+from grasplens.report.reproduction_text import comparison_text, findings_lines
 from grasplens.runner import RunConfig, simulate
+from grasplens.table_poses import AXIS_TOLERANCE, PoseChoice, choose_poses
 
 __all__ = [
     "AXIS_TOLERANCE",
@@ -53,8 +51,6 @@ __all__ = [
     "reproduce_seed001",
 ]
 
-#: Degrees: how far the object's z axis may be from vertical (upright) or horizontal (side).
-AXIS_TOLERANCE = 30.0
 #: (our gripper, its preshapes) of the protocol: the PG 70's one preshape, the SDH-2's four.
 GRIPPER_RUNS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("parallel_jaw", ()),
@@ -68,68 +64,7 @@ _FREE = "free_float"
 _COLUMNS = ["object", "gripper", "preshape", "context", "hypothesis_id", "outcome"]
 
 
-# --- the user's objects ----------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class ObjectSpec:
-    """One object of the reproduction.
-
-    name : the paper's name it stands for (``corny``, ``cup`` or ``tomato``).
-    spec : a built-in (``mug``, ``box:0.07x0.19x0.28``) or a mesh path (made absolute).
-    mass : kg; None: the density guess of :func:`grasplens.objects.load_object`.
-    """
-
-    name: str
-    spec: str
-    mass: float | None = None
-
-
-def parse_object(text: str) -> ObjectSpec:
-    """``NAME=SPEC`` of ``--object`` as an :class:`ObjectSpec` (a mesh path made absolute).
-
-    Raises
-    ------
-    ConfigError
-        No ``=``, an empty side, or a name that is not one of the paper's objects.
-    """
-    name, sep, spec = text.partition("=")
-    name, spec = name.strip(), spec.strip()
-    choices = ", ".join(paper.OBJECTS)
-    if not sep or not name or not spec:
-        raise ConfigError(
-            f"--object {text!r}; expected NAME=SPEC with NAME one of {choices}, e.g. cup=mug or "
-            "tomato=path/to/can.obj"
-        )
-    if name not in paper.OBJECTS:
-        raise ConfigError(
-            f"--object {text!r}: {name!r} is not an object of seed 001; expected one of {choices}"
-        )
-    path = Path(spec).expanduser()
-    if path.suffix and path.exists():
-        spec = str(path.resolve())
-    return ObjectSpec(name, spec)
-
-
-def parse_mass(text: str) -> tuple[str, float]:
-    """``NAME=KG`` of ``--mass``.
-
-    Raises
-    ------
-    ConfigError
-        Not of that form, or the mass is not a positive number.
-    """
-    name, sep, value = text.partition("=")
-    name = name.strip()
-    try:
-        kg = float(value)
-    except ValueError:
-        kg = math.nan
-    if not sep or not name or not (math.isfinite(kg) and kg > 0):
-        raise ConfigError(
-            f"--mass {text!r}; expected NAME=KG with a positive mass in kg, e.g. corny=0.411"
-        )
-    return name, kg
+# --- the objects as one set ------------------------------------------------------------------
 
 
 def _with_masses(objects: Sequence[ObjectSpec], masses: Mapping[str, float]) -> list[ObjectSpec]:
@@ -152,95 +87,6 @@ def _with_masses(objects: Sequence[ObjectSpec], masses: Mapping[str, float]) -> 
         for o in sorted(objects, key=lambda o: order[o.name])
     ]
     return chosen
-
-
-# --- the two table poses ---------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class PoseChoice:
-    """The stable pose chosen for one of the paper's table contexts.
-
-    object : the paper's object name.
-    label : ``side`` or ``upright``.
-    index : the stable pose's rank (0 = most probable): the context is ``table:<index>``.
-    probability : its share of random drops, 0-1.
-    z_angle : degrees between the object's +z axis and world +z in this pose.
-    down : (3,) float, object frame: the object direction that points down onto the table.
-    nearest : no pose was within :data:`AXIS_TOLERANCE`; this is the closest.
-    """
-
-    object: str
-    label: str
-    index: int
-    probability: float
-    z_angle: float
-    down: tuple[float, float, float]
-    nearest: bool = False
-
-    @property
-    def context(self) -> str:
-        return f"table:{self.index}"
-
-    def describe(self) -> str:
-        down = ", ".join(f"{v:+.2f}" for v in self.down)
-        rule = " (nearest: none within the tolerance)" if self.nearest else ""
-        return (
-            f"{self.object} {self.label}: {self.context}, probability {self.probability:.3f}, "
-            f"object z {self.z_angle:.0f} deg from up, object ({down}) down{rule}"
-        )
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "object": self.object,
-            "label": self.label,
-            "context": self.context,
-            "index": self.index,
-            "probability": self.probability,
-            "z_angle_deg": self.z_angle,
-            "down_object_frame": list(self.down),
-            "nearest": self.nearest,
-        }
-
-
-def choose_poses(model: Any, name: str) -> tuple[PoseChoice, PoseChoice]:
-    """(side, upright) of ``model`` (an ObjectModel) by the rule in the module docstring.
-
-    name : the paper's object name the choices are labelled with.
-    """
-    from grasplens.objects import stable_poses
-
-    poses = stable_poses(model)  # the ones table:K can name
-    cosines = np.array([p.transform.rotation[2, 2] for p in poses])  # object z . world z
-    limit = math.cos(math.radians(AXIS_TOLERANCE))
-    # Upright: +z up; side: z horizontal (|cos| small). Scores: larger is better.
-    scores = {"upright": cosines, "side": -np.abs(cosines)}
-    within = {
-        "upright": cosines >= limit,
-        "side": np.abs(cosines) <= math.sin(math.radians(AXIS_TOLERANCE)),
-    }
-    chosen = []
-    for label in ("side", "upright"):
-        ok = np.flatnonzero(within[label])
-        nearest = not len(ok)
-        if nearest:  # the best score; ties go to the more probable (lower index)
-            best = scores[label].max()
-            ok = np.flatnonzero(scores[label] >= best - 1e-9)
-        i = int(ok[0])  # poses are sorted by probability
-        rotation = poses[i].transform.rotation
-        down = rotation.T @ np.array([0.0, 0.0, -1.0])
-        chosen.append(
-            PoseChoice(
-                object=name,
-                label=label,
-                index=poses[i].index,
-                probability=float(poses[i].probability),
-                z_angle=float(np.degrees(np.arccos(np.clip(cosines[i], -1.0, 1.0)))),
-                down=(float(down[0]), float(down[1]), float(down[2])),
-                nearest=nearest,
-            )
-        )
-    return chosen[0], chosen[1]
 
 
 # --- the runs --------------------------------------------------------------------------------
@@ -328,16 +174,8 @@ class Reproduction:
         lines += [p.describe() for p in self.poses]
         lines += [f"note: {n}" for n in self.notes]
         lines += ["", comparison_text(self.comparison), "The paper's findings, tested"]
-        for row in self.patterns.itertuples(index=False):
-            lines.append(
-                f"- {row.pattern}: paper {_verdict(row.paper_holds)} ({row.paper_evidence}); "
-                f"ours {_verdict(row.ours_holds)} ({row.ours_evidence})"
-            )
+        lines += findings_lines(self.patterns)
         return "\n".join(lines) + "\n"
-
-
-def _verdict(value: Any) -> str:
-    return {True: "holds", False: "does not hold"}.get(value, "undecided")
 
 
 def _plain(value: Any) -> Any:
@@ -519,68 +357,3 @@ def _setup_table(result: Reproduction) -> Any:
             )
         rows.append(row)
     return pd.DataFrame(rows)
-
-
-# --- text ------------------------------------------------------------------------------------
-
-_TITLES = {
-    "table2": "Table 2: success %, ours beside the paper's (diff = ours - paper, percentage "
-    "points)",
-    "table3": "Table 3: confusion matrices (TP FN / FP TN; rows table success / failure, columns "
-    "float success / failure), counts; diff = ours - paper as a share of the matrix, points (the "
-    "JSON also has the count difference)",
-    "table4": "Table 4: MCC float -> table, ours beside the paper's (diff = ours - paper)",
-}
-_SHORT = {"without collisions": "without coll.", "with collisions": "with coll."}
-
-
-def _format(value: Any, spec: str, scale: float = 1.0) -> str:
-    if value is None or (isinstance(value, float) and math.isnan(value)):
-        return "-"
-    return spec.format(float(value) * scale)
-
-
-def comparison_text(comparison: Mapping[str, Any]) -> str:
-    """Tables 2-4 of :func:`grasplens.analysis.paper_seed001.compare` as fixed-width text, one
-    column group per gripper and preshape as in the paper; ``-`` where a value is undefined."""
-    blocks = []
-    for name, title in _TITLES.items():
-        values, headers, formats = paper.DISPLAY[name]
-        wide = paper.side_by_side(comparison[name], values)
-        keys = list(wide.index.names)
-        groups = [f"{g} {p}" for g, p in paper.COLUMNS]
-        body = []
-        previous: tuple[Any, ...] = ()
-        for key, row in zip(wide.index, wide.itertuples(index=False), strict=True):
-            shown = [
-                "" if previous[: i + 1] == key[: i + 1] else _SHORT.get(str(k), str(k))
-                for i, k in enumerate(key)
-            ]
-            previous = key
-            cells = []
-            for j, value in enumerate(row):
-                column = values[j % len(values)]
-                scale = 100.0 if column == "share_difference" else 1.0
-                cells.append(_format(value, formats[j % len(values)], scale))
-            body.append(shown + cells)
-        head = keys + [h for _ in groups for h in headers]
-        widths = [max(len(r[i]) for r in [head, *body]) for i in range(len(head))]
-        n = len(keys)
-        group_widths = [
-            sum(widths[n + g * len(values) : n + (g + 1) * len(values)]) + 2 * (len(values) - 1)
-            for g in range(len(groups))
-        ]
-
-        def line(cells: list[str], n: int = n, widths: list[int] = widths) -> str:
-            return "  ".join(
-                c.ljust(w) if i < n else c.rjust(w)
-                for i, (c, w) in enumerate(zip(cells, widths, strict=True))
-            ).rstrip()
-
-        top = "  ".join(
-            [" " * w for w in widths[:n]]
-            + [g.center(w) for g, w in zip(groups, group_widths, strict=True)]
-        ).rstrip()
-        rule = "  ".join("-" * w for w in widths)
-        blocks.append("\n".join([title, top, line(head), rule, *(line(r) for r in body)]))
-    return "\n\n".join(blocks) + "\n"
