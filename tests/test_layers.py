@@ -32,3 +32,15 @@ def test_every_import_follows_the_layers_and_no_package_has_a_circle() -> None:
         cwd=ROOT, capture_output=True, text=True, timeout=300,
     )  # fmt: skip
     assert done.returncode == 0, done.stdout + done.stderr
+
+
+MAX_MODULE_LINES = 500  # issue "a house that is easy to extend": rooms of a readable size
+
+
+def test_no_module_of_the_package_is_over_500_lines() -> None:
+    sizes = {
+        str(path.relative_to(ROOT)): len(path.read_text(encoding="utf-8").splitlines())
+        for path in (ROOT / "src" / "grasplens").rglob("*.py")
+    }
+    too_long = {path: n for path, n in sizes.items() if n > MAX_MODULE_LINES}
+    assert not too_long, f"split these by concern (over {MAX_MODULE_LINES} lines): {too_long}"
