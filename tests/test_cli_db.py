@@ -148,3 +148,18 @@ def test_commands_that_use_the_configuration_name_a_wrong_key_in_one_line(capsys
         f"error: {str(out / 'run.json')!r}: run configuration key 'hypotheses' is '8' (str); "
         "expected int"
     ]
+
+
+@pytest.mark.parametrize("command", [["train", "{out}", "--features", "q1,q2", "--out", "{out}-m"],
+                                     ["demo", "--out", "{out}-demo"]])  # fmt: skip
+def test_a_seed_beyond_scikit_learns_range_is_a_usage_error_before_any_work(
+    capsys, tmp_path, command
+):
+    out = _database(tmp_path / "db", range(8))
+    argv = [a.format(out=out) for a in command] + ["--seed", str(2**32)]
+    code, _, err = run(capsys, argv)
+    assert code == 2
+    assert err.splitlines() == [
+        "error: Invalid value for '--seed': 4294967296 is not in the range 0<=x<=4294967295."
+    ]
+    assert not Path(f"{out}-m").exists() and not Path(f"{out}-demo").exists()

@@ -87,7 +87,8 @@ def metrics(annotations: Path, table_path: Path | None, as_json: bool) -> None:
     show_default=True,
     help="Fraction of grasps held out for testing.",
 )
-@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
+@click.option("--seed", type=click.IntRange(min=0, max=2**32 - 1), default=0, show_default=True,
+              help="Seed of the split and the models (scikit-learn's range).")  # fmt: skip
 @click.option(
     "--out",
     "models_out",

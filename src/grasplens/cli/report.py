@@ -59,7 +59,8 @@ def report(outs: tuple[str, ...], html_path: Path, source: str, title: str) -> N
     show_default=True,
     help="Soft-hand grasps per planar shape.",
 )
-@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
+@click.option("--seed", type=click.IntRange(min=0, max=2**32 - 1), default=0, show_default=True,
+              help="Seed of the runs and the models (scikit-learn's range).")  # fmt: skip
 @click.option("--workers", type=click.IntRange(min=1), default=None,
               help="Worker processes (default: number of cores).")  # fmt: skip
 @click.option("--progress/--no-progress", default=True, show_default=True)
