@@ -212,3 +212,21 @@ def test_a_mesh_edited_between_two_runs_in_one_process_is_reloaded(tmp_path):
         surface = read(tmp_path / f"db{size}")[["surface_x", "surface_y", "surface_z"]]
         extents.append(float(surface.abs().to_numpy().max()))
     assert extents == pytest.approx([0.02, 0.04], abs=1e-6)
+
+
+def test_run_json_lists_every_backend_that_wrote_the_folder(tmp_path):
+    import json
+
+    from grasplens.runner.local import _run_tasks
+
+    out = tmp_path / "db"
+    simulate(_config(hypotheses=10), out, workers=1)
+    assert json.loads((out / "run.json").read_text())["backends"] == ["local"]
+
+    def other(plan, tasks, workers):  # another backend: the same batches, named otherwise
+        return _run_tasks(plan, tasks, workers)
+
+    other.name = "custom"
+    simulate(_config(hypotheses=10), out, workers=1, execute_tasks=other)
+    simulate(_config(hypotheses=10), out, workers=1)
+    assert json.loads((out / "run.json").read_text())["backends"] == ["local", "custom"]

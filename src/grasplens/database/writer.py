@@ -144,6 +144,7 @@ def open_run(
     config: Mapping[str, Any],
     *,
     plan: Mapping[str, Any] | None = None,
+    backend: str | None = None,
 ) -> RunInfo:
     """Create the output folder of a run, or check that an existing one has the same config.
 
@@ -162,6 +163,10 @@ def open_run(
         run.json's ``"plan"``, which :func:`grasplens.database.verify` checks the rows against.
         On resume it is compared key by key like ``config``; a run.json without a plan (written
         by an older version) gets this one recorded. None: no plan is stored or compared.
+    backend
+        The backend that runs the trials now ("local", "ray", ...): run.json's ``"backends"``
+        lists every backend that wrote the folder, in the order first used. Never compared (the
+        CPU backends give the same rows).
 
     Raises
     ------
@@ -196,9 +201,14 @@ def open_run(
                     "hypotheses, or choose a new --out folder."
                 )
         try:
+            updated = dict(doc)
             if new_plan is not None and stored_plan is None:  # an older run.json: record it
-                _write_atomic(run_file, _run_doc_bytes({**doc, "plan": new_plan}))
-                stored_plan = new_plan
+                updated["plan"] = stored_plan = new_plan
+            backends = list(doc.get("backends") or [])
+            if backend is not None and backend not in backends:
+                updated["backends"] = [*backends, backend]
+            if updated != doc:
+                _write_atomic(run_file, _run_doc_bytes(updated))
             (out / TRIALS_DIR).mkdir(exist_ok=True)
         except OSError as exc:
             raise DatabaseError(f"cannot update output folder {str(out)!r}: {exc}") from exc
@@ -225,6 +235,8 @@ def open_run(
         }
         if new_plan is not None:
             doc["plan"] = new_plan
+        if backend is not None:
+            doc["backends"] = [backend]
         # run.json last: a folder with it is a complete, resumable output.
         _write_atomic(run_file, _run_doc_bytes(doc))
     except OSError as exc:

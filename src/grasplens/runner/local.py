@@ -207,6 +207,7 @@ def simulate(
     from grasplens.database import lock_run, open_run, stored_ids
 
     out = Path(out)
+    given = execute_tasks
     if execute_tasks is None:
         if backend not in BACKENDS:
             raise ConfigError(f"unknown backend {backend!r}; expected one of {', '.join(BACKENDS)}")
@@ -217,7 +218,8 @@ def simulate(
     plan = config.resolve()  # loads and checks every object and the gripper, once
     with lock_run(out):
         check_inputs(out, _stored_plan(out), plan)
-        open_run(out, plan.config_dict(), plan=plan.identity())
+        name = backend if given is None else getattr(given, "name", getattr(given, "__name__", "?"))
+        open_run(out, plan.config_dict(), plan=plan.identity(), backend=name)
         total, tasks = plan_batches(plan, stored_ids(out), workers)
         skipped = plan.planned_trials() - total
         outcomes: dict[str, int] = {}

@@ -49,6 +49,8 @@ class RayBackend:
     its exception, as with the local backend.
     """
 
+    name = "ray"  # as run.json's "backends" records it
+
     def __init__(
         self,
         address: str | None = None,
