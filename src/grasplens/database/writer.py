@@ -29,7 +29,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
-from grasplens._files import fsync_dir, write_atomic
+from grasplens._files import atomic_writer, write_atomic
 from grasplens.database.layout import (
     LOCK_FILE,
     PARQUET_WRITE_OPTIONS,
@@ -105,10 +105,6 @@ def _diff(old: Any, new: Any, prefix: str = "") -> list[str]:
     if old != new:
         return [f"{prefix or '<config>'!r}: {old!r} (stored) != {new!r} (new)"]
     return []
-
-
-def _write_atomic(path: Path, data: bytes) -> None:
-    write_atomic(path, data, prefix=TEMP_PREFIX)
 
 
 def _remove_temp_files(trials: Path) -> None:
@@ -208,7 +204,7 @@ def open_run(
             if backend is not None and backend not in backends:
                 updated["backends"] = [*backends, backend]
             if updated != doc:
-                _write_atomic(run_file, _run_doc_bytes(updated))
+                write_atomic(run_file, _run_doc_bytes(updated))
             (out / TRIALS_DIR).mkdir(exist_ok=True)
         except OSError as exc:
             raise DatabaseError(f"cannot update output folder {str(out)!r}: {exc}") from exc
@@ -238,7 +234,7 @@ def open_run(
         if backend is not None:
             doc["backends"] = [backend]
         # run.json last: a folder with it is a complete, resumable output.
-        _write_atomic(run_file, _run_doc_bytes(doc))
+        write_atomic(run_file, _run_doc_bytes(doc))
     except OSError as exc:
         raise DatabaseError(f"cannot create output folder {str(out)!r}: {exc}") from exc
     return RunInfo(
@@ -296,20 +292,11 @@ def write_batch(
         directory = partition_dir(out, key["object"], key["gripper"], key["context"])
         first_id = pc.min(part.column("hypothesis_id")).as_py()
         final = directory / f"part-{first_id}-{uuid.uuid4().hex[:8]}.parquet"
-        tmp = directory / f"{TEMP_PREFIX}{final.name}"
         try:
             directory.mkdir(parents=True, exist_ok=True)
-            with open(tmp, "wb") as f:
+            with atomic_writer(final, prefix=TEMP_PREFIX) as f:
                 pq.write_table(part, f, **PARQUET_WRITE_OPTIONS)
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp, final)
-            fsync_dir(directory)
         except (OSError, pa.ArrowException) as exc:
-            try:
-                tmp.unlink(missing_ok=True)
-            except OSError:
-                pass  # the folder itself is what failed; nothing was left behind
             raise DatabaseError(f"cannot write trials to {str(final)!r}: {exc}") from exc
         written.append(final)
     return written
