@@ -22,6 +22,9 @@ from urllib.parse import quote, unquote
 import pyarrow as pa
 import pyarrow.dataset as ds
 
+# Temp files (grasplens._files' TEMP_PREFIX) start with '.', which pyarrow.dataset ignores, so a
+# half-written file is invisible.
+from grasplens._files import TEMP_PREFIX
 from grasplens.database.schema import PARTITION_COLUMNS, TRIAL_SCHEMA
 from grasplens.errors import DatabaseError
 
@@ -48,8 +51,6 @@ RUN_FILE = "run.json"
 RUN_FORMAT = "grasplens-run"
 RUN_FORMAT_VERSION = 1
 TRIALS_DIR = "trials"
-#: Temp files start with '.', which pyarrow.dataset ignores, so a half-written file is invisible.
-TEMP_PREFIX = ".tmp-"
 #: The write lock of an output folder (see :mod:`grasplens.database.lock`); hidden from pyarrow.
 LOCK_FILE = ".lock"
 #: Keyword arguments of ``pyarrow.parquet.write_table`` for every part file: a CRC per page, so a
