@@ -51,12 +51,9 @@ def _planned_ids(plan: Mapping[str, Any]) -> np.ndarray | None:
     return None if ids is None else np.unique(np.asarray(ids, dtype=np.int64))
 
 
-def _n_ids(plan: Mapping[str, Any]) -> int:
-    ids = _planned_ids(plan)
-    return int(plan["hypotheses"]) if ids is None else len(ids)
-
-
-def _outside_mask(keys: pa.Table, plan: Mapping[str, Any]) -> np.ndarray:
+def _outside_mask(
+    keys: pa.Table, plan: Mapping[str, Any], planned: np.ndarray | None
+) -> np.ndarray:
     """(rows,) bool: rows whose key is not a planned one."""
 
     def not_in(
@@ -65,7 +62,6 @@ def _outside_mask(keys: pa.Table, plan: Mapping[str, Any]) -> np.ndarray:
         return pc.invert(pc.is_in(keys.column(column), value_set=pa.array(values, type=typ)))
 
     hid = keys.column("hypothesis_id")
-    planned = _planned_ids(plan)
     if planned is None:
         bad_id = pc.or_(pc.less(hid, 0), pc.greater_equal(hid, int(plan["hypotheses"])))
     else:
@@ -83,14 +79,15 @@ def _outside_mask(keys: pa.Table, plan: Mapping[str, Any]) -> np.ndarray:
     return np.asarray(bad.to_numpy(zero_copy_only=False), dtype=bool)
 
 
-def _outside_examples(keys: pa.Table, mask: np.ndarray, plan: Mapping[str, Any]) -> list[str]:
+def _outside_examples(
+    keys: pa.Table, mask: np.ndarray, plan: Mapping[str, Any], planned: np.ndarray | None
+) -> list[str]:
     """One phrase per outside (object, gripper, preshape, context) group, most rows first."""
     outside = keys.filter(pa.array(mask))
     groups = outside.group_by(list(KEY_COLUMNS[:4])).aggregate(
         [("hypothesis_id", "count"), ("hypothesis_id", "min"), ("hypothesis_id", "max")]
     )
     rows = sorted(groups.to_pylist(), key=lambda r: -r["hypothesis_id_count"])
-    planned = _planned_ids(plan)
     id_text = (
         f"0..{int(plan['hypotheses']) - 1}" if planned is None else f"{len(planned):,} listed ids"
     )
@@ -118,7 +115,7 @@ def _outside_examples(keys: pa.Table, mask: np.ndarray, plan: Mapping[str, Any])
 
 
 def _missing_examples(
-    keys: pa.Table, counted: np.ndarray, plan: Mapping[str, Any]
+    keys: pa.Table, counted: np.ndarray, plan: Mapping[str, Any], n: int
 ) -> tuple[str, ...]:
     """'object/gripper/preshape/context: n of m' for the first planned groups that lack rows."""
     have: dict[tuple[str, ...], int] = {}
@@ -129,7 +126,6 @@ def _missing_examples(
     )
     for row in counts.to_pylist():
         have[tuple(row[c] for c in KEY_COLUMNS[:4])] = row["hypothesis_id_count"]
-    n = _n_ids(plan)
     lines = []
     for obj in plan["objects"]:
         for preshape in plan["preshapes"]:
@@ -199,15 +195,17 @@ def check_keys(
     if plan is None:
         return KeyFindings(n, duplicate_rows, duplicate_keys, examples, positions, 0, (),
                            np.zeros(0, dtype=np.int64), None, None, ())  # fmt: skip
-    outside = _outside_mask(keys, plan) if n else np.zeros(0, dtype=bool)
+    ids = _planned_ids(plan)  # once: np.unique of a neighbourhood run's ids is not free
+    n_ids = int(plan["hypotheses"]) if ids is None else len(ids)
+    outside = _outside_mask(keys, plan, ids) if n else np.zeros(0, dtype=bool)
     outside_rows = int(np.count_nonzero(outside))
     counted = ~outside & ~repeat  # each planned key once
     complete_rows = int(np.count_nonzero(counted))
     planned = len(plan["objects"]) * len(plan["preshapes"]) * len(plan["contexts"])
-    planned *= _n_ids(plan)
+    planned *= n_ids
     missing: tuple[str, ...] = ()
     if detail and complete_rows < planned:
-        missing = _missing_examples(keys, counted, plan)
+        missing = _missing_examples(keys, counted, plan, n_ids)
     return KeyFindings(
         rows=n,
         duplicate_rows=duplicate_rows,
@@ -215,7 +213,7 @@ def check_keys(
         duplicate_examples=examples,
         duplicate_positions=positions,
         outside_rows=outside_rows,
-        outside_examples=tuple(_outside_examples(keys, outside, plan)) if outside_rows else (),
+        outside_examples=tuple(_outside_examples(keys, outside, plan, ids)) if outside_rows else (),
         outside_positions=np.flatnonzero(outside),
         planned=planned,
         complete_rows=complete_rows,
