@@ -9,16 +9,15 @@ the reproduction or computing anything new.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-import numpy as np
 import pandas as pd
 
 from grasplens.analysis.paper_seed001 import DISPLAY, PAPER, side_by_side
 from grasplens.figures import figure_to_png, new_figure
 from grasplens.report.html import Section, image_html, paragraph_html, table_html
+from grasplens.report.reproduction_text import cell_text, verdict
 
 __all__ = ["comparison_figure", "reproduction_sections"]
 
@@ -33,12 +32,6 @@ _TITLES = {
 }
 
 
-def _text(value: Any, spec: str, scale: float) -> str:
-    if value is None or value is pd.NA or (isinstance(value, float) and math.isnan(value)):
-        return "-"
-    return spec.format(float(value) * scale)
-
-
 def _shown(comparison: pd.DataFrame, name: str) -> pd.DataFrame:
     """The side-by-side frame of one table with every cell already formatted as text."""
     values, headers, formats = DISPLAY[name]
@@ -47,7 +40,9 @@ def _shown(comparison: pd.DataFrame, name: str) -> pd.DataFrame:
     shown = pd.DataFrame(index=wide.index)
     for group, value in wide.columns:
         j = values.index(value)
-        shown[(group, headers[j])] = [_text(v, formats[j], scales[j]) for v in wide[(group, value)]]
+        shown[(group, headers[j])] = [
+            cell_text(v, formats[j], scales[j]) for v in wide[(group, value)]
+        ]
     shown.columns = pd.MultiIndex.from_tuples(shown.columns)
     return shown
 
@@ -80,11 +75,6 @@ def comparison_figure(comparison: Mapping[str, pd.DataFrame]) -> Any:
 
 
 def _patterns_html(patterns: pd.DataFrame) -> str:
-    def verdict(value: Any) -> str:
-        if value is None or (isinstance(value, float) and np.isnan(value)):
-            return "undecided"
-        return "holds" if bool(value) else "does not hold"
-
     frame = pd.DataFrame(
         {
             "finding": patterns["pattern"],

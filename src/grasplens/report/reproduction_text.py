@@ -13,9 +13,11 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
+import pandas as pd
+
 from grasplens.analysis import paper_seed001 as paper
 
-__all__ = ["comparison_text", "findings_lines"]
+__all__ = ["cell_text", "comparison_text", "findings_lines", "verdict"]
 
 _TITLES = {
     "table2": "Table 2: success %, ours beside the paper's (diff = ours - paper, percentage "
@@ -28,7 +30,8 @@ _TITLES = {
 _SHORT = {"without collisions": "without coll.", "with collisions": "with coll."}
 
 
-def _verdict(value: Any) -> str:
+def verdict(value: Any) -> str:
+    """A finding's ``holds`` value as words: True, False, or undecided (None, NaN)."""
     return {True: "holds", False: "does not hold"}.get(value, "undecided")
 
 
@@ -38,14 +41,15 @@ def findings_lines(patterns: Any) -> list[str]:
     lines = []
     for row in patterns.itertuples(index=False):
         lines.append(
-            f"- {row.pattern}: paper {_verdict(row.paper_holds)} ({row.paper_evidence}); "
-            f"ours {_verdict(row.ours_holds)} ({row.ours_evidence})"
+            f"- {row.pattern}: paper {verdict(row.paper_holds)} ({row.paper_evidence}); "
+            f"ours {verdict(row.ours_holds)} ({row.ours_evidence})"
         )
     return lines
 
 
-def _format(value: Any, spec: str, scale: float = 1.0) -> str:
-    if value is None or (isinstance(value, float) and math.isnan(value)):
+def cell_text(value: Any, spec: str, scale: float = 1.0) -> str:
+    """``value * scale`` formatted by ``spec``; ``-`` where it is undefined (None, NA, NaN)."""
+    if value is None or value is pd.NA or (isinstance(value, float) and math.isnan(value)):
         return "-"
     return spec.format(float(value) * scale)
 
@@ -71,7 +75,7 @@ def comparison_text(comparison: Mapping[str, Any]) -> str:
             for j, value in enumerate(row):
                 column = values[j % len(values)]
                 scale = 100.0 if column == "share_difference" else 1.0
-                cells.append(_format(value, formats[j % len(values)], scale))
+                cells.append(cell_text(value, formats[j % len(values)], scale))
             body.append(shown + cells)
         head = keys + [h for _ in groups for h in headers]
         widths = [max(len(r[i]) for r in [head, *body]) for i in range(len(head))]
