@@ -219,6 +219,31 @@ def test_an_mjcf_inertial_is_read_exactly_as_mujoco_reads_it(mjcf):
 
 
 @pytest.mark.parametrize(
+    ("compilers", "folder"),
+    [
+        ('<compiler meshdir="m"/>', "m"),
+        ('<compiler assetdir="a"/>', "a"),
+        ('<compiler assetdir="a" meshdir="m"/>', "m"),  # meshdir wins in one element
+        ('<compiler meshdir="m"/><compiler assetdir="a"/>', "a"),  # a later assetdir overrides
+        ('<compiler assetdir="a"/><compiler meshdir="m"/>', "m"),
+    ],
+)
+def test_the_mjcf_mesh_folder_is_the_one_mujoco_reads_from(tmp_path, compilers, folder):
+    # Each folder holds a mesh of its own size: the one read is the one MuJoCo compiles.
+    sizes = {"m": 0.01, "a": 0.03}
+    for name, size in sizes.items():
+        _box(tmp_path / name / "f.obj", (size,) * 3)
+    path = _write(
+        tmp_path / "o.xml",
+        f'<mujoco>{compilers}<asset><mesh name="f" file="f.obj"/></asset><worldbody>'
+        '<body name="b"><freejoint/><geom type="mesh" mesh="f"/></body></worldbody></mujoco>',
+    )
+    model = mujoco.MjModel.from_xml_path(str(path))
+    assert np.ptp(model.mesh_vert[:, 0]) == pytest.approx(sizes[folder])
+    assert read_description(path).mesh_path == tmp_path.resolve() / folder / "f.obj"
+
+
+@pytest.mark.parametrize(
     "orientation",
     ['euler="17 -11 29"', 'axisangle="1 2 -1 40"', 'quat="0.9 0.1 -0.3 0.2"',
      'xyaxes="1 0.2 0 -0.1 1 0.3"', 'zaxis="0.2 -0.5 1"'],

@@ -205,8 +205,7 @@ def _mjcf_mesh(
     file = asset.get("file", "")
     if compiler.strippath:
         file = Path(file).name
-    folder = compiler.meshdir if compiler.meshdir is not None else compiler.assetdir
-    base = reader.folder / Path(folder or "").expanduser()
+    base = reader.folder / Path(compiler.meshdir).expanduser()
     path = reader.mesh_file(file, base, f"{label} file")
     get_asset = defaults.lookup(asset, asset.get("class"), label)
     scale = mesh_scale(reader, get_asset("scale"), f"{label} scale")

@@ -30,18 +30,25 @@ _BOOL = {"true": True, "false": False}
 class MjcfCompiler:
     angle_scale: float = np.pi / 180.0  # MJCF's default angle unit is the degree
     eulerseq: str = "xyz"
-    meshdir: str | None = None
-    assetdir: str | None = None
+    # The folder the compiler reads meshes from, relative to the file ("": the file's folder).
+    meshdir: str = ""
     strippath: bool = False
     inertiafromgeom: str = "auto"
     settotalmass: float = -1.0
 
 
 def read_compiler(reader: XmlReader, root: ET.Element) -> MjcfCompiler:
-    """The compiler settings, later ``<compiler>`` attributes overriding earlier ones."""
+    """The compiler settings, later ``<compiler>`` attributes overriding earlier ones.
+
+    The mesh folder is set element by element, as MuJoCo's compiler sets it: an ``assetdir``
+    sets it, a ``meshdir`` in the same or a later element overrides it, and a later ``assetdir``
+    overrides that again.
+    """
     settings: dict[str, str] = {}
+    meshdir = ""
     for elem in root.findall("compiler"):
         settings.update(elem.attrib)
+        meshdir = elem.get("meshdir", elem.get("assetdir", meshdir))
     angle = settings.get("angle", "degree")
     if angle not in ("degree", "radian"):
         raise reader.error(f"<compiler angle> is {angle!r}; expected 'degree' or 'radian'")
@@ -60,8 +67,7 @@ def read_compiler(reader: XmlReader, root: ET.Element) -> MjcfCompiler:
     return MjcfCompiler(
         angle_scale=np.pi / 180.0 if angle == "degree" else 1.0,
         eulerseq=seq,
-        meshdir=settings.get("meshdir"),
-        assetdir=settings.get("assetdir"),
+        meshdir=meshdir,
         strippath=_BOOL[strip],
         inertiafromgeom=inertiafromgeom,
         settotalmass=-1.0
