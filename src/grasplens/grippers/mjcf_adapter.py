@@ -16,9 +16,12 @@ Adapter format (``my_gripper.toml`` beside ``my_gripper.xml`` unless given expli
     opening_offset = 0.0         # optional, metres
 
     [preshapes.default]          # one table per preshape, the first is the default
-    open = { left_act = 0.0, right_act = 0.0 }      # actuator -> ctrl holding the hand open
+    open = { left_act = 0.0, right_act = 0.0 }      # actuator -> ctrl of the open hand (*)
     close = { left_act = 0.04, right_act = 0.04 }   # actuator -> ctrl closing it
     qpos = { left_slide = 0.0 }  # optional: joint -> initial position of the open preshape
+
+(*) The open ctrl is not applied during a trial (the hand starts at its open joint positions
+and is driven by ``close``); it gives those positions through the position servos, see Rules.
 
 A model without a site (URDF has none) gives the TCP as a pose in one of its bodies instead of
 ``tcp_site``; a model without actuators (URDF again) lets the adapter add position servos::

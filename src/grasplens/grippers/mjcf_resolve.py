@@ -39,7 +39,6 @@ class MjcfPreshape:
     """One preshape, every vector ordered as the gripper's actuators or joints."""
 
     name: str
-    open_ctrl: tuple[float, ...]
     close_ctrl: tuple[float, ...]
     open_qpos: tuple[float, ...]
     closed_qpos: tuple[float, ...]  # NaN where no position actuator says where a joint goes
@@ -246,7 +245,6 @@ def _preshape(
         open_q[joints.index(joint)] = adapter.number(value, f"{where} qpos {joint}")
     return MjcfPreshape(
         name=name,
-        open_ctrl=tuple(map(float, ctrls["open"])),
         close_ctrl=tuple(map(float, ctrls["close"])),
         open_qpos=tuple(map(float, open_q)),
         closed_qpos=tuple(map(float, closed_q)),
