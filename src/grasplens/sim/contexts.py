@@ -30,6 +30,7 @@ from grasplens.sim.elements import (
     MeshElement,
     Placement,
     Plane,
+    _is_number,
 )
 
 __all__ = [
@@ -77,12 +78,6 @@ SHELF_OVERHANG = 0.30
 #: shelf:K — the lift (m): less than the clearance, as a shelf pick raises the object just off
 #: its board before pulling it out (a 10 cm lift would press every grasp into the board).
 SHELF_LIFT_HEIGHT = 0.02
-
-
-def _is_number(value: object) -> bool:
-    return isinstance(value, int | float | np.integer | np.floating) and not isinstance(
-        value, bool | np.bool_
-    )
 
 
 @dataclass(frozen=True)

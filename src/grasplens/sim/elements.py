@@ -14,7 +14,7 @@ import math
 import re
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TypeAlias
+from typing import Any, TypeAlias, TypeGuard
 
 import numpy as np
 
@@ -49,7 +49,7 @@ _ELEMENT_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_-]{0,63}")
 _RESERVED_PREFIX = "object"
 
 
-def _is_number(value: object) -> bool:
+def _is_number(value: object) -> TypeGuard[int | float | np.integer[Any] | np.floating[Any]]:
     return isinstance(value, int | float | np.integer | np.floating) and not isinstance(
         value, bool | np.bool_
     )
@@ -57,9 +57,7 @@ def _is_number(value: object) -> bool:
 
 def _finite(value: object) -> float | None:
     """``value`` as a float if it is a finite real number (not a bool), else None."""
-    if not isinstance(value, int | float | np.integer | np.floating) or isinstance(
-        value, bool | np.bool_
-    ):
+    if not _is_number(value):
         return None
     number = float(value)
     return number if math.isfinite(number) else None
