@@ -71,16 +71,15 @@ from grasplens.sim.trial import initial_qpos
 
 __all__ = ["OverlapFilter"]
 
-_BOX, _SPHERE, _PLANE = BOX, SPHERE, PLANE
 _BLOCK = 1024  # hypotheses per block of work
 # Pair kinds, gripper geom first; -1: not decided.
 _BOX_BOX, _BOX_SPHERE, _SPHERE_BOX = 0, 1, 2
-_KINDS = {(_BOX, _BOX): _BOX_BOX, (_BOX, _SPHERE): _BOX_SPHERE, (_SPHERE, _BOX): _SPHERE_BOX}
+_KINDS = {(BOX, BOX): _BOX_BOX, (BOX, SPHERE): _BOX_SPHERE, (SPHERE, BOX): _SPHERE_BOX}
 
 
 def _half_extents(geom_type: np.ndarray, size: np.ndarray) -> np.ndarray:
     """(n, 3) half extents of the box bounding each geom in its own frame (box or sphere)."""
-    return np.where((geom_type == _SPHERE)[:, None], size[:, :1], size)
+    return np.where((geom_type == SPHERE)[:, None], size[:, :1], size)
 
 
 class OverlapFilter:
@@ -157,7 +156,7 @@ class OverlapFilter:
         # the box bounding all object geoms (frame of the TCP poses), tested first.
         o_half = _half_extents(o_type, self._o_size)
         g_radius = np.where(
-            g_type == _SPHERE, self._g_size[:, 0], np.linalg.norm(self._g_size, axis=1)
+            g_type == SPHERE, self._g_size[:, 0], np.linalg.norm(self._g_size, axis=1)
         )
         reach = np.einsum("kij,kj->ki", np.abs(o_rot), o_half)  # (o, 3) world half extents
         low, high = (o_pos - reach).min(axis=0), (o_pos + reach).max(axis=0)
@@ -455,7 +454,7 @@ def _clearance(
         """Type, centre, rotation and half extents of the geoms' bounding boxes."""
         aabb, rot = m.geom_aabb[geoms], geom_rot[geoms]
         centre = geom_pos[geoms] + np.einsum("nij,nj->ni", rot, aabb[:, :3])
-        return np.full(len(geoms), _BOX), centre, rot, aabb[:, 3:]
+        return np.full(len(geoms), BOX), centre, rot, aabb[:, 3:]
 
     pairs = np.argwhere(touch).astype(np.intp).reshape(-1, 2)
     return OverlapFilter(-float(safety), *boxes(gripper), *boxes(objects), pairs=pairs)
@@ -473,13 +472,13 @@ def _environment(
     clearance: OverlapFilter,
 ) -> _Environment:
     """The environment test of a scene: planes as half-spaces, boxes by separating axes."""
-    planes = np.flatnonzero(element_type == _PLANE)
+    planes = np.flatnonzero(element_type == PLANE)
     normal = element_rot[planes, :, 2]  # the plane frame's z axis, (p, 3)
     offset = np.einsum("pi,pi->p", normal, element_pos[planes])
     pairs = np.argwhere(to_element[:, planes]).tolist()
     grip = [in_tcp[f"gripper_{k}"] for k in ("type", "pos", "rot", "size")]
     half_spaces = HalfSpaces(threshold, grip[0], grip[1], grip[2], grip[3], normal, offset, pairs)
-    others = np.flatnonzero(element_type != _PLANE)  # boxes decided, meshes left to MuJoCo
+    others = np.flatnonzero(element_type != PLANE)  # boxes decided, meshes left to MuJoCo
     boxes = OverlapFilter(
         threshold,
         **in_tcp,
