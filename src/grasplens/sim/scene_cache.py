@@ -29,6 +29,7 @@ class TrialPlan:
     min_close: int  # steps before fingers may count as stopped
     lift_speeds: np.ndarray  # (chunks,) lift actuator ctrl of each chunk of the lift, m/s
     hold_steps: int
+    grip_squeeze: float  # N, the squeeze a hold after closing needs to count as a grip
 
 
 @dataclass(frozen=True, eq=False)

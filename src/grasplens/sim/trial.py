@@ -308,6 +308,9 @@ def _trial_plan(scene: Scene, preshape: str) -> TrialPlan:
             min_close=int(round(_MIN_CLOSE_TIME / opts.timestep)),
             lift_speeds=np.diff(heights) / (_CHECK_EVERY * opts.timestep),
             hold_steps=int(round(opts.hold_time / opts.timestep)),
+            grip_squeeze=grip_squeeze(
+                float(scene.model.body_mass[scene.object_body]), opts.friction
+            ),
         )
     return plan
 
@@ -424,7 +427,7 @@ def _lift_and_hold(scene: Scene, closed: _Closed) -> TrialResult:
     ):
         contacts = closed.contacts
         pressed = squeeze(contacts.normal_obj, contacts.force, contacts.finger)
-        needed = grip_squeeze(float(scene.model.body_mass[scene.object_body]), opts.friction)
+        needed = plan.grip_squeeze
         if pressed >= needed:
             return TrialResult("success", sim_time=d.time, steps=steps, disp_lift=disp_lift, **base)
         reason = (
