@@ -220,10 +220,7 @@ def _plan(
     for obj in objects:
         model = _load(obj)
         names[obj.name], masses[obj.name] = model.name, float(model.mass)
-        # Objects loaded before mass_source existed: a mass given, or else the density guess.
-        sources[obj.name] = getattr(
-            model, "mass_source", "user" if obj.mass is not None else "density"
-        )
+        sources[obj.name] = model.mass_source
         side, upright = choose_poses(model, obj.name)
         poses += [side, upright]
         labels = {SOURCE: _FREE, "side": side.context, "upright": upright.context}
