@@ -142,11 +142,10 @@ def _make_collide_as_gripper(spec: mujoco.MjSpec) -> None:
             continue
         body.gravcomp = 1.0
         for geom in _direct(body, mujoco.mjtObj.mjOBJ_GEOM):
+            geom.group = GRIPPER_GROUP
             if geom.contype == 0 and geom.conaffinity == 0:
-                geom.group = GRIPPER_GROUP
                 continue  # visual only: making it collide would double the collision shape
             geom.contype, geom.conaffinity = GRIPPER_CONTYPE, GRIPPER_CONAFFINITY
-            geom.group = GRIPPER_GROUP
             geom.priority = 0
 
 
