@@ -25,7 +25,7 @@ import pandas as pd
 
 from grasplens._files import write_atomic
 from grasplens.errors import ReportError
-from grasplens.report.plots import PNG_SIGNATURE
+from grasplens.figures import PNG_SIGNATURE
 
 __all__ = [
     "CSS",

@@ -16,8 +16,8 @@ from typing import Any, TypeAlias
 import numpy as np
 import pandas as pd
 
+from grasplens.figures import figure_to_png
 from grasplens.report.html import Section, image_html, paragraph_html, table_html
-from grasplens.report.plots import figure_to_png
 
 __all__ = ["PAPER_FINDING", "visual_sections"]
 
