@@ -8,6 +8,23 @@ analyses add their own sections. Not for computing statistics; those come from
 """
 
 from grasplens.errors import ReportError
+from grasplens.report.fnn import (
+    FnnReportData,
+    fnn_report_sections,
+    fnn_sections,
+    scores_table,
+    settings_table,
+    trend_sentences,
+)
+from grasplens.report.fnn_figures import (
+    angle_heatmap_figure,
+    force_curve_figure,
+    partial_dependence,
+    probability_histograms_figure,
+    probability_scatter_figure,
+    reliability_figure,
+    training_curve_figure,
+)
 from grasplens.report.html import (
     Section,
     escape,
@@ -39,27 +56,40 @@ from grasplens.report.transfer import transfer_sections
 from grasplens.report.visual import visual_sections
 
 __all__ = [
+    "FnnReportData",
     "MAX_MESH_FACES",
-    "PNG_SIGNATURE",
     "MeshLike",
+    "PNG_SIGNATURE",
     "ReportError",
     "Section",
+    "angle_heatmap_figure",
     "escape",
     "figure_to_png",
+    "fnn_report_sections",
+    "fnn_sections",
+    "force_curve_figure",
     "grasp_positions_figure",
     "image_html",
     "load_meshes",
     "mcc_heatmap_figure",
     "mesh_arrays",
     "paragraph_html",
+    "partial_dependence",
+    "probability_histograms_figure",
+    "probability_scatter_figure",
+    "reliability_figure",
     "render_report",
     "save_png",
+    "scores_table",
+    "settings_table",
     "simulation_meta",
     "simulation_sections",
     "success_rate_figure",
     "success_table",
     "table_html",
+    "training_curve_figure",
     "transfer_sections",
+    "trend_sentences",
     "visual_sections",
     "write_report",
     "write_simulation_report",
