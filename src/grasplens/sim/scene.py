@@ -32,7 +32,7 @@ from typing import TYPE_CHECKING, Any
 import mujoco
 import numpy as np
 
-from grasplens.errors import GraspLensError, SimulationError
+from grasplens.errors import ConfigError, GraspLensError, SimulationError
 from grasplens.geometry.se3 import SE3
 from grasplens.grippers.base import (
     ENV_CONAFFINITY,
@@ -57,6 +57,7 @@ __all__ = [
     "GeomRole",
     "PairKind",
     "Scene",
+    "Shake",
     "SimOptions",
     "build_scene",
     "free_joint_qpos",
@@ -121,6 +122,54 @@ class SimOptions:
     collision_tolerance: float = 1e-4  # m; penetration below this is not a collision
 
 
+@dataclass(frozen=True)
+class Shake:
+    """An optional shake after the hold: the gripper moves up and down through its lift actuator.
+
+    The lift target follows z(t) = amplitude sin(2 pi frequency t) for ``cycles`` full periods
+    (it starts and ends at the hold height with the same speed as it left: no jump in target).
+    Peak acceleration of the target is amplitude (2 pi frequency)²: 0.01 m at 3 Hz gives
+    3.55 m/s² (0.36 g) on top of gravity, in both directions. ``cycles = 0`` (the default) is
+    no shake: trials are then bit for bit those of a scene without one. Not part of
+    :class:`SimOptions`, so the run.json of ordinary runs is unchanged; the sweep records it.
+
+    amplitude : m. frequency : Hz. cycles : full periods, an integer >= 0.
+    """
+
+    amplitude: float = 0.01
+    frequency: float = 3.0
+    cycles: int = 0
+
+    def __post_init__(self) -> None:
+        if isinstance(self.cycles, bool) or not isinstance(self.cycles, int) or self.cycles < 0:
+            raise ConfigError(f"shake cycles={self.cycles!r}; expected an integer >= 0")
+        for name in ("amplitude", "frequency"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and np.isfinite(value) and value > 0):
+                raise ConfigError(f"shake {name}={value!r}; expected a positive number")
+
+    @property
+    def peak_acceleration(self) -> float:
+        """m/s²: amplitude (2 pi frequency)²."""
+        return self.amplitude * (2 * np.pi * self.frequency) ** 2
+
+    @property
+    def duration(self) -> float:
+        """s: cycles / frequency."""
+        return self.cycles / self.frequency
+
+    def lift_speeds(self, chunk_time: float) -> np.ndarray:
+        """(chunks,) lift actuator ctrl (m/s) of each chunk of about ``chunk_time`` s: the mean
+        speed of the target over the chunk, so the integrated target lies on the sine at every
+        chunk's end and is back at the hold height at the end. Empty without a shake."""
+        if self.cycles == 0:
+            return np.zeros(0)
+        chunks = max(1, int(round(self.duration / chunk_time)))
+        z = self.amplitude * np.sin(np.linspace(0.0, 2 * np.pi * self.cycles, chunks + 1))
+        z[-1] = 0.0  # a whole number of periods: exactly back where it started
+        return np.diff(z) / chunk_time  # the period rounded to whole chunks (3 Hz: 3.03 Hz)
+
+
 @dataclass(eq=False)
 class Scene:
     """A compiled scene and the indices a trial needs. One per worker and configuration."""
@@ -147,6 +196,7 @@ class Scene:
     hull_obj: np.ndarray  # (h, 3) vertices of the object's convex hull, m, object frame
     com_obj: np.ndarray  # (3,) centre of mass, m, object frame: where the object body sits
     cache: SceneCache = field(default_factory=SceneCache)  # what trials make once
+    shake: Shake = Shake()  # after the hold; Shake() (0 cycles) is none
 
 
 def _pair_kinds(geom_role: np.ndarray) -> np.ndarray:
@@ -316,10 +366,16 @@ def _add_object(spec: mujoco.MjSpec, obj: ObjectModel, friction: float) -> mujoc
 
 
 def build_scene(
-    obj: ObjectModel, gripper: Gripper, context: Context, options: SimOptions = SimOptions()
+    obj: ObjectModel,
+    gripper: Gripper,
+    context: Context,
+    options: SimOptions = SimOptions(),
+    *,
+    shake: Shake = Shake(),
 ) -> Scene:
     """Build and compile the scene: the context's elements, the object on its free joint where
-    the context places it, the gripper on its lift."""
+    the context places it, the gripper on its lift. ``shake``: what trials do after the hold
+    (:class:`Shake`; none by default)."""
     spec = mujoco.MjSpec()
     spec.modelname = f"{obj.name}-{gripper.name}-{context.name}"
     spec.option.timestep = options.timestep
@@ -422,4 +478,5 @@ def build_scene(
         n_fingers=len(build.finger_geoms),
         hull_obj=np.asarray(obj.mesh.convex_hull.vertices, dtype=float),
         com_obj=np.asarray(obj.com, dtype=float),
+        shake=shake,
     )

@@ -30,6 +30,7 @@ class TrialPlan:
     lift_speeds: np.ndarray  # (chunks,) lift actuator ctrl of each chunk of the lift, m/s
     hold_steps: int
     grip_squeeze: float  # N, the squeeze a hold after closing needs to count as a grip
+    shake_speeds: np.ndarray = field(default_factory=lambda: np.zeros(0))  # (chunks,) m/s
 
 
 @dataclass(frozen=True, eq=False)

@@ -1,4 +1,4 @@
-"""One grasp trial in a compiled scene: collision filter, close, lift, hold, classify.
+"""One grasp trial in a compiled scene: collision filter, close, lift, hold, (shake,) classify.
 
 The trial ends as soon as its outcome is decided (nothing touched after closing → no lift;
 object left behind during the lift → stop), because the cheapest MuJoCo step is the one not
@@ -311,6 +311,7 @@ def _trial_plan(scene: Scene, preshape: str) -> TrialPlan:
             grip_squeeze=grip_squeeze(
                 float(scene.model.body_mass[scene.object_body]), opts.friction
             ),
+            shake_speeds=scene.shake.lift_speeds(_CHECK_EVERY * opts.timestep),
         )
     return plan
 
@@ -392,6 +393,33 @@ def _close(scene: Scene, preshape: str) -> _Closed:
     return _Closed(plan, steps, contacts, measured)
 
 
+def _shake(
+    scene: Scene, v: TrialViews, plan: TrialPlan, rel0: list[float], steps: int, base: dict
+) -> TrialResult | None:
+    """Shake the held object up and down (:class:`grasplens.sim.scene.Shake`); a failure_dropped
+    result as soon as it has moved more than the drop tolerance relative to the TCP since the
+    lift began, None if it stayed. Raises _SimFailure."""
+    m, d = scene.model, scene.data
+    lift_actuator, limit = scene.lift_actuator, scene.options.drop_tolerance
+    for k, speed in enumerate(plan.shake_speeds.tolist()):
+        v.ctrl[lift_actuator] = speed
+        mujoco.mj_step(m, d, _CHECK_EVERY)
+        _check_speed(v)
+        drift = math.dist(_object_in_tcp(v).tolist(), rel0)
+        if drift > limit:
+            return TrialResult(
+                "failure_dropped",
+                reason=f"dropped while shaking: moved {drift * 1000:.0f} mm relative to the "
+                "gripper",
+                sim_time=d.time,
+                steps=steps + (k + 1) * _CHECK_EVERY,
+                disp_lift=drift,
+                **base,
+            )
+    v.ctrl[lift_actuator] = 0.0
+    return None
+
+
 def _lift_and_hold(scene: Scene, closed: _Closed) -> TrialResult:
     """Lift along world +z on a minimum-jerk profile (chunk by chunk, see _trial_plan), hold,
     and judge. Raises _SimFailure."""
@@ -418,6 +446,12 @@ def _lift_and_hold(scene: Scene, closed: _Closed) -> TrialResult:
     mujoco.mj_step(m, d, plan.hold_steps)
     steps += len(plan.lift_speeds) * _CHECK_EVERY + plan.hold_steps
     _check_physics(v)
+    if len(plan.shake_speeds):
+        dropped = _shake(scene, v, plan, rel0_list, steps, base)
+        if dropped is not None:
+            return dropped
+        steps += len(plan.shake_speeds) * _CHECK_EVERY
+        _check_physics(v)
     disp_lift = norm(_object_in_tcp(v) - rel0)
     held = finger_contacts(scene, v, *_object_pose(v, scene.com_obj)).finger
     n_touching = len(set(held.tolist()))
