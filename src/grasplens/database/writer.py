@@ -118,9 +118,9 @@ def _remove_temp_files(trials: Path) -> None:
                     pass
 
 
-def _clean_temp_files(out: Path) -> None:
+def _clean_temp_files(out: Path, data_dir: str = TRIALS_DIR) -> None:
     """Remove leftover temp files, but only under the lock: those of a live writer are its own."""
-    trials = out / TRIALS_DIR
+    trials = out / data_dir
     if holds_lock(out):
         _remove_temp_files(trials)
         return
@@ -141,6 +141,7 @@ def open_run(
     *,
     plan: Mapping[str, Any] | None = None,
     backend: str | None = None,
+    data_dir: str = TRIALS_DIR,
 ) -> RunInfo:
     """Create the output folder of a run, or check that an existing one has the same config.
 
@@ -163,6 +164,9 @@ def open_run(
         The backend that runs the trials now ("local", "ray", ...): run.json's ``"backends"``
         lists every backend that wrote the folder, in the order first used. Never compared (the
         CPU backends give the same rows).
+    data_dir
+        The folder under ``out`` the rows go to (created; its leftover temp files are removed
+        on resume): ``trials`` for a grasp database, ``samples`` for a parameter sweep.
 
     Raises
     ------
@@ -205,10 +209,10 @@ def open_run(
                 updated["backends"] = [*backends, backend]
             if updated != doc:
                 write_atomic(run_file, _run_doc_bytes(updated))
-            (out / TRIALS_DIR).mkdir(exist_ok=True)
+            (out / data_dir).mkdir(exist_ok=True)
         except OSError as exc:
             raise DatabaseError(f"cannot update output folder {str(out)!r}: {exc}") from exc
-        _clean_temp_files(out)
+        _clean_temp_files(out, data_dir)
         return RunInfo(
             out=out,
             config=doc["config"],
@@ -219,7 +223,7 @@ def open_run(
         )
     try:
         out.mkdir(parents=True, exist_ok=True)
-        (out / TRIALS_DIR).mkdir(exist_ok=True)
+        (out / data_dir).mkdir(exist_ok=True)
         versions = dict(_versions())
         created = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
         doc = {

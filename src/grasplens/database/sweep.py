@@ -1,0 +1,198 @@
+"""Storing a parameter sweep (seed 003): ``OUT/run.json`` and ``OUT/samples/part-*.parquet``.
+
+A sweep folder is made like a grasp database (:func:`grasplens.database.open_run` writes
+``run.json`` with the configuration and versions; :func:`grasplens.database.lock_run` keeps one
+writer at a time) but holds one row per sample in :data:`SWEEP_SCHEMA` under ``samples/``
+instead of ``trials/``. Part files appear atomically (hidden temp file, then rename) with page
+checksums, so a killed run leaves only whole files and a resume runs exactly the sample ids not
+stored. :func:`read_sweep` verifies what it reads against the run's planned ids. Simulating is
+:mod:`grasplens.runner.sweep`.
+"""
+
+from __future__ import annotations
+
+import os
+import uuid
+import warnings
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.compute as pc
+import pyarrow.dataset as ds
+import pyarrow.parquet as pq
+
+from grasplens._files import TEMP_PREFIX, atomic_writer
+from grasplens.database.layout import PARQUET_WRITE_OPTIONS, RUN_FILE, read_run_file
+from grasplens.errors import DatabaseError, IncompleteDatabaseWarning
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+__all__ = [
+    "SAMPLES_DIR",
+    "SWEEP_KIND",
+    "SWEEP_SCHEMA",
+    "read_sweep",
+    "stored_sample_ids",
+    "sweep_config",
+    "write_samples",
+]
+
+SAMPLES_DIR = "samples"
+#: run.json's ``config["kind"]`` of a sweep folder.
+SWEEP_KIND = "parameter_sweep"
+#: One row per sample (the issue 13 contract's columns, in its order).
+SWEEP_SCHEMA = pa.schema(
+    [
+        ("x", pa.float64()),
+        ("y", pa.float64()),
+        ("force", pa.int64()),
+        ("angle", pa.float64()),
+        ("object_type", pa.int8()),
+        ("success", pa.bool_()),
+        ("sample_id", pa.int64()),
+        ("type_name", pa.string()),
+        ("offset_x_m", pa.float64()),
+        ("offset_y_m", pa.float64()),
+        ("force_value", pa.float64()),
+        ("outcome", pa.string()),
+        ("reason", pa.string()),
+    ]
+)
+_SHOWN_IDS = 5  # ids a message lists before "..."
+
+
+def _ids_text(ids: np.ndarray) -> str:
+    shown = ", ".join(str(int(i)) for i in ids[:_SHOWN_IDS])
+    return shown + (f", ... ({len(ids)} in all)" if len(ids) > _SHOWN_IDS else "")
+
+
+def sweep_config(out: str | os.PathLike[str]) -> dict:
+    """The configuration ``out/run.json`` records for a sweep.
+
+    Raises
+    ------
+    DatabaseError
+        ``out`` has no readable run.json, or it is not a parameter sweep's.
+    """
+    path = Path(out, RUN_FILE)
+    if not path.is_file():
+        raise DatabaseError(
+            f"{str(out)!r} has no {RUN_FILE}; expected a folder written by `grasplens sweep`"
+        )
+    config = read_run_file(path)["config"]
+    if not isinstance(config, dict) or config.get("kind") != SWEEP_KIND:
+        raise DatabaseError(
+            f"{str(path)!r} is not a parameter sweep's run.json (config kind "
+            f"{config.get('kind') if isinstance(config, dict) else None!r}, expected "
+            f"{SWEEP_KIND!r}); read a grasp database with grasplens.database.read"
+        )
+    return config
+
+
+def write_samples(out: str | os.PathLike[str], table: pa.Table) -> Path | None:
+    """Write one batch of sample rows as a new part file; its path (None for no rows).
+
+    Raises
+    ------
+    DatabaseError
+        The table does not have :data:`SWEEP_SCHEMA`'s columns, or the file cannot be written.
+    """
+    if table.num_rows == 0:
+        return None
+    try:
+        table = table.select(SWEEP_SCHEMA.names).cast(SWEEP_SCHEMA)
+    except (KeyError, pa.ArrowException) as exc:
+        raise DatabaseError(
+            f"sample rows have columns {table.column_names}; expected {SWEEP_SCHEMA.names} ({exc})"
+        ) from exc
+    directory = Path(out, SAMPLES_DIR)
+    first = pc.min(table.column("sample_id")).as_py()
+    final = directory / f"part-{first}-{uuid.uuid4().hex[:8]}.parquet"
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+        with atomic_writer(final, prefix=TEMP_PREFIX) as f:
+            pq.write_table(table, f, **PARQUET_WRITE_OPTIONS)
+    except (OSError, pa.ArrowException) as exc:
+        raise DatabaseError(f"cannot write samples to {str(final)!r}: {exc}") from exc
+    return final
+
+
+def _dataset(out: str | os.PathLike[str]) -> ds.Dataset:
+    directory = Path(out, SAMPLES_DIR)
+    if not directory.is_dir():
+        return ds.dataset(pa.Table.from_batches([], schema=SWEEP_SCHEMA))
+    parquet = ds.ParquetFileFormat(
+        default_fragment_scan_options=ds.ParquetFragmentScanOptions(page_checksum_verification=True)
+    )
+    try:  # temp files start with '.', which pyarrow.dataset skips
+        return ds.dataset(directory, schema=SWEEP_SCHEMA, format=parquet)
+    except (OSError, pa.ArrowException) as exc:
+        raise DatabaseError(f"cannot open the samples of {str(out)!r}: {exc}") from exc
+
+
+def _read(out: str | os.PathLike[str], columns: list[str] | None = None) -> pa.Table:
+    try:
+        return _dataset(out).to_table(columns=columns)
+    except (OSError, pa.ArrowException) as exc:
+        raise DatabaseError(
+            f"cannot read the samples of {str(out)!r}: {exc}; a damaged part file is named "
+            "above: delete it and rerun the same `grasplens sweep` to simulate its samples again"
+        ) from exc
+
+
+def stored_sample_ids(out: str | os.PathLike[str]) -> np.ndarray:
+    """The distinct sample ids stored in ``out``, ascending ((n,) int64)."""
+    ids = _read(out, ["sample_id"]).column("sample_id").to_numpy()
+    return np.unique(ids.astype(np.int64))
+
+
+def read_sweep(out: str | os.PathLike[str]) -> pd.DataFrame:
+    """The samples of the sweep folder ``out``, verified, as a DataFrame sorted by sample_id
+    (columns :data:`SWEEP_SCHEMA`; x, y paper units, angle rad, force the level 1..10).
+
+    Raises
+    ------
+    DatabaseError
+        ``out`` is not a sweep folder, a part file cannot be read, a sample id is stored twice
+        or lies outside the plan (0 .. samples-1); the message names the ids.
+
+    Warns
+    -----
+    IncompleteDatabaseWarning
+        Fewer samples are stored than planned (the run was stopped): what is stored is returned.
+    """
+    config = sweep_config(out)
+    samples = config.get("samples")
+    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 0:
+        raise DatabaseError(
+            f"{str(Path(out, RUN_FILE))!r}: samples={samples!r}; expected a non-negative integer"
+        )
+    table = _read(out)
+    ids = table.column("sample_id").to_numpy().astype(np.int64)
+    unique, counts = np.unique(ids, return_counts=True)
+    twice = unique[counts > 1]
+    if len(twice):
+        raise DatabaseError(
+            f"{str(out)!r} stores sample ids {_ids_text(twice)} more than once; expected each "
+            "once (was the folder written by two processes?). Delete the folder's duplicate "
+            "part files or rerun into a new --out"
+        )
+    outside = unique[(unique < 0) | (unique >= samples)]
+    if len(outside):
+        raise DatabaseError(
+            f"{str(out)!r} stores sample ids {_ids_text(outside)} outside its plan "
+            f"(0 .. {samples - 1}); expected only planned ids. Rerun into a new --out"
+        )
+    if len(unique) < samples:
+        warnings.warn(
+            f"{str(out)!r} holds {len(unique)} of {samples} planned samples "
+            f"({samples - len(unique)} missing); rerun the same `grasplens sweep` command with "
+            "the same --out to finish it",
+            IncompleteDatabaseWarning,
+            stacklevel=2,
+        )
+    frame = table.to_pandas()
+    return frame.sort_values("sample_id", kind="stable").reset_index(drop=True)
