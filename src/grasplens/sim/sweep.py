@@ -213,15 +213,19 @@ class SweepSpace:
                       "cycles": self.shake.cycles},
         }  # fmt: skip
 
-    def build_scene(self, object_type: int, level: int) -> Scene:
-        """The compiled scene of one object type with the gripper at one force level."""
-        obj = sweep_object(object_type, self.mass)
-        height = SWEEP_MUG.height
+    def build_scene(self, object_type: int, level: int, obj: ObjectModel | None = None) -> Scene:
+        """The compiled scene of one object type with the gripper at one force level.
+
+        obj : another object in the type's place (its friction is the type's), standing on
+            the table with its origin ``obj.extents[2] / 2`` above it (e.g. to check that an
+            object wider than the jaw never succeeds).
+        """
+        obj = sweep_object(object_type, self.mass) if obj is None else obj
         context = Context(
             "sweep_table",
             gravity=GRAVITY,
             elements=(Plane("table"),),
-            placement=Placement(kind="pose", pose=SE3(pos=(0.0, 0.0, height / 2))),
+            placement=Placement(kind="pose", pose=SE3(pos=(0.0, 0.0, obj.extents[2] / 2))),
         )
         options = SimOptions(friction=self.friction(object_type))
         return build_scene(obj, self.gripper_at(level), context, options, shake=self.shake)
