@@ -8,6 +8,7 @@ known direction.
 
 from __future__ import annotations
 
+import dataclasses
 import re
 
 import numpy as np
@@ -21,16 +22,19 @@ from grasplens.report import (
     FnnReportData,
     angle_heatmap_figure,
     fnn_report_sections,
+    fnn_sections,
     force_curve_figure,
     partial_dependence,
     probability_histograms_figure,
     probability_scatter_figure,
     reliability_figure,
+    report_data,
     scores_table,
     settings_table,
     training_curve_figure,
     trend_sentences,
 )
+from grasplens.report.fnn import MODEL_LABELS, PAPER_SCORES
 from grasplens.report.fnn_figures import FEATURES, TYPE_LABELS
 
 N = 600
@@ -211,7 +215,7 @@ def test_force_curves_one_per_type_with_measured_rates(data: FnnReportData) -> N
     assert [line.get_label() for line in curves] == list(TYPE_LABELS)
     assert_allclose(curves[2].get_ydata(), grid.loc[2])
     assert_allclose(curves[0].get_xdata(), np.arange(1, 11))
-    assert len(ax.get_lines()) == 8 and ax.get_ylim() == (0.0, 1.0)
+    assert len(ax.get_lines()) == 8 and ax.get_ylim() == (-0.02, 1.02)
 
 
 def test_force_curves_refuse_an_empty_grid() -> None:
@@ -317,3 +321,54 @@ def test_section_refuses_test_rows_without_probabilities(data: FnnReportData) ->
     )
     with pytest.raises(ReportError, match=r"test rows lacks column\(s\) \['probability'\]"):
         fnn_report_sections(bad)
+
+
+# --- on a real study (grasplens.learn.fnn_study.run_study, a few epochs of the real network) ---
+
+
+@pytest.fixture(scope="module")
+def study():
+    from grasplens.learn.fnn_data import synthetic_fnn_table
+    from grasplens.learn.fnn_study import run_study
+
+    return run_study(synthetic_fnn_table(400, seed=0), seed=0, epochs=15)
+
+
+def test_labels_and_paper_numbers_agree_with_learn() -> None:
+    from grasplens.learn.fnn_data import OBJECT_TYPES
+    from grasplens.learn.fnn_study import PAPER_ACCURACY, PAPER_MSE, STUDY_MODELS
+
+    for label, name in zip(TYPE_LABELS, OBJECT_TYPES, strict=True):
+        assert label.split(" (")[0].replace(", ", " ").replace(" ", "_") == name
+    assert PAPER_SCORES == {"accuracy": PAPER_ACCURACY, "mse": PAPER_MSE}
+    assert set(MODEL_LABELS) == set(STUDY_MODELS)
+
+
+def test_study_section_shows_its_scores_and_all_pictures(study, tmp_path) -> None:
+    (section,) = fnn_sections(study, out_dir=tmp_path)
+    html = section.html
+    assert html.count("data:image/png;base64,") == 6 and len(list(tmp_path.iterdir())) == 6
+    for name, row in study.scores.iterrows():
+        assert f"<td>{MODEL_LABELS[name]}</td><td>{row['accuracy']:.1%}</td>" in html
+        assert f"<td>{row['mse']:.3f}</td><td>{row['auc']:.3f}</td>" in html
+    assert "<td>FNN (seed 003 paper)</td><td>89.2%</td><td>0.073</td>" in html
+    assert f"<td>{study.best['probability'].iloc[0]:.4f}</td>" in html
+
+
+def test_report_data_takes_the_fnn_probability_and_reliability(study) -> None:
+    data = report_data(study)
+    assert_allclose(data.test_rows["probability"], study.test["p_fnn"])
+    assert list(data.reliability) == ["FNN", "Logistic regression", "Gradient boosting"]
+    assert data.history["train_loss"] == study.history["train_loss"]
+    assert len(training_curve_figure(data.history).axes[0].get_lines()[0].get_xdata()) == 15
+
+
+def test_report_data_refuses_what_is_not_a_study(study) -> None:
+    with pytest.raises(ReportError, match="expected the FnnStudy"):
+        fnn_sections(report_data(study))  # type: ignore[arg-type]
+
+
+def test_report_data_refuses_a_study_without_a_models_probabilities(study) -> None:
+    broken = dataclasses.replace(study, test=study.test.drop(columns="p_gradient_boosting"))
+    with pytest.raises(ReportError, match=r"lack \['p_gradient_boosting'\]"):
+        report_data(broken)

@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -37,12 +37,17 @@ from grasplens.report.fnn_figures import (
 )
 from grasplens.report.html import Section, escape, image_html, paragraph_html, table_html
 
+if TYPE_CHECKING:  # grasplens.learn is imported on use: it brings torch and skops
+    from grasplens.learn.fnn_study import FnnStudy
+
 __all__ = [
     "PAPER_SCORES",
     "SETTINGS_COLUMNS",
+    "MODEL_LABELS",
     "FnnReportData",
     "fnn_report_sections",
     "fnn_sections",
+    "report_data",
     "scores_table",
     "settings_table",
     "trend_sentences",
@@ -82,6 +87,8 @@ class FnnReportData:
         (the FNN's predicted success probability).
     model : the fitted FNN (``predict_proba`` on a frame of :data:`FEATURES`).
     best : the top settings, columns ``x, y, probability, angle, force, object_type``.
+    fnn_name : the FNN's label in ``scores`` and ``reliability``.
+    paper : the paper's ``accuracy`` and ``mse`` of the FNN.
     """
 
     history: Mapping[str, Sequence[float]]
@@ -91,9 +98,12 @@ class FnnReportData:
     model: ProbabilisticModel
     best: pd.DataFrame
     fnn_name: str = "FNN"
+    paper: Mapping[str, float] = field(default_factory=lambda: dict(PAPER_SCORES))
 
 
-def scores_table(scores: pd.DataFrame, fnn_name: str = "FNN") -> pd.DataFrame:
+def scores_table(
+    scores: pd.DataFrame, fnn_name: str = "FNN", paper: Mapping[str, float] = PAPER_SCORES
+) -> pd.DataFrame:
     """The three models' accuracy, MSE and AUC and the paper's FNN row below them.
 
     scores : one row per model, columns ``model, accuracy, mse, auc``.
@@ -106,8 +116,8 @@ def scores_table(scores: pd.DataFrame, fnn_name: str = "FNN") -> pd.DataFrame:
     _check_columns(scores, _SCORE_COLUMNS, "the score table")
     shown = scores[list(_SCORE_COLUMNS)].copy()
     shown["model"] = shown["model"].astype(str)
-    paper = {"model": f"{fnn_name} (seed 003 paper)", "auc": np.nan, **PAPER_SCORES}
-    shown = pd.concat([shown, pd.DataFrame([paper])], ignore_index=True)
+    row = {"model": f"{fnn_name} (seed 003 paper)", "auc": np.nan, **paper}
+    shown = pd.concat([shown, pd.DataFrame([row])], ignore_index=True)
     shown["accuracy"] = [f"{a:.1%}" if np.isfinite(a) else "–" for a in shown["accuracy"]]
     return shown.rename(
         columns={"model": "Model", "accuracy": "Accuracy", "mse": "MSE", "auc": "AUC"}
@@ -195,15 +205,15 @@ def trend_sentences(
     return sentences
 
 
-def _closing(scores: pd.DataFrame, fnn_name: str) -> str:
+def _closing(scores: pd.DataFrame, fnn_name: str, paper: Mapping[str, float]) -> str:
     fnn = scores[scores["model"].astype(str) == fnn_name]
     if fnn.empty:
         return f"No {fnn_name!r} row in the scores; cannot compare with the paper."
     acc, mse = float(fnn["accuracy"].iloc[0]), float(fnn["mse"].iloc[0])
     return (
         f"On the test split the FNN reaches {acc:.1%} accuracy and an MSE of the probabilities "
-        f"of {mse:.3f}; the paper reports {PAPER_SCORES['accuracy']:.1%} and "
-        f"{PAPER_SCORES['mse']:.3f} on its own (unpublished) data, so the numbers compare "
+        f"of {mse:.3f}; the paper reports {paper['accuracy']:.1%} and "
+        f"{paper['mse']:.3f} on its own (unpublished) data, so the numbers compare "
         "only in kind."
     )
 
@@ -252,11 +262,11 @@ def fnn_report_sections(
             "probabilities against the 0/1 outcomes (the paper's 0.073 metric)."
         ),
         table_html(
-            scores_table(data.scores, data.fnn_name),
+            scores_table(data.scores, data.fnn_name, data.paper),
             float_format="{:.3f}",
             caption="Scores on the test split, and the paper's",
         ),
-        paragraph_html(_closing(data.scores, data.fnn_name)),
+        paragraph_html(_closing(data.scores, data.fnn_name, data.paper)),
         table_html(
             settings_table(data.best),
             float_format="{:.4f}",
@@ -297,10 +307,58 @@ def fnn_report_sections(
     return [Section("Success predictor from operating parameters (seed 003)", "".join(html))]
 
 
-def fnn_sections(study: Any, out_dir: str | os.PathLike[str] | None = None) -> list[Section]:
-    """The seed 003 section of a :class:`grasplens.learn.fnn_study.FnnStudy`."""
-    return fnn_report_sections(_from_study(study), out_dir)
+def fnn_sections(study: FnnStudy, out_dir: str | os.PathLike[str] | None = None) -> list[Section]:
+    """The seed 003 section of a :func:`grasplens.learn.fnn_study.run_study` result; PNGs are
+    embedded and, when ``out_dir`` is given, also written there.
+
+    Raises
+    ------
+    ReportError
+        ``study`` is not an FnnStudy, a model's scores or test probabilities are missing, or
+        ``out_dir`` cannot be written.
+    """
+    return fnn_report_sections(report_data(study), out_dir)
 
 
-def _from_study(study: Any) -> FnnReportData:
-    raise NotImplementedError  # adapted to FnnStudy's fields once grasplens.learn.fnn_study lands
+#: FnnStudy's model names -> the labels the section shows.
+MODEL_LABELS: dict[str, str] = {
+    "fnn": "FNN",
+    "logistic": "Logistic regression",
+    "gradient_boosting": "Gradient boosting",
+}
+
+
+def report_data(study: FnnStudy) -> FnnReportData:
+    """The plain values of ``study`` that the section shows (the FNN's probability of each test
+    row becomes column ``probability``)."""
+    from grasplens.learn.fnn_study import FnnStudy
+
+    if not isinstance(study, FnnStudy):
+        raise ReportError(
+            f"study is a {type(study).__name__}; expected the FnnStudy of "
+            "grasplens.learn.fnn_study.run_study (or build an FnnReportData)"
+        )
+    names = list(study.scores.index)
+    missing = [f"p_{n}" for n in names if f"p_{n}" not in study.test.columns]
+    if "fnn" not in names or missing:
+        raise ReportError(
+            f"the study's scores list models {names} and its test rows lack {missing}; "
+            "expected an 'fnn' row and a p_<model> column per model (run_study writes both)"
+        )
+    label = {n: MODEL_LABELS.get(str(n), str(n)) for n in names}
+    scores = study.scores.rename(index=label).rename_axis("model").reset_index()
+    reliability = {
+        label[n]: (curve["mean_predicted"], curve["fraction_positive"])
+        for n, curve in study.calibration.items()
+        if n in label
+    }
+    return FnnReportData(
+        history=study.history,
+        scores=scores,
+        reliability=reliability,
+        test_rows=study.test.assign(probability=study.test["p_fnn"]),
+        model=study.fnn,
+        best=study.best,
+        fnn_name=label["fnn"],
+        paper=dict(study.paper),
+    )

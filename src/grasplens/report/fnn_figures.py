@@ -210,10 +210,10 @@ def probability_scatter_figure(rows: pd.DataFrame, column: str = "probability") 
     x, y = rows["x"].to_numpy(dtype=float), rows["y"].to_numpy(dtype=float)
     fig = new_figure(9.0, 7.2)
     axes = fig.subplots(2, 2, sharex=True, sharey=True)
-    image = None
+    images = []
     for code, ax in enumerate(axes.flat):
         mask = codes == code
-        image = ax.scatter(x[mask], y[mask], c=p[mask], cmap=_CMAP, vmin=0.0, vmax=1.0, s=10)
+        images.append(ax.scatter(x[mask], y[mask], c=p[mask], cmap=_CMAP, vmin=0, vmax=1, s=10))
         mean = f", mean {p[mask].mean():.2f}" if mask.any() else ""
         ax.set_title(f"{TYPE_LABELS[code]}: n = {int(mask.sum())}{mean}", fontsize=10)
         if not mask.any():
@@ -228,7 +228,7 @@ def probability_scatter_figure(rows: pd.DataFrame, column: str = "probability") 
     fig.suptitle("Predicted success probability by position (seed 003 Fig. 2)", fontsize=11)
     fig.tight_layout(rect=(0.0, 0.0, 0.88, 1.0))
     cax = fig.add_axes((0.9, 0.12, 0.02, 0.76))
-    fig.colorbar(image, cax=cax, label=_PROBABILITY_LABEL)
+    fig.colorbar(images[0], cax=cax, label=_PROBABILITY_LABEL)  # one scale [0, 1] for all
     return fig
 
 
@@ -286,13 +286,13 @@ def force_curve_figure(grid: pd.DataFrame, observed: pd.DataFrame | None = None)
                 marker="x", ms=5, color=colour, alpha=0.6,
             )  # fmt: skip
     ax.set_xticks(forces)
-    ax.set_ylim(0.0, 1.0)
+    ax.set_ylim(-0.02, 1.02)  # measured rates of 0 and 1 stay visible
     ax.set_xlabel("Gripping force level (1-10)")
     ax.set_ylabel("Mean predicted success probability")
     title = "Success against force (seed 003 Fig. 4)"
     ax.set_title(title + ("; x: measured rate" if observed is not None else ""), fontsize=10)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize="small", loc="best")
+    ax.legend(fontsize="small", loc="lower right")  # success rises with force: that corner is free
     fig.tight_layout()
     return fig
 
