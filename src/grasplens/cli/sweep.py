@@ -94,16 +94,15 @@ def sweep(out: Path, samples: int, seed: int, workers: int | None, gripper: str,
     """
     from grasplens.database.sweep import read_sweep
     from grasplens.runner.sweep import SweepConfig, run_sweep
-    from grasplens.sim.sweep import OBJECT_TYPES, SweepSpace
+    from grasplens.sim.sweep import JAW_FORCE_RANGE, OBJECT_TYPES, SweepSpace
 
-    default = SweepSpace.__dataclass_fields__["force_range"].default
     if force_range is None and (gripper, force_param) != ("parallel_jaw", "grip_force"):
         raise click.UsageError(
             f"--force-range LO HI is needed with --gripper {gripper} --force-param "
             f"{force_param}: the parameter's values at force levels 1 and 10, in its units"
         )
     space = SweepSpace(
-        force_range=default if force_range is None else force_range,
+        force_range=JAW_FORCE_RANGE if force_range is None else force_range,
         force_param=force_param,
         friction_smooth=friction_smooth,
         friction_rough=friction_rough,

@@ -11,10 +11,12 @@ The mapping (:class:`SweepSpace` holds the numbers; the defaults are these):
 
 - **position** X, Y → the grasp point's offset from the object's axis in the table plane,
   linearly: the paper range's centre is the axis and its ends are ± ``offset_range``
-  (2.5 cm): ``offset_x = offset_range (2 (X + 1.5) / 0.7 - 1)``, likewise Y over [-1.5, -0.5].
+  (1.2 cm): ``offset_x = offset_range (2 (X + 1.5) / 0.7 - 1)``, likewise Y over [-1.5, -0.5].
   World x lies in the approach's vertical plane (along the approach at angle 0), world y is
   the fingers' closing direction. The TCP (the centre between the pads) is put at the offset
-  point, at the object's mid-height.
+  point, 1.5 cm below the objects' top (:data:`GRASP_HEIGHT`). Along y the open jaw leaves
+  9 mm on each side of the 5 cm body, so |offset_y| > 9 mm places a pad inside the object
+  (``object_collision``): about a quarter of the samples, the position's strongest effect.
 - **force** level L ∈ 1..10 (integers, as in the paper's Table 2) → the gripper's squeeze
   parameter (``force_param``, the parallel jaw's ``grip_force``: N per pad), linearly from
   ``force_range[0]`` at L = 1 to ``force_range[1]`` at L = 10 (parallel jaw: 1 .. 15 N).
@@ -25,11 +27,12 @@ The mapping (:class:`SweepSpace` holds the numbers; the defaults are these):
   3 nearly horizontally from the other side (along -x, 8° downwards). The fingers always close
   horizontally, along world y; the pads then meet the upright body on its sides at every angle.
 - **object type** 0..3 → (handle, surface): 0 handle-smooth, 1 handle-rough, 2 no-handle-
-  smooth, 3 no-handle-rough. Handle: a mug of radius 3 cm, height 8 cm, its handle on +x (so
-  the gripper comes from the handle's side at angles above π/2); no handle: a cylinder of the
-  same radius and height. Both weigh ``mass`` (0.2 kg), stand upright on a table and fit the
-  parallel jaw's 6.8 cm opening. Smooth / rough: the object's friction against the fingers
-  (``friction_smooth`` 0.3, ``friction_rough`` 0.9); the table's is 0.3.
+  smooth, 3 no-handle-rough. Handle: a mug of radius 2.5 cm, height 8 cm, its handle on +x (so
+  the gripper comes from the handle's side at angles above π/2, and near 3 rad the palm hits
+  the handle); no handle: a cylinder of the same radius and height. Both weigh ``mass``
+  (0.2 kg), stand upright on a table and fit the parallel jaw's 6.8 cm opening. Smooth /
+  rough: the object's friction against the fingers (``friction_smooth`` 0.3,
+  ``friction_rough`` 0.9); the table's is 0.3.
 - **label** the outcome of :func:`grasplens.sim.trial.run_trial_world`: close, lift 10 cm,
   hold, then ``shake`` (1 cm, 3 Hz, 2 cycles: peak 3.55 m/s²), ``success`` or not.
 
@@ -64,6 +67,7 @@ from grasplens.sim.trial import TrialResult, run_trial_world
 __all__ = [
     "ANGLE_RANGE",
     "FORCE_LEVELS",
+    "JAW_FORCE_RANGE",
     "OBJECT_TYPES",
     "PAPER_TO_SIM",
     "PAPER_X",
@@ -97,7 +101,7 @@ STREAM_SWEEP = 2
 SWEEP_VERSION = 1
 #: The shake after the hold: 1 cm, 3 Hz, 2 cycles (peak acceleration 3.55 m/s²).
 SWEEP_SHAKE = Shake(amplitude=0.01, frequency=3.0, cycles=2)
-#: The objects: a 3 cm mug (8 cm tall, 4 mm wall, handle on +x) and a cylinder of its size.
+#: The objects: a 2.5 cm mug (8 cm tall, 4 mm wall, handle on +x) and a cylinder of its size.
 SWEEP_MUG = MugSize(radius=0.025, height=0.08, wall=0.004, bottom=0.005, handle_radius=0.02,
                     handle_tube=0.005)  # fmt: skip
 #: m above the table: the TCP's height, 1.5 cm below the objects' top, so that the pads (3 cm
@@ -107,18 +111,20 @@ GRASP_HEIGHT = SWEEP_MUG.height - 0.015
 _HANDLE = (True, True, False, False)  # by type code
 _ROUGH = (False, True, False, True)
 
+#: The parallel jaw's grip_force (N per pad) at force levels 1 and 10.
+JAW_FORCE_RANGE: tuple[float, float] = (1.0, 15.0)
 #: The mapping from the paper's units to the simulator's, for README (defaults of SweepSpace).
 PAPER_TO_SIM: MappingProxyType[str, str] = MappingProxyType(
     {
         "x ∈ [-1.5, -0.8]": "grasp-point offset from the object's axis along world x (in the "
-        "approach plane), linear, -2.5 .. +2.5 cm (range centre = axis)",
-        "y ∈ [-1.5, -0.5]": "offset along world y (the closing direction), linear, -2.5 .. +2.5 cm",
+        "approach plane), linear, -1.2 .. +1.2 cm (range centre = axis)",
+        "y ∈ [-1.5, -0.5]": "offset along world y (the closing direction), linear, -1.2 .. +1.2 cm",
         "force 1..10": "parallel jaw grip_force, N per pad, linear, 1 N (level 1) .. 15 N (level "
         "10); another gripper: --force-param over --force-range",
         "angle 0..3 rad": "approach (cos θ, 0, -sin θ): 0 horizontal side grasp from -x, π/2 "
         "top-down, 3 nearly horizontal from +x (the handle's side); fingers close along y",
         "type 0..3": "0 mug smooth, 1 mug rough, 2 cylinder smooth, 3 cylinder rough; radius "
-        "3 cm, height 8 cm, 0.2 kg, upright on a table; smooth/rough = finger friction 0.3 / 0.9",
+        "2.5 cm, height 8 cm, 0.2 kg, upright on a table; smooth/rough = finger friction 0.3 / 0.9",
         "success": "the lift (10 cm), hold and shake (1 cm, 3 Hz, 2 cycles) trial's outcome is "
         "'success'",
     }
@@ -142,7 +148,7 @@ class SweepSpace:
     """
 
     offset_range: float = 0.012
-    force_range: tuple[float, float] = (1.0, 15.0)
+    force_range: tuple[float, float] = JAW_FORCE_RANGE
     force_param: str = "grip_force"
     friction_smooth: float = 0.3
     friction_rough: float = 0.9
@@ -152,9 +158,10 @@ class SweepSpace:
     shake: Shake = SWEEP_SHAKE
 
     def __post_init__(self) -> None:
-        low, high = (tuple(self.force_range) + (None, None))[:2]
-        if len(tuple(self.force_range)) != 2 or not (_is_number(low) and _is_number(high)):
+        given = tuple(self.force_range)
+        if len(given) != 2 or not all(map(_is_number, given)):
             raise ConfigError(f"force range {self.force_range!r}; expected two numbers LO HI")
+        low, high = float(given[0]), float(given[1])
         if not 0 < low <= high:
             raise ConfigError(f"force range {low} .. {high}; expected 0 < LO <= HI")
         object.__setattr__(self, "force_range", (float(low), float(high)))
