@@ -12,7 +12,7 @@ registers its commands: :mod:`~grasplens.cli.objects` (``objects``),
 (``metrics``, ``train``, ``explain``) and :mod:`~grasplens.cli.report` (``report``, ``demo``).
 """
 
-from grasplens.cli import db, learn, objects, report, reproduce, simulate, transfer  # noqa: F401
+from grasplens.cli import db, fnn, learn, objects, report, reproduce, simulate, transfer  # noqa: F401
 from grasplens.cli.common import cli, main
 
 __all__ = ["main", "cli"]

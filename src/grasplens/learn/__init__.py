@@ -4,6 +4,11 @@
 :mod:`~grasplens.learn.models`: the compared models by name; :mod:`~grasplens.learn.evaluation`:
 split, fit, ROC/AUC/confusion/accuracy; :mod:`~grasplens.learn.plots`: ROC and confusion
 figures; :mod:`~grasplens.learn.persistence`: safe saving and loading.
+
+Seed 003's success predictor from operating parameters: :mod:`~grasplens.learn.fnn_data` (the
+table), :mod:`~grasplens.learn.fnn` (the feed-forward network, saved as a weights-only
+state_dict; torch is imported only when it is used), :mod:`~grasplens.learn.fnn_study` (the
+network beside logistic regression and gradient boosting, and the best settings).
 """
 
 from grasplens.errors import LearnError
@@ -16,6 +21,16 @@ from grasplens.learn.evaluation import (
     labels_from_table,
     train_and_evaluate,
 )
+from grasplens.learn.fnn import FNNClassifier, load_fnn, save_fnn
+from grasplens.learn.fnn_data import (
+    FNN_FEATURES,
+    FNN_LABEL,
+    OBJECT_TYPES,
+    load_fnn_table,
+    split_fnn_table,
+    synthetic_fnn_table,
+)
+from grasplens.learn.fnn_study import FnnStudy, SettingsGrid, best_settings, run_study
 from grasplens.learn.models import MODEL_LABELS, MODELS, make_model
 from grasplens.learn.persistence import (
     load_model,
@@ -29,21 +44,34 @@ from grasplens.learn.threshold import MetricSumClassifier, best_gmean_threshold
 __all__ = [
     "DEFAULT_FEATURES",
     "DEFAULT_MODELS",
+    "FNN_FEATURES",
+    "FNN_LABEL",
     "MIN_PER_CLASS",
     "MODELS",
     "MODEL_LABELS",
+    "OBJECT_TYPES",
     "EvaluationResult",
+    "FNNClassifier",
+    "FnnStudy",
     "LearnError",
     "MetricSumClassifier",
     "ModelEvaluation",
+    "SettingsGrid",
     "best_gmean_threshold",
+    "best_settings",
     "confusion_figure",
     "labels_from_table",
+    "load_fnn",
+    "load_fnn_table",
     "load_model",
     "load_threshold_json",
     "make_model",
     "roc_figure",
+    "run_study",
+    "save_fnn",
     "save_model",
     "save_threshold_json",
+    "split_fnn_table",
+    "synthetic_fnn_table",
     "train_and_evaluate",
 ]

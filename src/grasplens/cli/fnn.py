@@ -1,0 +1,212 @@
+"""``grasplens train-fnn``, ``predict`` and ``best``: seed 003's success predictor from how the
+gripper is used (position, force, angle, object type).
+
+The work is done by :mod:`grasplens.learn.fnn_study`, :mod:`grasplens.learn.fnn` and
+:mod:`grasplens.learn.fnn_data`; this module parses options and prints results. torch is
+imported only when one of these commands runs.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import click
+
+from grasplens.cli.common import Progress, cli, echo_json, shows_database_warnings
+
+__all__ = ["best", "predict", "train_fnn"]
+
+#: What train-fnn writes beside the network's model.pt and model.json.
+SCORES_JSON = "scores.json"
+SCORES_CSV = "scores.csv"
+
+_seed_option = click.option(
+    "--seed", type=click.IntRange(min=0, max=2**32 - 1), default=0, show_default=True,
+    help="Seed of the split, the network and gradient boosting.",
+)  # fmt: skip
+
+
+class _EpochProgress(Progress):
+    """The shared progress bar, with epochs/s instead of trials/s."""
+
+    def __call__(self, done: int, total: int) -> None:
+        super().__call__(done, total)
+        if self._task is not None:
+            import time
+
+            elapsed = time.perf_counter() - self._start
+            rate = f"{done / elapsed:.1f} epochs/s" if elapsed > 0 and done else ""
+            self._progress.update(self._task, rate=rate, refresh=True)
+
+
+def _format_table(frame: Any) -> str:
+    return str(frame.to_string(float_format=lambda v: f"{v:.4f}"))
+
+
+# ------------------------------------------------------------------------------------- train-fnn
+@cli.command("train-fnn")
+@click.argument("data", type=click.Path(path_type=Path))
+@click.option(
+    "--out",
+    "model_dir",
+    type=click.Path(file_okay=False, path_type=Path),
+    required=True,
+    help="Folder for the network (model.pt, model.json) and the scores.",
+)
+@click.option("--epochs", type=click.IntRange(min=1), default=1000, show_default=True,
+              help="Passes over the training rows (the paper: 1000).")  # fmt: skip
+@click.option("--batch-size", type=click.IntRange(min=1), default=64, show_default=True,
+              help="Rows per Adam step.")  # fmt: skip
+@_seed_option
+@click.option("--no-progress", is_flag=True, help="No progress bar.")
+@click.option("--json", "as_json", is_flag=True, help="Print the scores as JSON.")
+@shows_database_warnings
+def train_fnn(data: Path, model_dir: Path, epochs: int, batch_size: int, seed: int,
+              no_progress: bool, as_json: bool) -> None:  # fmt: skip
+    """Train seed 003's feed-forward network (x, y, force, angle, object type -> success) on a
+    7:3 split, beside logistic regression and gradient boosting, and save it.
+
+    DATA is a sweep folder (`grasplens sweep --out`) or a CSV/Parquet table with the columns
+    x, y, force, angle, object_type (0-3 or a name) and success. Rows whose outcome is
+    sim_failure are dropped. The folder gets model.pt (a PyTorch state_dict), model.json
+    (scaling, settings, loss per epoch) and the three models' scores (scores.json, scores.csv).
+    Needs PyTorch: pip install 'grasplens[nn]'.
+
+    \b
+    Examples:
+      grasplens train-fnn sweep-out --out fnn-model
+      grasplens train-fnn my_trials.csv --out fnn-model --epochs 200 --seed 1
+    """
+    from grasplens.learn.fnn import import_torch, save_fnn
+    from grasplens.learn.fnn_data import load_fnn_table
+    from grasplens.learn.fnn_study import run_study
+
+    import_torch()  # say how to install it before reading anything
+    table = load_fnn_table(data)
+    with _EpochProgress("training", enabled=not no_progress) as bar:
+        study = run_study(table, seed=seed, epochs=epochs, batch_size=batch_size, progress=bar)
+    save_fnn(study.fnn, model_dir)
+    document = study.to_dict()
+    try:
+        (model_dir / SCORES_JSON).write_text(json.dumps(document, indent=2), encoding="utf-8")
+        study.scores.to_csv(model_dir / SCORES_CSV, index_label="model")
+    except OSError as exc:
+        from grasplens.errors import LearnError
+
+        raise LearnError(f"cannot write the scores to '{model_dir}': {exc}") from exc
+    if as_json:
+        echo_json(document)
+    else:
+        click.echo(f"{len(study.train_index)} training rows, {len(study.test_index)} test rows")
+        click.echo(_format_table(study.scores))
+        click.echo(f"(the paper: accuracy {study.paper['accuracy']}, mse {study.paper['mse']})")
+    click.echo(f"model and scores -> {model_dir}", err=True)
+
+
+# --------------------------------------------------------------------------------------- predict
+#: grasplens.learn.fnn_data.OBJECT_TYPES, written out: importing grasplens.learn here would
+#: import scikit-learn (and through it torch) for every command (a test checks the two agree).
+TYPE_HELP = "0 handle_smooth, 1 handle_rough, 2 no_handle_smooth, 3 no_handle_rough"
+
+
+def _type_option(help_text: str) -> Any:
+    return click.option("--type", "object_type", default=None, help=f"{help_text} ({TYPE_HELP}).")
+
+
+@cli.command()
+@click.argument("model_dir", type=click.Path(file_okay=False, path_type=Path))
+@click.option("--x", type=float, default=None, help="Grasp position X, paper units.")
+@click.option("--y", type=float, default=None, help="Grasp position Y, paper units.")
+@click.option("--force", type=float, default=None, help="Gripping-force level 1-10.")
+@click.option("--angle", type=float, default=None, help="Grasp angle, rad from horizontal.")
+@_type_option("Object type, code or name")
+@click.option("--csv", "csv_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Predict every row of this CSV/Parquet (columns x, y, force, angle, "
+              "object_type).")  # fmt: skip
+@click.option("--out", "out_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="With --csv: write the rows with a probability column here (.csv) instead "
+              "of printing them.")  # fmt: skip
+def predict(model_dir: Path, x: float | None, y: float | None, force: float | None,
+            angle: float | None, object_type: str | None, csv_path: Path | None,
+            out_path: Path | None) -> None:  # fmt: skip
+    """Probability of success of one setting, or of every row of a table, from a network
+    written by `grasplens train-fnn`.
+
+    \b
+    Examples:
+      grasplens predict fnn-model --x -1.0 --y -0.9 --force 8 --angle 0.5 --type handle_smooth
+      grasplens predict fnn-model --csv settings.csv --out predicted.csv
+    """
+    import pandas as pd
+
+    from grasplens.learn.fnn import load_fnn
+    from grasplens.learn.fnn_data import (
+        FNN_FEATURES,
+        check_fnn_features,
+        load_fnn_table,
+        object_type_code,
+    )
+
+    one = {"x": x, "y": y, "force": force, "angle": angle, "type": object_type}
+    given = [k for k, v in one.items() if v is not None]
+    if csv_path is not None:
+        if given:
+            raise click.UsageError(f"give --csv or the single setting, not both (got --{given[0]})")
+        model = load_fnn(model_dir)
+        table = load_fnn_table(csv_path, label=False)
+        table["probability"] = model.predict_proba(table[list(FNN_FEATURES)])[:, 1]
+        if out_path is None:
+            click.echo(table.to_csv(index=False), nl=False)
+            return
+        try:
+            table.to_csv(out_path, index=False)
+        except OSError as exc:
+            from grasplens.errors import LearnError
+
+            raise LearnError(f"cannot write '{out_path}': {exc.strerror or exc}") from exc
+        click.echo(f"{len(table)} predictions -> {out_path}", err=True)
+        return
+    if out_path is not None:
+        raise click.UsageError("--out goes with --csv FILE")
+    missing = [k for k, v in one.items() if v is None]
+    if missing:
+        raise click.UsageError(
+            "give --x, --y, --force, --angle and --type (or --csv FILE); missing "
+            + ", ".join(f"--{k}" for k in missing)
+        )
+    row = pd.DataFrame([{"x": x, "y": y, "force": force, "angle": angle, "object_type": code}
+                        for code in [object_type_code(object_type)]])  # fmt: skip
+    row = check_fnn_features(row, origin="the setting")
+    model = load_fnn(model_dir)
+    click.echo(f"{model.predict_proba(row)[0, 1]:.4f}")
+
+
+# ------------------------------------------------------------------------------------------ best
+@cli.command()
+@click.argument("model_dir", type=click.Path(file_okay=False, path_type=Path))
+@_type_option("Only this object type, code or name; all four when left out")
+@click.option("--n", "n", type=click.IntRange(min=1), default=10, show_default=True,
+              help="How many settings.")  # fmt: skip
+@click.option("--json", "as_json", is_flag=True, help="Print the rows as JSON.")
+def best(model_dir: Path, object_type: str | None, n: int, as_json: bool) -> None:
+    """The settings with the highest predicted success (the paper's Table 2), ranked over a grid
+    of its ranges: x 15 values in [-1.5, -0.8], y 21 in [-1.5, -0.5], force 1-10, angle 31 in
+    [0, 3] rad.
+
+    \b
+    Examples:
+      grasplens best fnn-model
+      grasplens best fnn-model --type no_handle_rough --n 5
+    """
+    from grasplens.learn.fnn import load_fnn
+    from grasplens.learn.fnn_data import object_type_code
+    from grasplens.learn.fnn_study import best_settings
+
+    code = None if object_type is None else object_type_code(object_type)
+    table = best_settings(load_fnn(model_dir), code, n=n)
+    if as_json:
+        echo_json(table.to_dict(orient="records"))
+    else:
+        click.echo(table.to_string(index=False, float_format=lambda v: f"{v:.4f}"))

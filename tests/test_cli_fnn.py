@@ -1,0 +1,171 @@
+"""``grasplens train-fnn``, ``predict`` and ``best``: a round trip on a small table, help with
+examples, one-line errors, and no torch for the other commands."""
+
+from __future__ import annotations
+
+import json
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from grasplens.cli import main
+from grasplens.cli.fnn import SCORES_CSV, SCORES_JSON, TYPE_HELP
+from grasplens.errors import GraspLensWarning
+from grasplens.learn.fnn import MODEL_JSON, MODEL_PT, load_fnn
+from grasplens.learn.fnn_data import OBJECT_TYPES, synthetic_fnn_table
+
+SETTING = ["--x", "-1.0", "--y", "-0.9", "--force", "8", "--angle", "0.5"]
+
+
+def run(capsys, argv: list[str]) -> tuple[int, str, str]:
+    capsys.readouterr()
+    code = main(argv)
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def run_error(capsys, argv: list[str]) -> str:
+    code, _, err = run(capsys, argv)
+    assert code != 0
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: "), err
+    return lines[0]
+
+
+@pytest.fixture(scope="module")
+def data_csv(tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("fnn") / "trials.csv"
+    synthetic_fnn_table(400, seed=7).to_csv(path, index=False)
+    return path
+
+
+@pytest.fixture(scope="module")
+def model_dir(data_csv) -> Path:
+    out = data_csv.parent / "model"
+    assert (
+        main(["train-fnn", str(data_csv), "--out", str(out), "--epochs", "20", "--no-progress"])
+        == 0
+    )
+    return out
+
+
+@pytest.mark.parametrize("command", ["train-fnn", "predict", "best"])
+def test_help_has_examples(capsys, command) -> None:
+    code, out, _ = run(capsys, [command, "--help"])
+    assert code == 0 and "Examples:" in out and f"grasplens {command} " in out
+
+
+def test_the_type_help_names_the_libraries_types() -> None:
+    assert TYPE_HELP == ", ".join(f"{i} {name}" for i, name in enumerate(OBJECT_TYPES))
+
+
+def test_train_fnn_writes_the_model_and_prints_the_three_models(capsys, data_csv, tmp_path) -> None:
+    out = tmp_path / "m"
+    code, stdout, err = run(capsys, ["train-fnn", str(data_csv), "--out", str(out), "--epochs",
+                                     "5", "--seed", "2", "--batch-size", "32"])  # fmt: skip
+    assert code == 0
+    for name in ("fnn", "logistic", "gradient_boosting"):
+        assert name in stdout
+    assert "280 training rows, 120 test rows" in stdout and "0.892" in stdout
+    assert "5/5" in err and "epochs/s" in err  # the progress bar over epochs
+    assert {p.name for p in out.iterdir()} == {MODEL_PT, MODEL_JSON, SCORES_JSON, SCORES_CSV}
+    scores = pd.read_csv(out / SCORES_CSV, index_col="model")
+    assert list(scores.index) == ["fnn", "logistic", "gradient_boosting"]
+    document = json.loads((out / SCORES_JSON).read_text())
+    assert document["settings"]["epochs"] == 5 and document["settings"]["batch_size"] == 32
+    assert len(load_fnn(out).history_["train_loss"]) == 5
+
+
+def test_train_fnn_json(capsys, data_csv, tmp_path) -> None:
+    code, stdout, _ = run(capsys, ["train-fnn", str(data_csv), "--out", str(tmp_path / "m"),
+                                   "--epochs", "2", "--no-progress", "--json"])  # fmt: skip
+    assert code == 0 and set(json.loads(stdout)["scores"]) == {
+        "fnn",
+        "logistic",
+        "gradient_boosting",
+    }
+
+
+def test_predict_one_setting_by_name_or_code_equals_the_model(capsys, model_dir) -> None:
+    code, by_name, _ = run(capsys, ["predict", str(model_dir), *SETTING, "--type", "handle_rough"])
+    assert code == 0
+    _, by_code, _ = run(capsys, ["predict", str(model_dir), *SETTING, "--type", "1"])
+    assert by_name == by_code
+    row = pd.DataFrame([{"x": -1.0, "y": -0.9, "force": 8.0, "angle": 0.5, "object_type": 1}])
+    assert float(by_name) == pytest.approx(load_fnn(model_dir).predict_proba(row)[0, 1], abs=1e-4)
+
+
+def test_predict_a_csv_batch(capsys, model_dir, data_csv, tmp_path) -> None:
+    out = tmp_path / "predicted.csv"
+    code, _, err = run(
+        capsys, ["predict", str(model_dir), "--csv", str(data_csv), "--out", str(out)]
+    )
+    assert code == 0 and "400 predictions" in err
+    predicted = pd.read_csv(out)
+    table = pd.read_csv(data_csv)
+    expected = load_fnn(model_dir).predict_proba(table)[:, 1]
+    np.testing.assert_allclose(predicted["probability"], expected, rtol=1e-12)
+    code, stdout, _ = run(capsys, ["predict", str(model_dir), "--csv", str(data_csv)])
+    assert code == 0 and stdout.splitlines()[0].endswith(",probability")
+    assert len(stdout.splitlines()) == 401
+
+
+def test_best_lists_the_top_settings(capsys, model_dir) -> None:
+    code, stdout, _ = run(capsys, ["best", str(model_dir), "--type", "no_handle_rough", "--n", "3"])
+    assert code == 0
+    lines = stdout.strip().splitlines()
+    assert len(lines) == 4 and "probability" in lines[0]
+    assert all("no_handle_rough" in line for line in lines[1:])
+    code, stdout, _ = run(capsys, ["best", str(model_dir), "--json"])
+    rows = json.loads(stdout)
+    assert len(rows) == 10 and rows[0]["probability"] >= rows[-1]["probability"]
+
+
+@pytest.mark.parametrize(
+    "argv, expected",
+    [
+        (["predict", "{model}", *SETTING], "missing --type"),
+        (["predict", "{model}", "--x", "-1.0"], "missing --y, --force, --angle, --type"),
+        (["predict", "{model}", *SETTING, "--type", "mug"], "object type 'mug' is not a code"),
+        (["predict", "{model}", "--x", "0.3", "--y", "-0.9", "--force", "8", "--angle", "0.5",
+          "--type", "0"], r"x = 0.3; expected a value in \[-1.5, -0.8\]"),
+        (["predict", "{model}", "--csv", "{data}", "--x", "-1.0"], "give --csv or the single"),
+        (["predict", "{model}", *SETTING, "--type", "0", "--out", "o.csv"],
+         "--out goes with --csv"),
+        (["predict", "{missing}", *SETTING, "--type", "0"], "cannot read '.*model.json'"),
+        (["best", "{model}", "--type", "9"], "object type '9' is not a code"),
+        (["train-fnn", "{missing}.csv", "--out", "{missing}"], "cannot read table"),
+        (["train-fnn", "{bad}", "--out", "{missing}"],
+         r"lacks column\(s\) angle; expected columns x, y, force, angle, object_type, success, "
+         "found x, y, force, theta"),
+    ],
+)  # fmt: skip
+def test_user_errors_are_one_line(capsys, model_dir, data_csv, tmp_path, argv, expected) -> None:
+    bad = tmp_path / "bad.csv"
+    pd.read_csv(data_csv).rename(columns={"angle": "theta"}).to_csv(bad, index=False)
+    names = {"model": model_dir, "data": data_csv, "missing": tmp_path / "nothing", "bad": bad}
+    line = run_error(capsys, [a.format(**names) for a in argv])
+    assert re.search(expected, line), line
+
+
+def test_sim_failures_are_dropped_with_a_warning(capsys, data_csv, tmp_path) -> None:
+    table = pd.read_csv(data_csv)
+    table["outcome"] = np.where(np.arange(len(table)) < 3, "sim_failure", "success")
+    path = tmp_path / "with_failures.csv"
+    table.to_csv(path, index=False)
+    with pytest.warns(GraspLensWarning, match="dropped 3 of 400 rows whose outcome is sim_failure"):
+        code, _, _ = run(capsys, ["train-fnn", str(path), "--out", str(tmp_path / "m"),
+                                  "--epochs", "1", "--no-progress"])  # fmt: skip
+    assert code == 0
+
+
+def test_the_cli_and_its_help_do_not_import_torch() -> None:
+    code = ("import sys; from grasplens.cli import main; main(['train-fnn', '--help']); "
+            "sys.exit(3 if 'torch' in sys.modules else 0)")  # fmt: skip
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
