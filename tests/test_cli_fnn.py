@@ -14,7 +14,7 @@ import pandas as pd
 import pytest
 
 from grasplens.cli import main
-from grasplens.cli.fnn import SCORES_CSV, SCORES_JSON, TYPE_HELP
+from grasplens.cli.fnn import FIGURES_DIR, REPORT_HTML, SCORES_CSV, SCORES_JSON, TYPE_HELP
 from grasplens.errors import GraspLensWarning
 from grasplens.learn.fnn import MODEL_JSON, MODEL_PT, load_fnn
 from grasplens.learn.fnn_data import OBJECT_TYPES, synthetic_fnn_table
@@ -73,7 +73,12 @@ def test_train_fnn_writes_the_model_and_prints_the_three_models(capsys, data_csv
         assert name in stdout
     assert "280 training rows, 120 test rows" in stdout and "0.892" in stdout
     assert "5/5" in err and "epochs/s" in err  # the progress bar over epochs
-    assert {p.name for p in out.iterdir()} == {MODEL_PT, MODEL_JSON, SCORES_JSON, SCORES_CSV}
+    written = {MODEL_PT, MODEL_JSON, SCORES_JSON, SCORES_CSV, REPORT_HTML, FIGURES_DIR}
+    assert {p.name for p in out.iterdir()} == written
+    # The report opens with the three models' table and embeds the pictures, also kept as PNGs.
+    html = (out / REPORT_HTML).read_text(encoding="utf-8")
+    assert "Gradient boosting" in html and html.count("data:image/png;base64,") >= 6
+    assert {p.suffix for p in (out / FIGURES_DIR).iterdir()} == {".png"}
     scores = pd.read_csv(out / SCORES_CSV, index_col="model")
     assert list(scores.index) == ["fnn", "logistic", "gradient_boosting"]
     document = json.loads((out / SCORES_JSON).read_text())

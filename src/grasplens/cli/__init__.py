@@ -9,10 +9,22 @@ formats and :func:`main`; each command group has its own module, imported here s
 registers its commands: :mod:`~grasplens.cli.objects` (``objects``),
 :mod:`~grasplens.cli.simulate` (``simulate``, ``robustness``), :mod:`~grasplens.cli.db`
 (``db``), :mod:`~grasplens.cli.transfer` (``transfer``), :mod:`~grasplens.cli.learn`
-(``metrics``, ``train``, ``explain``) and :mod:`~grasplens.cli.report` (``report``, ``demo``).
+(``metrics``, ``train``, ``explain``), :mod:`~grasplens.cli.sweep` (``sweep``),
+:mod:`~grasplens.cli.fnn` (``train-fnn``, ``predict``, ``best``) and :mod:`~grasplens.cli.report`
+(``report``, ``demo``).
 """
 
-from grasplens.cli import db, fnn, learn, objects, report, reproduce, simulate, transfer  # noqa: F401
+from grasplens.cli import (  # noqa: F401
+    db,
+    fnn,
+    learn,
+    objects,
+    report,
+    reproduce,
+    simulate,
+    sweep,
+    transfer,
+)
 from grasplens.cli.common import cli, main
 
 __all__ = ["main", "cli"]

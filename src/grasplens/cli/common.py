@@ -88,9 +88,10 @@ def _json_default(value: Any) -> Any:
 
 
 class Progress:
-    """A rich progress bar with trials/s and ETA, on stderr; called as ``bar(done, total)``."""
+    """A rich progress bar with a rate (``unit``/s) and ETA, on stderr; called as
+    ``bar(done, total)``."""
 
-    def __init__(self, description: str, enabled: bool = True) -> None:
+    def __init__(self, description: str, enabled: bool = True, *, unit: str = "trials") -> None:
         from rich.console import Console
         from rich.progress import (
             BarColumn,
@@ -119,6 +120,7 @@ class Progress:
             auto_refresh=False,
         )
         self._description = description
+        self._unit = unit
         self._task: TaskID | None = None
         self._start = 0.0
 
@@ -134,7 +136,8 @@ class Progress:
             self._task = self._progress.add_task(self._description, total=total, rate="")
             self._start = time.perf_counter()
         elapsed = time.perf_counter() - self._start
-        rate = f"{done / elapsed:.0f} trials/s" if elapsed > 0 and done else ""
+        per_second = done / elapsed if elapsed > 0 and done else 0.0
+        rate = f"{per_second:.{0 if per_second >= 10 else 1}f} {self._unit}/s" if done else ""
         self._progress.update(self._task, completed=done, total=total, rate=rate, refresh=True)
 
 

@@ -14,6 +14,7 @@ from typing import Any
 
 import click
 
+from grasplens._files import write_atomic
 from grasplens.cli.common import Progress, cli, echo_json, shows_database_warnings
 
 __all__ = ["best", "predict", "train_fnn"]
@@ -21,24 +22,13 @@ __all__ = ["best", "predict", "train_fnn"]
 #: What train-fnn writes beside the network's model.pt and model.json.
 SCORES_JSON = "scores.json"
 SCORES_CSV = "scores.csv"
+REPORT_HTML = "report.html"
+FIGURES_DIR = "figures"  # the report's pictures as PNG files
 
 _seed_option = click.option(
     "--seed", type=click.IntRange(min=0, max=2**32 - 1), default=0, show_default=True,
     help="Seed of the split, the network and gradient boosting.",
 )  # fmt: skip
-
-
-class _EpochProgress(Progress):
-    """The shared progress bar, with epochs/s instead of trials/s."""
-
-    def __call__(self, done: int, total: int) -> None:
-        super().__call__(done, total)
-        if self._task is not None:
-            import time
-
-            elapsed = time.perf_counter() - self._start
-            rate = f"{done / elapsed:.1f} epochs/s" if elapsed > 0 and done else ""
-            self._progress.update(self._task, rate=rate, refresh=True)
 
 
 def _format_table(frame: Any) -> str:
@@ -71,7 +61,8 @@ def train_fnn(data: Path, model_dir: Path, epochs: int, batch_size: int, seed: i
     DATA is a sweep folder (`grasplens sweep --out`) or a CSV/Parquet table with the columns
     x, y, force, angle, object_type (0-3 or a name) and success. Rows whose outcome is
     sim_failure are dropped. The folder gets model.pt (a PyTorch state_dict), model.json
-    (scaling, settings, loss per epoch) and the three models' scores (scores.json, scores.csv).
+    (scaling, settings, loss per epoch), the three models' scores (scores.json, scores.csv) and
+    report.html with seed 003's pictures (also as PNG files in figures/).
     Needs PyTorch: pip install 'grasplens[nn]'.
 
     \b
@@ -85,24 +76,29 @@ def train_fnn(data: Path, model_dir: Path, epochs: int, batch_size: int, seed: i
 
     import_torch()  # say how to install it before reading anything
     table = load_fnn_table(data)
-    with _EpochProgress("training", enabled=not no_progress) as bar:
+    with Progress("training", enabled=not no_progress, unit="epochs") as bar:
         study = run_study(table, seed=seed, epochs=epochs, batch_size=batch_size, progress=bar)
     save_fnn(study.fnn, model_dir)
     document = study.to_dict()
     try:
-        (model_dir / SCORES_JSON).write_text(json.dumps(document, indent=2), encoding="utf-8")
-        study.scores.to_csv(model_dir / SCORES_CSV, index_label="model")
+        write_atomic(model_dir / SCORES_JSON, json.dumps(document, indent=2) + "\n")
+        write_atomic(model_dir / SCORES_CSV, study.scores.to_csv(index_label="model"))
     except OSError as exc:
         from grasplens.errors import LearnError
 
         raise LearnError(f"cannot write the scores to '{model_dir}': {exc}") from exc
+    from grasplens.report import fnn_sections, write_report
+
+    sections = fnn_sections(study, model_dir / FIGURES_DIR)
+    meta = {"data": str(data), "epochs": epochs, "batch size": batch_size, "seed": seed}
+    write_report(model_dir / REPORT_HTML, "grasplens: seed 003 success predictor", sections, meta)
     if as_json:
         echo_json(document)
     else:
         click.echo(f"{len(study.train_index)} training rows, {len(study.test_index)} test rows")
         click.echo(_format_table(study.scores))
         click.echo(f"(the paper: accuracy {study.paper['accuracy']}, mse {study.paper['mse']})")
-    click.echo(f"model and scores -> {model_dir}", err=True)
+    click.echo(f"model, scores and report.html -> {model_dir}", err=True)
 
 
 # --------------------------------------------------------------------------------------- predict
