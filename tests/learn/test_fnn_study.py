@@ -82,7 +82,7 @@ def test_every_model_predicts_on_a_grid_frame(study) -> None:
 
 
 def test_best_settings_ranks_the_grid_by_predicted_success(study) -> None:
-    best = best_settings(study.fnn, "handle_smooth", n=5, grid=SMALL_GRID)
+    best = best_settings(study.fnn, "handle_smooth", n=5, grid=SMALL_GRID, distinct=())
     assert list(best.columns) == ["x", "y", "probability", "angle", "force", "object_type",
                                   "type_name"]  # fmt: skip
     assert len(best) == 5 and best["probability"].is_monotonic_decreasing
@@ -92,6 +92,24 @@ def test_best_settings_ranks_the_grid_by_predicted_success(study) -> None:
     assert best["force"].dtype == np.int64
     # the synthetic truth favours high force and a horizontal grasp; so does the network
     assert best["force"].iloc[0] == 10 and best["angle"].iloc[0] == 0.0
+
+
+def test_best_settings_lists_the_best_of_each_type_and_force_level(study) -> None:
+    best = best_settings(study.fnn, grid=SMALL_GRID, n=1000)
+    # one row per (type, force level) of the grid, each the best of its settings
+    assert len(best) == 4 * len(SMALL_GRID.force)
+    assert not best.duplicated(["object_type", "force"]).any()
+    grid = SMALL_GRID.frame((0, 1, 2, 3))
+    grid["p"] = study.fnn.predict_proba(grid)[:, 1]
+    expected = grid.groupby(["object_type", "force"])["p"].max()
+    for row in best.itertuples():
+        assert row.probability == pytest.approx(expected[(row.object_type, float(row.force))])
+    assert best["probability"].is_monotonic_decreasing
+
+
+def test_best_settings_names_an_unknown_distinct_column(study) -> None:
+    with pytest.raises(LearnError, match=r"distinct = \('speed',\) names \['speed'\]; expected"):
+        best_settings(study.fnn, grid=SMALL_GRID, distinct=("speed",))
 
 
 def test_best_settings_over_all_types_and_the_studys_table(study) -> None:

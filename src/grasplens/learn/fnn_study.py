@@ -123,8 +123,18 @@ class SettingsGrid:
 DEFAULT_GRID = SettingsGrid()
 
 
+#: best_settings keeps the best setting of each of these combinations: one row per type and
+#: force level, so the table says what each force level can reach on each object type.
+DISTINCT_SETTINGS: tuple[str, ...] = ("object_type", "force")
+
+
 def best_settings(
-    model: Any, object_type: int | str | None = None, n: int = 10, grid: SettingsGrid = DEFAULT_GRID
+    model: Any,
+    object_type: int | str | None = None,
+    n: int = 10,
+    grid: SettingsGrid = DEFAULT_GRID,
+    *,
+    distinct: tuple[str, ...] = DISTINCT_SETTINGS,
 ) -> pd.DataFrame:
     """The ``n`` settings of ``grid`` with the highest predicted success, like the paper's Table 2.
 
@@ -134,12 +144,15 @@ def best_settings(
         (the network or a study's baseline).
     object_type : a code 0..3 or a name; None ranks all four types together.
     n : how many rows.
+    distinct : columns of the grid; only the best setting of each combination of their values
+        is listed (default: one per object type and force level). Neighbouring grid points
+        predict alike, so without it (``distinct=()``) the top rows are often one corner of
+        the grid seen at nearby settings.
 
     Returns
     -------
-    DataFrame of ``n`` rows, best first (ties keep the grid's order), columns ``x``, ``y``,
-    ``probability``, ``angle``, ``force``, ``object_type`` (code), ``type_name``. Neighbouring
-    grid points predict alike, so the top rows are often one region seen at nearby settings.
+    DataFrame of at most ``n`` rows, best first (ties keep the grid's order), columns ``x``,
+    ``y``, ``probability``, ``angle``, ``force``, ``object_type`` (code), ``type_name``.
     """
     if not isinstance(n, (int, np.integer)) or n < 1:
         raise LearnError(f"n = {n!r}; expected an integer >= 1 (how many settings to list)")
@@ -147,7 +160,15 @@ def best_settings(
         object_type_code(object_type),)  # fmt: skip
     frame = grid.frame(types)
     frame["probability"] = model.predict_proba(frame)[:, 1]
-    top = frame.sort_values("probability", ascending=False, kind="stable").head(int(n))
+    unknown = sorted(set(distinct) - set(FNN_FEATURES))
+    if unknown:
+        raise LearnError(
+            f"distinct = {distinct!r} names {unknown}; expected columns of {FNN_FEATURES}"
+        )
+    ranked = frame.sort_values("probability", ascending=False, kind="stable")
+    if distinct:
+        ranked = ranked.drop_duplicates(subset=list(distinct), keep="first")
+    top = ranked.head(int(n))
     if (top["force"] % 1 == 0).all():  # force levels are whole numbers: show them so
         top = top.assign(force=top["force"].astype(np.int64))
     top = top.assign(
