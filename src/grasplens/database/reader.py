@@ -33,6 +33,7 @@ from grasplens.database.layout import (
     trials_dataset,
 )
 from grasplens.database.schema import KEY_COLUMNS, OUTCOMES, TRIAL_SCHEMA
+from grasplens.database.sweep import SWEEP_KIND
 from grasplens.database.verify import (
     check_keys,
     incomplete_text,
@@ -64,7 +65,14 @@ def _check_database(out: str | os.PathLike[str]) -> tuple[Path, dict[str, Any]]:
             f"{str(out)!r} is not a grasplens database: it has no {RUN_FILE} "
             "(pass the --out folder of a grasplens run)"
         )
-    return out, read_run_file(run_file)
+    doc = read_run_file(run_file)
+    if isinstance(doc["config"], dict) and doc["config"].get("kind") == SWEEP_KIND:
+        raise DatabaseError(
+            f"{str(out)!r} is a parameter-sweep folder (written by `grasplens sweep`), not a "
+            "grasp database; read it with grasplens.database.sweep.read_sweep or train on it "
+            f"with `grasplens train-fnn {out}`"
+        )
+    return out, doc
 
 
 def read_run_config(out: str | os.PathLike[str]) -> dict[str, Any]:

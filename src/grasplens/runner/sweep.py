@@ -1,27 +1,35 @@
 """Running a parameter sweep (seed 003): the samples still missing, in batches, into ``OUT``.
 
 Each sample's parameters come from (seed, id) alone and each trial starts from a reset state,
-so the rows do not depend on the batches or the number of workers. Worker processes (a
-``multiprocessing`` pool started as :func:`grasplens.runner.local.start_method` says) run
-batches and return their rows; this process writes each finished batch as one part file, under
-the folder's lock for the whole run. A kill loses at most the batches in flight; rerunning the
-same configuration on the same folder runs exactly the ids not stored. What the samples are is
-:mod:`grasplens.sim.sweep`; the files, :mod:`grasplens.database.sweep`.
+so the rows do not depend on the batches or the number of workers. Worker processes (a process
+pool started as :func:`grasplens.runner.local.start_method` says) run batches and return their
+rows; this process writes each finished batch as one part file, under the folder's lock for the
+whole run. A kill loses at most the batches in flight; rerunning the same configuration on the
+same folder runs exactly the ids not stored. A worker that dies (killed, out of memory) stops
+the run with a :class:`~grasplens.errors.SimulationError`; workers die with this process and
+never keep its lock. What the samples are is :mod:`grasplens.sim.sweep`; the files,
+:mod:`grasplens.database.sweep`.
 """
 
 from __future__ import annotations
 
 import multiprocessing
+import os
+import signal
+import sys
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Generator, Iterator
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
+from itertools import islice
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pyarrow as pa
 
-from grasplens.errors import ConfigError
+from grasplens.errors import ConfigError, SimulationError
 from grasplens.outcomes import OUTCOMES
 from grasplens.runner.config import MAX_SEED
 from grasplens.runner.local import default_workers, start_method
@@ -125,13 +133,54 @@ def sweep_batch(config: SweepConfig, ids: np.ndarray) -> pa.Table:
     )
 
 
-def _work(job: tuple[SweepConfig, np.ndarray]) -> pa.Table:
-    return sweep_batch(*job)
-
-
 def _batches(missing: np.ndarray) -> Iterator[np.ndarray]:
     for start in range(0, len(missing), BATCH):
         yield missing[start : start + BATCH]
+
+
+def _start_worker(parent: int | None, lock_file: str) -> None:
+    """Set up a worker: it dies with the sweep's process and keeps no copy of the folder's lock.
+
+    A forked worker inherits the lock's descriptor; were the sweep's process killed (SIGKILL),
+    its workers would otherwise live on, blocked on the task queue, and keep the folder locked.
+    Closing the copy leaves the main process's lock as it is (an flock belongs to the open
+    file, which the main process still holds). ``parent``: the pid to outlive, or None when the
+    workers' parent is a fork server.
+    """
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    if parent is not None and os.getppid() != parent:  # it died before prctl took effect
+        os._exit(1)
+    try:
+        lock = os.stat(lock_file)
+    except OSError:
+        return
+    fds = "/proc/self/fd" if os.path.isdir("/proc/self/fd") else "/dev/fd"
+    for name in os.listdir(fds):
+        try:
+            fd = int(name)
+            same = os.path.samestat(os.fstat(fd), lock)
+        except (OSError, ValueError):
+            continue
+        if same:
+            os.close(fd)
+
+
+def _pooled(
+    executor: ProcessPoolExecutor, config: SweepConfig, batches: Iterator[np.ndarray], size: int
+) -> Generator[pa.Table, None, None]:
+    """The tables of ``batches`` as the workers finish them, ``size`` batches in flight."""
+    pending: set[Future[pa.Table]] = set()
+    while True:
+        for ids in islice(batches, size - len(pending)):
+            pending.add(executor.submit(sweep_batch, config, ids))
+        if not pending:
+            return
+        finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+        for future in finished:
+            yield future.result()
 
 
 def run_sweep(
@@ -151,6 +200,8 @@ def run_sweep(
     DatabaseError
         ``out`` is written by another process, is not a sweep folder, or holds a sweep with
         another configuration (the message names the differing keys).
+    SimulationError
+        A worker process died (killed, out of memory); the batches finished are stored.
     """
     from grasplens.database import lock_run, open_run
     from grasplens.database.sweep import SAMPLES_DIR, stored_sample_ids, write_samples
@@ -160,7 +211,7 @@ def run_sweep(
     workers = default_workers() if workers is None else int(workers)
     if workers < 1:
         raise ConfigError(f"workers={workers}; expected at least 1")
-    with lock_run(out):
+    with lock_run(out) as lock_file:
         open_run(out, config.to_dict(), data_dir=SAMPLES_DIR)
         stored = stored_sample_ids(out)
         every = np.arange(config.samples, dtype=np.int64)
@@ -169,14 +220,20 @@ def run_sweep(
         outcomes: dict[str, int] = {}
         if progress:
             progress(0, total)
-        jobs = ((config, ids) for ids in _batches(missing))
-        pool = None
+        executor = None
+        finished: Generator[pa.Table, None, None]
         if workers > 1 and total > BATCH:
-            context = multiprocessing.get_context(start_method())
-            pool = context.Pool(min(workers, -(-total // BATCH)))
-            finished: Iterator[pa.Table] = pool.imap_unordered(_work, jobs)
+            method = start_method()
+            size = min(workers, -(-total // BATCH))
+            executor = ProcessPoolExecutor(
+                size,
+                mp_context=multiprocessing.get_context(method),
+                initializer=_start_worker,
+                initargs=(None if method == "forkserver" else os.getpid(), str(lock_file)),
+            )
+            finished = _pooled(executor, config, _batches(missing), 2 * size)
         else:
-            finished = map(_work, jobs)
+            finished = (sweep_batch(config, ids) for ids in _batches(missing))
         try:
             for table in finished:
                 write_samples(out, table)
@@ -185,10 +242,16 @@ def run_sweep(
                     outcomes[outcome] = outcomes.get(outcome, 0) + 1
                 if progress:
                     progress(done, total)
+        except BrokenProcessPool as exc:
+            raise SimulationError(
+                f"a sweep worker process died (killed, out of memory, or a crash in native "
+                f"code); the {len(stored) + done} samples finished are stored in {str(out)!r}; "
+                "rerun the same command with the same --out to simulate the rest"
+            ) from exc
         finally:
-            if pool is not None:
-                pool.terminate()
-                pool.join()
+            finished.close()
+            if executor is not None:  # at the end nothing is in flight; on a stop, drop it
+                executor.shutdown(wait=done == total, cancel_futures=True)
     ordered = {o: outcomes[o] for o in OUTCOMES if o in outcomes}
     skipped = config.samples - total
     return SweepStats(total, done, skipped, time.perf_counter() - start, ordered)
