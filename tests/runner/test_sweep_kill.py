@@ -20,7 +20,7 @@ import pytest
 
 import grasplens.cli.sweep  # noqa: F401  (registers the command until cli/__init__ imports it)
 from grasplens.cli import main
-from grasplens.database import read, summary
+from grasplens.database import read, summary, verify
 from grasplens.database.layout import TEMP_PREFIX
 from grasplens.database.sweep import SAMPLES_DIR, read_sweep
 from grasplens.errors import DatabaseError, IncompleteDatabaseWarning
@@ -249,9 +249,10 @@ def test_a_sweep_folder_read_as_a_grasp_database_says_what_it_is(stored, capsys)
         re.escape(f"{str(stored)!r} is a parameter-sweep folder (written by `grasplens sweep`)")
         + ".*grasplens.database.sweep.read_sweep.*grasplens train-fnn"
     )
-    for reader in (read, summary):
+    for reader in (read, summary, verify):
         with pytest.raises(DatabaseError, match=expected):
             reader(stored)
     for command in ("summary", "verify"):
         assert main(["db", command, str(stored)]) == 1
-        assert "is a parameter-sweep folder" in capsys.readouterr().err
+        printed = capsys.readouterr()
+        assert "is a parameter-sweep folder" in printed.err and printed.out == ""

@@ -33,7 +33,7 @@ from grasplens.database.layout import (
     trials_dataset,
 )
 from grasplens.database.schema import KEY_COLUMNS, OUTCOMES, TRIAL_SCHEMA
-from grasplens.database.sweep import SWEEP_KIND
+from grasplens.database.sweep import refuse_sweep_folder
 from grasplens.database.verify import (
     check_keys,
     incomplete_text,
@@ -66,12 +66,7 @@ def _check_database(out: str | os.PathLike[str]) -> tuple[Path, dict[str, Any]]:
             "(pass the --out folder of a grasplens run)"
         )
     doc = read_run_file(run_file)
-    if isinstance(doc["config"], dict) and doc["config"].get("kind") == SWEEP_KIND:
-        raise DatabaseError(
-            f"{str(out)!r} is a parameter-sweep folder (written by `grasplens sweep`), not a "
-            "grasp database; read it with grasplens.database.sweep.read_sweep or train on it "
-            f"with `grasplens train-fnn {out}`"
-        )
+    refuse_sweep_folder(out, doc)
     return out, doc
 
 

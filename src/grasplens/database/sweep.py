@@ -14,8 +14,9 @@ from __future__ import annotations
 import os
 import uuid
 import warnings
+from collections.abc import Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pyarrow as pa
@@ -33,6 +34,7 @@ if TYPE_CHECKING:
 __all__ = [
     "SAMPLES_DIR",
     "SWEEP_KIND",
+    "refuse_sweep_folder",
     "SWEEP_SCHEMA",
     "read_sweep",
     "stored_sample_ids",
@@ -62,6 +64,18 @@ SWEEP_SCHEMA = pa.schema(
     ]
 )
 _SHOWN_IDS = 5  # ids a message lists before "..."
+
+
+def refuse_sweep_folder(out: str | os.PathLike[str], doc: Mapping[str, Any]) -> None:
+    """Raise a DatabaseError saying what ``out`` is when its run.json ``doc`` is a sweep's:
+    the grasp-database readers and ``verify`` call it before they look for trials."""
+    config = doc.get("config")
+    if isinstance(config, dict) and config.get("kind") == SWEEP_KIND:
+        raise DatabaseError(
+            f"{str(out)!r} is a parameter-sweep folder (written by `grasplens sweep`), not a "
+            "grasp database; read it with grasplens.database.sweep.read_sweep or train on it "
+            f"with `grasplens train-fnn {out}`"
+        )
 
 
 def _ids_text(ids: np.ndarray) -> str:

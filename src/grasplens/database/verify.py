@@ -40,6 +40,7 @@ from grasplens.database.schema import (
     REQUIRED_COLUMNS,
     TRIAL_SCHEMA,
 )
+from grasplens.database.sweep import refuse_sweep_folder
 from grasplens.database.verify_report import (
     MAX_EXAMPLES,
     PartitionFiles,
@@ -217,4 +218,6 @@ def verify(out: str | os.PathLike[str]) -> VerifyReport:
             f"no grasp database at {str(out)!r}: expected a folder with {RUN_FILE} (the --out "
             "folder of a grasplens run)"
         )
-    return verify_folder(out, read_run_file(run_file), full=True)
+    doc = read_run_file(run_file)
+    refuse_sweep_folder(out, doc)
+    return verify_folder(out, doc, full=True)
