@@ -239,7 +239,7 @@ def test_rerunning_the_same_command_resumes(capsys, simulated):
 # ------------------------------------------------------------------------------------------ demo
 def test_demo_writes_a_report_of_both_objects_and_three_contexts(capsys, tmp_path):
     argv = ["demo", "--out", str(tmp_path), "--hypotheses", str(N_HYP), "--workers", "1",
-            "--soft-hypotheses", "40"]  # fmt: skip
+            "--soft-hypotheses", "40", "--sweep-samples", "240", "--epochs", "30"]  # fmt: skip
     code, out, err = run(capsys, [*argv, "--no-progress"])
     assert code == 0, err
     report = tmp_path / "report.html"
@@ -256,7 +256,13 @@ def test_demo_writes_a_report_of_both_objects_and_three_contexts(capsys, tmp_pat
     assert set(soft["object"]) == {"triangle", "star", "blob", "zigzag"}
     assert "ROC curves" in html and "Confusion matrix" in html
     assert html.count("this implies the query grasp") >= 2
-    assert html.count("data:image/png;base64,") >= 4 + 2 + 2
+    # Seed 003's experiment: the sweep, the three models' table and the paper's figures.
+    from grasplens.database.sweep import read_sweep
+
+    sweep = read_sweep(tmp_path / "sweep")
+    assert len(sweep) == 240 and set(sweep["object_type"]) == {0, 1, 2, 3}
+    assert "(seed 003)" in html and "Gradient boosting" in html and "89.2" in html
+    assert html.count("data:image/png;base64,") >= 4 + 2 + 2 + 6
 
 
 # -------------------------------------------------------------------------------------- transfer

@@ -1,7 +1,9 @@
-"""The demo: built-in mug and box, simulated in three contexts, summarised in one HTML report.
+"""The demo: every paper's experiment on built-in objects, summarised in one HTML report.
 
-It is the quick start of the README and a smoke test of the whole pipeline; later features add
-their sections to the same report.
+Seed 001: the mug and box simulated in three contexts; seed 000: the soft hand on four planar
+shapes; seed 003: a small parameter sweep and the success predictor beside its baselines. It is
+the quick start of the README and a smoke test of the whole pipeline; later features add their
+sections to the same report.
 """
 
 from __future__ import annotations
@@ -9,9 +11,12 @@ from __future__ import annotations
 from collections.abc import Callable
 from contextlib import AbstractContextManager, nullcontext
 from pathlib import Path
-from typing import TypeAlias
+from typing import TYPE_CHECKING, TypeAlias
 
 from grasplens.runner import RunConfig, simulate
+
+if TYPE_CHECKING:
+    from grasplens.report import Section
 
 __all__ = ["DEMO_OBJECTS", "DEMO_CONTEXTS", "run_demo"]
 
@@ -20,9 +25,10 @@ DEMO_CONTEXTS = ("free_float", "table:0", "table:1")
 #: Seed 000's experiment: the soft hand lowered onto four planar shapes on the table.
 SOFT_OBJECTS = ("triangle", "star", "blob", "zigzag")
 
-#: Called with a run's name; entering it gives simulate's ``progress(done, total)`` (or None).
+#: Called with a step's name and what it counts ("trials", "epochs"); entering it gives the
+#: step's ``progress(done, total)`` callback (or None).
 ProgressFactory: TypeAlias = Callable[
-    [str], AbstractContextManager[Callable[[int, int], None] | None]
+    [str, str], AbstractContextManager[Callable[[int, int], None] | None]
 ]
 
 
@@ -31,6 +37,8 @@ def run_demo(
     *,
     hypotheses: int = 2000,
     soft_hypotheses: int = 150,
+    sweep_samples: int = 1000,
+    epochs: int = 1000,
     seed: int = 0,
     workers: int | None = None,
     progress_factory: ProgressFactory | None = None,
@@ -39,7 +47,10 @@ def run_demo(
 
     ``out/mug`` and ``out/box``: the parallel jaw in free float and on the table in two poses
     (seed 001). ``out/soft``: the soft hand lowered onto the four planar shapes (seed 000),
-    ``soft_hypotheses`` grasps per shape.
+    ``soft_hypotheses`` grasps per shape. ``out/sweep``: seed 003's parameter sweep,
+    ``sweep_samples`` lift-and-shake trials, on which the network (``epochs``), logistic
+    regression and gradient boosting are trained; without PyTorch that section says how to
+    install it and the rest of the report is written as usual.
     """
     from grasplens.report import (
         simulation_meta,
@@ -61,11 +72,44 @@ def run_demo(
     folders = []
     for name, config in [*runs, ("soft", soft)]:
         folder = out / name
-        bar = progress_factory(f"demo {name}") if progress_factory else nullcontext()
+        bar = progress_factory(f"demo {name}", "trials") if progress_factory else nullcontext()
         with bar as callback:
             simulate(config, folder, workers=workers, progress=callback)
         folders.append(folder)
     solid, soft_folder = folders[:-1], folders[-1]
     sections = simulation_sections(solid) + transfer_sections(solid)
     sections += visual_sections(soft_folder)
+    sections += _predictor_sections(out / "sweep", sweep_samples, epochs, seed, workers,
+                                    progress_factory)  # fmt: skip
     return write_report(out / "report.html", "grasplens demo", sections, simulation_meta(folders))
+
+
+def _predictor_sections(
+    folder: Path,
+    samples: int,
+    epochs: int,
+    seed: int,
+    workers: int | None,
+    progress_factory: ProgressFactory | None,
+) -> list[Section]:
+    """Seed 003: the sweep into ``folder``, the three models on it, their report section."""
+    from grasplens.errors import LearnError
+    from grasplens.learn.fnn import import_torch
+    from grasplens.report import Section, fnn_sections, paragraph_html
+    from grasplens.runner.sweep import SweepConfig, run_sweep
+
+    try:
+        import_torch()
+    except LearnError as exc:
+        title = "Success predictor from operating parameters (seed 003)"
+        return [Section(title, paragraph_html(f"Not run: {exc}"))]
+    bar = progress_factory("demo sweep", "trials") if progress_factory else nullcontext()
+    with bar as callback:
+        run_sweep(SweepConfig(samples=samples, seed=seed), folder, workers=workers,
+                  progress=callback)  # fmt: skip
+    from grasplens.learn.fnn_study import run_study
+
+    bar = progress_factory("demo training", "epochs") if progress_factory else nullcontext()
+    with bar as callback:
+        study = run_study(folder, seed=seed, epochs=epochs, progress=callback)
+    return fnn_sections(study)

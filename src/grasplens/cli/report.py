@@ -59,13 +59,17 @@ def report(outs: tuple[str, ...], html_path: Path, source: str, title: str) -> N
     show_default=True,
     help="Soft-hand grasps per planar shape.",
 )
+@click.option("--sweep-samples", type=click.IntRange(min=1), default=1000, show_default=True,
+              help="Seed 003: lift-and-shake trials of the parameter sweep.")  # fmt: skip
+@click.option("--epochs", type=click.IntRange(min=1), default=1000, show_default=True,
+              help="Seed 003: the network's training epochs (the paper: 1000).")  # fmt: skip
 @click.option("--seed", type=click.IntRange(min=0, max=2**32 - 1), default=0, show_default=True,
               help="Seed of the runs and the models (scikit-learn's range).")  # fmt: skip
 @click.option("--workers", type=click.IntRange(min=1), default=None,
               help="Worker processes (default: number of cores).")  # fmt: skip
 @click.option("--progress/--no-progress", default=True, show_default=True)
-def demo(out: Path, hypotheses: int, soft_hypotheses: int, seed: int, workers: int | None,
-         progress: bool) -> None:  # fmt: skip
+def demo(out: Path, hypotheses: int, soft_hypotheses: int, sweep_samples: int, epochs: int,
+         seed: int, workers: int | None, progress: bool) -> None:  # fmt: skip
     """Run both papers' experiments on built-in objects and write one HTML report.
 
     Seed 001: the mug and the box with the parallel jaw in free_float, table:0 and table:1
@@ -73,16 +77,21 @@ def demo(out: Path, hypotheses: int, soft_hypotheses: int, seed: int, workers: i
     transfer tables and MCC heat-map. Seed 000: the soft hand lowered onto four planar shapes
     (OUT/soft): which of Q1-Q3 predicts success next to the paper's finding, classifiers with
     ROC curves and confusion matrix, and explanations with pictures from below the table.
+    Seed 003: a parameter sweep (OUT/sweep; position, force, angle, object type, each labelled
+    by a lift-and-shake trial) and the success predictor beside logistic regression and
+    gradient boosting, with the paper's figures (needs PyTorch: pip install 'grasplens[nn]').
     Writes OUT/report.html. Rerunning resumes.
 
     \b
     Examples:
       grasplens demo --out demo-out
       grasplens demo --out demo-out --hypotheses 5000 --workers 2
+      grasplens demo --out demo-out --sweep-samples 10000
     """
     from grasplens.demo import run_demo
 
-    path = run_demo(out, hypotheses=hypotheses, soft_hypotheses=soft_hypotheses, seed=seed,
-                    workers=workers,
-                    progress_factory=lambda name: Progress(name, enabled=progress))  # fmt: skip
+    path = run_demo(out, hypotheses=hypotheses, soft_hypotheses=soft_hypotheses,
+                    sweep_samples=sweep_samples, epochs=epochs, seed=seed, workers=workers,
+                    progress_factory=lambda name, unit: Progress(name, enabled=progress,
+                                                                 unit=unit))  # fmt: skip
     click.echo(f"report: {path}")
