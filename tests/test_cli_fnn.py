@@ -16,8 +16,8 @@ import pytest
 from grasplens.cli import main
 from grasplens.cli.fnn import FIGURES_DIR, REPORT_HTML, SCORES_CSV, SCORES_JSON, TYPE_HELP
 from grasplens.errors import GraspLensWarning
-from grasplens.learn.fnn import MODEL_JSON, MODEL_PT, load_fnn
 from grasplens.learn.fnn_data import OBJECT_TYPES, synthetic_fnn_table
+from grasplens.learn.fnn_files import MODEL_JSON, MODEL_PT, load_fnn
 
 SETTING = ["--x", "-1.0", "--y", "-0.9", "--force", "8", "--angle", "0.5"]
 
@@ -105,6 +105,18 @@ def test_predict_one_setting_by_name_or_code_equals_the_model(capsys, model_dir)
     assert float(by_name) == pytest.approx(load_fnn(model_dir).predict_proba(row)[0, 1], abs=1e-4)
 
 
+def test_predict_outside_the_training_data_warns_that_it_extrapolates(capsys, model_dir):
+    model = load_fnn(model_dir)
+    argv = ["predict", str(model_dir), "--x", "0.3", "--y", "-0.9", "--force", "8", "--angle",
+            "0.5", "--type", "0"]  # fmt: skip
+    code, stdout, err = run(capsys, argv)
+    assert code == 0 and 0.0 <= float(stdout) <= 1.0
+    low, high = model.feature_low_[0], model.feature_high_[0]
+    assert f"extrapolates: x = 0.3 (trained on {low:g} .. {high:g})" in err
+    _, _, err = run(capsys, ["predict", str(model_dir), *SETTING, "--type", "0"])
+    assert "extrapolates" not in err
+
+
 def test_predict_a_csv_batch(capsys, model_dir, data_csv, tmp_path) -> None:
     out = tmp_path / "predicted.csv"
     code, _, err = run(
@@ -137,8 +149,6 @@ def test_best_lists_the_top_settings(capsys, model_dir) -> None:
         (["predict", "{model}", *SETTING], "missing --type"),
         (["predict", "{model}", "--x", "-1.0"], "missing --y, --force, --angle, --type"),
         (["predict", "{model}", *SETTING, "--type", "mug"], "object type 'mug' is not a code"),
-        (["predict", "{model}", "--x", "0.3", "--y", "-0.9", "--force", "8", "--angle", "0.5",
-          "--type", "0"], r"x = 0.3; expected a value in \[-1.5, -0.8\]"),
         (["predict", "{model}", "--csv", "{data}", "--x", "-1.0"], "give --csv or the single"),
         (["predict", "{model}", *SETTING, "--type", "0", "--out", "o.csv"],
          "--out goes with --csv"),

@@ -18,8 +18,9 @@ from sklearn.base import clone
 from sklearn.metrics import roc_auc_score
 
 from grasplens.errors import LearnError
-from grasplens.learn.fnn import MODEL_JSON, MODEL_PT, FNNClassifier, load_fnn, save_fnn
+from grasplens.learn.fnn import FNNClassifier
 from grasplens.learn.fnn_data import FNN_FEATURES, split_fnn_table, synthetic_fnn_table
+from grasplens.learn.fnn_files import MODEL_JSON, MODEL_PT, load_fnn, save_fnn
 
 EPOCHS = 25
 
@@ -101,6 +102,20 @@ def test_scaling_is_fitted_on_the_training_rows_only(parts, fitted) -> None:
     np.testing.assert_allclose(fitted.scaler_scale_, numbers.std(axis=0), rtol=1e-12)
 
 
+def test_the_training_range_is_recorded_and_extrapolation_named(parts, fitted) -> None:
+    train, test = parts
+    numbers = train[["x", "y", "force", "angle"]].to_numpy(dtype=float)
+    assert_array_equal(fitted.feature_low_, numbers.min(axis=0))
+    assert_array_equal(fitted.feature_high_, numbers.max(axis=0))
+    assert fitted.outside_training_range(train) == []
+    far = test.head(3).assign(force=40.0, angle=-1.0)
+    high_force, low_angle = fitted.feature_high_[2], fitted.feature_low_[3]
+    assert fitted.outside_training_range(far) == [
+        f"force = 40 (trained on {fitted.feature_low_[2]:g} .. {high_force:g})",
+        f"angle = -1 (trained on {low_angle:g} .. {fitted.feature_high_[3]:g})",
+    ]
+
+
 def test_progress_is_called_once_per_epoch(parts) -> None:
     train, _ = parts
     calls: list[tuple[int, int]] = []
@@ -157,6 +172,8 @@ def test_a_reloaded_model_predicts_exactly_the_same(parts, fitted, saved) -> Non
     loaded = load_fnn(saved)
     assert_array_equal(loaded.predict_proba(test), fitted.predict_proba(test))
     assert loaded.history_ == fitted.history_
+    assert_array_equal(loaded.feature_low_, fitted.feature_low_)
+    assert_array_equal(loaded.feature_high_, fitted.feature_high_)
     assert loaded.get_params() == fitted.get_params()
     document = json.loads((saved / MODEL_JSON).read_text())
     assert document["features"] == list(FNN_FEATURES)
@@ -220,6 +237,11 @@ def _edit_json(saved: Path, edit) -> None:
             "'scaling.mean' is \\[0, 1\\]; expected 4 numbers",
         ),
         (lambda d: d["scaling"].update(scale=[1, 1, 0, 1]), "expected all > 0"),
+        (lambda d: d["scaling"].pop("low"), "lacks 'scaling.low'"),
+        (
+            lambda d: d["scaling"].update(low=[0, 0, 11, 0]),
+            r"'scaling.low' \[0.0, 0.0, 11.0, 0.0\] exceeds 'scaling.high' .*; expected low <=",
+        ),
         (lambda d: d.update(classes=["a", "b"]), "'classes' is \\['a', 'b'\\]"),
     ],
 )

@@ -82,7 +82,6 @@ def test_a_missing_label_is_named(table) -> None:
     [
         ("object_type", 5, "a code 0..3"),
         ("angle", np.nan, "a finite number"),
-        ("angle", 45.0, r"a value in \[0, 3\]"),
         ("x", "left", "a finite number"),
         ("success", 2, "true/false or 1/0"),
     ],
@@ -92,6 +91,24 @@ def test_a_bad_value_names_its_row_and_value(table, column, value, expected) -> 
     bad.loc[7, column] = value
     with pytest.raises(LearnError, match=rf"row 7 has {column} = .*; expected {expected}"):
         load_fnn_table(bad)
+
+
+def test_values_outside_the_papers_ranges_warn_once_and_are_kept(table) -> None:
+    own_units = table.assign(angle=np.degrees(table["angle"]), force=table["force"] * 4.0)
+    with pytest.warns(GraspLensWarning) as caught:
+        loaded = load_fnn_table(own_units)
+    assert len(caught) == 1
+    message = str(caught[0].message)
+    assert "angle spans" in message and "(the paper: 0 .. 3)" in message
+    assert "force spans 4 .. 40 (the paper: 1 .. 10)" in message and "x spans" not in message
+    assert loaded["angle"].max() == pytest.approx(own_units["angle"].max())
+
+
+def test_strict_ranges_name_the_row_outside_the_papers_range(table) -> None:
+    bad = table.copy()
+    bad.loc[7, "angle"] = 45.0
+    with pytest.raises(LearnError, match=r"row 7 has angle = 45.0; expected a value in \[0, 3\]"):
+        load_fnn_table(bad, ranges=True)
 
 
 def test_an_unknown_type_name_suggests_the_close_one() -> None:

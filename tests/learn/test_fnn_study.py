@@ -11,8 +11,10 @@ import pytest
 from sklearn.metrics import brier_score_loss, roc_auc_score
 
 from grasplens.errors import LearnError
+from grasplens.learn.fnn import FNNClassifier
 from grasplens.learn.fnn_data import FNN_FEATURES, OBJECT_TYPES, synthetic_fnn_table
 from grasplens.learn.fnn_study import (
+    DEFAULT_GRID,
     STUDY_MODELS,
     FnnStudy,
     SettingsGrid,
@@ -105,6 +107,25 @@ def test_best_settings_lists_the_best_of_each_type_and_force_level(study) -> Non
     for row in best.itertuples():
         assert row.probability == pytest.approx(expected[(row.object_type, float(row.force))])
     assert best["probability"].is_monotonic_decreasing
+
+
+def test_the_default_grid_spans_the_range_the_network_was_trained_on(study, table) -> None:
+    fnn = study.fnn
+    grid = SettingsGrid.for_model(fnn)
+    assert (min(grid.x), max(grid.x)) == pytest.approx((fnn.feature_low_[0], fnn.feature_high_[0]))
+    assert (min(grid.angle), max(grid.angle)) == pytest.approx(
+        (fnn.feature_low_[3], fnn.feature_high_[3]), abs=1e-6
+    )
+    assert len(grid.x) == 15 and len(grid.y) == 21 and len(grid.angle) == 31
+    assert grid.force == tuple(float(f) for f in range(1, 11))  # whole levels 1..10
+    # a baseline pipeline records no range: the paper's
+    assert SettingsGrid.for_model(study.models["logistic"]) == DEFAULT_GRID
+    # a network trained in other units (newtons) gets ten forces over its own range
+    own = FNNClassifier(epochs=2, random_state=0)
+    own.fit(table.assign(force=table["force"] * 2.5 + 0.5)[list(FNN_FEATURES)], table["success"])
+    forces = SettingsGrid.for_model(own).force
+    assert len(forces) == 10
+    assert (forces[0], forces[-1]) == pytest.approx((3.0, 25.5))
 
 
 def test_best_settings_names_an_unknown_distinct_column(study) -> None:

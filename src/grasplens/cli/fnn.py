@@ -70,8 +70,9 @@ def train_fnn(data: Path, model_dir: Path, epochs: int, batch_size: int, seed: i
       grasplens train-fnn sweep-out --out fnn-model
       grasplens train-fnn my_trials.csv --out fnn-model --epochs 200 --seed 1
     """
-    from grasplens.learn.fnn import import_torch, save_fnn
+    from grasplens.learn.fnn import import_torch
     from grasplens.learn.fnn_data import load_fnn_table
+    from grasplens.learn.fnn_files import save_fnn
     from grasplens.learn.fnn_study import run_study
 
     import_torch()  # say how to install it before reading anything
@@ -137,13 +138,13 @@ def predict(model_dir: Path, x: float | None, y: float | None, force: float | No
     """
     import pandas as pd
 
-    from grasplens.learn.fnn import load_fnn
     from grasplens.learn.fnn_data import (
         FNN_FEATURES,
         check_fnn_features,
         load_fnn_table,
         object_type_code,
     )
+    from grasplens.learn.fnn_files import load_fnn
 
     one = {"x": x, "y": y, "force": force, "angle": angle, "type": object_type}
     given = [k for k, v in one.items() if v is not None]
@@ -174,8 +175,12 @@ def predict(model_dir: Path, x: float | None, y: float | None, force: float | No
         )
     row = pd.DataFrame([{"x": x, "y": y, "force": force, "angle": angle, "object_type": code}
                         for code in [object_type_code(object_type)]])  # fmt: skip
-    row = check_fnn_features(row, origin="the setting")
+    row = check_fnn_features(row, origin="the setting", ranges=False)
     model = load_fnn(model_dir)
+    outside = model.outside_training_range(row)
+    if outside:
+        click.echo("warning: outside the training data, the prediction extrapolates: "
+                   + "; ".join(outside), err=True)  # fmt: skip
     click.echo(f"{model.predict_proba(row)[0, 1]:.4f}")
 
 
@@ -187,17 +192,18 @@ def predict(model_dir: Path, x: float | None, y: float | None, force: float | No
               help="How many settings.")  # fmt: skip
 @click.option("--json", "as_json", is_flag=True, help="Print the rows as JSON.")
 def best(model_dir: Path, object_type: str | None, n: int, as_json: bool) -> None:
-    """The settings with the highest predicted success (the paper's Table 2), ranked over a grid
-    of its ranges: x 15 values in [-1.5, -0.8], y 21 in [-1.5, -0.5], force 1-10, angle 31 in
-    [0, 3] rad.
+    """The settings with the highest predicted success (the paper's Table 2), one per object type
+    and force level, ranked over a grid of the range the model was trained on: 15 x values, 21
+    y values, every whole force level (else 10 forces) and 31 angles (for a sweep: x in [-1.5,
+    -0.8], y in [-1.5, -0.5], force 1-10, angle in [0, 3] rad).
 
     \b
     Examples:
       grasplens best fnn-model
       grasplens best fnn-model --type no_handle_rough --n 5
     """
-    from grasplens.learn.fnn import load_fnn
     from grasplens.learn.fnn_data import object_type_code
+    from grasplens.learn.fnn_files import load_fnn
     from grasplens.learn.fnn_study import best_settings
 
     code = None if object_type is None else object_type_code(object_type)

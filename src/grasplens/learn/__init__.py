@@ -6,9 +6,10 @@ split, fit, ROC/AUC/confusion/accuracy; :mod:`~grasplens.learn.plots`: ROC and c
 figures; :mod:`~grasplens.learn.persistence`: safe saving and loading.
 
 Seed 003's success predictor from operating parameters: :mod:`~grasplens.learn.fnn_data` (the
-table), :mod:`~grasplens.learn.fnn` (the feed-forward network, saved as a weights-only
-state_dict; torch is imported only when it is used), :mod:`~grasplens.learn.fnn_study` (the
-network beside logistic regression and gradient boosting, and the best settings).
+table), :mod:`~grasplens.learn.fnn` (the feed-forward network; torch is imported only when it
+is used), :mod:`~grasplens.learn.fnn_files` (its weights-only model folder),
+:mod:`~grasplens.learn.fnn_study` (the network beside logistic regression and gradient
+boosting, and the best settings).
 """
 
 from grasplens.errors import LearnError
@@ -21,7 +22,7 @@ from grasplens.learn.evaluation import (
     labels_from_table,
     train_and_evaluate,
 )
-from grasplens.learn.fnn import FNNClassifier, load_fnn, save_fnn
+from grasplens.learn.fnn import FNNClassifier
 from grasplens.learn.fnn_data import (
     FNN_FEATURES,
     FNN_LABEL,
@@ -30,6 +31,7 @@ from grasplens.learn.fnn_data import (
     split_fnn_table,
     synthetic_fnn_table,
 )
+from grasplens.learn.fnn_files import load_fnn, save_fnn
 from grasplens.learn.fnn_study import FnnStudy, SettingsGrid, best_settings, run_study
 from grasplens.learn.models import MODEL_LABELS, MODELS, make_model
 from grasplens.learn.persistence import (

@@ -6,7 +6,8 @@ one-hot (4), i.e. 8 inputs; two hidden layers of 64 ReLU units; one sigmoid outp
 probability of success. It is trained with binary cross-entropy and Adam (lr 0.001) for 1000
 epochs of shuffled mini-batches. :func:`save_fnn` writes a model folder as a PyTorch
 ``state_dict`` (tensors only) plus a JSON document; :func:`load_fnn` reads it back with
-``torch.load(weights_only=True)``, so a model file cannot run code. Not for data loading (see
+``torch.load(weights_only=True)``, so a model file cannot run code (both in
+:mod:`grasplens.learn.fnn_files`). Not for data loading (see
 :mod:`grasplens.learn.fnn_data`) or the comparison with baselines (see
 :mod:`grasplens.learn.fnn_study`).
 
@@ -15,18 +16,13 @@ torch is an optional extra, imported only when a network is built or loaded.
 
 from __future__ import annotations
 
-import json
-import pickle
-import warnings
-from collections.abc import Callable, Mapping
-from pathlib import Path
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 import pandas as pd
 from sklearn.base import BaseEstimator, ClassifierMixin
 
-from grasplens._files import atomic_writer, write_atomic
 from grasplens.errors import LearnError
 from grasplens.learn.fnn_data import (
     FNN_FEATURES,
@@ -36,21 +32,13 @@ from grasplens.learn.fnn_data import (
 )
 
 __all__ = [
-    "FNN_FORMAT",
     "FNNClassifier",
-    "MODEL_JSON",
-    "MODEL_PT",
     "N_INPUTS",
     "import_torch",
-    "load_fnn",
-    "save_fnn",
 ]
 
 #: Inputs of the network: the 4 standardised numbers and the 4 one-hot object types.
 N_INPUTS = len(NUMERIC_FEATURES) + len(OBJECT_TYPES)
-MODEL_PT = "model.pt"
-MODEL_JSON = "model.json"
-FNN_FORMAT = "grasplens.fnn/1"
 _INSTALL = (
     "install the optional extra: pip install 'grasplens[nn]' (for the CPU-only build, first "
     "pip install torch --index-url https://download.pytorch.org/whl/cpu)"
@@ -142,6 +130,9 @@ class FNNClassifier(ClassifierMixin, BaseEstimator):
         BCE, computed stably).
     scaler_mean_, scaler_scale_ : (4,) float64, mean and deviation of x, y, force, angle over
         the training rows (a constant column gets scale 1).
+    feature_low_, feature_high_ : (4,) float64, the training rows' range of x, y, force, angle:
+        where the network has seen data (best settings are sought there; predictions outside
+        extrapolate, see :meth:`outside_training_range`).
     history_ : {"train_loss": [epochs floats], "val_loss": [...]}: the mean BCE over each
         epoch's mini-batches, and over ``eval_set`` after the epoch (empty without one).
     classes_ : (2,) the label values; ``predict_proba``'s columns follow them.
@@ -225,6 +216,7 @@ class FNNClassifier(ClassifierMixin, BaseEstimator):
         self.scaler_mean_ = numbers.mean(axis=0)
         scale = numbers.std(axis=0)
         self.scaler_scale_ = np.where(scale > 0, scale, 1.0)
+        self.feature_low_, self.feature_high_ = numbers.min(axis=0), numbers.max(axis=0)
         seed = self.random_state
         self.seed_ = (
             int(np.random.SeedSequence(seed).generate_state(1)[0]) if seed is None else int(seed)
@@ -288,202 +280,19 @@ class FNNClassifier(ClassifierMixin, BaseEstimator):
             p = torch.sigmoid(logits).numpy().astype(np.float64).reshape(-1)
         return np.column_stack([1.0 - p, p])
 
+    def outside_training_range(self, X: Any) -> list[str]:
+        """The inputs of ``X`` with values outside the training rows' range, as lines such as
+        ``"x = 0.3 (trained on -1.5 .. -0.8)"`` (empty when every value is inside)."""
+        self._check_fitted()
+        numbers = _features(X)[list(NUMERIC_FEATURES)].to_numpy(dtype=float)
+        lines = []
+        for j, name in enumerate(NUMERIC_FEATURES):
+            low, high = self.feature_low_[j], self.feature_high_[j]
+            out = numbers[(numbers[:, j] < low) | (numbers[:, j] > high), j]
+            if len(out):
+                lines.append(f"{name} = {out[0]:g} (trained on {low:g} .. {high:g})")
+        return lines
+
     def predict(self, X: Any) -> np.ndarray:
         """(n,) the class of each row: ``classes_[1]`` where its probability is >= 0.5."""
         return self.classes_[(self.predict_proba(X)[:, 1] >= 0.5).astype(int)]
-
-
-# ------------------------------------------------------------------------------- persistence
-def save_fnn(model: FNNClassifier, directory: str | Path) -> Path:
-    """Write fitted ``model`` to ``directory`` (created): ``model.pt`` and ``model.json``.
-
-    ``model.pt`` is the network's ``state_dict`` (``torch.save`` of a dict of tensors);
-    ``model.json`` holds the format tag, feature names, object types, scaling, training
-    settings, classes, history and the versions that wrote it. Each file is replaced atomically.
-    """
-    model._check_fitted()
-    torch = import_torch()
-    directory = Path(directory)
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        grasplens_version = version("grasplens")
-    except PackageNotFoundError:
-        grasplens_version = "unknown"
-    document = {
-        "format": FNN_FORMAT,
-        "features": list(FNN_FEATURES),
-        "object_types": list(OBJECT_TYPES),
-        "scaling": {
-            "columns": list(NUMERIC_FEATURES),
-            "mean": [float(v) for v in model.scaler_mean_],
-            "scale": [float(v) for v in model.scaler_scale_],
-        },
-        "settings": {
-            "epochs": int(model.epochs),
-            "batch_size": int(model.batch_size),
-            "learning_rate": float(model.learning_rate),
-            "hidden_units": int(model.hidden_units),
-            "random_state": None if model.random_state is None else int(model.random_state),
-            "seed": int(model.seed_),
-            "dtype": "float32",
-        },
-        "classes": np.asarray(model.classes_).tolist(),
-        "history": {k: [float(v) for v in vals] for k, vals in model.history_.items()},
-        "versions": {
-            "grasplens": grasplens_version,
-            "torch": torch.__version__,
-            "numpy": np.__version__,
-        },  # fmt: skip
-    }
-    try:
-        directory.mkdir(parents=True, exist_ok=True)
-        state = {k: v.detach().clone() for k, v in model.module_.state_dict().items()}
-        with atomic_writer(directory / MODEL_PT) as handle:
-            torch.save(state, handle)
-        write_atomic(directory / MODEL_JSON, json.dumps(document, indent=2))
-    except OSError as exc:
-        raise LearnError(f"cannot save the network to '{directory}': {exc}") from exc
-    return directory
-
-
-def _field(document: Mapping[str, Any], path: Path, key: str, kind: type | tuple[type, ...]) -> Any:
-    keys = key.split(".")
-    value: Any = document
-    for part in keys:
-        if not isinstance(value, Mapping) or part not in value:
-            raise LearnError(
-                f"'{path}' lacks '{key}'; expected the fields save_fnn writes (retrain with "
-                "`grasplens train-fnn`)"
-            )
-        value = value[part]
-    kinds = kind if isinstance(kind, tuple) else (kind,)
-    if not isinstance(value, kinds) or (isinstance(value, bool) and bool not in kinds):
-        names = " or ".join(k.__name__ for k in kinds)
-        raise LearnError(f"'{path}': '{key}' is {value!r}; expected {names}")
-    return value
-
-
-def _numbers_field(document: Mapping[str, Any], path: Path, key: str, n: int) -> np.ndarray:
-    values = _field(document, path, key, list)
-    if len(values) != n or not all(
-        isinstance(v, (int, float)) and not isinstance(v, bool) for v in values
-    ):
-        raise LearnError(f"'{path}': '{key}' is {values!r}; expected {n} numbers")
-    array = np.asarray(values, dtype=float)
-    if not np.isfinite(array).all():
-        raise LearnError(f"'{path}': '{key}' is {values!r}; expected finite numbers")
-    return array
-
-
-def _read_document(path: Path) -> dict[str, Any]:
-    try:
-        document = json.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise LearnError(
-            f"cannot read '{path}': {exc.strerror or exc}; expected a model folder written by "
-            "`grasplens train-fnn`"
-        ) from exc
-    except ValueError as exc:
-        raise LearnError(f"'{path}' is not valid JSON: {exc}") from exc
-    if not isinstance(document, dict) or document.get("format") != FNN_FORMAT:
-        found = document.get("format") if isinstance(document, dict) else type(document).__name__
-        raise LearnError(f"'{path}' has format {found!r}; expected {FNN_FORMAT!r}")
-    for key, expected in (("features", FNN_FEATURES), ("object_types", OBJECT_TYPES)):
-        if _field(document, path, key, list) != list(expected):
-            raise LearnError(f"'{path}': '{key}' is {document[key]!r}; expected {list(expected)!r}")
-    return document
-
-
-def _unpickler_reason(exc: Exception) -> str:
-    """What torch's weights-only unpickler refused (its message also advises an unsafe reload)."""
-    text = str(exc)
-    _, found, rest = text.partition("WeightsUnpickler error:")
-    lines = [line.strip() for line in rest.splitlines() if line.strip()]
-    # Its first sentence only: the rest tells how to allowlist the refused global.
-    return f"weights-only unpickler: {lines[0].split('. ')[0]}" if found and lines else "refused"
-
-
-def _read_state(path: Path, torch: Any, hidden_units: int) -> dict[str, Any]:
-    try:
-        with warnings.catch_warnings():  # torch's note on a foreign pickle protocol; refused below
-            warnings.filterwarnings("ignore", message="Detected pickle protocol")
-            state = torch.load(path, map_location="cpu", weights_only=True)
-    except pickle.UnpicklingError as exc:
-        raise LearnError(
-            f"'{path}' is not a state_dict of tensors and was refused unread "
-            f"({_unpickler_reason(exc)}); load only models you trained, or retrain with "
-            "`grasplens train-fnn`"
-        ) from exc
-    except (OSError, RuntimeError, EOFError, ValueError) as exc:
-        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise LearnError(
-            f"cannot read '{path}': {reason}; "
-            "expected a state_dict written by `grasplens train-fnn`"
-        ) from exc
-    expected = _expected_shapes(hidden_units)
-    if not isinstance(state, dict) or set(state) != set(expected):
-        found = sorted(state) if isinstance(state, dict) else type(state).__name__
-        raise LearnError(
-            f"'{path}' holds the tensors {found}; expected {sorted(expected)} (2 hidden layers of "
-            f"{hidden_units})"
-        )
-    for name, shape in expected.items():
-        tensor = state[name]
-        if not isinstance(tensor, torch.Tensor) or tuple(tensor.shape) != shape:
-            got = tuple(tensor.shape) if isinstance(tensor, torch.Tensor) else type(tensor).__name__
-            raise LearnError(f"'{path}': tensor '{name}' has shape {got}; expected {shape}")
-        if not torch.isfinite(tensor).all():
-            raise LearnError(f"'{path}': tensor '{name}' holds non-finite values; expected weights")
-    return state
-
-
-def load_fnn(directory: str | Path) -> FNNClassifier:
-    """Read a model folder written by :func:`save_fnn`; it predicts exactly as the saved model.
-
-    Raises
-    ------
-    LearnError
-        A file is missing or unreadable, ``model.json`` lacks a field or has a wrong value, or
-        ``model.pt`` holds anything but the expected tensors (a pickle that would build other
-        objects is refused by ``weights_only=True`` before anything in it runs).
-    """
-    torch = import_torch()
-    directory = Path(directory)
-    json_path, pt_path = directory / MODEL_JSON, directory / MODEL_PT
-    document = _read_document(json_path)
-    settings = {
-        key: _field(document, json_path, f"settings.{key}", kind)
-        for key, kind in (("epochs", int), ("batch_size", int), ("learning_rate", (int, float)),
-                          ("hidden_units", int), ("seed", int))
-    }  # fmt: skip
-    if settings["hidden_units"] < 1:
-        raise LearnError(f"'{json_path}': 'settings.hidden_units' is "
-                         f"{settings['hidden_units']!r}; expected an integer >= 1")  # fmt: skip
-    random_state = document["settings"].get("random_state")
-    classes = _field(document, json_path, "classes", list)
-    if len(classes) != 2 or set(classes) != {0, 1}:
-        raise LearnError(
-            f"'{json_path}': 'classes' is {classes!r}; expected [false, true] or [0, 1]"
-        )
-    mean = _numbers_field(document, json_path, "scaling.mean", len(NUMERIC_FEATURES))
-    scale = _numbers_field(document, json_path, "scaling.scale", len(NUMERIC_FEATURES))
-    if (scale <= 0).any():
-        raise LearnError(f"'{json_path}': 'scaling.scale' is {scale.tolist()}; expected all > 0")
-    history = _field(document, json_path, "history", dict)
-    state = _read_state(pt_path, torch, settings["hidden_units"])
-    model = FNNClassifier(
-        epochs=settings["epochs"], batch_size=settings["batch_size"],
-        learning_rate=float(settings["learning_rate"]), hidden_units=settings["hidden_units"],
-        random_state=random_state if isinstance(random_state, int) else None,
-    )  # fmt: skip
-    module = _network(torch, settings["hidden_units"])
-    module.load_state_dict(state)
-    module.eval()
-    model.module_ = module
-    model.classes_ = np.asarray(classes)
-    model.n_features_in_ = len(FNN_FEATURES)
-    model.scaler_mean_, model.scaler_scale_ = mean, scale
-    model.seed_ = settings["seed"]
-    model.history_ = {k: [float(v) for v in history.get(k, [])] for k in ("train_loss", "val_loss")}
-    return model

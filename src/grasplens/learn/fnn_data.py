@@ -212,8 +212,28 @@ def _read_source(source: str | Path) -> tuple[pd.DataFrame, str]:
     return frame, f"'{path}'"
 
 
+def _warn_outside_paper_ranges(clean: pd.DataFrame, origin: str) -> None:
+    """One warning naming the inputs whose values leave the paper's ranges (your own units are
+    fine: the network standardises its inputs; an angle in degrees would show here)."""
+    spans = []
+    for column in NUMERIC_FEATURES:
+        low, high = FNN_RANGES[column]
+        values = clean[column].to_numpy()
+        if len(values) and (values.min() < low - _TOLERANCE or values.max() > high + _TOLERANCE):
+            spans.append(f"{column} spans {values.min():g} .. {values.max():g} "
+                         f"(the paper: {low:g} .. {high:g})")  # fmt: skip
+    if spans:
+        warnings.warn(
+            f"{origin}: {'; '.join(spans)}. Fine for your own units: the network scales its "
+            "inputs and best settings are sought over the training data's ranges; check the "
+            "units if this is a surprise (an angle in degrees, say)",
+            GraspLensWarning,
+            stacklevel=3,
+        )
+
+
 def load_fnn_table(
-    source: str | Path | pd.DataFrame, *, label: bool = True, ranges: bool = True
+    source: str | Path | pd.DataFrame, *, label: bool = True, ranges: bool = False
 ) -> pd.DataFrame:
     """A checked table of grasp trials for the success predictor.
 
@@ -222,7 +242,9 @@ def load_fnn_table(
     source : a .csv or .parquet file, a sweep folder (read with
         ``grasplens.database.sweep.read_sweep``) or a DataFrame.
     label : require and check the :data:`FNN_LABEL` column (False for tables to predict on).
-    ranges : require the inputs inside :data:`FNN_RANGES`.
+    ranges : require the inputs inside :data:`FNN_RANGES` (an error naming the row); by default
+        values outside them only give one :class:`~grasplens.errors.GraspLensWarning` naming
+        the inputs and their spans, so a table in the user's own units is accepted.
 
     Returns
     -------
@@ -253,6 +275,7 @@ def load_fnn_table(
             )
             frame = frame.loc[~failed]
     clean = check_fnn_features(frame, origin=origin, ranges=ranges)
+    _warn_outside_paper_ranges(clean, origin)
     if label:
         clean[FNN_LABEL] = _labels(frame, origin)
     clean["type_name"] = np.asarray(OBJECT_TYPES, dtype=object)[clean["object_type"].to_numpy()]

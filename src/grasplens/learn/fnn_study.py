@@ -5,9 +5,9 @@ settings it predicts.
 training rows, :class:`~grasplens.learn.fnn.FNNClassifier`, a logistic regression and gradient
 boosting; each is scored on the test rows by accuracy, the mean squared error of its
 probabilities (the Brier score, the paper's "MSE 0.073"), AUC and a 10-bin reliability curve.
-:func:`best_settings` ranks a grid over the paper's ranges by a model's predicted success (the
-paper's Table 2). Not for drawing (see :mod:`grasplens.report.fnn`) or saving the network (see
-:mod:`grasplens.learn.fnn`).
+:func:`best_settings` ranks a grid over the training data's ranges by a model's predicted
+success (the paper's Table 2). Not for drawing (see :mod:`grasplens.report.fnn`) or saving the
+network (see :mod:`grasplens.learn.fnn_files`).
 """
 
 from __future__ import annotations
@@ -120,6 +120,26 @@ class SettingsGrid:
         return frame
 
 
+    @classmethod
+    def for_model(cls, model: Any) -> SettingsGrid:
+        """The default grid's sizes over the range ``model`` was trained on (an
+        :class:`~grasplens.learn.fnn.FNNClassifier`'s ``feature_low_`` .. ``feature_high_``):
+        whole force levels when both ends are whole, else 10 forces. A model without a recorded
+        range (a baseline pipeline) gets :data:`DEFAULT_GRID`, the paper's ranges."""
+        low, high = getattr(model, "feature_low_", None), getattr(model, "feature_high_", None)
+        if low is None or high is None:
+            return DEFAULT_GRID
+        (x0, y0, f0, a0), (x1, y1, f1, a1) = np.asarray(low, float), np.asarray(high, float)
+        whole = float(f0).is_integer() and float(f1).is_integer() and f1 - f0 <= 100
+        force = np.arange(f0, f1 + 1) if whole else np.linspace(f0, f1, 10)
+        return cls(
+            x=tuple(np.linspace(x0, x1, 15).round(6)),
+            y=tuple(np.linspace(y0, y1, 21).round(6)),
+            force=tuple(float(f) for f in force),
+            angle=tuple(np.linspace(a0, a1, 31).round(6)),
+        )
+
+
 DEFAULT_GRID = SettingsGrid()
 
 
@@ -132,7 +152,7 @@ def best_settings(
     model: Any,
     object_type: int | str | None = None,
     n: int = 10,
-    grid: SettingsGrid = DEFAULT_GRID,
+    grid: SettingsGrid | None = None,
     *,
     distinct: tuple[str, ...] = DISTINCT_SETTINGS,
 ) -> pd.DataFrame:
@@ -144,6 +164,8 @@ def best_settings(
         (the network or a study's baseline).
     object_type : a code 0..3 or a name; None ranks all four types together.
     n : how many rows.
+    grid : the settings to rank; default :meth:`SettingsGrid.for_model`, the range the model
+        was trained on (the paper's ranges for a sweep).
     distinct : columns of the grid; only the best setting of each combination of their values
         is listed (default: one per object type and force level). Neighbouring grid points
         predict alike, so without it (``distinct=()``) the top rows are often one corner of
@@ -158,7 +180,7 @@ def best_settings(
         raise LearnError(f"n = {n!r}; expected an integer >= 1 (how many settings to list)")
     types = tuple(range(len(OBJECT_TYPES))) if object_type is None else (
         object_type_code(object_type),)  # fmt: skip
-    frame = grid.frame(types)
+    frame = (SettingsGrid.for_model(model) if grid is None else grid).frame(types)
     frame["probability"] = model.predict_proba(frame)[:, 1]
     unknown = sorted(set(distinct) - set(FNN_FEATURES))
     if unknown:
