@@ -1,0 +1,199 @@
+"""Depth images to point clouds: back-projection through a pinhole camera, and the files.
+
+:func:`depth_to_cloud` turns a depth image (metres along the optical axis) and the camera's
+intrinsics into an (n, 3) cloud in the camera frame (OpenCV's: x right, y down, z forward; pixel
+(u, v) is column u, row v, centres at integers), or in the world frame given the camera's pose;
+pixels with depth 0, NaN or inf are no measurement and are skipped. :func:`read_depth_png` reads
+the usual 16-bit PNG in millimetres (0 = no measurement), :func:`write_depth_png` writes one,
+:func:`read_intrinsics` reads a JSON file ``{"fx": .., "fy": .., "cx": .., "cy": ..}`` (pixels;
+``width`` and ``height`` optional). Not for stereo pairs (:mod:`grasplens.perception.stereo`)
+nor for rendering depth (``grasplens.sim.camera``).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from grasplens._files import write_atomic
+from grasplens.geometry.se3 import SE3
+from grasplens.perception.clouds import PerceptionError
+
+__all__ = [
+    "DEPTH_PNG_SCALE",
+    "Intrinsics",
+    "depth_to_cloud",
+    "read_depth_png",
+    "read_intrinsics",
+    "write_depth_png",
+]
+
+#: m per unit of a 16-bit depth PNG: millimetres, as most RGB-D cameras and datasets store it.
+DEPTH_PNG_SCALE = 0.001
+_INTRINSIC_KEYS = ("fx", "fy", "cx", "cy")
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, int | float | np.floating | np.integer) and not isinstance(value, bool)
+
+
+@dataclass(frozen=True)
+class Intrinsics:
+    """A pinhole camera's intrinsics, pixels: focal lengths fx, fy > 0, principal point cx, cy.
+
+    width, height : the image size in pixels when known (checked against the image), else None.
+    """
+
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    width: int | None = None
+    height: int | None = None
+
+    def __post_init__(self) -> None:
+        for name in _INTRINSIC_KEYS:
+            value = getattr(self, name)
+            if not (_is_number(value) and np.isfinite(value)):
+                raise PerceptionError(
+                    f"intrinsics {name}={value!r}; expected a finite number (pixels)"
+                )
+        for name in ("fx", "fy"):
+            if getattr(self, name) <= 0:
+                raise PerceptionError(
+                    f"intrinsics {name}={getattr(self, name)!r}; expected a positive focal "
+                    "length in pixels"
+                )
+        for name in ("width", "height"):
+            value = getattr(self, name)
+            if value is not None and (
+                isinstance(value, bool) or not isinstance(value, int) or value < 1
+            ):
+                raise PerceptionError(f"intrinsics {name}={value!r}; expected a positive integer")
+
+    @property
+    def matrix(self) -> np.ndarray:
+        """(3, 3) float: K = [[fx, 0, cx], [0, fy, cy], [0, 0, 1]]."""
+        return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
+
+
+def depth_to_cloud(
+    depth: np.ndarray,
+    intrinsics: Intrinsics,
+    *,
+    pose_world_cam: SE3 | None = None,
+    max_depth: float | None = None,
+) -> np.ndarray:
+    """The cloud a depth image sees: (n, 3) float64, m, camera frame (world frame if
+    ``pose_world_cam`` is given), in row-major pixel order.
+
+    depth : (h, w) float, m along the optical axis; 0, NaN and inf are skipped, and so are
+    depths above ``max_depth`` (m) when given. A pixel (u, v) at depth z is the point
+    ((u - cx) z / fx, (v - cy) z / fy, z).
+    """
+    z = np.asarray(depth, dtype=np.float64)
+    if z.ndim != 2:
+        raise PerceptionError(f"depth image of shape {z.shape}; expected (height, width)")
+    h, w = z.shape
+    expected = (intrinsics.height, intrinsics.width)
+    if None not in expected and expected != (h, w):
+        raise PerceptionError(
+            f"depth image is {w} x {h} pixels but the intrinsics are for {expected[1]} x "
+            f"{expected[0]}; pass the intrinsics of this camera and resolution"
+        )
+    valid = np.isfinite(z) & (z > 0)
+    if max_depth is not None:
+        valid &= z <= max_depth
+    v, u = np.nonzero(valid)
+    zs = z[v, u]
+    points = np.column_stack(
+        [(u - intrinsics.cx) * zs / intrinsics.fx, (v - intrinsics.cy) * zs / intrinsics.fy, zs]
+    )
+    if pose_world_cam is not None and len(points):
+        points = pose_world_cam.apply(points)
+    return points.reshape(-1, 3)
+
+
+def read_depth_png(path: str | os.PathLike[str], *, scale: float = DEPTH_PNG_SCALE) -> np.ndarray:
+    """A 16-bit single-channel PNG as depth: (h, w) float32, m (value x ``scale``; 0 stays 0).
+
+    Read with ``cv2.IMREAD_UNCHANGED`` so the 16 bits are kept (a plain read would make 8-bit
+    colour of them).
+    """
+    file = Path(path)
+    if not file.is_file():
+        raise PerceptionError(f"depth image {str(file)!r} does not exist; expected a 16-bit PNG")
+    image = cv2.imread(str(file), cv2.IMREAD_UNCHANGED)
+    if image is None:
+        raise PerceptionError(
+            f"depth image {str(file)!r} cannot be read as an image; expected a PNG"
+        )
+    if image.dtype != np.uint16 or image.ndim != 2:
+        channels = 1 if image.ndim == 2 else image.shape[2]
+        raise PerceptionError(
+            f"depth image {str(file)!r} is {image.dtype} with {channels} channel(s); expected "
+            "16-bit single-channel depth in millimetres (save it as uint16)"
+        )
+    return (image.astype(np.float32) * np.float32(scale)).astype(np.float32)
+
+
+def write_depth_png(
+    path: str | os.PathLike[str], depth: np.ndarray, *, scale: float = DEPTH_PNG_SCALE
+) -> None:
+    """Write depth (h, w) float, m, as a 16-bit PNG of depth / ``scale`` (mm by default).
+
+    0, NaN and inf become 0 (no measurement); depths beyond 65535 x ``scale`` are refused.
+    """
+    z = np.asarray(depth, dtype=np.float64)
+    if z.ndim != 2:
+        raise PerceptionError(f"depth image of shape {z.shape}; expected (height, width)")
+    units = np.where(np.isfinite(z) & (z > 0), np.round(z / scale), 0.0)
+    if units.max(initial=0.0) > np.iinfo(np.uint16).max:
+        raise PerceptionError(
+            f"depth {z[np.isfinite(z)].max():.3f} m does not fit a 16-bit PNG at {scale} m per "
+            f"unit (at most {np.iinfo(np.uint16).max * scale:.3f} m); pass a larger scale"
+        )
+    ok, encoded = cv2.imencode(".png", units.astype(np.uint16))
+    assert ok  # a uint16 image always encodes
+    write_atomic(Path(path), encoded.tobytes())
+
+
+def read_intrinsics(path: str | os.PathLike[str]) -> Intrinsics:
+    """Intrinsics from a JSON object with fx, fy, cx, cy (pixels) and optional width, height."""
+    file = Path(path)
+    try:
+        data = json.loads(file.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise PerceptionError(
+            f"intrinsics file {str(file)!r} does not exist; expected JSON with fx, fy, cx, cy"
+        ) from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise PerceptionError(f"intrinsics file {str(file)!r} is not readable JSON: {exc}") from exc
+    if not isinstance(data, dict):
+        raise PerceptionError(
+            f"intrinsics file {str(file)!r} holds a {type(data).__name__}; expected an object "
+            'like {"fx": 525, "fy": 525, "cx": 319.5, "cy": 239.5}'
+        )
+    missing = [k for k in _INTRINSIC_KEYS if k not in data]
+    if missing:
+        raise PerceptionError(
+            f"intrinsics file {str(file)!r} lacks {', '.join(missing)}; expected keys fx, fy, "
+            "cx, cy (pixels) and optionally width, height"
+        )
+    unknown = sorted(set(data) - set(_INTRINSIC_KEYS) - {"width", "height"})
+    if unknown:
+        raise PerceptionError(
+            f"intrinsics file {str(file)!r} has unknown keys {', '.join(unknown)}; expected "
+            "fx, fy, cx, cy, width, height"
+        )
+    try:
+        return Intrinsics(
+            **{k: data[k] for k in (*_INTRINSIC_KEYS, "width", "height") if k in data}
+        )
+    except PerceptionError as exc:
+        raise PerceptionError(f"intrinsics file {str(file)!r}: {exc}") from None
