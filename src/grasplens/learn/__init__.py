@@ -10,6 +10,9 @@ table), :mod:`~grasplens.learn.fnn` (the feed-forward network; torch is imported
 is used), :mod:`~grasplens.learn.fnn_files` (its weights-only model folder),
 :mod:`~grasplens.learn.fnn_study` (the network beside logistic regression and gradient
 boosting, and the best settings).
+
+Seed 002's curvature-to-success regression: :mod:`~grasplens.learn.lssvm` (LS-SVM with an RBF
+kernel, one-sample online updates, closed-form leave-one-out and k-fold MSE).
 """
 
 from grasplens.errors import LearnError
@@ -33,6 +36,7 @@ from grasplens.learn.fnn_data import (
 )
 from grasplens.learn.fnn_files import load_fnn, save_fnn
 from grasplens.learn.fnn_study import FnnStudy, SettingsGrid, best_settings, run_study
+from grasplens.learn.lssvm import LSSVMRegressor
 from grasplens.learn.models import MODEL_LABELS, MODELS, make_model
 from grasplens.learn.persistence import (
     load_model,
@@ -55,6 +59,7 @@ __all__ = [
     "EvaluationResult",
     "FNNClassifier",
     "FnnStudy",
+    "LSSVMRegressor",
     "LearnError",
     "MetricSumClassifier",
     "ModelEvaluation",
