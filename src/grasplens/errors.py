@@ -20,6 +20,8 @@ __all__ = [
     "LearnError",
     "MassGuessWarning",
     "MeshError",
+    "PerceptionError",
+    "PlanningError",
     "QualityError",
     "ReportError",
     "SimulationError",
@@ -76,6 +78,15 @@ class LearnError(GraspLensError, ValueError):
 
 class ExplainError(GraspLensError, ValueError):
     """An explanation cannot be made (e.g. no example with the opposite prediction)."""
+
+
+class PerceptionError(GraspLensError, ValueError):
+    """A point cloud (file or array), depth image, stereo pair or perception parameter is
+    invalid."""
+
+
+class PlanningError(GraspLensError, ValueError):
+    """An input to grasp planning is invalid (a Jacobian's shape, a normal, a count, an option)."""
 
 
 class GraspLensWarning(UserWarning):

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from grasplens.errors import GraspLensError, GraspLensWarning
+from grasplens.errors import GraspLensWarning, PerceptionError
 
 __all__ = [
     "CLOUD_READERS",
@@ -27,10 +27,6 @@ __all__ = [
     "read_ply",
     "read_xyz",
 ]
-
-
-class PerceptionError(GraspLensError, ValueError):
-    """A point cloud (file or array) or a perception parameter is invalid."""
 
 
 class DroppedPointsWarning(GraspLensWarning):

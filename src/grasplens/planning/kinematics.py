@@ -16,7 +16,7 @@ from typing import Literal
 import mujoco
 import numpy as np
 
-from grasplens.errors import GraspLensError
+from grasplens.errors import PlanningError
 from grasplens.geometry.se3 import SE3, matrix_to_quat
 from grasplens.planning.arm import ArmModel
 
@@ -29,10 +29,6 @@ __all__ = [
     "tcp_jacobian",
     "tcp_pose",
 ]
-
-
-class PlanningError(GraspLensError, ValueError):
-    """An input to arm planning is invalid (a Jacobian's shape, a normal, a count, an option)."""
 
 
 #: Which rows of a (6, n) Jacobian each ``part`` of :func:`manipulability` uses.
