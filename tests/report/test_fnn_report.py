@@ -298,6 +298,22 @@ def test_trend_sentences_follow_the_data() -> None:
     assert "less often than those without" in text and "the paper finds handles easier" in text
 
 
+def test_trend_sentences_split_the_data_where_it_lies() -> None:
+    table = synthetic_table(400, seed=2)
+    data = synthetic_data(table)
+    force = partial_dependence(data.model, table, "force", np.arange(1, 11))
+    angle = partial_dependence(data.model, table, "angle", np.linspace(0, 3, 4))
+    sweep = " ".join(trend_sentences(table, force, angle))
+    assert "at forces up to 5.5, n = " in sweep and "below 1.0 rad" in sweep
+    # a table in newtons and over half the angles: the halves and thirds follow it
+    own = table.assign(force=table["force"] * 4.0, angle=table["angle"] / 2)
+    text = " ".join(trend_sentences(own, force, angle))
+    weak = int((own["force"] <= 22).sum())
+    assert f"at forces up to 22, n = {weak};" in text
+    third = own["angle"].min() + (own["angle"].max() - own["angle"].min()) / 3
+    assert f"below {third:.1f} rad" in text
+
+
 def test_section_shows_the_tables_numbers_and_all_pictures(data: FnnReportData, tmp_path) -> None:
     (section,) = fnn_report_sections(data, out_dir=tmp_path / "figs")
     html = section.html

@@ -167,21 +167,31 @@ def trend_sentences(
     """
     _check_columns(rows, (*FEATURES, "success"), "the rows for the trends")
     sentences = []
-    weak, strong = _rate(rows, rows["force"] <= 5), _rate(rows, rows["force"] >= 6)
+    # The lower and upper half of the forces, the lowest and highest third of the angles, as
+    # the data spans them (levels 1-5 / 6-10 and < 1 / > 2 rad for a sweep; a user's own units
+    # otherwise).
+    force, angle = rows["force"].to_numpy(float), rows["angle"].to_numpy(float)
+    f_mid = (force.min() + force.max()) / 2 if len(rows) else np.nan
+    a_low, a_high = (
+        (angle.min() + (angle.max() - angle.min()) * k / 3 for k in (1, 2))
+        if len(rows) else (np.nan, np.nan)
+    )  # fmt: skip
+    weak, strong = _rate(rows, rows["force"] <= f_mid), _rate(rows, rows["force"] > f_mid)
     pd_force = force_grid.mean(axis=0)
     sentences.append(
         f"Force: the measured success rate {_trend(weak[0], strong[0], _RISES)} "
-        f"with force ({weak[0]:.2f} at levels 1-5, n = {weak[1]}; {strong[0]:.2f} at 6-10, "
-        f"n = {strong[1]}); the FNN's mean probability goes from {pd_force.iloc[0]:.2f} at "
-        f"level {pd_force.index[0]} to {pd_force.iloc[-1]:.2f} at level {pd_force.index[-1]}."
+        f"with force ({weak[0]:.2f} at forces up to {f_mid:g}, n = {weak[1]}; "
+        f"{strong[0]:.2f} above, n = {strong[1]}); the FNN's mean probability goes from "
+        f"{pd_force.iloc[0]:.2f} at force {pd_force.index[0]:g} to {pd_force.iloc[-1]:.2f} at "
+        f"{pd_force.index[-1]:g}."
     )
-    flat, steep = _rate(rows, rows["angle"] < 1.0), _rate(rows, rows["angle"] > 2.0)
+    flat, steep = _rate(rows, rows["angle"] < a_low), _rate(rows, rows["angle"] > a_high)
     pd_angle = angle_grid.mean(axis=0)
     sentences.append(
         f"Angle: the measured rate {_trend(flat[0], steep[0], _RISES)} from nearly "
-        f"horizontal to steep grasps ({flat[0]:.2f} below 1 rad, n = {flat[1]}; "
-        f"{steep[0]:.2f} above 2 rad, n = {steep[1]}); the FNN predicts {pd_angle.iloc[0]:.2f} "
-        f"at {pd_angle.index[0]:.1f} rad and {pd_angle.iloc[-1]:.2f} at "
+        f"horizontal to steep grasps ({flat[0]:.2f} below {a_low:.1f} rad, n = {flat[1]}; "
+        f"{steep[0]:.2f} above {a_high:.1f} rad, n = {steep[1]}); the FNN predicts "
+        f"{pd_angle.iloc[0]:.2f} at {pd_angle.index[0]:.1f} rad and {pd_angle.iloc[-1]:.2f} at "
         f"{pd_angle.index[-1]:.1f} rad."
     )
     handle, bare = _rate(rows, rows["object_type"] <= 1), _rate(rows, rows["object_type"] >= 2)
