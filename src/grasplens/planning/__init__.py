@@ -7,9 +7,13 @@ The arm: :mod:`~grasplens.planning.arm` (a Franka Panda from its DH parameters w
 three-finger hand on its flange, beside the table), :mod:`~grasplens.planning.kinematics`
 (forward kinematics, MuJoCo Jacobians, manipulability, table contacts, hand orientations about a
 normal), :mod:`~grasplens.planning.ik` (damped-least-squares IK and the best configuration).
+The planner: :mod:`~grasplens.planning.candidates` (candidate points and their score
+s = w1 t + w2 v), :mod:`~grasplens.planning.pipeline` (``plan_grasp``: cloud -> size, regions,
+candidates, hand pose and joints; ``simulated_cloud``).
 """
 
 from grasplens.planning.arm import DEFAULT_BASE_POSE, ArmModel, build_arm
+from grasplens.planning.candidates import Candidates, ScoreWeights, score_candidates
 from grasplens.planning.ik import (
     ArmConfiguration,
     ConfigurationChoice,
@@ -26,19 +30,27 @@ from grasplens.planning.kinematics import (
     tcp_jacobian,
     tcp_pose,
 )
+from grasplens.planning.pipeline import GraspPlan, hand_span, plan_grasp, simulated_cloud
 
 __all__ = [
     "DEFAULT_BASE_POSE",
     "ArmConfiguration",
     "ArmModel",
+    "Candidates",
     "ConfigurationChoice",
+    "GraspPlan",
     "IKOptions",
     "IKResult",
     "PlanningError",
+    "ScoreWeights",
     "best_configuration",
     "build_arm",
+    "hand_span",
     "manipulability",
     "orientations",
+    "plan_grasp",
+    "score_candidates",
+    "simulated_cloud",
     "solve_ik",
     "table_contacts",
     "tcp_jacobian",
