@@ -119,7 +119,6 @@ class SettingsGrid:
         frame["object_type"] = frame["object_type"].astype(np.int8)
         return frame
 
-
     @classmethod
     def for_model(cls, model: Any) -> SettingsGrid:
         """The default grid's sizes over the range ``model`` was trained on (an
