@@ -10,10 +10,19 @@ normal), :mod:`~grasplens.planning.ik` (damped-least-squares IK and the best con
 The planner: :mod:`~grasplens.planning.candidates` (candidate points and their score
 s = w1 t + w2 v), :mod:`~grasplens.planning.pipeline` (``plan_grasp``: cloud -> size, regions,
 candidates, hand pose and joints; ``simulated_cloud``).
+Execution and learning: :mod:`~grasplens.planning.execution` (a power grasp planned for one
+candidate and executed in the simulator, with the seed's success measure) and
+:mod:`~grasplens.planning.session` (the seed's learning protocol; import it from its module).
 """
 
 from grasplens.planning.arm import DEFAULT_BASE_POSE, ArmModel, build_arm
 from grasplens.planning.candidates import Candidates, ScoreWeights, score_candidates
+from grasplens.planning.execution import (
+    ExecutionResult,
+    PowerGraspPose,
+    execute_grasp,
+    plan_power_grasp,
+)
 from grasplens.planning.ik import (
     ArmConfiguration,
     ConfigurationChoice,
@@ -38,17 +47,21 @@ __all__ = [
     "ArmModel",
     "Candidates",
     "ConfigurationChoice",
+    "ExecutionResult",
     "GraspPlan",
     "IKOptions",
     "IKResult",
     "PlanningError",
+    "PowerGraspPose",
     "ScoreWeights",
     "best_configuration",
     "build_arm",
+    "execute_grasp",
     "hand_span",
     "manipulability",
     "orientations",
     "plan_grasp",
+    "plan_power_grasp",
     "score_candidates",
     "simulated_cloud",
     "solve_ik",
