@@ -19,6 +19,7 @@ from grasplens.cli import (  # noqa: F401
     fnn,
     learn,
     objects,
+    plan,
     report,
     reproduce,
     simulate,

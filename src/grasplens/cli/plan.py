@@ -1,0 +1,213 @@
+"""``grasplens plan``: seed 002's power-grasp plan of an object on a table from one view.
+
+The work is done by :func:`grasplens.planning.plan_grasp`; this module reads the input (a cloud
+file, a depth image with intrinsics, or a rectified stereo pair with its calibration), moves it
+into the world (table) frame with ``--camera-pose`` and prints or saves the plan.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import click
+
+from grasplens._files import write_atomic
+from grasplens.cli.common import cli, echo_json
+
+__all__ = ["plan"]
+
+PLAN_JSON = "plan.json"
+REPORT_HTML = "report.html"
+
+
+def _floats(text: str | None, count: int, option: str) -> list[float] | None:
+    if text is None:
+        return None
+    try:
+        values = [float(v) for v in text.replace(",", " ").split()]
+    except ValueError:
+        values = []
+    if len(values) != count or not all(v == v and abs(v) != float("inf") for v in values):
+        raise click.BadParameter(
+            f"{text!r} is not {count} finite numbers separated by commas", param_hint=option
+        )
+    return values
+
+
+def _camera_pose(text: str | None) -> Any:
+    values = _floats(text, 7, "--camera-pose")
+    if values is None:
+        return None
+    from grasplens.geometry.se3 import SE3
+
+    quat = values[3:]
+    if sum(q * q for q in quat) < 1e-12:
+        raise click.BadParameter(
+            f"{text!r} has a zero quaternion; expected x,y,z,qw,qx,qy,qz with a unit quaternion "
+            "(wxyz), e.g. 0,0,0.5,0,1,0,0 for a camera 0.5 m above looking down",
+            param_hint="--camera-pose",
+        )
+    return SE3(pos=(values[0], values[1], values[2]), quat=(quat[0], quat[1], quat[2], quat[3]))
+
+
+def _read_lssvm(path: Path | None) -> Any:
+    if path is None:
+        return None
+    from grasplens.errors import LearnError
+    from grasplens.learn.lssvm import LSSVMRegressor
+
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise LearnError(
+            f"LS-SVM model {str(path)!r} does not exist; expected the JSON of "
+            "LSSVMRegressor.to_dict()"
+        ) from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise LearnError(f"LS-SVM model {str(path)!r} is not readable JSON: {exc}") from exc
+    return LSSVMRegressor.from_dict(data)
+
+
+def _input_cloud(
+    cloud: Path | None,
+    depth: Path | None,
+    intrinsics: Path | None,
+    stereo: tuple[Path, Path] | None,
+    calib: Path | None,
+    pose: Any,
+) -> tuple[Any, str]:
+    """(the cloud (n, 3) in the world frame, a description of where it came from)."""
+    given = [name for name, v in (("CLOUD", cloud), ("--depth", depth), ("--stereo", stereo))
+             if v is not None]  # fmt: skip
+    if len(given) != 1:
+        raise click.UsageError(
+            "give one input: a CLOUD file, --depth DEPTH.png --intrinsics K.json, or --stereo "
+            f"LEFT RIGHT --calib CALIB.json (got {', '.join(given) or 'none'})"
+        )
+    if cloud is not None:
+        from grasplens.perception import read_cloud
+
+        points = read_cloud(cloud)
+        if pose is not None:
+            points = pose.apply(points)
+        return points, str(cloud)
+    if pose is None:
+        raise click.UsageError(
+            f"{given[0]} gives a cloud in the camera's frame; pass --camera-pose "
+            "x,y,z,qw,qx,qy,qz (the camera's pose in the table's frame) so the arm can plan"
+        )
+    if depth is not None:
+        if intrinsics is None:
+            raise click.UsageError("--depth needs --intrinsics K.json (fx, fy, cx, cy in pixels)")
+        from grasplens.perception.depth import depth_to_cloud, read_depth_png, read_intrinsics
+
+        image = read_depth_png(depth)
+        return depth_to_cloud(image, read_intrinsics(intrinsics), pose_world_cam=pose), str(depth)
+    assert stereo is not None
+    if calib is None:
+        raise click.UsageError("--stereo needs --calib CALIB.json (fx, cx, cy, baseline)")
+    from grasplens.perception.stereo import (
+        read_stereo_calibration,
+        read_stereo_pair,
+        stereo_to_cloud,
+    )
+
+    left, right = read_stereo_pair(*stereo)
+    calibration = read_stereo_calibration(calib)
+    return stereo_to_cloud(
+        left, right, calibration, pose_world_cam=pose
+    ), f"{stereo[0]} + {stereo[1]}"
+
+
+@cli.command()
+@click.argument("cloud", required=False, type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--task", type=click.Choice(["handover", "explore"]), default="handover",
+              show_default=True,
+              help="handover: hold one end of the long axis; explore: grasp the top.")  # fmt: skip
+@click.option("--depth", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="A 16-bit depth PNG in millimetres (instead of CLOUD).")  # fmt: skip
+@click.option("--intrinsics", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help='JSON {"fx", "fy", "cx", "cy"} in pixels, for --depth.')  # fmt: skip
+@click.option("--stereo", nargs=2, type=click.Path(dir_okay=False, path_type=Path), default=None,
+              metavar="LEFT RIGHT", help="A rectified stereo pair (instead of CLOUD).")  # fmt: skip
+@click.option("--calib", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help='JSON {"fx", "cx", "cy", "baseline"} (pixels, m), for --stereo.')  # fmt: skip
+@click.option("--camera-pose", default=None, metavar="X,Y,Z,QW,QX,QY,QZ",
+              help="The camera's pose in the table's frame (m, unit quaternion wxyz); needed "
+                   "for --depth and --stereo, moves a camera-frame CLOUD.")  # fmt: skip
+@click.option("--viewpoint", default=None, metavar="X,Y,Z",
+              help="Camera position in the table's frame, m, to orient normals (default: the "
+                   "camera pose's; none: away from the object's centre).")  # fmt: skip
+@click.option("--n", "n", type=click.IntRange(min=1), default=10, show_default=True,
+              help="Best candidates tried on the arm.")  # fmt: skip
+@click.option("--m", "m", type=click.IntRange(min=1), default=8, show_default=True,
+              help="Hand orientations about each normal.")  # fmt: skip
+@click.option("--seed", type=click.IntRange(min=0, max=2**32 - 1), default=0, show_default=True,
+              help="Seed of RANSAC and of the IK restarts.")  # fmt: skip
+@click.option(
+    "--max-span",
+    type=click.FloatRange(min=0, min_open=True),
+    default=None,
+    help="Widest object the hand closes round, m (default: the SDH-2's open ccyl).",
+)
+@click.option("--lssvm", "lssvm_path", type=click.Path(dir_okay=False, path_type=Path),
+              default=None, help="A learned curvature model (LSSVMRegressor.to_dict JSON) for "
+              "v(p); default the neutral prior 0.5.")  # fmt: skip
+@click.option("--json", "as_json", is_flag=True, help="Print the plan as JSON.")
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="Folder for plan.json, plan_views.png and report.html.")  # fmt: skip
+def plan(cloud: Path | None, task: str, depth: Path | None, intrinsics: Path | None,
+         stereo: tuple[Path, Path] | None, calib: Path | None, camera_pose: str | None,
+         viewpoint: str | None, n: int, m: int, seed: int, max_span: float | None,
+         lssvm_path: Path | None, as_json: bool, out: Path | None) -> None:  # fmt: skip
+    """Plan a power grasp of the object on the table: its size, smooth regions, ranked
+    candidate points, and the hand pose and arm joints of highest manipulability.
+
+    CLOUD is a PLY, XYZ or NPY cloud (N x 3, metres) in the table's frame (top z = 0, the
+    Panda's base 0.55 m along -x from the table's centre), or in the camera's frame with
+    --camera-pose. An object wider than the hand is reported, not planned.
+
+    \b
+    Examples:
+      grasplens plan scan.ply --task explore --viewpoint -0.35,-0.05,0.4
+      grasplens plan scan.ply --json > plan.json
+      grasplens plan --depth depth.png --intrinsics K.json \\
+          --camera-pose -0.35,-0.05,0.4,0.286,-0.699,0.606,-0.248 --out plan-out
+      grasplens plan --stereo left.png right.png --calib calib.json \\
+          --camera-pose -0.35,-0.05,0.4,0.286,-0.699,0.606,-0.248 --task handover
+    """
+    from grasplens.planning import plan_grasp
+
+    pose = _camera_pose(camera_pose)
+    vp = _floats(viewpoint, 3, "--viewpoint")
+    points, source = _input_cloud(cloud, depth, intrinsics, stereo, calib, pose)
+    if vp is None and pose is not None:
+        vp = [float(v) for v in pose.translation]
+    eye = None if vp is None else (vp[0], vp[1], vp[2])
+    result = plan_grasp(points, task, viewpoint=eye, n=n, m=m, seed=seed, max_span=max_span,
+                        lssvm=_read_lssvm(lssvm_path))  # fmt: skip
+    document = {"source": source, **result.to_dict()}
+    if out is not None:
+        from grasplens.errors import PlanningError
+        from grasplens.report import write_report
+        from grasplens.report.planning import planning_sections
+
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+            write_atomic(out / PLAN_JSON, json.dumps(document, indent=2) + "\n")
+        except OSError as exc:
+            raise PlanningError(f"cannot write the plan to '{out}': {exc}") from exc
+        sections = planning_sections(result, out)
+        meta = {"input": source, "task": task, "n": n, "m": m, "seed": seed}
+        write_report(out / REPORT_HTML, "grasplens: power grasp plan", sections, meta)
+    if as_json:
+        echo_json(document)
+    else:
+        from grasplens.report.planning import plan_summary
+
+        for line in plan_summary(result):
+            click.echo(line)
+    if out is not None:
+        click.echo(f"plan.json, plan_views.png and report.html -> {out}", err=True)

@@ -1,0 +1,138 @@
+"""``grasplens plan`` on a cloud file, a depth image and a stereo pair of a simulated box."""
+
+from __future__ import annotations
+
+import json
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")  # effective only if mujoco is not imported yet
+
+import cv2  # noqa: E402
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+import grasplens.cli.plan  # noqa: E402, F401  (registers the command)
+from grasplens.cli import main  # noqa: E402
+from grasplens.figures import PNG_SIGNATURE  # noqa: E402
+from grasplens.planning import simulated_cloud  # noqa: E402
+
+BOX = "box:0.06x0.08x0.1"
+
+
+def _gl_available() -> bool:
+    try:
+        mujoco.Renderer(mujoco.MjModel.from_xml_string("<mujoco/>"), 8, 8).close()
+    except Exception:
+        return False
+    return True
+
+
+needs_gl = pytest.mark.skipif(not _gl_available(), reason="no OpenGL (set MUJOCO_GL=egl)")
+
+
+@pytest.fixture(scope="module")
+def sim():
+    return simulated_cloud(BOX, seed=4)
+
+
+def _pose_text(pose) -> str:
+    return ",".join(f"{v:.9f}" for v in (*pose.pos, *pose.quat))
+
+
+@needs_gl
+def test_plan_of_a_cloud_file_prints_json_and_writes_the_folder(sim, tmp_path, capsys):
+    path = tmp_path / "box.npy"
+    np.save(path, sim.points)
+    vp = ",".join(str(v) for v in sim.viewpoint)
+    out = tmp_path / "out"
+    args = ["plan", str(path), "--task", "explore", f"--viewpoint={vp}", "--n", "3", "--m", "4",
+            "--json", "--out", str(out)]  # fmt: skip
+    assert main(args) == 0
+    data = json.loads(capsys.readouterr().out)
+    np.testing.assert_allclose(data["bbox"]["size"], (0.10, 0.08, 0.06), atol=0.01)
+    assert data["chosen"]["normal"][2] > 0.98 and len(data["candidates"]) == 3
+    assert json.loads((out / "plan.json").read_text()) == data
+    assert (out / "plan_views.png").read_bytes()[:8] == PNG_SIGNATURE
+    assert "Power grasp plan (explore)" in (out / "report.html").read_text()
+
+
+@needs_gl
+def test_plan_of_a_depth_image_with_the_camera_pose_prints_a_summary(sim, tmp_path, capsys):
+    from grasplens.perception.depth import write_depth_png
+
+    write_depth_png(tmp_path / "depth.png", sim.depth)
+    k = sim.intrinsics
+    (tmp_path / "K.json").write_text(json.dumps({"fx": k.fx, "fy": k.fy, "cx": k.cx, "cy": k.cy}))
+    args = ["plan", "--depth", str(tmp_path / "depth.png"), "--intrinsics",
+            str(tmp_path / "K.json"), f"--camera-pose={_pose_text(sim.pose_world_cam)}",
+            "--n", "3", "--m", "4"]  # fmt: skip
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("object: 0.10") and "chosen: candidate" in out and "joints" in out
+
+
+@needs_gl
+def test_plan_of_a_stereo_pair(tmp_path, capsys):
+    from grasplens.objects import load_object
+    from grasplens.sim import parse_context
+    from grasplens.sim.camera import CameraIntrinsics, camera_scene, look_at, render_stereo
+
+    scene = camera_scene(load_object(BOX), parse_context("table:0"))
+    pose = look_at((-0.3, -0.05, 0.35), (0.0, 0.0, 0.03))
+    k = CameraIntrinsics.from_fovy(320, 240, 45.0)
+    pair = render_stereo(scene.model, scene.data, k, pose, 0.06)
+    for name, image in (("left.png", pair.left), ("right.png", pair.right)):
+        cv2.imwrite(str(tmp_path / name), cv2.cvtColor(image, cv2.COLOR_RGB2BGR))
+    calib = {"fx": k.fx, "cx": k.cx, "cy": k.cy, "baseline": 0.06}
+    (tmp_path / "calib.json").write_text(json.dumps(calib))
+    args = ["plan", "--stereo", str(tmp_path / "left.png"), str(tmp_path / "right.png"),
+            "--calib", str(tmp_path / "calib.json"), f"--camera-pose={_pose_text(pose)}",
+            "--task", "explore", "--n", "3", "--m", "4", "--json"]  # fmt: skip
+    assert main(args) == 0
+    data = json.loads(capsys.readouterr().out)
+    np.testing.assert_allclose(data["bbox"]["size"], (0.10, 0.08, 0.06), atol=0.015)
+    assert data["chosen"] is not None and data["chosen"]["normal"][2] > 0.95
+
+
+def test_help_has_examples(capsys):
+    assert main(["plan", "--help"]) == 0
+    text = capsys.readouterr().out
+    assert "Examples:" in text and "--stereo" in text and "--camera-pose" in text
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        ([], "give one input: a CLOUD file, --depth"),
+        (["c.npy", "--depth", "d.png"], "got CLOUD, --depth"),
+        (["--depth", "d.png", "--intrinsics", "k.json"], "pass --camera-pose x,y,z,qw,qx,qy,qz"),
+        (["--depth", "d.png", "--camera-pose", "0,0,0,1,0,0,0"], "--depth needs --intrinsics"),
+        (
+            ["--stereo", "l.png", "r.png", "--camera-pose", "0,0,0,1,0,0,0"],
+            "--stereo needs --calib",
+        ),
+        (["c.npy", "--camera-pose", "0,0,1"], "'0,0,1' is not 7 finite numbers"),
+        (["c.npy", "--camera-pose", "0,0,1,0,0,0,0"], "has a zero quaternion"),
+        (["c.npy", "--viewpoint", "a,b,c"], "'a,b,c' is not 3 finite numbers"),
+    ],
+)
+def test_usage_errors_are_one_line(args, message, capsys):
+    assert main(["plan", *args]) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1
+
+
+def test_a_missing_cloud_and_a_bad_model_are_one_line_errors(tmp_path, capsys):
+    assert main(["plan", str(tmp_path / "none.ply")]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and "none.ply" in err and err.count("\n") == 1
+    path = tmp_path / "c.npy"
+    np.save(path, np.random.default_rng(0).uniform(size=(50, 3)))
+    (tmp_path / "m.json").write_text("{not json")
+    assert main(["plan", str(path), "--lssvm", str(tmp_path / "m.json")]) == 1
+    assert "is not readable JSON" in capsys.readouterr().err
+    assert main(["plan", str(path), "--lssvm", str(tmp_path / "missing.json")]) == 1
+    assert (
+        "does not exist; expected the JSON of LSSVMRegressor.to_dict()" in capsys.readouterr().err
+    )
