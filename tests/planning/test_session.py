@@ -128,3 +128,8 @@ def test_a_view_without_a_palm_sized_region_is_an_error_naming_the_palm():
 
     with pytest.raises(PlanningError, match="palm"):
         run_session(_tiny(palm=(0.5, 0.5), exploratory=2, session=0, overall=0))
+
+
+def test_session_config_rejects_an_object_that_is_not_a_builtin():
+    with pytest.raises(ConfigError, match="'teapot' is not a built-in"):
+        SessionConfig(test_object="teapot")

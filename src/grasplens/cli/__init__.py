@@ -20,6 +20,7 @@ from grasplens.cli import (  # noqa: F401
     learn,
     objects,
     plan,
+    plan_session,
     report,
     reproduce,
     simulate,

@@ -115,6 +115,8 @@ class SessionConfig:
                     f"session {name}={value!r}; expected an integer >= {low}"
                     + (" (5-fold MSE needs at least 2 grasps)" if name == "exploratory" else "")
                 )
+        for spec in (*self.objects, self.test_object):
+            _check_builtin(spec)
         if not (0 < self.share <= 1):
             raise ConfigError(f"session share={self.share!r}; expected a fraction in (0, 1]")
 
@@ -236,19 +238,24 @@ def _plain(value: Any) -> Any:
     return value
 
 
-def standing_context(spec: str) -> tuple[Any, Any, int]:
-    """(ObjectModel, Context, K) of a built-in standing on the table in its tallest resting
-    pose among the four most probable (ties: the more probable)."""
-    from grasplens.objects import load_object, stable_poses
+def _check_builtin(spec: str) -> None:
     from grasplens.objects.builtin import is_builtin_spec
-    from grasplens.sim.contexts import parse_context
-    from grasplens.sim.scene import object_bounds_world
 
-    if not is_builtin_spec(spec):
+    if not (isinstance(spec, str) and is_builtin_spec(spec)):
         raise ConfigError(
             f"session object {spec!r} is not a built-in; expected e.g. 'mug', "
             "'cylinder:0.03x0.20' (see grasplens objects list)"
         )
+
+
+def standing_context(spec: str) -> tuple[Any, Any, int]:
+    """(ObjectModel, Context, K) of a built-in standing on the table in its tallest resting
+    pose among the four most probable (ties: the more probable)."""
+    from grasplens.objects import load_object, stable_poses
+    from grasplens.sim.contexts import parse_context
+    from grasplens.sim.scene import object_bounds_world
+
+    _check_builtin(spec)
     obj = load_object(spec)
     poses = stable_poses(obj)[:4]
     heights = [float(object_bounds_world(obj, p.transform)[1, 2]) for p in poses]

@@ -1,0 +1,198 @@
+"""Report section of seed 002's learning protocol: v(p), the two sessions, the overall success.
+
+:func:`power_grasp_sections` lays out a :class:`~grasplens.planning.session.SessionResult`: the
+learned v(curvature) with the exploratory grasps (the layout of the paper's Fig. 4) and its
+5-fold MSE beside the paper's, the low- and peak-curvature sessions' success rates beside the
+paper's 60 % and 85 %, the overall success per object beside 84 %, and a small MuJoCo picture
+of one executed grasp (the hand closed on the object, :func:`grasp_picture`). The sentences are
+worded from the numbers: when the peak session does not beat the low one, the section says so.
+Not for running the session (:mod:`grasplens.planning.session`).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+
+from grasplens.figures import figure_to_png
+from grasplens.report.html import Section, image_html, paragraph_html, table_html
+
+if TYPE_CHECKING:
+    from grasplens.planning.session import GraspRecord, SessionResult
+
+__all__ = [
+    "curve_figure",
+    "grasp_picture",
+    "power_grasp_sections",
+    "rates_table",
+]
+
+_PICTURE_SIZE = (240, 180)  # pixels: small, the report embeds it
+
+
+def curve_figure(session: SessionResult) -> Figure:
+    """The learned v(curvature) right after exploration, with the exploratory grasps (lifted 1,
+    not 0) and where the two sessions' grasps fell."""
+    fig = Figure(figsize=(6.0, 3.4))
+    ax = fig.subplots()
+    explored = [g for g in session.phase("explore") if g.outcome != "unreachable"]
+    c = np.array([g.curvature for g in explored])
+    y = np.array([float(g.lifted) for g in explored])
+    jitter = np.random.default_rng(0).uniform(-0.03, 0.03, y.size)  # only for the eye
+    ax.scatter(c, y + jitter, s=12, c="0.4", alpha=0.6, label="exploratory grasps (lift 1/0)")
+    if session.curve_x.size:
+        ax.plot(session.curve_x, session.curve_v, color="C0", lw=2, label="learned v(p)")
+    for name, colour in (("low", "C3"), ("peak", "C2")):
+        rows = [g for g in session.phase(name) if g.outcome != "unreachable"]
+        if rows:
+            ax.scatter(
+                [g.curvature for g in rows],
+                np.full(len(rows), -0.15),
+                marker="|",
+                s=80,
+                color=colour,
+                label=f"{name} session grasps",
+            )
+    ax.set_xlabel("curvature λ0 / (λ0 + λ1 + λ2)")
+    ax.set_ylabel("v (grasp success)")
+    ax.set_ylim(-0.25, 1.2)
+    ax.legend(fontsize=7, loc="upper right")
+    ax.set_title(f"v(p) after {len(explored)} exploratory grasps", fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def rates_table(session: SessionResult) -> pd.DataFrame:
+    """The summary figures beside the paper's: columns measure, simulation, paper."""
+    s = session.summary()
+    paper = s["paper"]
+    rows = [
+        ("5-fold MSE of v (lift 0/1 targets)", s["kfold_mse"], paper["kfold_mse"]),
+        ("5-fold MSE of the paper's measure", s["kfold_mse_measure"], paper["kfold_mse"]),
+        ("success, low-v session", s["low_success"], paper["low_success"]),
+        ("success, peak-v session", s["peak_success"], paper["peak_success"]),
+        ("success, overall", s["overall_success"], paper["overall_success"]),
+    ]
+    return pd.DataFrame(rows, columns=["measure", "simulation", "paper"])
+
+
+def _objects_table(session: SessionResult) -> pd.DataFrame:
+    rows = []
+    for obj in session.config.objects:
+        mine = [g for g in session.phase("overall") if g.obj == obj]
+        rows.append(
+            (
+                obj,
+                f"table:{session.poses.get(obj, 0)}",
+                len(mine),
+                sum(g.lifted for g in mine),
+                session.success("overall", obj),
+            )
+        )
+    return pd.DataFrame(rows, columns=["object", "context", "grasps", "lifted", "success"])
+
+
+def _percent(value: float) -> str:
+    return "–" if not np.isfinite(value) else f"{100 * value:.0f} %"
+
+
+def _sentences(session: SessionResult) -> str:
+    s = session.summary()
+    low, peak = s["low_success"], s["peak_success"]
+    n = len(session.phase("low"))
+    if not (np.isfinite(low) and np.isfinite(peak)):
+        verdict = "The two test sessions were not run (0 grasps)."
+    elif peak > low:
+        verdict = (
+            f"Grasps at the learned peaks of v held more often than grasps at its lows "
+            f"({_percent(peak)} vs {_percent(low)} over {n} grasps each; the paper: 85 % vs 60 %)."
+        )
+    else:
+        verdict = (
+            f"In this simulation the grasps at the learned peaks of v did not hold more often "
+            f"than those at its lows ({_percent(peak)} vs {_percent(low)} over {n} grasps each; "
+            "the paper: 85 % vs 60 %)."
+        )
+    return (
+        f"{verdict} The learning target is the lift test (1 held, 0 not), so the 5-fold MSE of v "
+        f"({s['kfold_mse']:.3f}) is that of a success probability and is not on the scale of the "
+        "paper's 0.0028, whose target was its finger-deviation measure; the MSE of an LS-SVM of "
+        f"that measure (rad per region point) is {s['kfold_mse_measure']:.2g}. Overall success "
+        f"over the objects: {_percent(s['overall_success'])} (the paper: 84 %)."
+    )
+
+
+def grasp_picture(session: SessionResult, record: GraspRecord | None = None) -> bytes | None:
+    """PNG of the hand closed on the object at one executed grasp (the first lifted overall
+    grasp by default), rendered small by MuJoCo; None when no grasp was executed or no OpenGL
+    context can be made."""
+    from grasplens.errors import SimulationError
+    from grasplens.geometry.se3 import SE3
+    from grasplens.grippers import SDH2
+    from grasplens.planning.execution import POWER_PRESHAPE
+    from grasplens.planning.session import standing_context
+    from grasplens.sim.camera import CameraIntrinsics, look_at, render_rgb
+    from grasplens.sim.scene import build_scene
+    from grasplens.sim.trial import close_grasp
+
+    if record is None:
+        executed = [g for g in session.grasps if g.tcp_pos]
+        lifted = [g for g in executed if g.lifted and g.phase == "overall"]
+        if not executed:
+            return None
+        record = (lifted or executed)[0]
+    obj, context, _ = standing_context(record.obj)
+    scene = build_scene(obj, SDH2, context)
+    x, y, z = record.tcp_pos
+    w, i, j, k = record.tcp_quat
+    pose_world_tcp = SE3(pos=(x, y, z), quat=(w, i, j, k))
+    close_grasp(scene, scene.pose_world_obj.inverse() @ pose_world_tcp, POWER_PRESHAPE)
+    point = np.asarray(record.point)
+    normal = np.asarray(record.normal)
+    side = np.cross(normal, (0.0, 0.0, 1.0))  # look across the approach, not along it
+    side = side / np.linalg.norm(side) if np.linalg.norm(side) > 1e-6 else np.array([1.0, 0, 0])
+    eye = point + 0.45 * side + 0.15 * normal + np.array([0.0, 0.0, 0.2])
+    camera = CameraIntrinsics.from_fovy(*_PICTURE_SIZE, 50.0)
+    try:
+        rgb = render_rgb(scene.model, scene.data, camera, look_at(eye, point), groups=(0, 1, 2))
+    except SimulationError:
+        return None
+    fig = Figure(figsize=(_PICTURE_SIZE[0] / 100, _PICTURE_SIZE[1] / 100))
+    ax = fig.add_axes((0, 0, 1, 1))
+    ax.imshow(rgb)
+    ax.set_axis_off()
+    return figure_to_png(fig)
+
+
+def power_grasp_sections(session: SessionResult, *, picture: bool = True) -> list[Section]:
+    """The report sections of a session (see the module). ``picture``: include the MuJoCo
+    render of one executed grasp (skipped quietly without OpenGL)."""
+    body = [
+        paragraph_html(_sentences(session)),
+        table_html(rates_table(session), float_format="{:.4g}", caption="Beside the paper"),
+        image_html(
+            figure_to_png(curve_figure(session)),
+            "learned v(p)",
+            "The learned map from curvature to grasp success (cf. the paper's Fig. 4).",
+        ),
+        table_html(
+            _objects_table(session),
+            float_format="{:.2f}",
+            caption="Overall session: grasps at the highest-v candidates of each object",
+        ),
+    ]
+    png = grasp_picture(session) if picture else None
+    if png is not None:
+        body.append(image_html(png, "executed grasp", "One executed power grasp (ccyl), closed."))
+    config = session.config
+    body.append(
+        paragraph_html(
+            f"Protocol: {config.exploratory} exploratory grasps, {config.session} per test session "
+            f"on {config.test_object}, {config.overall} per object overall; seed {config.seed}; "
+            f"{len(session.grasps)} grasps in {session.seconds:.1f} s."
+        )
+    )
+    return [Section("Power grasp on incomplete point clouds (seed 002)", "".join(body))]

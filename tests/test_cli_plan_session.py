@@ -1,0 +1,58 @@
+"""``grasplens plan-session``: a tiny session round trip (JSON, files), help, one-line errors."""
+
+from __future__ import annotations
+
+import json
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from grasplens.cli import main  # noqa: E402
+
+
+def test_a_tiny_session_writes_its_files_and_prints_json(tmp_path, capsys):
+    out = tmp_path / "s"
+    args = ["plan-session", "--object", "mug", "--trials", "1", "--seed", "2",
+            "--out", str(out), "--json"]  # fmt: skip
+    assert main(args) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["paper"]["peak_success"] == 0.85
+    assert set(summary["overall_per_object"]) == {"mug"}
+    for name in ("session.json", "report.html", "curve.png", "grasp.png"):
+        assert (out / name).is_file(), name
+    stored = json.loads((out / "session.json").read_text())
+    assert stored["summary"] == {k: summary[k] for k in stored["summary"]}
+    assert len(stored["grasps"]) == 5 + 1 + 1 + 1
+    assert stored["config"]["seed"] == 2
+    assert "seed 002" in (out / "report.html").read_text()
+
+
+def test_the_text_output_puts_rates_beside_the_papers(capsys):
+    assert main(["plan-session", "--object", "mug", "--trials", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "peak-v session" in out and "paper  85 %" in out and "paper  84 %" in out
+
+
+def test_help_has_examples(capsys):
+    assert main(["plan-session", "--help"]) == 0
+    assert "grasplens plan-session --trials 2 --json" in capsys.readouterr().out
+
+
+def test_an_unknown_object_is_one_line(capsys):
+    assert main(["plan-session", "--object", "teapot", "--trials", "1"]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("error: session object 'teapot' is not a built-in")
+    assert err.count("\n") == 1
+
+
+def test_out_must_be_a_folder(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    assert main(["plan-session", "--trials", "1", "--out", str(blocker)]) == 2
+    err = capsys.readouterr().err
+    assert "'--out'" in err and "is a file" in err and err.count("\n") == 1
+
+
+def test_zero_trials_is_a_usage_error(capsys):
+    assert main(["plan-session", "--trials", "0"]) == 2
+    assert "--trials" in capsys.readouterr().err
