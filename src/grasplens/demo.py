@@ -1,9 +1,10 @@
 """The demo: every paper's experiment on built-in objects, summarised in one HTML report.
 
 Seed 001: the mug and box simulated in three contexts; seed 000: the soft hand on four planar
-shapes; seed 003: a small parameter sweep and the success predictor beside its baselines. It is
-the quick start of the README and a smoke test of the whole pipeline; later features add their
-sections to the same report.
+shapes; seed 003: a small parameter sweep and the success predictor beside its baselines; seed
+002: a power grasp planned on a rendered partial cloud and executed, and a short learning
+session. It is the quick start of the README and a smoke test of the whole pipeline; later
+features add their sections to the same report.
 """
 
 from __future__ import annotations
@@ -24,6 +25,10 @@ DEMO_OBJECTS = ("mug", "box")
 DEMO_CONTEXTS = ("free_float", "table:0", "table:1")
 #: Seed 000's experiment: the soft hand lowered onto four planar shapes on the table.
 SOFT_OBJECTS = ("triangle", "star", "blob", "zigzag")
+#: Seed 002: the object whose partial cloud is planned on, and the learning session's size
+#: (grasps per test session; 5x as many exploratory ones, as many per object overall).
+PLAN_OBJECT = "cylinder:0.03x0.12"
+SESSION_TRIALS = 2
 
 #: Called with a step's name and what it counts ("trials", "epochs"); entering it gives the
 #: step's ``progress(done, total)`` callback (or None).
@@ -39,6 +44,7 @@ def run_demo(
     soft_hypotheses: int = 150,
     sweep_samples: int = 1000,
     epochs: int = 1000,
+    session_trials: int = SESSION_TRIALS,
     seed: int = 0,
     workers: int | None = None,
     progress_factory: ProgressFactory | None = None,
@@ -50,7 +56,10 @@ def run_demo(
     ``soft_hypotheses`` grasps per shape. ``out/sweep``: seed 003's parameter sweep,
     ``sweep_samples`` lift-and-shake trials, on which the network (``epochs``), logistic
     regression and gradient boosting are trained; without PyTorch that section says how to
-    install it and the rest of the report is written as usual.
+    install it and the rest of the report is written as usual. Seed 002: a grasp planned on a
+    rendered partial cloud of :data:`PLAN_OBJECT` and executed with the three-finger hand, and a
+    learning session of ``session_trials`` grasps per test session (needs OpenGL for the
+    virtual camera; without it the section says why).
     """
     from grasplens.report import (
         simulation_meta,
@@ -81,6 +90,7 @@ def run_demo(
     sections += visual_sections(soft_folder)
     sections += _predictor_sections(out / "sweep", sweep_samples, epochs, seed, workers,
                                     progress_factory)  # fmt: skip
+    sections += _power_grasp_sections(session_trials, seed, progress_factory)
     return write_report(out / "report.html", "grasplens demo", sections, simulation_meta(folders))
 
 
@@ -113,3 +123,54 @@ def _predictor_sections(
     with bar as callback:
         study = run_study(folder, seed=seed, epochs=epochs, progress=callback)
     return fnn_sections(study)
+
+
+def _power_grasp_sections(
+    trials: int, seed: int, progress_factory: ProgressFactory | None
+) -> list[Section]:
+    """Seed 002: plan a grasp on a rendered partial cloud, execute it, and a short session."""
+    import numpy as np
+
+    from grasplens.errors import SimulationError
+    from grasplens.grippers import SDH2
+    from grasplens.planning import plan_grasp, simulated_cloud
+    from grasplens.planning.arm import build_arm
+    from grasplens.planning.execution import execute_grasp, plan_power_grasp
+    from grasplens.planning.session import SessionConfig, run_session, standing_context
+    from grasplens.report import Section, paragraph_html
+    from grasplens.report.planning import planning_sections
+    from grasplens.report.power_grasp import power_grasp_sections
+    from grasplens.sim.scene import build_scene
+
+    obj, context, _ = standing_context(PLAN_OBJECT)
+    try:
+        cloud = simulated_cloud(PLAN_OBJECT, seed=seed, context=context.name)
+    except SimulationError as exc:
+        title = "Power grasp on incomplete point clouds (seed 002)"
+        return [Section(title, paragraph_html(f"Not run: {exc}"))]
+    plan = plan_grasp(cloud.points, "explore", viewpoint=cloud.viewpoint, seed=seed)
+    sections = planning_sections(plan)
+    chosen, candidates = plan.chosen, plan.candidates
+    if chosen is not None and candidates is not None:
+        scene = build_scene(obj, SDH2, context)
+        rng = np.random.default_rng(seed)
+        pose, _notes = plan_power_grasp(scene, build_arm(), chosen.point, chosen.normal, rng)
+        if pose is not None:
+            region = int(candidates.region[chosen.candidate])
+            n_region = next(r.n_points for r in plan.regions if r.id == region)
+            done = execute_grasp(scene, pose.pose_world_tcp, n_region)
+            verdict = "held it through the lift" if done.lifted else f"ended in {done.outcome}"
+            sections.append(Section(
+                "The planned grasp, executed",
+                paragraph_html(
+                    f"The chosen grasp on {PLAN_OBJECT}, executed with the three-finger hand's "
+                    f"power preshape (ccyl) from a {pose.gap * 100:.0f} cm palm gap, "
+                    f"{verdict}; the fingers deviated {done.deviation:.3f} rad from their "
+                    f"commanded closing (the paper's measure: {done.measure:.2e} rad per region "
+                    "point)."
+                ),
+            ))  # fmt: skip
+    bar = progress_factory("demo grasp session", "grasps") if progress_factory else nullcontext()
+    with bar as callback:
+        session = run_session(SessionConfig.scaled(trials, seed=seed), progress=callback)
+    return sections + power_grasp_sections(session)

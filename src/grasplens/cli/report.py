@@ -63,13 +63,17 @@ def report(outs: tuple[str, ...], html_path: Path, source: str, title: str) -> N
               help="Seed 003: lift-and-shake trials of the parameter sweep.")  # fmt: skip
 @click.option("--epochs", type=click.IntRange(min=1), default=1000, show_default=True,
               help="Seed 003: the network's training epochs (the paper: 1000).")  # fmt: skip
+@click.option("--session-trials", type=click.IntRange(min=1), default=2, show_default=True,
+              help="Seed 002: grasps per test session of the learning session (the paper: "
+                   "20); 5x as many exploratory grasps.")  # fmt: skip
 @click.option("--seed", type=click.IntRange(min=0, max=2**32 - 1), default=0, show_default=True,
               help="Seed of the runs and the models (scikit-learn's range).")  # fmt: skip
 @click.option("--workers", type=click.IntRange(min=1), default=None,
               help="Worker processes (default: number of cores).")  # fmt: skip
 @click.option("--progress/--no-progress", default=True, show_default=True)
 def demo(out: Path, hypotheses: int, soft_hypotheses: int, sweep_samples: int, epochs: int,
-         seed: int, workers: int | None, progress: bool) -> None:  # fmt: skip
+         session_trials: int, seed: int, workers: int | None,
+         progress: bool) -> None:  # fmt: skip
     """Run both papers' experiments on built-in objects and write one HTML report.
 
     Seed 001: the mug and the box with the parallel jaw in free_float, table:0 and table:1
@@ -80,6 +84,8 @@ def demo(out: Path, hypotheses: int, soft_hypotheses: int, sweep_samples: int, e
     Seed 003: a parameter sweep (OUT/sweep; position, force, angle, object type, each labelled
     by a lift-and-shake trial) and the success predictor beside logistic regression and
     gradient boosting, with the paper's figures (needs PyTorch: pip install 'grasplens[nn]').
+    Seed 002: a power grasp planned on a rendered partial cloud of a cylinder and executed with
+    the three-finger hand, then a short learning session (needs OpenGL: MUJOCO_GL=egl).
     Writes OUT/report.html. Rerunning resumes.
 
     \b
@@ -91,7 +97,8 @@ def demo(out: Path, hypotheses: int, soft_hypotheses: int, sweep_samples: int, e
     from grasplens.demo import run_demo
 
     path = run_demo(out, hypotheses=hypotheses, soft_hypotheses=soft_hypotheses,
-                    sweep_samples=sweep_samples, epochs=epochs, seed=seed, workers=workers,
+                    sweep_samples=sweep_samples, epochs=epochs,
+                    session_trials=session_trials, seed=seed, workers=workers,
                     progress_factory=lambda name, unit: Progress(name, enabled=progress,
                                                                  unit=unit))  # fmt: skip
     click.echo(f"report: {path}")
