@@ -133,6 +133,28 @@ def test_a_missing_cloud_and_a_bad_model_are_one_line_errors(tmp_path, capsys):
     assert main(["plan", str(path), "--lssvm", str(tmp_path / "m.json")]) == 1
     assert "is not readable JSON" in capsys.readouterr().err
     assert main(["plan", str(path), "--lssvm", str(tmp_path / "missing.json")]) == 1
-    assert (
-        "does not exist; expected the JSON of LSSVMRegressor.to_dict()" in capsys.readouterr().err
-    )
+    assert "does not exist; expected the lssvm.json (or session.json)" in capsys.readouterr().err
+
+
+def test_plan_of_a_simulated_view_uses_the_learned_model_of_a_session(tmp_path, capsys):
+    """--simulate renders the cloud; --lssvm takes plan-session's lssvm.json or session.json,
+    and the learned v(p) enters the candidates' scores."""
+    from grasplens.learn.lssvm import LSSVMRegressor
+
+    model = LSSVMRegressor(gamma=1.0, sigma=0.01).fit([[0.0], [0.01], [0.05]], [0.0, 1.0, 0.0])
+    (tmp_path / "lssvm.json").write_text(json.dumps(model.to_dict()))
+    (tmp_path / "session.json").write_text(json.dumps({"model": model.to_dict(), "grasps": []}))
+    runs = {}
+    for name in ("none", "lssvm.json", "session.json"):
+        extra = [] if name == "none" else ["--lssvm", str(tmp_path / name)]
+        argv = ["plan", "--simulate", "cylinder:0.03x0.12", "--task", "explore", "--json"]
+        assert main([*argv, *extra]) == 0
+        runs[name] = json.loads(capsys.readouterr().out)
+    plan = runs["lssvm.json"]
+    assert plan["source"].startswith("a simulated depth camera's view of cylinder:0.03x0.12")
+    assert plan["bbox"]["size"][2] == pytest.approx(0.12, abs=0.01)
+    learned = [c["learned_term"] for c in plan["candidates"]]
+    expected = np.clip(model.predict([[c["curvature"]] for c in plan["candidates"]]), 0, 1)
+    np.testing.assert_allclose(learned, expected, atol=1e-9)
+    assert runs["session.json"]["candidates"] == plan["candidates"]
+    assert all(c["learned_term"] == 0.5 for c in runs["none"]["candidates"])  # the prior

@@ -18,9 +18,10 @@ def test_a_tiny_session_writes_its_files_and_prints_json(tmp_path, capsys):
     summary = json.loads(capsys.readouterr().out)
     assert summary["paper"]["peak_success"] == 0.85
     assert set(summary["overall_per_object"]) == {"mug"}
-    for name in ("session.json", "report.html", "curve.png", "grasp.png"):
+    for name in ("session.json", "lssvm.json", "report.html", "curve.png", "grasp.png"):
         assert (out / name).is_file(), name
     stored = json.loads((out / "session.json").read_text())
+    assert json.loads((out / "lssvm.json").read_text()) == stored["model"]  # for plan --lssvm
     assert stored["summary"] == {k: summary[k] for k in stored["summary"]}
     assert len(stored["grasps"]) == 5 + 1 + 1 + 1
     assert stored["config"]["seed"] == 2

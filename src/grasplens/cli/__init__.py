@@ -10,8 +10,9 @@ registers its commands: :mod:`~grasplens.cli.objects` (``objects``),
 :mod:`~grasplens.cli.simulate` (``simulate``, ``robustness``), :mod:`~grasplens.cli.db`
 (``db``), :mod:`~grasplens.cli.transfer` (``transfer``), :mod:`~grasplens.cli.learn`
 (``metrics``, ``train``, ``explain``), :mod:`~grasplens.cli.sweep` (``sweep``),
-:mod:`~grasplens.cli.fnn` (``train-fnn``, ``predict``, ``best``) and :mod:`~grasplens.cli.report`
-(``report``, ``demo``).
+:mod:`~grasplens.cli.fnn` (``train-fnn``, ``predict``, ``best``), :mod:`~grasplens.cli.plan`
+(``plan``), :mod:`~grasplens.cli.plan_session` (``plan-session``) and
+:mod:`~grasplens.cli.report` (``report``, ``demo``).
 """
 
 from grasplens.cli import (  # noqa: F401

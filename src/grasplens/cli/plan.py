@@ -62,11 +62,13 @@ def _read_lssvm(path: Path | None) -> Any:
         data = json.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise LearnError(
-            f"LS-SVM model {str(path)!r} does not exist; expected the JSON of "
-            "LSSVMRegressor.to_dict()"
+            f"LS-SVM model {str(path)!r} does not exist; expected the lssvm.json (or "
+            "session.json) that `grasplens plan-session --out` writes"
         ) from None
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise LearnError(f"LS-SVM model {str(path)!r} is not readable JSON: {exc}") from exc
+    if isinstance(data, dict) and isinstance(data.get("model"), dict):  # a session.json
+        data = data["model"]
     return LSSVMRegressor.from_dict(data)
 
 
@@ -77,22 +79,32 @@ def _input_cloud(
     stereo: tuple[Path, Path] | None,
     calib: Path | None,
     pose: Any,
-) -> tuple[Any, str]:
-    """(the cloud (n, 3) in the world frame, a description of where it came from)."""
-    given = [name for name, v in (("CLOUD", cloud), ("--depth", depth), ("--stereo", stereo))
-             if v is not None]  # fmt: skip
+    simulate: str | None = None,
+    seed: int = 0,
+) -> tuple[Any, str, Any]:
+    """(the cloud (n, 3) in the world frame, a description of where it came from, the camera's
+    position when the input knows it, else None)."""
+    given = [name for name, v in (("CLOUD", cloud), ("--depth", depth), ("--stereo", stereo),
+                                  ("--simulate", simulate)) if v is not None]  # fmt: skip
     if len(given) != 1:
         raise click.UsageError(
-            "give one input: a CLOUD file, --depth DEPTH.png --intrinsics K.json, or --stereo "
-            f"LEFT RIGHT --calib CALIB.json (got {', '.join(given) or 'none'})"
+            "give one input: a CLOUD file, --depth DEPTH.png --intrinsics K.json, --stereo "
+            "LEFT RIGHT --calib CALIB.json, or --simulate OBJECT "
+            f"(got {', '.join(given) or 'none'})"
         )
+    if simulate is not None:
+        from grasplens.planning import simulated_cloud
+
+        seen = simulated_cloud(simulate, seed=seed)
+        source = f"a simulated depth camera's view of {simulate} on the table ({seen.context})"
+        return seen.points, source, seen.viewpoint
     if cloud is not None:
         from grasplens.perception import read_cloud
 
         points = read_cloud(cloud)
         if pose is not None:
             points = pose.apply(points)
-        return points, str(cloud)
+        return points, str(cloud), None
     if pose is None:
         raise click.UsageError(
             f"{given[0]} gives a cloud in the camera's frame; pass --camera-pose "
@@ -104,7 +116,8 @@ def _input_cloud(
         from grasplens.perception.depth import depth_to_cloud, read_depth_png, read_intrinsics
 
         image = read_depth_png(depth)
-        return depth_to_cloud(image, read_intrinsics(intrinsics), pose_world_cam=pose), str(depth)
+        cloud_world = depth_to_cloud(image, read_intrinsics(intrinsics), pose_world_cam=pose)
+        return cloud_world, str(depth), None
     assert stereo is not None
     if calib is None:
         raise click.UsageError("--stereo needs --calib CALIB.json (fx, cx, cy, baseline)")
@@ -116,9 +129,8 @@ def _input_cloud(
 
     left, right = read_stereo_pair(*stereo)
     calibration = read_stereo_calibration(calib)
-    return stereo_to_cloud(
-        left, right, calibration, pose_world_cam=pose
-    ), f"{stereo[0]} + {stereo[1]}"
+    cloud_world = stereo_to_cloud(left, right, calibration, pose_world_cam=pose)
+    return cloud_world, f"{stereo[0]} + {stereo[1]}", None
 
 
 @cli.command()
@@ -134,6 +146,9 @@ def _input_cloud(
               metavar="LEFT RIGHT", help="A rectified stereo pair (instead of CLOUD).")  # fmt: skip
 @click.option("--calib", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help='JSON {"fx", "cx", "cy", "baseline"} (pixels, m), for --stereo.')  # fmt: skip
+@click.option("--simulate", default=None, metavar="OBJECT",
+              help="Instead of CLOUD: what a simulated depth camera sees of a built-in "
+                   "object on the table (e.g. cylinder:0.03x0.12), noise from --seed.")  # fmt: skip
 @click.option("--camera-pose", default=None, metavar="X,Y,Z,QW,QX,QY,QZ",
               help="The camera's pose in the table's frame (m, unit quaternion wxyz); needed "
                    "for --depth and --stereo, moves a camera-frame CLOUD.")  # fmt: skip
@@ -153,15 +168,17 @@ def _input_cloud(
     help="Widest object the hand closes round, m (default: the SDH-2's open ccyl).",
 )
 @click.option("--lssvm", "lssvm_path", type=click.Path(dir_okay=False, path_type=Path),
-              default=None, help="A learned curvature model (LSSVMRegressor.to_dict JSON) for "
-              "v(p); default the neutral prior 0.5.")  # fmt: skip
+              default=None, help="The learned curvature model for v(p): lssvm.json or "
+              "session.json of `grasplens plan-session --out`; default the neutral prior "
+              "0.5.")  # fmt: skip
 @click.option("--json", "as_json", is_flag=True, help="Print the plan as JSON.")
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Folder for plan.json, plan_views.png and report.html.")  # fmt: skip
 def plan(cloud: Path | None, task: str, depth: Path | None, intrinsics: Path | None,
          stereo: tuple[Path, Path] | None, calib: Path | None, camera_pose: str | None,
          viewpoint: str | None, n: int, m: int, seed: int, max_span: float | None,
-         lssvm_path: Path | None, as_json: bool, out: Path | None) -> None:  # fmt: skip
+         lssvm_path: Path | None, as_json: bool, out: Path | None,
+         simulate: str | None) -> None:  # fmt: skip
     """Plan a power grasp of the object on the table: its size, smooth regions, ranked
     candidate points, and the hand pose and arm joints of highest manipulability.
 
@@ -171,7 +188,9 @@ def plan(cloud: Path | None, task: str, depth: Path | None, intrinsics: Path | N
 
     \b
     Examples:
+      grasplens plan --simulate cylinder:0.03x0.12 --task explore --out plan-out
       grasplens plan scan.ply --task explore --viewpoint -0.35,-0.05,0.4
+      grasplens plan scan.ply --lssvm session-out/lssvm.json
       grasplens plan scan.ply --json > plan.json
       grasplens plan --depth depth.png --intrinsics K.json \\
           --camera-pose -0.35,-0.05,0.4,0.286,-0.699,0.606,-0.248 --out plan-out
@@ -182,9 +201,12 @@ def plan(cloud: Path | None, task: str, depth: Path | None, intrinsics: Path | N
 
     pose = _camera_pose(camera_pose)
     vp = _floats(viewpoint, 3, "--viewpoint")
-    points, source = _input_cloud(cloud, depth, intrinsics, stereo, calib, pose)
+    points, source, camera = _input_cloud(cloud, depth, intrinsics, stereo, calib, pose,
+                                          simulate, seed)  # fmt: skip
     if vp is None and pose is not None:
         vp = [float(v) for v in pose.translation]
+    if vp is None and camera is not None:
+        vp = [float(v) for v in camera]
     eye = None if vp is None else (vp[0], vp[1], vp[2])
     result = plan_grasp(points, task, viewpoint=eye, n=n, m=m, seed=seed, max_span=max_span,
                         lssvm=_read_lssvm(lssvm_path))  # fmt: skip

@@ -2,19 +2,27 @@
 
 The protocol is :func:`grasplens.planning.session.run_session`; the pictures and the report
 section :mod:`grasplens.report.power_grasp`. This module parses the options, shows progress,
-prints the rates beside the paper's and writes session.json, report.html and the PNGs.
+prints the rates beside the paper's and writes session.json, the learned model (lssvm.json,
+which ``grasplens plan --lssvm`` reads), report.html and the PNGs.
 """
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
 
 from grasplens.cli.common import Progress, cli, echo_json
 
-__all__ = ["plan_session"]
+if TYPE_CHECKING:
+    from grasplens.planning.session import SessionResult
+
+__all__ = ["LSSVM_JSON", "plan_session"]
+
+#: The learned curvature model, LSSVMRegressor.to_dict() as JSON.
+LSSVM_JSON = "lssvm.json"
 
 
 @cli.command("plan-session")
@@ -110,10 +118,10 @@ def plan_session(
     if not summary["peaks_beat_lows"]:
         click.echo("note: the peak session did not succeed more often than the low session")
     if out is not None:
-        click.echo(f"wrote {out / 'session.json'} and {out / 'report.html'}")
+        click.echo(f"wrote session.json, {LSSVM_JSON} (for plan --lssvm) and report.html -> {out}")
 
 
-def _write(session, out: Path) -> None:  # type: ignore[no-untyped-def]
+def _write(session: SessionResult, out: Path) -> None:
     from grasplens._files import write_atomic
     from grasplens.errors import ReportError
     from grasplens.figures import figure_to_png
@@ -123,6 +131,8 @@ def _write(session, out: Path) -> None:  # type: ignore[no-untyped-def]
     try:
         out.mkdir(parents=True, exist_ok=True)
         write_atomic(out / "session.json", json.dumps(session.to_dict(), indent=1))
+        # the learned v(p) alone, for `grasplens plan --lssvm OUT/lssvm.json`
+        write_atomic(out / LSSVM_JSON, json.dumps(session.model.to_dict(), indent=1))
         write_atomic(out / "curve.png", figure_to_png(curve_figure(session)))
         png = grasp_picture(session)
         if png is not None:
