@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -393,15 +394,23 @@ def _close(scene: Scene, preshape: str) -> _Closed:
     return _Closed(plan, steps, contacts, measured)
 
 
-def _shake(
-    scene: Scene, v: TrialViews, plan: TrialPlan, rel0: list[float], steps: int, base: dict
+def _move_watching(
+    scene: Scene,
+    v: TrialViews,
+    speeds: np.ndarray,
+    rel0: list[float],
+    limit: float,
+    steps: int,
+    base: dict,
+    reason: Callable[[float], str],
 ) -> TrialResult | None:
-    """Shake the held object up and down (:class:`grasplens.sim.scene.Shake`); a failure_dropped
-    result as soon as it has moved more than the drop tolerance relative to the TCP since the
-    lift began, None if it stayed. Raises _SimFailure."""
-    m, d = scene.model, scene.data
-    lift_actuator, limit = scene.lift_actuator, scene.options.drop_tolerance
-    for k, speed in enumerate(plan.shake_speeds.tolist()):
+    """Drive the lift actuator chunk by chunk at ``speeds`` (m/s, one per chunk of
+    _CHECK_EVERY steps) and watch the object: a failure_dropped result (``reason(drift)``) as
+    soon as its centre of mass has moved more than ``limit`` m relative to the TCP since
+    ``rel0`` (3 floats, TCP frame); None if it stayed. ``steps`` were taken before. Raises
+    _SimFailure."""
+    m, d, lift_actuator = scene.model, scene.data, scene.lift_actuator
+    for k, speed in enumerate(speeds.tolist()):
         v.ctrl[lift_actuator] = speed
         mujoco.mj_step(m, d, _CHECK_EVERY)
         _check_speed(v)
@@ -409,8 +418,7 @@ def _shake(
         if drift > limit:
             return TrialResult(
                 "failure_dropped",
-                reason=f"dropped while shaking: moved {drift * 1000:.0f} mm relative to the "
-                "gripper",
+                reason=reason(drift),
                 sim_time=d.time,
                 steps=steps + (k + 1) * _CHECK_EVERY,
                 disp_lift=drift,
@@ -420,6 +428,14 @@ def _shake(
     return None
 
 
+def _left_behind(drift: float) -> str:
+    return "object left behind during the lift"
+
+
+def _shaken_off(drift: float) -> str:
+    return f"dropped while shaking: moved {drift * 1000:.0f} mm relative to the gripper"
+
+
 def _lift_and_hold(scene: Scene, closed: _Closed) -> TrialResult:
     """Lift along world +z on a minimum-jerk profile (chunk by chunk, see _trial_plan), hold,
     and judge. Raises _SimFailure."""
@@ -427,27 +443,18 @@ def _lift_and_hold(scene: Scene, closed: _Closed) -> TrialResult:
     v, plan, steps, base = trial_views(scene), closed.plan, closed.steps, closed.measured
     rel0 = _object_in_tcp(v)
     rel0_list = rel0.tolist()  # math.dist reads floats, faster from a list than from an array
-    lift_actuator, drop_limit = scene.lift_actuator, 2 * opts.drop_tolerance
-    for k, speed in enumerate(plan.lift_speeds.tolist()):
-        v.ctrl[lift_actuator] = speed
-        mujoco.mj_step(m, d, _CHECK_EVERY)
-        _check_speed(v)
-        drift = math.dist(_object_in_tcp(v).tolist(), rel0_list)
-        if drift > drop_limit:
-            return TrialResult(
-                "failure_dropped",
-                reason="object left behind during the lift",
-                sim_time=d.time,
-                steps=steps + (k + 1) * _CHECK_EVERY,
-                disp_lift=drift,
-                **base,
-            )
-    v.ctrl[lift_actuator] = 0.0
+    # The lift allows twice the drop tolerance (the grip settles as it accelerates); the shake
+    # (Shake, after the hold; none by default) the tolerance itself.
+    dropped = _move_watching(scene, v, plan.lift_speeds, rel0_list, 2 * opts.drop_tolerance,
+                             steps, base, _left_behind)  # fmt: skip
+    if dropped is not None:
+        return dropped
     mujoco.mj_step(m, d, plan.hold_steps)
     steps += len(plan.lift_speeds) * _CHECK_EVERY + plan.hold_steps
     _check_physics(v)
     if len(plan.shake_speeds):
-        dropped = _shake(scene, v, plan, rel0_list, steps, base)
+        dropped = _move_watching(scene, v, plan.shake_speeds, rel0_list, opts.drop_tolerance,
+                                 steps, base, _shaken_off)  # fmt: skip
         if dropped is not None:
             return dropped
         steps += len(plan.shake_speeds) * _CHECK_EVERY
