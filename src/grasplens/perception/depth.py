@@ -163,37 +163,48 @@ def write_depth_png(
     write_atomic(Path(path), encoded.tobytes())
 
 
-def read_intrinsics(path: str | os.PathLike[str]) -> Intrinsics:
-    """Intrinsics from a JSON object with fx, fy, cx, cy (pixels) and optional width, height."""
-    file = Path(path)
+def _read_json_object(
+    file: Path, what: str, required: tuple[str, ...], optional: tuple[str, ...], example: str
+) -> dict:
+    """The JSON object in ``file`` with every ``required`` key and no key outside ``required``
+    and ``optional``; a PerceptionError names ``what`` and the file otherwise."""
+    expected = ", ".join(required) + (f" and optionally {', '.join(optional)}" if optional else "")
     try:
         data = json.loads(file.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise PerceptionError(
-            f"intrinsics file {str(file)!r} does not exist; expected JSON with fx, fy, cx, cy"
+            f"{what} {str(file)!r} does not exist; expected JSON with {', '.join(required)}"
         ) from None
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise PerceptionError(f"intrinsics file {str(file)!r} is not readable JSON: {exc}") from exc
+        raise PerceptionError(f"{what} {str(file)!r} is not readable JSON: {exc}") from exc
     if not isinstance(data, dict):
         raise PerceptionError(
-            f"intrinsics file {str(file)!r} holds a {type(data).__name__}; expected an object "
-            'like {"fx": 525, "fy": 525, "cx": 319.5, "cy": 239.5}'
+            f"{what} {str(file)!r} holds a {type(data).__name__}; expected an object like {example}"
         )
-    missing = [k for k in _INTRINSIC_KEYS if k not in data]
+    missing = [k for k in required if k not in data]
     if missing:
         raise PerceptionError(
-            f"intrinsics file {str(file)!r} lacks {', '.join(missing)}; expected keys fx, fy, "
-            "cx, cy (pixels) and optionally width, height"
+            f"{what} {str(file)!r} lacks {', '.join(missing)}; expected keys {expected}"
         )
-    unknown = sorted(set(data) - set(_INTRINSIC_KEYS) - {"width", "height"})
+    unknown = sorted(set(data) - set(required) - set(optional))
     if unknown:
         raise PerceptionError(
-            f"intrinsics file {str(file)!r} has unknown keys {', '.join(unknown)}; expected "
-            "fx, fy, cx, cy, width, height"
+            f"{what} {str(file)!r} has unknown keys {', '.join(unknown)}; expected keys {expected}"
         )
+    return data
+
+
+def read_intrinsics(path: str | os.PathLike[str]) -> Intrinsics:
+    """Intrinsics from a JSON object with fx, fy, cx, cy (pixels) and optional width, height."""
+    file = Path(path)
+    data = _read_json_object(
+        file,
+        "intrinsics file",
+        _INTRINSIC_KEYS,
+        ("width", "height"),
+        '{"fx": 525, "fy": 525, "cx": 319.5, "cy": 239.5}',
+    )
     try:
-        return Intrinsics(
-            **{k: data[k] for k in (*_INTRINSIC_KEYS, "width", "height") if k in data}
-        )
+        return Intrinsics(**data)
     except PerceptionError as exc:
         raise PerceptionError(f"intrinsics file {str(file)!r}: {exc}") from None

@@ -14,7 +14,6 @@ offset along the left one's +x): :class:`StereoCalibration`, read from JSON by
 
 from __future__ import annotations
 
-import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,7 +23,7 @@ import numpy as np
 
 from grasplens.geometry.se3 import SE3
 from grasplens.perception.clouds import PerceptionError
-from grasplens.perception.depth import Intrinsics, depth_to_cloud
+from grasplens.perception.depth import Intrinsics, _is_number, _read_json_object, depth_to_cloud
 
 __all__ = [
     "SGBM_MODES",
@@ -45,10 +44,6 @@ SGBM_MODES = {
     "3way": cv2.STEREO_SGBM_MODE_SGBM_3WAY,
 }
 _CALIBRATION_KEYS = ("fx", "cx", "cy", "baseline")
-
-
-def _is_number(value: object) -> bool:
-    return isinstance(value, int | float | np.floating | np.integer) and not isinstance(value, bool)
 
 
 @dataclass(frozen=True)
@@ -137,34 +132,15 @@ class StereoCalibration:
 def read_stereo_calibration(path: str | os.PathLike[str]) -> StereoCalibration:
     """A calibration from a JSON object with fx, cx, cy (pixels), baseline (m), optional fy."""
     file = Path(path)
+    data = _read_json_object(
+        file,
+        "stereo calibration",
+        _CALIBRATION_KEYS,
+        ("fy",),
+        '{"fx": 500, "cx": 319.5, "cy": 239.5, "baseline": 0.068}',
+    )
     try:
-        data = json.loads(file.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise PerceptionError(
-            f"stereo calibration {str(file)!r} does not exist; expected JSON with fx, cx, cy, "
-            "baseline"
-        ) from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise PerceptionError(
-            f"stereo calibration {str(file)!r} is not readable JSON: {exc}"
-        ) from exc
-    if not isinstance(data, dict):
-        raise PerceptionError(
-            f"stereo calibration {str(file)!r} holds a {type(data).__name__}; expected an "
-            'object like {"fx": 500, "cx": 319.5, "cy": 239.5, "baseline": 0.068}'
-        )
-    missing = [k for k in _CALIBRATION_KEYS if k not in data]
-    unknown = sorted(set(data) - set(_CALIBRATION_KEYS) - {"fy"})
-    if missing or unknown:
-        what = (
-            f"lacks {', '.join(missing)}" if missing else f"has unknown keys {', '.join(unknown)}"
-        )
-        raise PerceptionError(
-            f"stereo calibration {str(file)!r} {what}; expected keys fx, cx, cy (pixels), "
-            "baseline (m) and optionally fy"
-        )
-    try:
-        return StereoCalibration(**{k: data[k] for k in (*_CALIBRATION_KEYS, "fy") if k in data})
+        return StereoCalibration(**data)
     except PerceptionError as exc:
         raise PerceptionError(f"stereo calibration {str(file)!r}: {exc}") from None
 
