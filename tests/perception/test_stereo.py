@@ -158,3 +158,52 @@ def test_pairs_of_different_sizes_or_types_are_refused(tmp_path):
     cv2.imwrite(str(tmp_path / "r.png"), right)
     a, b = read_stereo_pair(tmp_path / "l.png", tmp_path / "r.png")
     assert a.shape == b.shape == (*left.shape, 3)
+
+
+def test_images_too_narrow_for_the_disparity_search_are_refused_by_name():
+    left, right = _shifted_pair(5, shape=(40, 64))
+    with pytest.raises(
+        PerceptionError, match=r"64 pixels wide; .*num_disparities=64 .*at least 67"
+    ):
+        disparity_sgbm(left, right, SGBMParams(num_disparities=64, block_size=5))
+    calibration = StereoCalibration(fx=100.0, cx=31.5, cy=19.5, baseline=0.06)
+    with pytest.raises(PerceptionError, match="smaller num_disparities"):
+        stereo_to_cloud(left, right, calibration)
+    # one column more than needed is matched
+    assert disparity_sgbm(left[:, :35], right[:, :35], SGBMParams(num_disparities=32)).shape == (
+        40,
+        35,
+    )
+
+
+def test_images_of_other_channel_counts_or_types_are_refused():
+    left, right = _shifted_pair(5)
+    rgba = np.dstack([left] * 4)
+    with pytest.raises(
+        PerceptionError, match=r"left stereo image is uint8 of shape \(96, 160, 4\)"
+    ):
+        disparity_sgbm(rgba, rgba)
+    with pytest.raises(PerceptionError, match="left stereo image is a list; expected a numpy"):
+        disparity_sgbm(left.tolist(), right)
+
+
+@pytest.mark.parametrize(
+    ("fx", "baseline", "match"),
+    [(-200.0, 0.05, "fx=-200.0"), (200.0, 0.0, "baseline=0.0"), (np.nan, 0.05, "fx=nan")],
+)
+def test_disparity_to_depth_refuses_a_non_positive_focal_length_or_baseline(fx, baseline, match):
+    with pytest.raises(PerceptionError, match=match):
+        disparity_to_depth(np.full((2, 2), 4.0), fx=fx, baseline=baseline)
+
+
+@pytest.mark.parametrize(
+    ("settings", "match"),
+    [
+        ({"num_disparities": 32.0}, "num_disparities=32.0; expected an integer"),
+        ({"block_size": True}, "block_size=True; expected an integer"),
+        ({"p1": 1.5}, "p1=1.5; expected an integer or None"),
+    ],
+)
+def test_non_integer_matcher_settings_are_refused(settings, match):
+    with pytest.raises(PerceptionError, match=match):
+        SGBMParams(**settings)

@@ -79,6 +79,25 @@ class SGBMParams:
     mode: str = "sgbm"
 
     def __post_init__(self) -> None:
+        for name in (
+            "min_disparity",
+            "num_disparities",
+            "block_size",
+            "uniqueness_ratio",
+            "speckle_window_size",
+            "speckle_range",
+            "disp12_max_diff",
+            "pre_filter_cap",
+        ):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | np.integer):
+                raise PerceptionError(f"SGBM {name}={value!r}; expected an integer")
+        for name in ("p1", "p2"):
+            value = getattr(self, name)
+            if value is not None and (
+                isinstance(value, bool) or not isinstance(value, int | np.integer)
+            ):
+                raise PerceptionError(f"SGBM {name}={value!r}; expected an integer or None")
         if self.num_disparities < 16 or self.num_disparities % 16:
             raise PerceptionError(
                 f"SGBM num_disparities={self.num_disparities!r}; expected a positive multiple of 16"
@@ -167,9 +186,14 @@ def read_stereo_pair(
     return images[0], images[1]
 
 
-def _check_pair(left: np.ndarray, right: np.ndarray) -> None:
+def _check_pair(left: np.ndarray, right: np.ndarray, params: SGBMParams) -> None:
     for name, image in (("left", left), ("right", right)):
-        if image.dtype != np.uint8 or image.ndim not in (2, 3):
+        if not isinstance(image, np.ndarray):
+            raise PerceptionError(
+                f"{name} stereo image is a {type(image).__name__}; expected a numpy uint8 "
+                "(h, w) grey or (h, w, 3) colour image"
+            )
+        if image.dtype != np.uint8 or image.ndim not in (2, 3) or image.shape[2:] not in ((), (3,)):
             raise PerceptionError(
                 f"{name} stereo image is {image.dtype} of shape {image.shape}; expected uint8 "
                 "(h, w) grey or (h, w, 3) colour"
@@ -178,6 +202,17 @@ def _check_pair(left: np.ndarray, right: np.ndarray) -> None:
         raise PerceptionError(
             f"stereo images differ in shape ({left.shape} and {right.shape}); expected a "
             "rectified pair of one size"
+        )
+    # OpenCV refuses (with its own assertion) images too narrow for the disparity search plus
+    # half the window: the matcher needs at least one column it can match.
+    width = left.shape[1]
+    needed = params.min_disparity + params.num_disparities + params.block_size // 2 + 1
+    if width < needed:
+        raise PerceptionError(
+            f"stereo images are {width} pixels wide; SGBM with min_disparity="
+            f"{params.min_disparity}, num_disparities={params.num_disparities} and block_size="
+            f"{params.block_size} needs at least {needed}: pass wider images or a smaller "
+            "num_disparities (SGBMParams)"
         )
 
 
@@ -189,7 +224,7 @@ def disparity_sgbm(
     left, right : (h, w) or (h, w, 3) uint8, a rectified pair (rows aligned; a point at column
     u in the left image is at u - disparity in the right one).
     """
-    _check_pair(left, right)
+    _check_pair(left, right, params)
     p1, p2 = params.penalties
     matcher = cv2.StereoSGBM.create(
         minDisparity=params.min_disparity,
@@ -214,6 +249,12 @@ def disparity_sgbm(
 def disparity_to_depth(disparity: np.ndarray, fx: float, baseline: float) -> np.ndarray:
     """Depth z = fx · baseline / disparity: (h, w) float32, m; 0 where the disparity is NaN or
     not positive. disparity : (h, w) float, pixels. fx : pixels. baseline : m."""
+    for name, value in (("fx", fx), ("baseline", baseline)):
+        if not (_is_number(value) and np.isfinite(value) and value > 0):
+            raise PerceptionError(
+                f"disparity_to_depth {name}={value!r}; expected a positive number "
+                "(fx in pixels, baseline in m)"
+            )
     d = np.asarray(disparity, dtype=np.float64)
     valid = np.isfinite(d) & (d > 0)
     depth = np.zeros(d.shape, dtype=np.float64)
