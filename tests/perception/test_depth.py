@@ -129,3 +129,29 @@ def test_bad_intrinsics_files_are_refused_naming_file_and_value(tmp_path, conten
 def test_a_missing_intrinsics_file_is_named(tmp_path):
     with pytest.raises(PerceptionError, match="nope.json' does not exist; expected JSON with fx"):
         read_intrinsics(tmp_path / "nope.json")
+
+
+@pytest.mark.parametrize("scale", [0.0, -0.001, float("nan")])
+def test_a_non_positive_png_scale_is_refused(tmp_path, scale):
+    # before: scale 0 divided by zero, a negative one wrote an all-zero image without a word
+    with pytest.raises(PerceptionError, match=r"depth PNG scale=.*expected a positive number"):
+        write_depth_png(tmp_path / "d.png", np.ones((4, 4)), scale=scale)
+    write_depth_png(tmp_path / "ok.png", np.ones((4, 4)))
+    with pytest.raises(PerceptionError, match=r"depth PNG scale=.*expected a positive number"):
+        read_depth_png(tmp_path / "ok.png", scale=scale)
+
+
+def test_writing_a_depth_png_where_it_cannot_go_names_the_path(tmp_path):
+    with pytest.raises(PerceptionError, match=r"nope/d.png' cannot be written"):
+        write_depth_png(tmp_path / "nope" / "d.png", np.ones((4, 4)))
+    with pytest.raises(PerceptionError, match=r"shape \(0, 4\) has no pixels"):
+        write_depth_png(tmp_path / "e.png", np.ones((0, 4)))
+
+
+def test_bad_depth_values_and_max_depth_are_refused():
+    with pytest.raises(PerceptionError, match="depth image cannot be read as numbers"):
+        depth_to_cloud([["a", "b"]], K)
+    for bad in (0.0, -1.0, float("nan")):
+        # before: an empty cloud, as if the camera had seen nothing
+        with pytest.raises(PerceptionError, match=r"max_depth=.*expected a positive number \(m\)"):
+            depth_to_cloud(np.ones((48, 64)), K, max_depth=bad)

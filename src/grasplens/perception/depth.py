@@ -42,6 +42,26 @@ def _is_number(value: object) -> bool:
     return isinstance(value, int | float | np.floating | np.integer) and not isinstance(value, bool)
 
 
+def _positive(value: object, name: str, unit: str) -> float:
+    """``value`` as a float when it is a finite number > 0, else a PerceptionError naming it."""
+    if not (_is_number(value) and np.isfinite(value) and value > 0):  # type: ignore[arg-type]
+        raise PerceptionError(f"{name}={value!r}; expected a positive number ({unit})")
+    return float(value)  # type: ignore[arg-type]
+
+
+def _depth_array(depth: object) -> np.ndarray:
+    """A caller's depth image as (h, w) float64, or a PerceptionError."""
+    try:
+        z = np.asarray(depth, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise PerceptionError(
+            f"depth image cannot be read as numbers ({exc}); expected (height, width) floats, m"
+        ) from exc
+    if z.ndim != 2:
+        raise PerceptionError(f"depth image of shape {z.shape}; expected (height, width)")
+    return z
+
+
 @dataclass(frozen=True)
 class Intrinsics:
     """A pinhole camera's intrinsics, pixels: focal lengths fx, fy > 0, principal point cx, cy.
@@ -96,9 +116,9 @@ def depth_to_cloud(
     depths above ``max_depth`` (m) when given. A pixel (u, v) at depth z is the point
     ((u - cx) z / fx, (v - cy) z / fy, z).
     """
-    z = np.asarray(depth, dtype=np.float64)
-    if z.ndim != 2:
-        raise PerceptionError(f"depth image of shape {z.shape}; expected (height, width)")
+    z = _depth_array(depth)
+    if max_depth is not None:
+        _positive(max_depth, "max_depth", "m")
     h, w = z.shape
     expected = (intrinsics.height, intrinsics.width)
     if None not in expected and expected != (h, w):
@@ -126,6 +146,7 @@ def read_depth_png(path: str | os.PathLike[str], *, scale: float = DEPTH_PNG_SCA
     colour of them).
     """
     file = Path(path)
+    _positive(scale, "depth PNG scale", "m per unit, e.g. 0.001 for millimetres")
     if not file.is_file():
         raise PerceptionError(f"depth image {str(file)!r} does not exist; expected a 16-bit PNG")
     image = cv2.imread(str(file), cv2.IMREAD_UNCHANGED)
@@ -149,9 +170,10 @@ def write_depth_png(
 
     0, NaN and inf become 0 (no measurement); depths beyond 65535 x ``scale`` are refused.
     """
-    z = np.asarray(depth, dtype=np.float64)
-    if z.ndim != 2:
-        raise PerceptionError(f"depth image of shape {z.shape}; expected (height, width)")
+    z = _depth_array(depth)
+    _positive(scale, "depth PNG scale", "m per unit, e.g. 0.001 for millimetres")
+    if z.size == 0:
+        raise PerceptionError(f"depth image of shape {z.shape} has no pixels; expected h, w >= 1")
     units = np.where(np.isfinite(z) & (z > 0), np.round(z / scale), 0.0)
     if units.max(initial=0.0) > np.iinfo(np.uint16).max:
         raise PerceptionError(
@@ -159,8 +181,14 @@ def write_depth_png(
             f"unit (at most {np.iinfo(np.uint16).max * scale:.3f} m); pass a larger scale"
         )
     ok, encoded = cv2.imencode(".png", units.astype(np.uint16))
-    assert ok  # a uint16 image always encodes
-    write_atomic(Path(path), encoded.tobytes())
+    assert ok  # a non-empty uint16 image always encodes
+    try:
+        write_atomic(Path(path), encoded.tobytes())
+    except OSError as exc:
+        raise PerceptionError(
+            f"depth image {str(path)!r} cannot be written: {exc.strerror or exc}; expected a "
+            "writable path in an existing folder"
+        ) from exc
 
 
 def _read_json_object(
