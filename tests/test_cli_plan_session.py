@@ -57,3 +57,16 @@ def test_out_must_be_a_folder(tmp_path, capsys):
 def test_zero_trials_is_a_usage_error(capsys):
     assert main(["plan-session", "--trials", "0"]) == 2
     assert "--trials" in capsys.readouterr().err
+
+
+def test_a_bad_object_size_is_one_line_before_the_session_starts(capsys):
+    import time
+
+    start = time.perf_counter()
+    assert main(["plan-session", "--object", "box:abc", "--trials", "1"]) == 1
+    err = capsys.readouterr().err
+    assert err == (
+        "error: session object: object spec 'box:abc' is not valid; expected "
+        "'box:<x>x<y>x<z> (full extents, m)', e.g. 'box:0.05x0.15x0.2'\n"
+    )
+    assert time.perf_counter() - start < 2.0  # nothing rendered or simulated

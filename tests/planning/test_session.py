@@ -133,3 +133,12 @@ def test_a_view_without_a_palm_sized_region_is_an_error_naming_the_palm():
 def test_session_config_rejects_an_object_that_is_not_a_builtin():
     with pytest.raises(ConfigError, match="'teapot' is not a built-in"):
         SessionConfig(test_object="teapot")
+
+
+@pytest.mark.parametrize(
+    ("field", "spec"), [("objects", ("box:abc",)), ("test_object", "cylinder:0.03"),
+                        ("objects", ("sphere:-1",))],
+)  # fmt: skip
+def test_a_builtin_with_a_bad_size_is_refused_by_the_config_before_any_rendering(field, spec):
+    with pytest.raises(ConfigError, match=r"session object: object spec '.*' (is not valid|has a)"):
+        SessionConfig(**{field: spec})

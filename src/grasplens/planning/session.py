@@ -32,7 +32,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -40,6 +40,11 @@ from grasplens.errors import ConfigError, PlanningError
 from grasplens.learn.lssvm import LSSVMRegressor
 from grasplens.planning.arm import ArmModel, build_arm
 from grasplens.planning.execution import POWER_PRESHAPE, execute_grasp, plan_power_grasp
+
+if TYPE_CHECKING:
+    from grasplens.objects.model import ObjectModel
+    from grasplens.sim.contexts import Context
+    from grasplens.sim.scene import Scene
 
 __all__ = [
     "DEFAULT_OBJECTS",
@@ -239,16 +244,22 @@ def _plain(value: Any) -> Any:
 
 
 def _check_builtin(spec: str) -> None:
-    from grasplens.objects.builtin import is_builtin_spec
+    """A built-in spec whose sizes parse, checked before any rendering: a bad size (``box:abc``)
+    must not surface minutes into a session."""
+    from grasplens.objects.builtin import builtin_geometry, is_builtin_spec
 
     if not (isinstance(spec, str) and is_builtin_spec(spec)):
         raise ConfigError(
             f"session object {spec!r} is not a built-in; expected e.g. 'mug', "
             "'cylinder:0.03x0.20' (see grasplens objects list)"
         )
+    try:
+        builtin_geometry(spec)
+    except ConfigError as exc:
+        raise ConfigError(f"session object: {exc}") from None
 
 
-def standing_context(spec: str) -> tuple[Any, Any, int]:
+def standing_context(spec: str) -> tuple[ObjectModel, Context, int]:
     """(ObjectModel, Context, K) of a built-in standing on the table in its tallest resting
     pose among the four most probable (ties: the more probable)."""
     from grasplens.objects import load_object, stable_poses
@@ -264,7 +275,7 @@ def standing_context(spec: str) -> tuple[Any, Any, int]:
 
 
 def observe(
-    obj: Any, context: Any, view: int, rng: np.random.Generator, config: SessionConfig
+    obj: ObjectModel, context: Context, view: int, rng: np.random.Generator, config: SessionConfig
 ) -> Observation:
     """One seeded view of ``obj`` on the table, perceived (see the module). Raises
     PlanningError when the view shows no palm-sized region."""
@@ -324,7 +335,7 @@ def observe(
 class _World:
     """Per object: its simulation scene and its perceived views."""
 
-    scene: Any
+    scene: Scene
     views: list[Observation]
 
 
@@ -407,8 +418,7 @@ def run_session(
                 GraspRecord(
                     phase, spec, obs.view, c, predicted, result.outcome, result.lifted,
                     result.measure, result.deviation, result.n_region, pose.gap,
-                    pose.manipulability, tries, tuple(map(float, obs.points[j])),  # type: ignore[arg-type]
-                    tuple(map(float, obs.normals[j])),  # type: ignore[arg-type]
+                    pose.manipulability, tries, _vec3(obs.points[j]), _vec3(obs.normals[j]),
                     tuple(map(float, pose.pose_world_tcp.pos)),
                     tuple(map(float, pose.pose_world_tcp.quat)),
                 )
@@ -425,6 +435,11 @@ def run_session(
     )  # fmt: skip
 
 
+def _vec3(v: np.ndarray) -> tuple[float, float, float]:
+    """(3,) array -> a plain 3-tuple of floats (a GraspRecord field)."""
+    return float(v[0]), float(v[1]), float(v[2])
+
+
 def _unreachable(
     phase: str, spec: str, obs: Observation, j: int, tries: int, model: LSSVMRegressor,
     fitted: bool,
@@ -434,8 +449,7 @@ def _unreachable(
     predicted = float(model.predict([[c]])[0]) if fitted else nan
     return GraspRecord(
         phase, spec, obs.view, c, predicted, "unreachable", False, nan, nan,
-        int(obs.region_size[j]), nan, nan, tries, tuple(map(float, obs.points[j])),  # type: ignore[arg-type]
-        tuple(map(float, obs.normals[j])),  # type: ignore[arg-type]
+        int(obs.region_size[j]), nan, nan, tries, _vec3(obs.points[j]), _vec3(obs.normals[j]),
     )  # fmt: skip
 
 
