@@ -155,3 +155,13 @@ def test_bad_inputs_are_refused_by_name(arm) -> None:
         best_configuration(arm, np.array([0.0, np.nan, 0]), np.array([0, 0, 1.0]), 2, rng)
     with pytest.raises(PlanningError, match="standoff=-0.1; expected metres >= 0"):
         best_configuration(arm, np.zeros(3), np.array([0, 0, 1.0]), 2, rng, standoff=-0.1)
+
+
+def test_every_result_lies_within_the_joint_limits_even_from_a_seed_outside_them(arm) -> None:
+    outside = np.zeros(7)  # joint 4's range is [-3.07, -0.07]: 0 is outside it
+    assert outside[3] > arm.q_max[3]
+    rng = np.random.default_rng(0)
+    far = solve_ik(arm, SE3(pos=(1.45, 0.0, 0.3), quat=DOWN), rng, q_init=outside)
+    near = solve_ik(arm, SE3(pos=(0.0, 0.0, 0.3), quat=DOWN), rng, q_init=outside)
+    for result in (far, near):
+        assert np.all(result.q >= arm.q_min) and np.all(result.q <= arm.q_max), result.reason

@@ -214,7 +214,7 @@ def solve_ik(
     if distance > arm.reach:
         return IKResult(
             success=False,
-            q=seeds[0].copy(),
+            q=np.clip(seeds[0], arm.q_min, arm.q_max),  # a q_init may lie outside the limits
             position_error=float("nan"),
             orientation_error=float("nan"),
             iterations=0,
