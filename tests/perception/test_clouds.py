@@ -150,6 +150,10 @@ PLY_HEADER_ERRORS = [
     (b"ply\nformat binary_big_endian 1.0\nend_header\n", r"format 'binary_big_endian'; expected"),
     (b"ply\nformat ascii 1.0\nelement vertex many\nend_header\n", r"element count 'many'"),
     (b"ply\nformat ascii 1.0\nelement vertex 1\nproperty x\nend_header\n", r"not a PLY property"),
+    (
+        b"ply\nformat ascii 1.0\nelement vertex 1\nproperty\nend_header\n",
+        r"'property' is not a PLY",
+    ),
     (b"ply\nformat ascii 1.0\nelement vertex 1\nproperty quad x\nend_header\n", r"type 'quad'"),
     (b"ply\nformat ascii 1.0\nelemnt vertex 1\nend_header\n", r"line 3: 'elemnt vertex 1' is not"),
     (b"ply\nelement vertex 0\nend_header\n", r"no 'format' line"),
@@ -245,3 +249,17 @@ def test_reads_the_binary_ply_trimesh_writes(tmp_path: Path) -> None:
     path.write_bytes(trimesh.PointCloud(pts).export(file_type="ply"))
     assert path.read_bytes().startswith(b"ply\nformat binary_little_endian")
     assert_allclose(read_cloud(path), pts, rtol=0, atol=1e-6)
+
+
+def test_npy_files_that_are_not_one_array_name_the_file(tmp_path: Path) -> None:
+    # before: EOFError, zipfile.BadZipFile and "holds shape NpzFile" leaked out
+    (tmp_path / "empty.npy").write_bytes(b"")
+    with pytest.raises(PerceptionError, match=r"empty\.npy' is not a plain numeric \.npy"):
+        read_npy(tmp_path / "empty.npy")
+    (tmp_path / "zip.npy").write_bytes(b"PK\x03\x04 not really a zip")
+    with pytest.raises(PerceptionError, match=r"zip\.npy' is not a plain numeric \.npy"):
+        read_npy(tmp_path / "zip.npy")
+    with open(tmp_path / "arch.npy", "wb") as file:
+        np.savez(file, points=POINTS)
+    with pytest.raises(PerceptionError, match=r"arch\.npy' is an \.npz archive; expected one"):
+        read_npy(tmp_path / "arch.npy")

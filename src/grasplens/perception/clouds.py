@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 import warnings
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -140,7 +141,7 @@ def _ply_header(data: bytes, path: Path) -> tuple[str, list[tuple[str, int, list
                 )
             elements.append((words[1], count, []))
         elif words[0] == "property" and elements:
-            if words[1] == "list" and len(words) == 5:
+            if len(words) >= 2 and words[1] == "list" and len(words) == 5:
                 prop: tuple = ("list", words[4], words[2], words[3])
                 types = words[2:4]
             elif len(words) == 3:
@@ -288,14 +289,21 @@ def read_npy(path: str | os.PathLike[str]) -> np.ndarray:
         arr = np.load(path, allow_pickle=False)
     except OSError as exc:
         raise PerceptionError(f"cloud '{path}' cannot be read: {exc.strerror or exc}") from exc
-    except ValueError as exc:
+    # ValueError: not a .npy header or pickled objects; EOFError: an empty file; BadZipFile:
+    # a file starting "PK", which numpy takes for an .npz archive.
+    except (ValueError, EOFError, zipfile.BadZipFile) as exc:
         raise PerceptionError(
             f"cloud '{path}' is not a plain numeric .npy array ({exc}); expected an (n, 3) "
             "float array saved with numpy.save"
         ) from exc
-    if not isinstance(arr, np.ndarray) or arr.ndim != 2 or arr.shape[1] != 3:
-        shape = getattr(arr, "shape", type(arr).__name__)
-        raise PerceptionError(f"cloud '{path}' holds shape {shape}; expected (n, 3) points")
+    if isinstance(arr, np.lib.npyio.NpzFile):
+        arr.close()
+        raise PerceptionError(
+            f"cloud '{path}' is an .npz archive; expected one (n, 3) array saved with "
+            "numpy.save (not numpy.savez)"
+        )
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        raise PerceptionError(f"cloud '{path}' holds shape {arr.shape}; expected (n, 3) points")
     if not (np.issubdtype(arr.dtype, np.floating) or np.issubdtype(arr.dtype, np.integer)):
         raise PerceptionError(
             f"cloud '{path}' holds dtype {arr.dtype}; expected float or integer coordinates"
