@@ -69,7 +69,7 @@ def test_coincident_points_have_zero_curvature_not_nan() -> None:
 
 def test_normal_errors() -> None:
     pts = sphere_points(np.random.default_rng(4), 20, 0.05)
-    with pytest.raises(PerceptionError, match=r"k is 2; expected at least 3 neighbours"):
+    with pytest.raises(PerceptionError, match=r"k is 2; expected an integer of at least 3"):
         nearest_neighbors(pts, 2)
     with pytest.raises(PerceptionError, match=r"has 20 points, fewer than k = 30 .*lower k"):
         estimate_normals(pts, k=30)
@@ -79,3 +79,18 @@ def test_normal_errors() -> None:
         estimate_normals(pts, viewpoint=(0.0, np.nan, 1.0))
     with pytest.raises(PerceptionError, match=r"neighbors has shape \(19, 5\); expected \(20, k\)"):
         estimate_normals(pts, neighbors=np.zeros((19, 5), dtype=int))
+
+
+def test_bad_neighbour_indices_and_k_are_refused_not_raw_index_errors():
+    pts = sphere_points(np.random.default_rng(5), 20, 0.05)
+    with pytest.raises(PerceptionError, match=r"k is 3.5; expected an integer"):
+        nearest_neighbors(pts, 3.5)  # type: ignore[arg-type]
+    with pytest.raises(PerceptionError, match=r"indices from 0 to 99; expected 0 to 19"):
+        estimate_normals(pts, neighbors=np.full((20, 4), 99) * (np.arange(4) > 0))
+    with pytest.raises(PerceptionError, match=r"indices from -1 to"):
+        estimate_normals(pts, neighbors=np.full((20, 4), -1))
+    with pytest.raises(PerceptionError, match=r"dtype float64; expected integer indices"):
+        estimate_normals(pts, neighbors=np.zeros((20, 4)))
+    # one neighbour (the point itself) gives no plane: a zero covariance, an arbitrary normal
+    with pytest.raises(PerceptionError, match=r"shape \(20, 1\); expected \(20, k\) with k >= 3"):
+        estimate_normals(pts, neighbors=np.arange(20)[:, None])

@@ -196,6 +196,14 @@ def test_region_errors() -> None:
         grow_regions(pts, normals, curvature, min_size=5, max_size=2)
     with pytest.raises(PerceptionError, match=r"neighbors has shape \(40,\); expected \(40, k\)"):
         grow_regions(pts, normals, curvature, neighbors=np.zeros(40, dtype=int))
+    with pytest.raises(PerceptionError, match=r"indices from 0 to 40; expected 0 to 39"):
+        grow_regions(pts, normals, curvature, neighbors=np.full((40, 3), 40) * [0, 1, 1])
+    with pytest.raises(PerceptionError, match=r"curvature_threshold is nan; expected a number"):
+        grow_regions(pts, normals, curvature, curvature_threshold=float("nan"))
+    with pytest.raises(PerceptionError, match=r"min_size is 2.5; expected an integer"):
+        grow_regions(pts, normals, curvature, min_size=2.5)  # type: ignore[arg-type]
+    with pytest.raises(PerceptionError, match=r"cloud has 2 points; expected at least 3"):
+        grow_regions(pts[:2], normals[:2], curvature[:2])  # before: "k is 2", k being 16
     labels = np.zeros(40, dtype=int)
     with pytest.raises(PerceptionError, match=r"labels have shape \(39,\) and dtype int64"):
         region_extents(pts, labels[:-1])

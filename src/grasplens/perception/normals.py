@@ -24,8 +24,8 @@ def nearest_neighbors(points: np.ndarray, k: int) -> np.ndarray:
     k < 3 or the cloud has fewer than k points.
     """
     pts = as_points(points, "cloud")
-    if k < 3:
-        raise PerceptionError(f"k is {k}; expected at least 3 neighbours to span a plane")
+    if isinstance(k, bool) or not isinstance(k, int | np.integer) or k < 3:
+        raise PerceptionError(f"k is {k!r}; expected an integer of at least 3 neighbours")
     if pts.shape[0] < k:
         raise PerceptionError(
             f"the cloud has {pts.shape[0]} points, fewer than k = {k} neighbours; expected at "
@@ -33,6 +33,26 @@ def nearest_neighbors(points: np.ndarray, k: int) -> np.ndarray:
         )
     _, idx = cKDTree(pts).query(pts, k=k)
     return np.asarray(idx, dtype=np.intp).reshape(pts.shape[0], k)
+
+
+def _as_neighbors(neighbors: object, n: int) -> np.ndarray:
+    """A caller's (n, k) neighbour indices, checked: integers in [0, n), k >= 3."""
+    idx = np.asarray(neighbors)
+    if idx.ndim != 2 or idx.shape[0] != n or idx.shape[1] < 3:
+        raise PerceptionError(
+            f"neighbors has shape {idx.shape}; expected ({n}, k) with k >= 3 from "
+            "nearest_neighbors(points, k)"
+        )
+    if not np.issubdtype(idx.dtype, np.integer):
+        raise PerceptionError(
+            f"neighbors has dtype {idx.dtype}; expected integer indices from nearest_neighbors"
+        )
+    if idx.size and (idx.min() < 0 or idx.max() >= n):
+        raise PerceptionError(
+            f"neighbors holds indices from {int(idx.min())} to {int(idx.max())}; expected "
+            f"0 to {n - 1}, rows of this cloud (from nearest_neighbors on the same points)"
+        )
+    return idx
 
 
 def estimate_normals(
@@ -60,15 +80,7 @@ def estimate_normals(
             f"viewpoint is {np.asarray(viewpoint).tolist()}; expected a finite (3,) camera "
             "position in metres"
         )
-    if neighbors is None:
-        idx = nearest_neighbors(pts, k)
-    else:
-        idx = np.asarray(neighbors)
-        if idx.ndim != 2 or idx.shape[0] != pts.shape[0]:
-            raise PerceptionError(
-                f"neighbors has shape {idx.shape}; expected ({pts.shape[0]}, k) from "
-                "nearest_neighbors(points, k)"
-            )
+    idx = nearest_neighbors(pts, k) if neighbors is None else _as_neighbors(neighbors, len(pts))
     local = pts[idx]  # (n, k, 3)
     local = local - local.mean(axis=1, keepdims=True)
     cov = np.matmul(local.transpose(0, 2, 1), local) / idx.shape[1]

@@ -19,7 +19,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from grasplens.perception.clouds import PerceptionError, as_points
-from grasplens.perception.normals import nearest_neighbors
+from grasplens.perception.normals import _as_neighbors, nearest_neighbors
 from grasplens.perception.rectangle import min_area_rectangle
 
 __all__ = ["grow_regions", "palm_regions", "region_extents"]
@@ -65,10 +65,18 @@ def grow_regions(
     Returns (n,) int labels: 0, 1, ... in the order the regions were grown (region 0's seed has
     the lowest curvature), -1 for points in no kept region.
     """
-    pts = as_points(points, "cloud")
+    pts = as_points(points, "cloud", min_points=3)
     normals = np.asarray(normals, dtype=np.float64)
     curvature = np.asarray(curvature, dtype=np.float64)
     _check_fields(pts, normals, curvature)
+    if not (np.isfinite(curvature_threshold) and curvature_threshold >= 0):
+        raise PerceptionError(
+            f"curvature_threshold is {curvature_threshold}; expected a number >= 0 (curvature "
+            "lies in [0, 1/3])"
+        )
+    for name, size in (("min_size", min_size), ("max_size", max_size)):
+        if size is not None and (isinstance(size, bool) or not isinstance(size, int | np.integer)):
+            raise PerceptionError(f"{name} is {size!r}; expected an integer number of points")
     if not 0 < smoothness <= np.pi / 2:
         raise PerceptionError(
             f"smoothness is {smoothness} rad; expected an angle in (0, pi/2] (e.g. "
@@ -80,11 +88,7 @@ def grow_regions(
             "1 <= min_size <= max_size"
         )
     n = pts.shape[0]
-    idx = nearest_neighbors(pts, min(k, n)) if neighbors is None else np.asarray(neighbors)
-    if idx.ndim != 2 or idx.shape[0] != n:
-        raise PerceptionError(
-            f"neighbors has shape {idx.shape}; expected ({n}, k) from nearest_neighbors"
-        )
+    idx = nearest_neighbors(pts, min(k, n)) if neighbors is None else _as_neighbors(neighbors, n)
     rows = np.repeat(np.arange(n), idx.shape[1])
     cols = idx.ravel()
     dots = np.abs(np.einsum("ij,ij->i", normals[rows], normals[cols]))
