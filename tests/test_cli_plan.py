@@ -115,6 +115,9 @@ def test_help_has_examples(capsys):
         (["c.npy", "--camera-pose", "0,0,1"], "'0,0,1' is not 7 finite numbers"),
         (["c.npy", "--camera-pose", "0,0,1,0,0,0,0"], "has a zero quaternion"),
         (["c.npy", "--viewpoint", "a,b,c"], "'a,b,c' is not 3 finite numbers"),
+        (["c.npy", "--m", "73"], "73 is not in the range 1<=x<=72"),
+        (["c.npy", "--n", "101"], "101 is not in the range 1<=x<=100"),
+        (["c.npy", "--n", "0"], "0 is not in the range 1<=x<=100"),
     ],
 )
 def test_usage_errors_are_one_line(args, message, capsys):

@@ -20,6 +20,10 @@ __all__ = ["plan"]
 
 PLAN_JSON = "plan.json"
 REPORT_HTML = "report.html"
+#: Upper bounds of --n and --m: the IK stage solves n x m problems of up to ~0.15 s each, so
+#: the bounds keep a plan within minutes (the defaults, 10 x 8, take about a second).
+MAX_CANDIDATES = 100
+MAX_ORIENTATIONS = 72
 
 
 def _floats(text: str | None, count: int, option: str) -> list[float] | None:
@@ -155,10 +159,12 @@ def _input_cloud(
 @click.option("--viewpoint", default=None, metavar="X,Y,Z",
               help="Camera position in the table's frame, m, to orient normals (default: the "
                    "camera pose's; none: away from the object's centre).")  # fmt: skip
-@click.option("--n", "n", type=click.IntRange(min=1), default=10, show_default=True,
-              help="Best candidates tried on the arm.")  # fmt: skip
-@click.option("--m", "m", type=click.IntRange(min=1), default=8, show_default=True,
-              help="Hand orientations about each normal.")  # fmt: skip
+@click.option("--n", "n", type=click.IntRange(min=1, max=MAX_CANDIDATES), default=10,
+              show_default=True,
+              help="Best candidates tried on the arm (each costs --m IK problems).")  # fmt: skip
+@click.option("--m", "m", type=click.IntRange(min=1, max=MAX_ORIENTATIONS), default=8,
+              show_default=True,
+              help="Hand orientations about each normal (72: every 5 degrees).")  # fmt: skip
 @click.option("--seed", type=click.IntRange(min=0, max=2**32 - 1), default=0, show_default=True,
               help="Seed of RANSAC and of the IK restarts.")  # fmt: skip
 @click.option(
@@ -185,6 +191,11 @@ def plan(cloud: Path | None, task: str, depth: Path | None, intrinsics: Path | N
     CLOUD is a PLY, XYZ or NPY cloud (N x 3, metres) in the table's frame (top z = 0, the
     Panda's base 0.55 m along -x from the table's centre), or in the camera's frame with
     --camera-pose. An object wider than the hand is reported, not planned.
+
+    The hand pose is the TCP's (where the closed fingers meet) on the chosen point, the palm's
+    z axis along the inward normal; joints are the Panda's 7, radians. In the examples,
+    scan.ply, depth.png, left.png, right.png, K.json and calib.json stand for your own files;
+    --simulate needs none.
 
     \b
     Examples:
