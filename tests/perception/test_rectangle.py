@@ -106,6 +106,8 @@ def test_rectangle_errors() -> None:
         min_area_rectangle(np.zeros((4, 3)))
     with pytest.raises(PerceptionError, match=r"points_xy has 0 points; expected at least one"):
         min_area_rectangle(np.zeros((0, 2)))
+    with pytest.raises(PerceptionError, match=r"points_xy cannot be read as numbers"):
+        min_area_rectangle([["a", "b"]])
     with pytest.raises(PerceptionError, match=r"points_xy has NaN or inf"):
         min_area_rectangle(np.array([[0.0, 0.0], [1.0, np.inf], [0.0, 1.0]]))
 
@@ -142,3 +144,5 @@ def test_object_box_on_a_tilted_table_measures_height_along_its_normal() -> None
 def test_object_box_rejects_a_non_positive_span() -> None:
     with pytest.raises(PerceptionError, match=r"max_span is 0.0; expected a positive hand span"):
         object_box(np.ones((5, 3)), TABLE, max_span=0.0)
+    with pytest.raises(PerceptionError, match=r"max_span is 8cm; expected a positive hand span"):
+        object_box(np.ones((5, 3)), TABLE, max_span="8cm")  # type: ignore[arg-type]

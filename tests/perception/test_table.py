@@ -80,8 +80,18 @@ def test_table_errors() -> None:
         find_table_plane(np.zeros((2, 3)))
     with pytest.raises(PerceptionError, match=r"threshold is 0; expected a positive distance"):
         find_table_plane(flat, threshold=0)
-    with pytest.raises(PerceptionError, match=r"iterations is 0; expected at least 1"):
+    with pytest.raises(
+        PerceptionError, match=r"iterations is 0; expected an integer of at least 1"
+    ):
         find_table_plane(flat, iterations=0)
+    with pytest.raises(PerceptionError, match=r"iterations is 2.5; expected an integer"):
+        find_table_plane(flat, iterations=2.5)  # type: ignore[arg-type]
+    # before: 0 scored every hypothesis on no points and kept the first, -1 a raw ValueError
+    for bad in (0, -1):
+        with pytest.raises(PerceptionError, match=rf"eval_points is {bad}; expected an integer"):
+            find_table_plane(flat, eval_points=bad)
+    with pytest.raises(PerceptionError, match=r"rng is 'x'; expected a numpy Generator"):
+        find_table_plane(flat, rng="x")  # type: ignore[arg-type]
     line = np.outer(np.linspace(0, 1, 20), [1.0, 2.0, 3.0])
     with pytest.raises(PerceptionError, match=r"every sampled triple is collinear"):
         find_table_plane(line)

@@ -55,7 +55,12 @@ def min_area_rectangle(
     their segment, ``width == 0`` (one point: both sides 0, angle 0). Raises
     :class:`PerceptionError` for a wrong shape, no points, or non-finite values.
     """
-    pts = np.asarray(points_xy, dtype=np.float64)
+    try:
+        pts = np.asarray(points_xy, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise PerceptionError(
+            f"points_xy cannot be read as numbers ({exc}); expected (n, 2) floats in metres"
+        ) from exc
     if pts.ndim != 2 or pts.shape[1] != 2:
         raise PerceptionError(f"points_xy has shape {pts.shape}; expected (n, 2) in metres")
     if pts.shape[0] == 0:
@@ -131,7 +136,9 @@ def object_box(points: np.ndarray, plane: Plane, *, max_span: float | None = Non
     width and yaw, and the height is the largest distance above the plane.
     """
     pts = as_points(points, "object points")
-    if max_span is not None and not max_span > 0:
+    if max_span is not None and not (
+        isinstance(max_span, int | float | np.integer | np.floating) and max_span > 0
+    ):
         raise PerceptionError(f"max_span is {max_span}; expected a positive hand span in metres")
     u, w = plane.basis()
     up = plane.normal

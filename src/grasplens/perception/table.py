@@ -93,9 +93,15 @@ def find_table_plane(
     pts = as_points(points, "cloud", min_points=3)
     if not threshold > 0:
         raise PerceptionError(f"threshold is {threshold}; expected a positive distance in metres")
-    if iterations < 1:
-        raise PerceptionError(f"iterations is {iterations}; expected at least 1")
-    gen = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
+    for name, value, least in (("iterations", iterations, 1), ("eval_points", eval_points, 3)):
+        if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < least:
+            raise PerceptionError(f"{name} is {value!r}; expected an integer of at least {least}")
+    try:
+        gen = np.random.default_rng(rng)  # a Generator passes through unchanged
+    except (TypeError, ValueError) as exc:
+        raise PerceptionError(
+            f"rng is {rng!r}; expected a numpy Generator, an integer seed or None ({exc})"
+        ) from exc
     n = pts.shape[0]
     sample = gen.integers(0, n, size=(iterations, 3))
     a, b, c = pts[sample[:, 0]], pts[sample[:, 1]], pts[sample[:, 2]]
