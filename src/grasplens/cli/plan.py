@@ -9,12 +9,18 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 import click
 
 from grasplens._files import write_atomic
 from grasplens.cli.common import cli, echo_json
+
+if TYPE_CHECKING:  # imported where used: `grasplens --help` stays light
+    import numpy as np
+
+    from grasplens.geometry.se3 import SE3
+    from grasplens.learn.lssvm import LSSVMRegressor
 
 __all__ = ["plan"]
 
@@ -40,7 +46,7 @@ def _floats(text: str | None, count: int, option: str) -> list[float] | None:
     return values
 
 
-def _camera_pose(text: str | None) -> Any:
+def _camera_pose(text: str | None) -> SE3 | None:
     values = _floats(text, 7, "--camera-pose")
     if values is None:
         return None
@@ -56,7 +62,7 @@ def _camera_pose(text: str | None) -> Any:
     return SE3(pos=(values[0], values[1], values[2]), quat=(quat[0], quat[1], quat[2], quat[3]))
 
 
-def _read_lssvm(path: Path | None) -> Any:
+def _read_lssvm(path: Path | None) -> LSSVMRegressor | None:
     if path is None:
         return None
     from grasplens.errors import LearnError
@@ -82,10 +88,10 @@ def _input_cloud(
     intrinsics: Path | None,
     stereo: tuple[Path, Path] | None,
     calib: Path | None,
-    pose: Any,
+    pose: SE3 | None,
     simulate: str | None = None,
     seed: int = 0,
-) -> tuple[Any, str, Any]:
+) -> tuple[np.ndarray, str, np.ndarray | None]:
     """(the cloud (n, 3) in the world frame, a description of where it came from, the camera's
     position when the input knows it, else None)."""
     given = [name for name, v in (("CLOUD", cloud), ("--depth", depth), ("--stereo", stereo),
