@@ -265,9 +265,8 @@ def score_candidates(
     if pool.size:
         alive = np.ones(pool.size, dtype=bool)
         tree = cKDTree(pts[pool])
-        masked = s.copy()
         while len(chosen) < n and alive.any():
-            best = int(np.argmax(np.where(alive, masked, -np.inf)))
+            best = int(np.argmax(np.where(alive, s, -np.inf)))
             chosen.append(best)
             alive[best] = False
             if min_separation > 0:

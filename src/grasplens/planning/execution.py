@@ -59,7 +59,6 @@ __all__ = [
 POWER_PRESHAPE = "ccyl"
 #: m: palm-to-surface gaps of the guarded approach, tried in order until the open hand is clear.
 GAPS: tuple[float, ...] = (0.01, 0.02, 0.03, 0.04, 0.05, 0.06)
-_COLLISIONS = ("object_collision", "collision")
 
 
 @dataclass(frozen=True)
