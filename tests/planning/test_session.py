@@ -104,7 +104,8 @@ def test_a_session_object_must_be_a_builtin():
 @pytest.mark.parametrize(
     ("field", "value"),
     [("exploratory", 1), ("session", -1), ("views", 0), ("m", 0), ("max_tries", 0),
-     ("share", 0.0), ("objects", ())],
+     ("share", 0.0), ("objects", ()), ("gamma", 0.0), ("sigma", float("nan")),
+     ("sigma", -0.01), ("palm", (0.0, 0.03)), ("palm", (0.03,))],
 )  # fmt: skip
 def test_session_config_rejects_bad_values(field, value):
     with pytest.raises(ConfigError, match=field):

@@ -124,6 +124,18 @@ class SessionConfig:
             _check_builtin(spec)
         if not (0 < self.share <= 1):
             raise ConfigError(f"session share={self.share!r}; expected a fraction in (0, 1]")
+        # Checked here, not at the LS-SVM's first update minutes into the session.
+        for name in ("gamma", "sigma"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not (np.isfinite(value) and value > 0):
+                raise ConfigError(
+                    f"session {name}={value!r}; expected a finite number > 0 (the LS-SVM's "
+                    f"{name}; the default is {getattr(SessionConfig, name)})"
+                )
+        if len(self.palm) != 2 or not all(np.isfinite(v) and v > 0 for v in self.palm):
+            raise ConfigError(
+                f"session palm={self.palm!r}; expected (length, width) in metres, both > 0"
+            )
 
     @classmethod
     def scaled(cls, trials: int, **overrides: Any) -> SessionConfig:
