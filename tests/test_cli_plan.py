@@ -161,3 +161,15 @@ def test_plan_of_a_simulated_view_uses_the_learned_model_of_a_session(tmp_path, 
     np.testing.assert_allclose(learned, expected, atol=1e-9)
     assert runs["session.json"]["candidates"] == plan["candidates"]
     assert all(c["learned_term"] == 0.5 for c in runs["none"]["candidates"])  # the prior
+
+
+def test_an_object_of_too_few_points_is_a_one_line_error_naming_the_count(tmp_path, capsys):
+    rng = np.random.default_rng(0)
+    table = np.column_stack([rng.uniform(-0.2, 0.2, (2000, 2)), np.zeros(2000)])
+    speck = np.array([0.0, 0.0, 0.05]) + rng.uniform(-0.005, 0.005, (6, 3))
+    path = tmp_path / "speck.npy"
+    np.save(path, np.vstack([table, speck]))
+    assert main(["plan", str(path)]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("error: the object has 6 points, fewer than the k = 16 neighbours")
+    assert "plan_grasp(k=...)" in err and err.count("\n") == 1

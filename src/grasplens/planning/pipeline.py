@@ -311,8 +311,9 @@ def plan_grasp(
         return replace(base, reason=reason)
     if obj.shape[0] < k:
         raise PlanningError(
-            f"the object has {obj.shape[0]} points, fewer than k = {k} neighbours; expected a "
-            "denser cloud (move the camera closer) or a smaller k"
+            f"the object has {obj.shape[0]} points, fewer than the k = {k} neighbours of its "
+            "normals; expected a denser cloud of it (move the camera closer, use a larger "
+            "image) or plan_grasp(k=...) with fewer neighbours"
         )
     neighbors = nearest_neighbors(obj, k)
     normals, curvature = estimate_normals(
