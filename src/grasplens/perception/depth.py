@@ -44,9 +44,10 @@ def _is_number(value: object) -> bool:
 
 def _positive(value: object, name: str, unit: str) -> float:
     """``value`` as a float when it is a finite number > 0, else a PerceptionError naming it."""
-    if not (_is_number(value) and np.isfinite(value) and value > 0):  # type: ignore[arg-type]
+    number = float(value) if _is_number(value) else float("nan")  # type: ignore[arg-type]
+    if not (np.isfinite(number) and number > 0):
         raise PerceptionError(f"{name}={value!r}; expected a positive number ({unit})")
-    return float(value)  # type: ignore[arg-type]
+    return number
 
 
 def _depth_array(depth: object) -> np.ndarray:
