@@ -1,5 +1,6 @@
-"""Suite-wide setup: fixed property-test examples, and the convex-decomposition cache kept out of
-the user's home folder.
+"""Suite-wide setup: fixed property-test examples, the convex-decomposition cache kept out of
+the user's home folder, and the ``needs_gl`` mark (skipped, with the reason, where MuJoCo cannot
+make an offscreen OpenGL context).
 
 Property tests draw the same examples on every run (CI included) and have no per-example time
 limit, so a slow or busy machine cannot fail them. ``HYPOTHESIS_PROFILE=explore`` draws new
@@ -8,10 +9,14 @@ examples each run, and more of them, to hunt for failures locally.
 
 from __future__ import annotations
 
+import functools
 import os
 
 import pytest
 from hypothesis import settings
+
+# Offscreen rendering without a display; MuJoCo reads this when it is first imported.
+os.environ.setdefault("MUJOCO_GL", "egl")
 
 settings.register_profile("fixed", derandomize=True, deadline=None, database=None)
 settings.register_profile("explore", deadline=None, max_examples=500)
@@ -25,3 +30,29 @@ def _private_cache(tmp_path_factory):
     mp.setenv("GRASPLENS_CACHE_DIR", str(tmp_path_factory.mktemp("convex-cache")))
     yield
     mp.undo()
+
+
+@functools.cache
+def gl_available() -> bool:
+    """Whether MuJoCo can make an offscreen OpenGL context here (one tiny renderer)."""
+    import mujoco
+
+    try:
+        mujoco.Renderer(mujoco.MjModel.from_xml_string("<mujoco/>"), 8, 8).close()
+    except Exception:
+        return False
+    return True
+
+
+def pytest_configure(config):
+    config.addinivalue_line(
+        "markers", "needs_gl: renders with MuJoCo; skipped where no OpenGL context can be made"
+    )
+
+
+def pytest_collection_modifyitems(config, items):
+    marked = [item for item in items if item.get_closest_marker("needs_gl")]
+    if marked and not gl_available():
+        skip = pytest.mark.skip(reason="no OpenGL context (set MUJOCO_GL=egl)")
+        for item in marked:
+            item.add_marker(skip)

@@ -8,7 +8,6 @@ import os
 os.environ.setdefault("MUJOCO_GL", "egl")  # effective only if mujoco is not imported yet
 
 import cv2  # noqa: E402
-import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
@@ -20,15 +19,7 @@ from grasplens.planning import simulated_cloud  # noqa: E402
 BOX = "box:0.06x0.08x0.1"
 
 
-def _gl_available() -> bool:
-    try:
-        mujoco.Renderer(mujoco.MjModel.from_xml_string("<mujoco/>"), 8, 8).close()
-    except Exception:
-        return False
-    return True
-
-
-needs_gl = pytest.mark.skipif(not _gl_available(), reason="no OpenGL (set MUJOCO_GL=egl)")
+needs_gl = pytest.mark.needs_gl
 
 
 @pytest.fixture(scope="module")

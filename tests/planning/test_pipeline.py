@@ -7,7 +7,6 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # effective only if mujoco is not imported yet
 
-import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 from numpy.testing import assert_allclose  # noqa: E402
@@ -21,15 +20,7 @@ BOX = "box:0.06x0.08x0.1"  # rests on its 8 x 10 cm face: 10 x 8 cm footprint, 6
 CYLINDER = "cylinder:0.03x0.12"  # upright on table:0: 6 cm across, 12 cm high
 
 
-def _gl_available() -> bool:
-    try:
-        mujoco.Renderer(mujoco.MjModel.from_xml_string("<mujoco/>"), 8, 8).close()
-    except Exception:
-        return False
-    return True
-
-
-pytestmark = pytest.mark.skipif(not _gl_available(), reason="no OpenGL (set MUJOCO_GL=egl)")
+pytestmark = pytest.mark.needs_gl
 
 
 @pytest.fixture(scope="module")

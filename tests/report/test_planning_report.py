@@ -6,7 +6,6 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # effective only if mujoco is not imported yet
 
-import mujoco  # noqa: E402
 import pytest  # noqa: E402
 
 from grasplens.figures import PNG_SIGNATURE  # noqa: E402
@@ -19,16 +18,7 @@ from grasplens.report.planning import (  # noqa: E402
     planning_sections,
 )
 
-
-def _gl_available() -> bool:
-    try:
-        mujoco.Renderer(mujoco.MjModel.from_xml_string("<mujoco/>"), 8, 8).close()
-    except Exception:
-        return False
-    return True
-
-
-pytestmark = pytest.mark.skipif(not _gl_available(), reason="no OpenGL (set MUJOCO_GL=egl)")
+pytestmark = pytest.mark.needs_gl
 
 
 @pytest.fixture(scope="module")

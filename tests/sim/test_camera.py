@@ -36,15 +36,7 @@ BOX = "box:0.06x0.08x0.1"  # lies on its 8 x 10 cm face, 6 cm high, centred over
 VIEW = look_at((0.25, 0.15, 0.3), (0.0, 0.0, 0.03))  # from the front right, above
 
 
-def _gl_available() -> bool:
-    try:
-        mujoco.Renderer(mujoco.MjModel.from_xml_string("<mujoco/>"), 8, 8).close()
-    except Exception:
-        return False
-    return True
-
-
-needs_gl = pytest.mark.skipif(not _gl_available(), reason="no OpenGL context (set MUJOCO_GL=egl)")
+needs_gl = pytest.mark.needs_gl
 
 
 def _plane_with_markers(markers=()) -> tuple[mujoco.MjModel, mujoco.MjData]:

@@ -36,14 +36,6 @@ def grasped():
     return scene
 
 
-def _gl_available() -> bool:
-    try:
-        mujoco.Renderer(mujoco.MjModel.from_xml_string("<mujoco/>"), 8, 8).close()
-    except Exception:
-        return False
-    return True
-
-
 def _not_blank(image: np.ndarray) -> bool:
     return image.std() > 5 and len(np.unique(image.reshape(-1, 3), axis=0)) > 10
 
@@ -72,7 +64,7 @@ def test_without_gl_the_fallback_is_used(grasped, monkeypatch):
         assert render_bottom_view(grasped, width=96, height=64).shape == (64, 96, 3)
 
 
-@pytest.mark.skipif(not _gl_available(), reason="no OpenGL context (set MUJOCO_GL=egl)")
+@pytest.mark.needs_gl
 def test_rendered_view_has_the_size_and_closes_its_context(grasped, monkeypatch):
     closed = []
     real_close = mujoco.Renderer.close
