@@ -102,3 +102,10 @@ def test_a_damaged_part_file_is_named(folder):
     path.write_bytes(bytes(data))
     with pytest.raises(DatabaseError, match="cannot read the samples"):
         read_sweep(folder)
+
+
+def test_an_unwritable_samples_folder_is_one_error_naming_the_file(folder):
+    (folder / SAMPLES_DIR).rmdir()
+    (folder / SAMPLES_DIR).write_text("in the way")  # a file where the folder should be
+    with pytest.raises(DatabaseError, match=r"cannot write samples to '.*samples/part-0-"):
+        write_samples(folder, _rows([0, 1]))

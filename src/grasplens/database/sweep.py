@@ -12,7 +12,6 @@ stored. :func:`read_sweep` verifies what it reads against the run's planned ids.
 from __future__ import annotations
 
 import os
-import uuid
 import warnings
 from collections.abc import Mapping
 from pathlib import Path
@@ -22,10 +21,9 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.dataset as ds
-import pyarrow.parquet as pq
 
-from grasplens._files import TEMP_PREFIX, atomic_writer
-from grasplens.database.layout import PARQUET_WRITE_OPTIONS, RUN_FILE, read_run_file
+from grasplens.database.layout import RUN_FILE, read_run_file
+from grasplens.database.writer import write_part_file
 from grasplens.errors import DatabaseError, IncompleteDatabaseWarning
 
 if TYPE_CHECKING:
@@ -122,16 +120,8 @@ def write_samples(out: str | os.PathLike[str], table: pa.Table) -> Path | None:
         raise DatabaseError(
             f"sample rows have columns {table.column_names}; expected {SWEEP_SCHEMA.names} ({exc})"
         ) from exc
-    directory = Path(out, SAMPLES_DIR)
     first = pc.min(table.column("sample_id")).as_py()
-    final = directory / f"part-{first}-{uuid.uuid4().hex[:8]}.parquet"
-    try:
-        directory.mkdir(parents=True, exist_ok=True)
-        with atomic_writer(final, prefix=TEMP_PREFIX) as f:
-            pq.write_table(table, f, **PARQUET_WRITE_OPTIONS)
-    except (OSError, pa.ArrowException) as exc:
-        raise DatabaseError(f"cannot write samples to {str(final)!r}: {exc}") from exc
-    return final
+    return write_part_file(Path(out, SAMPLES_DIR), table, first, "samples")
 
 
 def _dataset(out: str | os.PathLike[str]) -> ds.Dataset:

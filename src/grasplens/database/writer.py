@@ -49,7 +49,7 @@ from grasplens.database.lock import holds_lock, lock_run
 from grasplens.database.schema import PARTITION_COLUMNS, TRIAL_SCHEMA, conform_table, rows_to_table
 from grasplens.errors import DatabaseError
 
-__all__ = ["RunInfo", "open_run", "stored_ids", "write_batch"]
+__all__ = ["RunInfo", "open_run", "stored_ids", "write_batch", "write_part_file"]
 
 
 @dataclass(frozen=True)
@@ -295,15 +295,28 @@ def write_batch(
         part = table.filter(mask).select(data_columns)
         directory = partition_dir(out, key["object"], key["gripper"], key["context"])
         first_id = pc.min(part.column("hypothesis_id")).as_py()
-        final = directory / f"part-{first_id}-{uuid.uuid4().hex[:8]}.parquet"
-        try:
-            directory.mkdir(parents=True, exist_ok=True)
-            with atomic_writer(final, prefix=TEMP_PREFIX) as f:
-                pq.write_table(part, f, **PARQUET_WRITE_OPTIONS)
-        except (OSError, pa.ArrowException) as exc:
-            raise DatabaseError(f"cannot write trials to {str(final)!r}: {exc}") from exc
-        written.append(final)
+        written.append(write_part_file(directory, part, first_id, "trials"))
     return written
+
+
+def write_part_file(directory: Path, table: pa.Table, first_id: int, what: str) -> Path:
+    """Write ``table`` as a new part file ``part-<first_id>-<uuid8>.parquet`` in ``directory``
+    (created), atomically and with page checksums; its path. ``what`` names the rows in the
+    error ("trials", "samples").
+
+    Raises
+    ------
+    DatabaseError
+        The folder or the file cannot be written (the message names the file).
+    """
+    final = directory / f"part-{first_id}-{uuid.uuid4().hex[:8]}.parquet"
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+        with atomic_writer(final, prefix=TEMP_PREFIX) as f:
+            pq.write_table(table, f, **PARQUET_WRITE_OPTIONS)
+    except (OSError, pa.ArrowException) as exc:
+        raise DatabaseError(f"cannot write {what} to {str(final)!r}: {exc}") from exc
+    return final
 
 
 def stored_ids(
