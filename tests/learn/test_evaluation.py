@@ -164,3 +164,21 @@ def test_a_model_that_cannot_fit_the_values_is_named():
         + ".*too large for dtype\\('float32'\\)",
     ):
         train_and_evaluate(df, models=("dt",))
+
+
+def test_roc_curves_draw_the_area_their_auc_measures():
+    """Each curve is the polyline through its ROC points: its trapezoid area is the legend's AUC
+    (a step plot draws less, e.g. a decision tree's 3 points under the chance line)."""
+    noisy = separable_table(n=90, seed=4)
+    rng = np.random.default_rng(4)
+    noisy["q1"] = np.clip(noisy["q1"] + rng.normal(0.0, 0.35, len(noisy)), 0.0, 1.0)
+    noisy["q2"] = np.clip(noisy["q2"] + rng.normal(0.0, 0.35, len(noisy)), 0.0, 1.0)
+    result = train_and_evaluate(noisy, features=("q1", "q2"), random_state=0)
+    ax = roc_figure(result).axes[0]
+    lines = ax.get_lines()[: len(result.evaluations)]
+    for line, ev in zip(lines, result.evaluations.values(), strict=True):
+        assert line.get_drawstyle() == "default"
+        x, y = np.asarray(line.get_xdata(), float), np.asarray(line.get_ydata(), float)
+        area = float(np.sum(np.diff(x) * (y[1:] + y[:-1]) / 2.0))
+        assert area == pytest.approx(ev.auc, abs=1e-9)
+    assert any(ev.auc < 0.99 for ev in result.evaluations.values())  # not all trivially 1

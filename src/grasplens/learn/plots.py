@@ -19,15 +19,23 @@ from grasplens.learn.models import MODEL_LABELS
 __all__ = ["confusion_figure", "roc_figure"]
 
 _CLASS_NAMES = ("Unsuccessful", "Successful")
+_MARKED_POINTS = 30  # ROC curves with at most this many points get a marker per point
 
 
 def roc_figure(result: EvaluationResult) -> Figure:
-    """ROC curve of every evaluated model on the test split, AUC in the legend, chance line."""
+    """ROC curve of every evaluated model on the test split, AUC in the legend, chance line.
+
+    Each curve joins its ROC points by straight segments: the area under that polyline is the
+    trapezoidal AUC of the legend (a step plot would draw less area, e.g. a 3-point curve under
+    the chance line while its legend says AUC 0.76). Every point is marked, so a curve with few
+    distinct scores (a decision tree) shows where its thresholds are.
+    """
     fig = new_figure(5.5, 5.0)
     ax = fig.add_subplot(1, 1, 1)
     for name, ev in result.evaluations.items():
         label = f"{MODEL_LABELS.get(name, name)} (AUC = {ev.auc:.2f})"
-        ax.plot(ev.fpr, ev.tpr, drawstyle="steps-post", label=label)
+        marker = "o" if len(ev.fpr) <= _MARKED_POINTS else None
+        ax.plot(ev.fpr, ev.tpr, marker=marker, markersize=3, label=label)
     ax.plot([0, 1], [0, 1], linestyle="--", color="#7f7f7f", label="Chance (AUC = 0.50)")
     ax.set_xlim(-0.01, 1.01)
     ax.set_ylim(-0.01, 1.01)
