@@ -1,0 +1,173 @@
+"""ACRONYM grasp files: a file laid out as ACRONYM's own files reads back exactly; every
+malformed file is one DatabaseError naming the file and the key; written files round trip."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose, assert_array_equal
+
+from grasplens.database.acronym import (
+    OBJECT_IN_GRIPPER,
+    TRANSFORMS,
+    read_acronym,
+)
+from grasplens.errors import DatabaseError
+from grasplens.geometry.se3 import quat_to_matrix, quaternions_from_uniforms
+
+N = 12
+
+
+def _transforms(n: int, seed: int = 0) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    t = np.tile(np.eye(4), (n, 1, 1))
+    t[:, :3, :3] = quat_to_matrix(quaternions_from_uniforms(rng.uniform(size=(n, 3))))
+    t[:, :3, 3] = rng.normal(scale=0.1, size=(n, 3))
+    return t
+
+
+def build_acronym_file(path: Path, n: int = N, **replace: object) -> dict[str, object]:
+    """A file with the datasets, shapes and dtypes of ACRONYM's released grasp files (as its
+    data/examples/grasps/*.h5 hold them); ``replace`` swaps (or with None, drops) a dataset."""
+    rng = np.random.default_rng(1)
+    data: dict[str, object] = {
+        TRANSFORMS: _transforms(n),
+        OBJECT_IN_GRIPPER: (rng.uniform(size=n) < 0.6).astype(np.int64),
+        "grasps/qualities/flex/object_motion_during_closing_linear": rng.uniform(size=n),
+        "grasps/qualities/flex/object_motion_during_shaking_angular": rng.uniform(size=n),
+        "gripper/configuration": np.array([0.04]),
+        "gripper/type": "panda",
+        "object/com": np.array([0.0, -0.002, 0.09]),
+        "object/density": np.float64(150.0),
+        "object/file": "meshes/Mug/10f6e09036350e92b3f21f1137c3c347.obj",
+        "object/friction": np.float64(1.0),
+        "object/inertia": np.eye(3) * 1e-5,
+        "object/mass": np.float64(0.0130879738),
+        "object/scale": np.float64(0.0002682458),
+        "object/volume": np.float64(8.7e-05),
+    }
+    data.update(replace)
+    with h5py.File(path, "w") as f:
+        for key, value in data.items():
+            if value is not None:
+                f[key] = value  # a str becomes a UTF-8 variable-length string, as in ACRONYM
+    return data
+
+
+@pytest.fixture
+def acronym_file(tmp_path: Path) -> tuple[Path, dict[str, object]]:
+    path = tmp_path / "Mug_10f6e09036350e92b3f21f1137c3c347_0.0002682457830986903.h5"
+    return path, build_acronym_file(path)
+
+
+def test_an_acronym_file_reads_back_exactly(acronym_file):
+    path, data = acronym_file
+    grasps = read_acronym(path)
+    assert len(grasps) == N
+    assert_array_equal(grasps.transforms, data[TRANSFORMS])
+    assert grasps.transforms.dtype == np.float64
+    assert grasps.success.dtype == bool
+    assert_array_equal(grasps.success, np.asarray(data[OBJECT_IN_GRIPPER]) == 1)
+    assert grasps.object_file == "meshes/Mug/10f6e09036350e92b3f21f1137c3c347.obj"
+    assert grasps.scale == pytest.approx(0.0002682458)
+    assert grasps.mass == pytest.approx(0.0130879738)
+    assert grasps.friction == 1.0
+    assert grasps.gripper == "panda"
+    assert grasps.grasplens is None
+
+
+def test_mass_friction_and_gripper_are_optional(tmp_path):
+    path = tmp_path / "g.h5"
+    build_acronym_file(path, **{"object/mass": None, "object/friction": None, "gripper/type": None})
+    grasps = read_acronym(path)
+    assert (grasps.mass, grasps.friction, grasps.gripper) == (None, None, None)
+
+
+def test_fixed_length_byte_strings_are_read(tmp_path):
+    path = tmp_path / "g.h5"
+    build_acronym_file(path, **{"object/file": np.bytes_(b"meshes/a.obj")})
+    assert read_acronym(path).object_file == "meshes/a.obj"
+
+
+def _error(path: Path) -> str:
+    with pytest.raises(DatabaseError) as info:
+        read_acronym(path)
+    message = str(info.value)
+    assert str(path) in message
+    return message
+
+
+@pytest.mark.parametrize("key", [TRANSFORMS, OBJECT_IN_GRIPPER, "object/file", "object/scale"])
+def test_a_missing_required_dataset_is_named(tmp_path, key):
+    path = tmp_path / "g.h5"
+    build_acronym_file(path, **{key: None})
+    message = _error(path)
+    assert f"{key!r} is missing" in message
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "expected"),
+    [
+        (TRANSFORMS, np.zeros((N, 3, 4)), "expected (N, 4, 4) floats"),
+        (TRANSFORMS, np.zeros((N, 4, 4), dtype=np.int64), "expected (N, 4, 4) floats"),
+        (OBJECT_IN_GRIPPER, np.zeros(N + 1, dtype=np.int64), f"expected ({N},) integers"),
+        (OBJECT_IN_GRIPPER, np.full(N, b"x"), f"expected ({N},) integers"),
+        ("object/file", np.float64(1.0), "expected a string"),
+        ("object/scale", "big", "expected a number"),
+        ("object/scale", np.float64(-1.0), "expected a number > 0"),
+        ("object/mass", np.array([1.0, 2.0]), "expected a number"),
+        ("object/friction", np.float64(np.nan), "expected a finite number"),
+    ],
+)
+def test_a_wrong_shape_or_dtype_is_named(tmp_path, key, value, expected):
+    path = tmp_path / "g.h5"
+    build_acronym_file(path, **{key: value})
+    message = _error(path)
+    assert repr(key) in message
+    assert expected in message
+
+
+def test_a_label_other_than_0_or_1_names_its_row(tmp_path):
+    path = tmp_path / "g.h5"
+    labels = np.zeros(N, dtype=np.int64)
+    labels[5] = 2
+    build_acronym_file(path, **{OBJECT_IN_GRIPPER: labels})
+    assert "row 5 is 2; expected 0 or 1" in _error(path)
+
+
+def test_a_transform_that_is_not_rigid_names_its_row(tmp_path):
+    path = tmp_path / "g.h5"
+    transforms = _transforms(N)
+    transforms[3, :3, :3] *= 2.0
+    build_acronym_file(path, **{TRANSFORMS: transforms})
+    message = _error(path)
+    assert "row 3 (of 1 bad) is not a rigid transform" in message
+
+
+def test_a_group_where_a_dataset_belongs_is_named(tmp_path):
+    path = tmp_path / "g.h5"
+    build_acronym_file(path, **{"object/scale": None})
+    with h5py.File(path, "a") as f:
+        f.create_group("object/scale")
+    assert "is a group, not a dataset" in _error(path)
+
+
+def test_a_missing_file_and_a_file_that_is_not_hdf5_are_named(tmp_path):
+    assert "does not exist" in _error(tmp_path / "none.h5")
+    text = tmp_path / "grasps.h5"
+    text.write_text("not hdf5")
+    assert "not a readable HDF5 file" in _error(text)
+
+
+def test_the_same_labels_as_acronym_s_loader_reads(acronym_file):
+    # acronym_tools.load_grasps returns np.array of the two datasets; success is label == 1.
+    path, _ = acronym_file
+    with h5py.File(path, "r") as f:
+        t = np.array(f["grasps/transforms"])
+        s = np.array(f["grasps/qualities/flex/object_in_gripper"])
+    grasps = read_acronym(path)
+    assert_allclose(grasps.transforms, t, rtol=0, atol=0)
+    assert_array_equal(grasps.success, s == 1)
