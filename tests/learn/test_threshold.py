@@ -12,7 +12,7 @@ from sklearn.base import clone
 from sklearn.utils.estimator_checks import parametrize_with_checks
 
 from grasplens.errors import LearnError
-from grasplens.learn.threshold import MetricSumClassifier, platt_scaling
+from grasplens.learn.threshold import MetricSumClassifier, platt_scaling, platt_slope
 
 
 def brute_force_threshold(y: np.ndarray, score: np.ndarray) -> tuple[float, float]:
@@ -118,3 +118,35 @@ def test_clone_and_params():
 )
 def test_sklearn_estimator_contract(estimator, check):
     check(estimator)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_probability_is_at_least_half_exactly_where_success_is_predicted(seed):
+    """The probability shown beside a label agrees with it: P(success) >= 0.5 iff predicted
+    success, with the 0.5 crossing at the G-mean threshold (skewed classes, noisy scores)."""
+    rng = np.random.default_rng(seed)
+    X = rng.random((80, 2))
+    y = (X.sum(axis=1) + 0.4 * rng.standard_normal(80) > 1.3).astype(int)  # ~1 : 3
+    model = MetricSumClassifier().fit(X, y)
+    grid = np.column_stack([np.linspace(-0.5, 2.5, 601), np.zeros(601)])
+    test = np.vstack([X, grid, [[model.threshold_, 0.0]]])
+    p = model.predict_proba(test)[:, 1]
+    assert_array_equal(model.predict(test) == 1, p >= 0.5)
+    assert np.all(np.diff(model.predict_proba(grid)[:, 1]) >= 0)
+    assert -model.calibration_intercept_ / model.calibration_coef_ == pytest.approx(
+        model.threshold_, rel=1e-12
+    )
+
+
+def test_probability_agrees_with_the_label_when_scores_carry_no_signal():
+    X = np.array([[0.0], [1.0], [2.0], [3.0]])
+    model = MetricSumClassifier().fit(X, [1, 0, 1, 0])  # the score anti-predicts
+    p = model.predict_proba(X)[:, 1]
+    assert_array_equal(model.predict(X) == 1, p >= 0.5)
+    assert model.calibration_coef_ > 0
+
+
+def test_platt_slope_is_positive_and_fits_separable_scores():
+    score = np.array([0.0, 0.1, 0.9, 1.0])
+    a = platt_slope(score, score > 0.5, threshold=0.5)
+    assert np.isfinite(a) and a > 1.0  # separable: steep, yet finite thanks to Platt's targets

@@ -3,7 +3,10 @@
 The score of a grasp is the sum of its metric columns (seed 000 adds Q1, regularity, and Q2,
 distance). The threshold is the one on the training ROC curve that maximises the geometric mean
 of recall and specificity, √(TPR·(1 − FPR)). Probabilities come from a one-dimensional logistic
-fit on the training scores (Platt scaling). Not a general linear model: every metric has weight 1.
+fit on the training scores (Platt scaling) centred on that threshold, P(success) =
+expit(a·(score − threshold)) with a > 0, so a grasp is predicted to succeed exactly when its
+probability is at least 0.5: the label and the probability shown beside it never disagree. Not
+a general linear model: every metric has weight 1.
 """
 
 from __future__ import annotations
@@ -14,7 +17,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pandas as pd
 from scipy.optimize import minimize
-from scipy.special import expit, log_expit, logit
+from scipy.special import expit, log_expit
 from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.metrics import roc_curve
 from sklearn.utils.multiclass import check_classification_targets, type_of_target
@@ -26,7 +29,11 @@ if TYPE_CHECKING:
     from numpy.typing import ArrayLike
     from sklearn.utils import Tags
 
-__all__ = ["MetricSumClassifier", "best_gmean_threshold", "platt_scaling"]
+__all__ = ["MetricSumClassifier", "best_gmean_threshold", "platt_scaling", "platt_slope"]
+
+#: The least slope of :func:`platt_slope` per unit of the scores' spread: where the scores carry
+#: no signal the probabilities stay a hair on the side of 0.5 that the threshold decides.
+_MIN_SLOPE = 1e-6
 
 
 def best_gmean_threshold(y_true: np.ndarray, score: np.ndarray) -> tuple[float, float]:
@@ -80,6 +87,36 @@ def platt_scaling(score: np.ndarray, positive: np.ndarray) -> tuple[float, float
     return float(a / scale), float(b - a * centre / scale)
 
 
+def platt_slope(score: np.ndarray, positive: np.ndarray, threshold: float) -> float:
+    """Slope ``a > 0`` of Platt's sigmoid pinned at ``threshold``: ``P = expit(a·(score − t))``.
+
+    Parameters
+    ----------
+    score : (n,) float
+    positive : (n,) bool
+    threshold : float
+        Where the probability is 0.5 (the classifier's decision threshold).
+
+    Platt's smoothed targets as in :func:`platt_scaling`; the fit is a convex one-parameter
+    problem bounded below by a tiny positive slope, so the probability increases with the score
+    and is ``>= 0.5`` exactly when ``score >= threshold``, even when the scores carry no signal.
+    """
+    positive = np.asarray(positive, dtype=bool)
+    n_pos, n_neg = int(positive.sum()), int((~positive).sum())
+    target = np.where(positive, (n_pos + 1.0) / (n_pos + 2.0), 1.0 / (n_neg + 2.0))
+    shifted = np.asarray(score, dtype=float) - float(threshold)
+    scale = float(np.std(score)) or 1.0
+    z = shifted / scale
+
+    def loss(a: np.ndarray) -> tuple[float, np.ndarray]:
+        f = a[0] * z
+        value = -np.sum(target * log_expit(f) + (1.0 - target) * log_expit(-f))
+        return float(value), np.array([np.sum((expit(f) - target) * z)])
+
+    fit = minimize(loss, np.ones(1), jac=True, method="L-BFGS-B", bounds=[(_MIN_SLOPE, None)])
+    return float(max(fit.x[0], _MIN_SLOPE) / scale)
+
+
 class MetricSumClassifier(ClassifierMixin, BaseEstimator):
     """Sum of metric columns compared with a G-mean-optimal threshold (seed 000, Fig. 3).
 
@@ -96,11 +133,11 @@ class MetricSumClassifier(ClassifierMixin, BaseEstimator):
     gmean_ : float
         √(TPR·(1 − FPR)) on the training set at ``threshold_``.
     calibration_coef_, calibration_intercept_ : float
-        P(success | score) = expit(coef · score + intercept). The coefficient is kept ``>= 0`` so
-        the probability never decreases with the score; where the logistic fit finds a negative
-        slope (the score carries no useful signal) it is replaced by the class prior. The 0.5
-        crossing, −intercept / coef, is near but not in general at ``threshold_``: the threshold
-        balances recall and specificity, the calibration fits the likelihood.
+        P(success | score) = expit(coef · score + intercept) with coef > 0 and the 0.5 crossing,
+        −intercept / coef, at ``threshold_`` (:func:`platt_slope`): ``predict`` says success
+        exactly where ``predict_proba`` gives success a probability of at least 0.5 (up to
+        rounding of intercept / coef, which can move the crossing by ~1e-15 of the score).
+        The threshold balances recall and specificity; the slope fits the likelihood.
     classes_ : (2,) array
     n_features_in_ : int
     features_ : tuple of str
@@ -155,12 +192,9 @@ class MetricSumClassifier(ClassifierMixin, BaseEstimator):
             self.features_ = tuple(f"x{i}" for i in range(X.shape[1]))
         score = X.sum(axis=1)
         self.threshold_, self.gmean_ = best_gmean_threshold(positive, score)
-        coef, intercept = platt_scaling(score, positive)
-        if coef < 0.0:
-            prior = float(np.clip(positive.mean(), 1e-6, 1 - 1e-6))
-            coef, intercept = 0.0, float(logit(prior))
+        coef = platt_slope(score, positive, self.threshold_)
         self.calibration_coef_ = coef
-        self.calibration_intercept_ = intercept
+        self.calibration_intercept_ = -coef * self.threshold_
         return self
 
     def score_samples(self, X: pd.DataFrame | ArrayLike) -> np.ndarray:
@@ -175,7 +209,11 @@ class MetricSumClassifier(ClassifierMixin, BaseEstimator):
         return self.classes_[positive.astype(int)]
 
     def predict_proba(self, X: pd.DataFrame | ArrayLike) -> np.ndarray:
-        """``(n, 2)`` Platt-scaled probabilities, columns in the order of ``classes_``."""
+        """``(n, 2)`` Platt-scaled probabilities, columns in the order of ``classes_``; success's
+        is ``>= 0.5`` exactly where :meth:`predict` says success."""
         score = self.score_samples(X)
         p = expit(self.calibration_coef_ * score + self.calibration_intercept_)
+        # Pin the 0.5 crossing to the threshold itself, free of intercept/coef round-off.
+        on_success_side = score >= self.threshold_
+        p = np.where(on_success_side, np.maximum(p, 0.5), np.minimum(p, np.nextafter(0.5, 0.0)))
         return np.column_stack([1.0 - p, p])
