@@ -246,9 +246,9 @@ def test_demo_writes_a_report_of_both_objects_and_three_contexts(capsys, tmp_pat
     report = tmp_path / "report.html"
     assert str(report) in out
     html = report.read_text(encoding="utf-8")
-    for text in ("free_float", "table:0", "table:1", "mug", "box"):
+    for text in ("free_float", "table:0", "table:1", *DEMO_OBJECTS):
         assert text in html, text
-    for name in ("mug", "box"):
+    for name in DEMO_OBJECTS:
         trials = database.read(tmp_path / name)
         assert len(trials) == 3 * N_HYP
         assert set(trials["context"]) == {"free_float", "table:0", "table:1"}
@@ -308,7 +308,7 @@ def test_transfer_markdown_and_csv(capsys, two_contexts):
     code, md, _ = run(capsys, ["transfer", str(two_contexts), "--markdown"])
     assert code == 0 and md.count("| --- |") >= 4
     code, csv, _ = run(capsys, ["transfer", str(two_contexts), "--csv"])
-    assert code == 0 and "# mcc" in csv and "# confusion" in csv
+    assert code == 0 and csv.startswith("source,target,gripper,preshape,object,tp,fn,fp,tn,")
 
 
 def test_transfer_metrics_gives_an_auc_per_metric_and_context(capsys, two_contexts):

@@ -40,6 +40,8 @@ __all__ = [
     "to_json_dict",
     "to_markdown",
     "to_text",
+    "TRANSFER_LONG_COLUMNS",
+    "transfer_long_table",
     "transfer_tables",
 ]
 
@@ -118,6 +120,27 @@ def success_table(df: pd.DataFrame, source: str | None = None) -> pd.DataFrame:
         _check_trials(df, source, [])
     else:
         _check_columns(df)
+    fractions = _success_rates(df)
+    rates = pd.DataFrame(
+        {
+            RATE_COLUMNS[0]: 100.0 * fractions["success_rate"],
+            RATE_COLUMNS[1]: 100.0 * fractions["success_rate_all"],
+        }
+    )
+    rates.columns.name = "measure"
+    table = rates.unstack(["gripper", "preshape"])
+    table.columns = table.columns.reorder_levels(["gripper", "preshape", "measure"])
+    order = _context_order(df["context"].unique().tolist(), source)
+    table = _order_rows(table, order)
+    table = table.reindex(columns=_ordered_columns(table.columns, RATE_COLUMNS))
+    return _tag(table.astype(float), "success", source)
+
+
+def _success_rates(df: pd.DataFrame) -> pd.DataFrame:
+    """Fractions 0-1 ``success_rate`` (of simulated trials) and ``success_rate_all`` (of all
+    trials), indexed by (object, gripper, preshape, context); NaN where the denominator is 0."""
+    import pandas as pd
+
     keys = [*GROUP_COLUMNS, "context"]
     ind = pd.DataFrame(
         {
@@ -129,19 +152,12 @@ def success_table(df: pd.DataFrame, source: str | None = None) -> pd.DataFrame:
     )
     counts = pd.concat([df[keys], ind], axis=1).groupby(keys, sort=True).sum()
     simulated = counts["n"] - counts["n_collision"]
-    rates = pd.DataFrame(
+    return pd.DataFrame(
         {
-            RATE_COLUMNS[0]: 100.0 * counts["n_success"] / simulated.where(simulated > 0),
-            RATE_COLUMNS[1]: 100.0 * counts["n_success"] / counts["n"].where(counts["n"] > 0),
+            "success_rate": counts["n_success"] / simulated.where(simulated > 0),
+            "success_rate_all": counts["n_success"] / counts["n"].where(counts["n"] > 0),
         }
     )
-    rates.columns.name = "measure"
-    table = rates.unstack(["gripper", "preshape"])
-    table.columns = table.columns.reorder_levels(["gripper", "preshape", "measure"])
-    order = _context_order(df["context"].unique().tolist(), source)
-    table = _order_rows(table, order)
-    table = table.reindex(columns=_ordered_columns(table.columns, RATE_COLUMNS))
-    return _tag(table.astype(float), "success", source)
 
 
 def _order_rows(table: pd.DataFrame, contexts: list[str]) -> pd.DataFrame:
@@ -429,3 +445,53 @@ def transfer_tables(
         "mcc": mcc_table(df, source, targets),
         "precision": precision_table(df, source, targets),
     }
+
+
+#: The columns of :func:`transfer_long_table`, in order (``grasplens transfer --csv``).
+TRANSFER_LONG_COLUMNS: tuple[str, ...] = (
+    "source",
+    "target",
+    "gripper",
+    "preshape",
+    "object",
+    "tp",
+    "fn",
+    "fp",
+    "tn",
+    "n_dropped",
+    "n_sim_failure",
+    "n_unpaired",
+    "mcc",
+    "precision",
+    "source_success_rate",
+    "source_success_rate_all",
+    "target_success_rate",
+    "target_success_rate_all",
+)
+
+
+def transfer_long_table(
+    df: pd.DataFrame,
+    source: str,
+    targets: Sequence[str] | None = None,
+    *,
+    sim_failure: str = "failure",
+) -> pd.DataFrame:
+    """Tables 2, 3 and 4 and TP/(TP+FP) as one tidy frame: one row per (source, target,
+    gripper, preshape, object), the columns :data:`TRANSFER_LONG_COLUMNS`.
+
+    ``tp, fn, fp, tn``: the confusion counts (target success/failure x source success/failure)
+    of the hypotheses simulated in both contexts; ``n_dropped``: hypotheses colliding in
+    either; ``n_sim_failure``: pairs with a simulation failure (counted as failures unless
+    ``sim_failure="drop"``); ``n_unpaired``: hypotheses stored in one context only. ``mcc`` and
+    ``precision`` (TP/(TP+FP)) are NaN where undefined (an empty CSV field). The success rates are
+    fractions 0-1 of each context's own trials (Table 2): ``*_success_rate`` of the simulated
+    trials, ``*_success_rate_all`` of all, colliding ones included.
+    """
+    flat = transfer_table(df, source, targets, sim_failure=sim_failure)
+    rates = _success_rates(df)
+    for side in ("source", "target"):
+        named = rates.rename(columns=lambda c, side=side: f"{side}_{c}")
+        named.index = named.index.set_names([*GROUP_COLUMNS, side])
+        flat = flat.merge(named.reset_index(), on=[*GROUP_COLUMNS, side], how="left")
+    return flat.loc[:, list(TRANSFER_LONG_COLUMNS)].reset_index(drop=True)
