@@ -13,6 +13,7 @@ from numpy.testing import assert_allclose
 
 from grasplens import database
 from grasplens.cli import main
+from grasplens.demo import DEMO_OBJECTS
 from grasplens.objects import load_object
 from grasplens.sim.sampler import SurfaceSampler
 
