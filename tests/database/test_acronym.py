@@ -10,13 +10,23 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose, assert_array_equal
 
+from grasplens.database import open_run, read, write_batch
 from grasplens.database.acronym import (
     OBJECT_IN_GRIPPER,
     TRANSFORMS,
+    GrasplensExtra,
+    export_acronym,
     read_acronym,
+    write_acronym,
 )
 from grasplens.errors import DatabaseError
-from grasplens.geometry.se3 import quat_to_matrix, quaternions_from_uniforms
+from grasplens.geometry.se3 import (
+    matrix_to_quat,
+    quat_canonical,
+    quat_to_matrix,
+    quaternions_from_uniforms,
+)
+from grasplens.outcomes import COLLISION_OUTCOMES, OUTCOMES
 
 N = 12
 
@@ -171,3 +181,114 @@ def test_the_same_labels_as_acronym_s_loader_reads(acronym_file):
     grasps = read_acronym(path)
     assert_allclose(grasps.transforms, t, rtol=0, atol=0)
     assert_array_equal(grasps.success, s == 1)
+
+
+# ------------------------------------------------------------------------ writing and exporting
+def test_a_written_file_reads_back_with_its_extra_group(tmp_path):
+    transforms = _transforms(5, seed=3)
+    success = np.array([True, False, True, True, False])
+    extra = GrasplensExtra(
+        context="table:0",
+        gripper="parallel_jaw",
+        hypothesis_id=np.arange(5) * 2,
+        preshape=np.array(["c0"] * 5, dtype=object),
+        outcome=np.array(["success", "slip", "success", "success", "collision"], dtype=object),
+        reason=np.array(["", "", "", "", "open gripper overlaps the object"], dtype=object),
+        n_contacts=np.array([2, 1, 3, 2, -1]),
+    )
+    path = write_acronym(
+        tmp_path / "o.h5", transforms, success, object_file="meshes/o.obj", scale=0.5,
+        mass=0.2, friction=0.8, gripper="parallel_jaw", extra=extra,
+    )  # fmt: skip
+    grasps = read_acronym(path)
+    assert_array_equal(grasps.transforms, transforms)
+    assert_array_equal(grasps.success, success)
+    assert (grasps.object_file, grasps.scale, grasps.mass, grasps.friction) == (
+        "meshes/o.obj", 0.5, 0.2, 0.8
+    )  # fmt: skip
+    assert grasps.grasplens is not None
+    assert_array_equal(grasps.grasplens.outcome, extra.outcome)
+    assert_array_equal(grasps.grasplens.reason, extra.reason)
+    assert_array_equal(grasps.grasplens.n_contacts, extra.n_contacts)
+    assert_array_equal(grasps.grasplens.hypothesis_id, extra.hypothesis_id)
+    assert grasps.grasplens.context == "table:0"
+    # The datasets and dtypes ACRONYM's own files have, so ACRONYM's tools read it.
+    with h5py.File(path, "r") as f:
+        assert f[TRANSFORMS].dtype == np.float64
+        assert f[OBJECT_IN_GRIPPER].dtype == np.int64
+        assert h5py.check_string_dtype(f["object/file"].dtype).encoding == "utf-8"
+        assert f["object/scale"].shape == ()
+    assert not [p.name for p in tmp_path.iterdir() if p.name != "o.h5"]  # no temp file left
+
+
+def test_writing_refuses_arrays_of_the_wrong_shape(tmp_path):
+    with pytest.raises(DatabaseError, match=r"have shape \(3, 3\); expected \(N, 4, 4\)"):
+        write_acronym(tmp_path / "a.h5", np.eye(3), np.ones(3), object_file="a")
+    with pytest.raises(DatabaseError, match=r"has shape \(2,\); expected \(3,\)"):
+        write_acronym(tmp_path / "a.h5", _transforms(3), np.ones(2), object_file="a")
+    assert not list(tmp_path.iterdir())
+
+
+def test_writing_into_a_missing_folder_is_named(tmp_path):
+    with pytest.raises(DatabaseError, match="cannot write ACRONYM file .*nowhere"):
+        write_acronym(tmp_path / "nowhere" / "a.h5", _transforms(2), np.ones(2), object_file="a")
+
+
+@pytest.fixture
+def database(tmp_path, config, make_row) -> Path:
+    out = tmp_path / "db"
+    open_run(out, config)
+    rows = [make_row(i, context=c) for c in ("free_float", "table:0") for i in range(16)]
+    write_batch(out, rows)
+    return out
+
+
+def test_export_round_trips_poses_and_labels(database, tmp_path):
+    (path,) = export_acronym(database, "table:0", tmp_path / "acronym")
+    assert path.name == "mug_table-0.h5"
+    stored = read(database, filters=[("context", "=", "table:0")])
+    grasps = read_acronym(path)
+    assert len(grasps) == len(stored) == 16
+    assert_allclose(grasps.transforms[:, :3, 3], stored[["pos_x", "pos_y", "pos_z"]], atol=1e-9)
+    quat = np.stack([matrix_to_quat(t[:3, :3]) for t in grasps.transforms])
+    expected = quat_canonical(stored[["quat_w", "quat_x", "quat_y", "quat_z"]].to_numpy())
+    assert_allclose(quat_canonical(quat), expected, atol=1e-9)
+    assert_array_equal(grasps.success, stored["outcome"] == "success")
+    assert grasps.success.any() and not grasps.success.all()
+    extra = grasps.grasplens
+    assert extra is not None and extra.context == "table:0"
+    assert_array_equal(extra.outcome, stored["outcome"])
+    assert_array_equal(extra.hypothesis_id, stored["hypothesis_id"])
+    assert_array_equal(extra.n_contacts, stored["n_contacts"])
+    assert_array_equal(extra.reason, stored["reason"].fillna(""))
+    assert grasps.object_file == "mug"  # no plan: the object's name
+    assert grasps.scale == 1.0
+
+
+def test_export_can_leave_out_grasps_that_started_in_collision(database, tmp_path):
+    (path,) = export_acronym(database, "table:0", tmp_path, collisions="exclude")
+    extra = read_acronym(path).grasplens
+    assert extra is not None
+    assert not set(extra.outcome) & set(COLLISION_OUTCOMES)
+    assert len(extra.outcome) == 16 - sum(
+        OUTCOMES[i % len(OUTCOMES)] in COLLISION_OUTCOMES for i in range(16)
+    )
+
+
+def test_export_of_a_context_the_database_lacks_lists_its_contexts(database, tmp_path):
+    with pytest.raises(DatabaseError, match=r"no trials of context 'bin:0'; its contexts: "):
+        export_acronym(database, "bin:0", tmp_path)
+
+
+def test_export_of_an_unknown_object_or_collision_choice_is_refused(database, tmp_path):
+    with pytest.raises(DatabaseError, match=r"no trials of object\(s\) \['cup'\]"):
+        export_acronym(database, "table:0", tmp_path, objects=["cup"])
+    with pytest.raises(DatabaseError, match="collisions='drop'; expected one of mark, exclude"):
+        export_acronym(database, "table:0", tmp_path, collisions="drop")  # type: ignore[arg-type]
+
+
+def test_export_into_an_uncreatable_folder_is_named(database, tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    with pytest.raises(DatabaseError, match="cannot create export folder"):
+        export_acronym(database, "table:0", blocker / "sub")

@@ -23,13 +23,21 @@ axis, origin between the fingertips), not ACRONYM's Franka hand frame.
 from __future__ import annotations
 
 import os
+import re
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
+from grasplens._files import write_atomic
 from grasplens.errors import DatabaseError
+from grasplens.geometry.se3 import quat_to_matrix
+from grasplens.outcomes import COLLISION_OUTCOMES
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = [
     "EXTRA_GROUP",
@@ -37,7 +45,9 @@ __all__ = [
     "TRANSFORMS",
     "AcronymGrasps",
     "GrasplensExtra",
+    "export_acronym",
     "read_acronym",
+    "write_acronym",
 ]
 
 TRANSFORMS = "grasps/transforms"
@@ -277,3 +287,217 @@ def read_acronym(path: str | os.PathLike[str]) -> AcronymGrasps:
             gripper=r.string(GRIPPER_TYPE, required=False),
             grasplens=_read_extra(r, n),
         )
+
+
+# ------------------------------------------------------------------------------------- writing
+def _check_extra(extra: GrasplensExtra, n: int) -> None:
+    for name in ("hypothesis_id", "preshape", "outcome", "reason", "n_contacts"):
+        shape = np.shape(getattr(extra, name))
+        if shape != (n,):
+            raise DatabaseError(
+                f"grasplens extra {name!r} has shape {shape}; expected ({n},), one per grasp"
+            )
+
+
+def write_acronym(
+    path: str | os.PathLike[str],
+    transforms: np.ndarray,
+    success: np.ndarray,
+    *,
+    object_file: str,
+    scale: float = 1.0,
+    mass: float | None = None,
+    friction: float | None = None,
+    density: float | None = None,
+    gripper: str | None = None,
+    extra: GrasplensExtra | None = None,
+) -> Path:
+    """Write one ACRONYM grasp file at ``path`` (atomically: a reader sees the old file or the
+    new one) and return ``path``.
+
+    transforms : (N, 4, 4) float, grasp frame to object frame, metres. success : (N,) bool,
+    stored as int64 ``object_in_gripper`` (1/0). ``object_file``, ``scale`` and, when given,
+    ``mass`` (kg), ``friction``, ``density`` (kg/m^3) and ``gripper`` (``gripper/type``) go to
+    the datasets of the same names; ``extra`` to the ``grasplens/`` group.
+
+    Raises
+    ------
+    DatabaseError
+        An array has the wrong shape, or the file cannot be written (named).
+    """
+    import h5py
+
+    path = Path(path)
+    transforms = np.asarray(transforms, dtype=np.float64)
+    if transforms.ndim != 3 or transforms.shape[1:] != (4, 4):
+        raise DatabaseError(
+            f"transforms for {str(path)!r} have shape {transforms.shape}; expected (N, 4, 4)"
+        )
+    n = len(transforms)
+    success = np.asarray(success)
+    if success.shape != (n,):
+        raise DatabaseError(
+            f"success for {str(path)!r} has shape {success.shape}; expected ({n},), one per "
+            "transform"
+        )
+    if extra is not None:
+        _check_extra(extra, n)
+    # Built in memory and written in one piece, so the file appears whole (write_atomic).
+    with h5py.File(f"{path.name}-{id(transforms)}", "w", driver="core", backing_store=False) as f:
+        f[TRANSFORMS] = transforms
+        f[OBJECT_IN_GRIPPER] = success.astype(bool).astype(np.int64)
+        f[OBJECT_FILE] = str(object_file)
+        f[OBJECT_SCALE] = np.float64(scale)
+        for key, value in ((OBJECT_MASS, mass), (OBJECT_FRICTION, friction),
+                           ("object/density", density)):  # fmt: skip
+            if value is not None:
+                f[key] = np.float64(value)
+        if gripper is not None:
+            f[GRIPPER_TYPE] = str(gripper)
+        if extra is not None:
+            _write_extra(f.create_group(EXTRA_GROUP), extra)
+        f.flush()
+        image = f.id.get_file_image()
+    try:
+        return write_atomic(path, image)
+    except OSError as exc:
+        raise DatabaseError(f"cannot write ACRONYM file {str(path)!r}: {exc}") from exc
+
+
+def _write_extra(group: Any, extra: GrasplensExtra) -> None:
+    import h5py
+
+    text = h5py.string_dtype("utf-8")
+    group["format_version"] = np.int64(EXTRA_VERSION)
+    group["context"] = str(extra.context)
+    group["gripper"] = str(extra.gripper)
+    group["hypothesis_id"] = np.asarray(extra.hypothesis_id, dtype=np.int64)
+    for name in ("preshape", "outcome", "reason"):
+        values = [str(v) for v in getattr(extra, name)]
+        group.create_dataset(name, data=np.array(values, dtype=object), dtype=text)
+    group["n_contacts"] = np.asarray(extra.n_contacts, dtype=np.int32)
+
+
+# ------------------------------------------------------------------------------------ exporting
+#: What an export does with grasps that started in collision (never simulated).
+Collisions = Literal["mark", "exclude"]
+COLLISION_CHOICES: tuple[str, ...] = ("mark", "exclude")
+
+
+def pose_matrices(frame: pd.DataFrame) -> np.ndarray:
+    """(N, 4, 4) float64 TCP-to-object transforms of trial rows (``pos_*``, ``quat_*``, metres)."""
+    quat = frame[["quat_w", "quat_x", "quat_y", "quat_z"]].to_numpy(dtype=np.float64)
+    quat = quat / np.linalg.norm(quat, axis=1, keepdims=True)
+    t = np.tile(np.eye(4), (len(frame), 1, 1))
+    t[:, :3, :3] = quat_to_matrix(quat)
+    t[:, :3, 3] = frame[["pos_x", "pos_y", "pos_z"]].to_numpy(dtype=np.float64)
+    return t
+
+
+def _object_entry(plan: Mapping[str, Any] | None, name: str) -> tuple[str, float | None]:
+    """The file an object was read from (its spec for a built-in) and its mass, from the plan."""
+    entries = [i for i in (plan or {}).get("inputs") or [] if i.get("name") == name]
+    entries = [i for i in entries if i.get("role") in ("object file", "object mesh")]
+    mass = next((float(i["mass_kg"]) for i in entries if i.get("mass_kg") is not None), None)
+    for entry in entries:  # the object file first: it is listed before the mesh it names
+        if entry.get("path"):
+            return str(entry["path"]), mass
+    spec = next((str(i["spec"]) for i in entries if i.get("spec")), name)
+    return spec, mass
+
+
+def _file_name(obj: str, context: str) -> str:
+    return re.sub(r"[^A-Za-z0-9._-]", "-", f"{obj}_{context}") + ".h5"
+
+
+def export_acronym(
+    out_db: str | os.PathLike[str],
+    context: str,
+    directory: str | os.PathLike[str],
+    *,
+    collisions: Collisions = "mark",
+    objects: Sequence[str] | None = None,
+) -> list[Path]:
+    """Write the trials of one context of a grasp database as ACRONYM files, one per object.
+
+    Each file is ``<directory>/<object>_<context>.h5`` (characters other than letters, digits,
+    ``._-`` become ``-``, so ``table:0`` is ``table-0``). Row i: ``grasps/transforms[i]`` is the
+    TCP pose of trial i (``pos_*``, ``quat_*``) as a TCP-to-object transform, object frame,
+    metres; ``object_in_gripper`` is 1 exactly where ``outcome == "success"``. Grasps that
+    started in collision (never simulated) are kept with label 0 and their outcome in
+    ``grasplens/outcome`` (``collisions="mark"``) or left out (``"exclude"``). Rows are in the
+    database's order (preshape, hypothesis id). ``object/file`` is the object's file or mesh
+    path from ``run.json``'s plan (a built-in shape's name, e.g. ``box``, where it has none);
+    ``object/scale`` is 1.0 (grasplens objects are in metres); ``object/mass`` the plan's mass;
+    ``object/friction`` and ``object/density`` the run's configuration; ``gripper/type`` the
+    grasplens gripper name. ``objects`` limits the export (default: all of the plan's).
+
+    Raises
+    ------
+    DatabaseError
+        ``out_db`` is not a readable database (as :func:`grasplens.database.read`), it holds no
+        trial of ``context`` (the message lists its contexts) or of a named object, or
+        ``collisions`` is unknown, or a file cannot be written.
+    """
+    from grasplens.database.reader import read, read_run_config, read_run_plan
+
+    if collisions not in COLLISION_CHOICES:
+        raise DatabaseError(
+            f"collisions={collisions!r}; expected one of {', '.join(COLLISION_CHOICES)}"
+        )
+    config = read_run_config(out_db)
+    plan = read_run_plan(out_db)
+    frame = read(out_db, filters=[("context", "=", context)])
+    if frame.empty:
+        known = (plan or {}).get("contexts") or config.get("contexts") or []
+        raise DatabaseError(
+            f"{str(out_db)!r} holds no trials of context {context!r}; its contexts: "
+            f"{', '.join(map(str, known)) or 'none'} (pass one of them to --context)"
+        )
+    names = sorted(set(frame["object"])) if objects is None else list(objects)
+    missing = [o for o in names if o not in set(frame["object"])]
+    if missing:
+        raise DatabaseError(
+            f"{str(out_db)!r} holds no trials of object(s) {missing} in context {context!r}; "
+            f"its objects: {', '.join(sorted(set(frame['object'])))}"
+        )
+    directory = Path(directory)
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise DatabaseError(f"cannot create export folder {str(directory)!r}: {exc}") from exc
+    written = []
+    for obj in names:
+        rows = frame[frame["object"] == obj]
+        if collisions == "exclude":
+            rows = rows[~rows["outcome"].isin(COLLISION_OUTCOMES)]
+        object_file, mass = _object_entry(plan, obj)
+        n_contacts = rows["n_contacts"].astype("Int64").fillna(-1).to_numpy(dtype=np.int32)
+        extra = GrasplensExtra(
+            context=context,
+            gripper=str(rows["gripper"].iloc[0]) if len(rows) else str(config.get("gripper")),
+            hypothesis_id=rows["hypothesis_id"].to_numpy(dtype=np.int64),
+            preshape=rows["preshape"].to_numpy(dtype=object),
+            outcome=rows["outcome"].to_numpy(dtype=object),
+            reason=rows["reason"].fillna("").to_numpy(dtype=object),
+            n_contacts=n_contacts,
+        )
+        path = write_acronym(
+            directory / _file_name(obj, context),
+            pose_matrices(rows),
+            (rows["outcome"] == "success").to_numpy(),
+            object_file=object_file,
+            scale=1.0,
+            mass=mass,
+            friction=_config_number(config, "friction"),
+            density=_config_number(config, "density"),
+            gripper=extra.gripper,
+            extra=extra,
+        )
+        written.append(path)
+    return written
+
+
+def _config_number(config: Mapping[str, Any], key: str) -> float | None:
+    value = config.get(key)
+    return float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else None
