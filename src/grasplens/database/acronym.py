@@ -331,15 +331,12 @@ def write_acronym(
     transforms = np.asarray(transforms, dtype=np.float64)
     if transforms.ndim != 3 or transforms.shape[1:] != (4, 4):
         raise DatabaseError(
-            f"transforms for {str(path)!r} have shape {transforms.shape}; expected (N, 4, 4)"
+            f"transforms {str(path)!r} have shape {transforms.shape}; expected (N, 4, 4)"
         )
     n = len(transforms)
     success = np.asarray(success)
     if success.shape != (n,):
-        raise DatabaseError(
-            f"success for {str(path)!r} has shape {success.shape}; expected ({n},), one per "
-            "transform"
-        )
+        raise DatabaseError(f"success for {str(path)!r} has shape {success.shape}; expected ({n},)")
     if extra is not None:
         _check_extra(extra, n)
     # Built in memory and written in one piece, so the file appears whole (write_atomic).
@@ -489,15 +486,10 @@ def export_acronym(
             object_file=object_file,
             scale=1.0,
             mass=mass,
-            friction=_config_number(config, "friction"),
-            density=_config_number(config, "density"),
+            friction=config.get("friction"),  # numbers: RunConfig checked them
+            density=config.get("density"),
             gripper=extra.gripper,
             extra=extra,
         )
         written.append(path)
     return written
-
-
-def _config_number(config: Mapping[str, Any], key: str) -> float | None:
-    value = config.get(key)
-    return float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else None
