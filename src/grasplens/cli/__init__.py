@@ -17,6 +17,7 @@ registers its commands: :mod:`~grasplens.cli.objects` (``objects``),
 
 from grasplens.cli import (  # noqa: F401
     db,
+    export,
     fnn,
     learn,
     objects,
