@@ -16,8 +16,10 @@ strings only: nothing in a file is executed or unpickled. :func:`write_acronym` 
 layout (atomically) plus, when given, the extra group ``grasplens/`` (:class:`GrasplensExtra`,
 datasets listed there) that ACRONYM's tools ignore. :func:`export_acronym` turns one context of
 a grasp database into one such file per object. A transform maps the grasp frame to the object
-frame (metres); in a grasplens file the grasp frame is grasplens' TCP frame (z the approach
-axis, origin between the fingertips), not ACRONYM's Franka hand frame.
+frame (metres). In ACRONYM's files the grasp frame is the Franka hand's: +z the approach, the
+fingers on ±x, origin at the hand's base, the fingertips about 0.112 m along +z (its
+``create_gripper_marker``). In a grasplens export it is grasplens' TCP frame (+z approach,
+fingers closing along ±x): the axes agree, the origins do not.
 """
 
 from __future__ import annotations
