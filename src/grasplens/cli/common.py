@@ -89,7 +89,7 @@ def _json_default(value: Any) -> Any:
 
 class Progress:
     """A rich progress bar with a rate (``unit``/s) and ETA, on stderr; called as
-    ``bar(done, total)``."""
+    ``bar(done, total)``. Leaving it with an error erases it, so only the error line remains."""
 
     def __init__(self, description: str, enabled: bool = True, *, unit: str = "trials") -> None:
         from rich.console import Console
@@ -129,6 +129,11 @@ class Progress:
         return self
 
     def __exit__(self, *exc: Any) -> None:
+        if exc[0] is not None and not issubclass(exc[0], KeyboardInterrupt | click.Abort):
+            # An error (e.g. a context the object has no pose for, found after the first
+            # ``bar(0, total)``): erase the bar so the error line is all the user sees. After
+            # a Ctrl-C the bar stays: it shows how far the run got.
+            self._progress.live.transient = True
         self._progress.__exit__(*exc)
 
     def __call__(self, done: int, total: int) -> None:

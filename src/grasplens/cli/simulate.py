@@ -26,7 +26,16 @@ def simulation_options(func: Callable[..., Any]) -> Callable[..., Any]:
     """The options of a run (gripper, contexts, hypotheses, seed, physics, backend), in the
     order ``--help`` lists them."""
     options = [
-        click.option("--gripper", default="parallel_jaw", show_default=True, help="Gripper name."),
+        click.option(
+            "--gripper",
+            default="parallel_jaw",
+            show_default=True,
+            # Spelled out, not read from grasplens.grippers.GRIPPERS: that import loads MuJoCo,
+            # which --help must not wait for (tests/test_cli_messages.py checks they agree).
+            help="Built-in gripper: parallel_jaw (two-finger jaw like the Schunk PG 70), sdh "
+            "(three-finger hand like the Schunk SDH-2) or soft_hand (soft three-finger hand), "
+            "or a path to an MJCF/URDF model with a TOML adapter.",
+        ),
         click.option(
             "--preshape",
             "preshapes",

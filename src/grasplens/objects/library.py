@@ -22,7 +22,12 @@ from typing import Any
 import trimesh
 
 from grasplens.errors import ConfigError, MassGuessWarning, MeshError
-from grasplens.objects.builtin import BUILTIN_OBJECTS, builtin_geometry, is_builtin_spec
+from grasplens.objects.builtin import (
+    BUILTIN_OBJECTS,
+    PLANAR_OBJECTS,
+    builtin_geometry,
+    is_builtin_spec,
+)
 from grasplens.objects.decomposition import DECOMPOSITION_METHODS, convex_decomposition
 from grasplens.objects.description import (
     DESCRIPTION_EXTENSIONS,
@@ -165,7 +170,8 @@ def load_object(
     elif path.suffix.lower() not in SUPPORTED_EXTENSIONS and not path.is_file():
         raise ConfigError(
             f"object {text!r} is neither a built-in ({', '.join(BUILTIN_OBJECTS)}, optionally "
-            "with sizes such as 'box:0.05x0.15x0.2') nor an existing mesh file "
+            "with sizes such as 'box:0.05x0.15x0.2'; the flat shapes "
+            f"{', '.join(PLANAR_OBJECTS)}) nor an existing mesh file "
             f"({', '.join(SUPPORTED_EXTENSIONS)}) or object file "
             f"({', '.join(DESCRIPTION_EXTENSIONS)})"
         )
