@@ -10,7 +10,8 @@ registers its commands: :mod:`~grasplens.cli.objects` (``objects``),
 :mod:`~grasplens.cli.simulate` (``simulate``, ``robustness``), :mod:`~grasplens.cli.db`
 (``db``), :mod:`~grasplens.cli.transfer` (``transfer``), :mod:`~grasplens.cli.learn`
 (``metrics``, ``train``, ``explain``), :mod:`~grasplens.cli.sweep` (``sweep``),
-:mod:`~grasplens.cli.fnn` (``train-fnn``, ``predict``, ``best``), :mod:`~grasplens.cli.plan`
+:mod:`~grasplens.cli.fnn` (``train-fnn``, ``predict``, ``best``), :mod:`~grasplens.cli.export`
+(``export``), :mod:`~grasplens.cli.plan`
 (``plan``), :mod:`~grasplens.cli.plan_session` (``plan-session``) and
 :mod:`~grasplens.cli.report` (``report``, ``demo``).
 """

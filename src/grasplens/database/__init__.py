@@ -5,6 +5,8 @@ Write inside :func:`lock_run` (one writer per folder) with :func:`open_run` then
 the trials in flight); resume with :func:`stored_ids`; read back with :func:`read`,
 :func:`read_table`, :func:`read_run_config`, :func:`read_run_plan` and :func:`summary`, which
 verify the database first; check everything with :func:`verify` (``grasplens db verify``).
+Also here, imported on use: :mod:`grasplens.database.sweep` (seed 003's parameter-sweep
+folders) and :mod:`grasplens.database.acronym` (ACRONYM HDF5 grasp files, in and out; h5py).
 """
 
 from grasplens.database.lock import lock_run
