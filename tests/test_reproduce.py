@@ -182,7 +182,7 @@ def test_the_report_renders_the_reproduction_sections(first):
     parser.feed(document)
     assert parser.open == []  # every element closed in order
     assert parser.sections == [
-        "Seed 001 reproduced: setup and findings",
+        "Context transfer of grasp databases reproduced: setup and findings",
         "Table 2 beside the paper's: success rates",
         "Table 3 beside the paper's: confusion matrices",
         "Table 4 beside the paper's: MCC",

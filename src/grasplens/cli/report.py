@@ -1,5 +1,9 @@
 """``grasplens report`` and ``grasplens demo``: the self-contained HTML report of databases, and
-both papers' experiments on built-in objects run into one such report."""
+the four papers' experiments on built-in objects run into one such report.
+
+The help texts name the papers by the short names of :data:`grasplens.report.papers.PAPERS`
+(repeated here, since importing the report package would load matplotlib for ``--help``; a test
+checks they match)."""
 
 from __future__ import annotations
 
@@ -34,8 +38,8 @@ def report(outs: tuple[str, ...], html_path: Path, source: str, title: str) -> N
     """Write a self-contained HTML report (opens offline) of one or several databases.
 
     Success rates per context, the successful grasp positions around each object per context
-    (seed 001 Fig. 7), and the transfer from --source to the other contexts (Tables 2-4, MCC
-    heat-map).
+    (Fig. 7 of the paper "Context transfer of grasp databases"), and the transfer from --source
+    to the other contexts (its Tables 2-4, MCC heat-map).
 
     \b
     Examples:
@@ -60,33 +64,36 @@ def report(outs: tuple[str, ...], html_path: Path, source: str, title: str) -> N
     help="Soft-hand grasps per planar shape.",
 )
 @click.option("--sweep-samples", type=click.IntRange(min=1), default=1000, show_default=True,
-              help="Seed 003: lift-and-shake trials of the parameter sweep.")  # fmt: skip
+              help="Neural-network success prediction: lift-and-shake trials of the "
+                   "parameter sweep.")  # fmt: skip
 @click.option("--epochs", type=click.IntRange(min=1), default=1000, show_default=True,
-              help="Seed 003: the network's training epochs (the paper: 1000).")  # fmt: skip
+              help="Neural-network success prediction: the network's training epochs (the "
+                   "paper: 1000).")  # fmt: skip
 @click.option("--session-trials", type=click.IntRange(min=1), default=2, show_default=True,
-              help="Seed 002: grasps per test session of the learning session (the paper: "
-                   "20); 5x as many exploratory grasps.")  # fmt: skip
+              help="Power grasp on incomplete point clouds: grasps per test session of the "
+                   "learning session (the paper: 20); 5x as many exploratory grasps.")  # fmt: skip
 @click.option("--seed", type=click.IntRange(min=0, max=2**32 - 1), default=0, show_default=True,
-              help="Seed of the runs and the models (scikit-learn's range).")  # fmt: skip
+              help="Random seed of the runs and the models (scikit-learn's range).")  # fmt: skip
 @click.option("--workers", type=click.IntRange(min=1), default=None,
               help="Worker processes (default: number of cores).")  # fmt: skip
 @click.option("--progress/--no-progress", default=True, show_default=True)
 def demo(out: Path, hypotheses: int, soft_hypotheses: int, sweep_samples: int, epochs: int,
          session_trials: int, seed: int, workers: int | None,
          progress: bool) -> None:  # fmt: skip
-    """Run both papers' experiments on built-in objects and write one HTML report.
+    """Run the four papers' experiments on built-in objects and write one HTML report.
 
-    Seed 001: the mug and the box with the parallel jaw in free_float, table:0 and table:1
-    (OUT/mug, OUT/box): success rates, successful grasp positions per context (Fig. 7), the
-    transfer tables and MCC heat-map. Seed 000: the soft hand lowered onto four planar shapes
-    (OUT/soft): which of Q1-Q3 predicts success next to the paper's finding, classifiers with
-    ROC curves and confusion matrix, and explanations with pictures from below the table.
-    Seed 003: a parameter sweep (OUT/sweep; position, force, angle, object type, each labelled
-    by a lift-and-shake trial) and the success predictor beside logistic regression and
+    Context transfer of grasp databases: the mug and a 5 cm wide can with the parallel jaw in
+    free_float, table:0 and table:1 (OUT/mug, OUT/cylinder:0.025x0.12): success rates,
+    successful grasp positions per context (Fig. 7), the transfer tables and MCC heat-map.
+    Soft-gripper visual metrics: the soft hand lowered onto four planar shapes (OUT/soft): which
+    of Q1-Q3 predicts success next to the paper's finding, classifiers with ROC curves and
+    confusion matrix, and explanations with pictures from below the table. Neural-network
+    success prediction: a parameter sweep (OUT/sweep; position, force, angle, object type, each
+    labelled by a lift-and-shake trial) and the success predictor beside logistic regression and
     gradient boosting, with the paper's figures (needs PyTorch: pip install 'grasplens[nn]').
-    Seed 002: a power grasp planned on a rendered partial cloud of a cylinder and executed with
-    the three-finger hand, then a short learning session (needs OpenGL: MUJOCO_GL=egl).
-    Writes OUT/report.html. Rerunning resumes.
+    Power grasp on incomplete point clouds: a power grasp planned on a rendered partial cloud of
+    a cylinder and executed with the three-finger hand, then a short learning session (needs
+    OpenGL: MUJOCO_GL=egl). Writes OUT/report.html. Rerunning resumes.
 
     \b
     Examples:

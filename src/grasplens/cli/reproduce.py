@@ -1,7 +1,9 @@
 """``grasplens reproduce``: rerun a paper's experiment and print its tables beside the paper's.
 
 The protocol and the comparison are :mod:`grasplens.reproduce`'s; this module parses the options,
-shows a progress bar per database and prints the result as text or JSON.
+shows a progress bar per database and prints the result as text or JSON. The experiment names
+(``seed001``) are the keys of :data:`grasplens.report.papers.PAPERS`; the help text names the
+paper by its short name there.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from grasplens.cli.common import Progress, cli, echo_json, shows_database_warnin
 
 __all__ = ["reproduce"]
 
-#: The experiments ``reproduce`` knows.
+#: The experiments ``reproduce`` knows (keys of grasplens.report.papers.PAPERS).
 EXPERIMENTS = ("seed001",)
 
 
@@ -31,7 +33,7 @@ EXPERIMENTS = ("seed001",)
 @click.option("--hypotheses", type=click.IntRange(min=1, max=10**9), default=2000,
               show_default=True, help="Hypotheses per object, context and preshape.")  # fmt: skip
 @click.option("--seed", type=click.IntRange(min=0, max=2**63 - 1), default=0, show_default=True,
-              help="Seed of every random draw.")  # fmt: skip
+              help="Random seed of every random draw.")  # fmt: skip
 @click.option(
     "--workers",
     type=click.IntRange(min=1),
@@ -48,11 +50,12 @@ def reproduce(experiment: str, objects: tuple[str, ...], masses: tuple[str, ...]
               progress: bool) -> None:  # fmt: skip
     """Run a paper's experiment and lay its tables beside the paper's own numbers.
 
-    seed001: each object with the parallel jaw (PG 70, c0) and the SDH-2-like hand (cpar,
-    cparsmall, cball, ccyl), the same hypotheses free-floating and on a table in two stable
-    poses: upright (object +z within 30 deg of up) and side (object z within 30 deg of
-    horizontal), the most probable of each; the chosen poses are printed. Prints Tables 2, 3
-    and 4 with the paper's value, ours and the difference in every cell, and tests the paper's
+    seed001: the paper "Context transfer of grasp databases" (Context transferability of
+    simulated grasp databases): each object with the parallel jaw (PG 70, c0) and the SDH-2-like
+    hand (cpar, cparsmall, cball, ccyl), the same hypotheses free-floating and on a table in two
+    stable poses: upright (object +z within 30 deg of up) and side (object z within 30 deg of
+    horizontal), the most probable of each; the chosen poses are printed. Prints Tables 2, 3 and
+    4 with the paper's value, ours and the difference in every cell, and tests the paper's
     findings on both. Writes OUT/<object>-<gripper> databases, OUT/seed001.json and
     OUT/report.html.
 

@@ -43,7 +43,8 @@ body { font-family: system-ui, -apple-system, "Segoe UI", Roboto, sans-serif; ma
   max-width: 1400px; padding: 1.5em 2em; color: #222; line-height: 1.4; }
 h1 { margin-bottom: 0.2em; } h2 { border-bottom: 1px solid #ccc; padding-bottom: 0.2em;
   margin-top: 2em; } h3 { margin-top: 1.4em; }
-table { border-collapse: collapse; margin: 0.8em 0; font-size: 0.9em; }
+div.table-scroll { overflow-x: auto; max-width: 100%; margin: 0.8em 0; }
+table { border-collapse: collapse; margin: 0; font-size: 0.9em; }
 th, td { border: 1px solid #ccc; padding: 0.25em 0.6em; text-align: right; }
 th { background: #f2f2f2; text-align: center; }
 tbody th { text-align: left; }
@@ -139,6 +140,9 @@ def table_html(
 ) -> str:
     """The frame as an HTML table; every label and cell is escaped.
 
+    The table sits in a ``<div class="table-scroll">``: a table wider than the page scrolls
+    sideways inside it instead of running off the page's right edge.
+
     Parameters
     ----------
     float_format : a ``str.format`` pattern (``"{:.1%}"``) or a function of a float.
@@ -157,7 +161,8 @@ def table_html(
         cells.extend(f"<td{_align(v)}>{_cell(v, float_format, na_rep)}</td>" for v in row)
         body.append("<tr>" + "".join(cells) + "</tr>")
     cap = f"<caption>{escape(caption)}</caption>" if caption else ""
-    return f"<table>{cap}<thead>{''.join(head)}</thead><tbody>{''.join(body)}</tbody></table>"
+    table = f"<table>{cap}<thead>{''.join(head)}</thead><tbody>{''.join(body)}</tbody></table>"
+    return f'<div class="table-scroll">{table}</div>'
 
 
 def image_html(png: bytes, alt: str, caption: str | None = None) -> str:

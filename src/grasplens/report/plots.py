@@ -1,4 +1,5 @@
-"""Figures of a grasp database: successful TCP positions per context (seed 001 Fig. 7) and
+"""Figures of a grasp database: successful TCP positions per context (the context-transfer
+paper's Fig. 7, :data:`~grasplens.report.papers.PAPERS` ``"seed001"``) and
 success rates per context, as PNG bytes for the HTML report.
 
 Every figure is a :class:`matplotlib.figure.Figure` on an Agg canvas, created without pyplot,
@@ -17,6 +18,7 @@ import numpy as np
 import pandas as pd
 import trimesh
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 from numpy.typing import ArrayLike
 
@@ -51,6 +53,11 @@ _SUMMARY_COLUMNS = ("object", "gripper", "preshape", "context", "success_rate", 
 # One view for every panel, so the panels compare at a glance.
 _VIEW = {"elev": 22.0, "azim": -58.0}
 _POINT_COLOR = "#1a9850"
+_POINT_EDGE = "#0b4d27"
+#: Marker area of a successful grasp, points^2 (about 5 px across at the report's resolution).
+_POINT_AREA = 16.0
+#: At most this many tick intervals per axis of a 3D panel, so the labels do not overlap.
+_TICKS_PER_AXIS = 4
 _MESH_COLOR = "#7f7f7f"
 
 
@@ -141,12 +148,13 @@ def grasp_positions_figure(
     max_faces: int = MAX_MESH_FACES,
     panel_size: float = 4.0,
 ) -> Figure:
-    """Seed 001 Fig. 7: the TCP positions of the successful grasps, one 3D panel per context.
+    """The context-transfer paper's Fig. 7: the TCP positions of the successful grasps, one 3D
+    panel per context.
 
     Every panel has the same view and the same axis limits (a cube holding the mesh and every
     point drawn, equal aspect), the object mesh drawn faintly, and a title with the context and
     ``"<n> successes / <n simulated> simulated (<rate> %)"`` over all trials of that context
-    (simulated = not in collision, the seed 001 Table 2 rate without collisions).
+    (simulated = not in collision, that paper's Table 2 rate without collisions).
 
     When more than ``max_points`` points would be drawn in some panel, every panel shows the
     same hypotheses: those with an id up to the ``max_points``-th smallest id that succeeded in
@@ -244,11 +252,12 @@ def grasp_positions_figure(
             points[:, 0],
             points[:, 1],
             points[:, 2],
-            s=4,
+            s=_POINT_AREA,
             c=_POINT_COLOR,
-            alpha=0.6,
+            alpha=0.8,
             depthshade=False,
-            linewidths=0,
+            edgecolors=_POINT_EDGE,
+            linewidths=0.4,
             gid="successes",
             zorder=2,
         )
@@ -263,6 +272,9 @@ def grasp_positions_figure(
         for set_label, axis in ((ax.set_xlabel, "x"), (ax.set_ylabel, "y"), (ax.set_zlabel, "z")):
             set_label(f"{axis} (m)", fontsize=8, labelpad=2)
         ax.tick_params(labelsize=7, pad=1)
+        # Matplotlib's default 3D ticks (every 25 mm on a 20 cm object) run into each other.
+        for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
+            axis.set_major_locator(MaxNLocator(nbins=_TICKS_PER_AXIS))
     fig.subplots_adjust(left=0.01, right=0.95, bottom=0.04, top=0.80, wspace=0.18)
     return fig
 
@@ -271,10 +283,26 @@ def _group_label(row: pd.Series, columns: Sequence[str]) -> str:
     return "\n".join(str(row[c]) for c in columns)
 
 
+#: Tops a success-rate axis may have, percent: the smallest above the highest bar is used.
+_RATE_AXIS_TOPS = (1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0)
+
+
+def _rate_axis_top(percent: np.ndarray) -> float:
+    """Top of a success-rate axis, percent: the smallest of :data:`_RATE_AXIS_TOPS` that
+    leaves 15 % headroom above the highest bar (room for its label); 100 when all are NaN."""
+    finite = percent[np.isfinite(percent)]
+    highest = float(finite.max()) * 1.15 if finite.size else 100.0
+    top = next((t for t in _RATE_AXIS_TOPS if t >= highest), 100.0)
+    return top * 1.05 if top == 100.0 else top
+
+
 def success_rate_figure(
     summary_df: pd.DataFrame, *, contexts: Sequence[str] | None = None
 ) -> Figure:
     """Grouped bars of the success rate per context: left without, right with colliding grasps.
+
+    Each panel's axis ends at the smallest of 1, 2, 5, 10, 20, 50 or 100 % that holds its
+    highest bar, so low rates (typically those with colliding grasps) stay readable.
 
     One group of bars per object, gripper and preshape (and ``database`` when the summary has
     that column; labelled by what varies), one bar per context in each group, labelled with its
@@ -308,7 +336,9 @@ def success_rate_figure(
     n_groups, n_bars = len(groups), len(order)
     width = 0.8 / n_bars
     fig = new_figure(max(6.0, 2.0 + 2 * n_groups * (0.6 + 0.35 * n_bars)), 4.2)
-    axes = fig.subplots(1, 2, sharey=True)
+    # Each panel has its own axis: rates with colliding grasps are often a tenth of those
+    # without, and on a shared 0-100 % axis their bars are too short to read.
+    axes = fig.subplots(1, 2)
     colors = [f"C{i % 10}" for i in range(n_bars)]
     annotate = n_groups * n_bars <= 24
     for ax, column, title in (
@@ -332,16 +362,17 @@ def success_rate_figure(
         ax.set_xticks(np.arange(n_groups))
         ax.set_xticklabels([_group_label(g, label_columns) for _, g in groups.iterrows()])
         ax.set_title(f"Success rate {title}", fontsize=10)
-        ax.set_ylim(0, 105)
+        ax.set_ylim(0, _rate_axis_top(100.0 * summary_df[column].to_numpy(dtype=np.float64)))
+        ax.set_ylabel("success rate (%)")
         ax.grid(axis="y", alpha=0.3)
-    axes[0].set_ylabel("success rate (%)")
     axes[1].legend(title="context", fontsize=8, title_fontsize=8, loc="upper right")
     fig.tight_layout()
     return fig
 
 
 def mcc_heatmap_figure(mcc_df: pd.DataFrame) -> Figure:
-    """Heat-map of seed 001's Table 4: MCC per (object, target context) x (gripper, preshape).
+    """Heat-map of the context-transfer paper's Table 4: MCC per (object, target context) x
+    (gripper, preshape).
 
     mcc_df : as from :func:`grasplens.analysis.mcc_table` (rows (object, target), columns
         (gripper, preshape)); NaN (undefined MCC) is drawn grey and labelled "-".

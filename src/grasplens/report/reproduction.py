@@ -1,4 +1,5 @@
-"""Report sections of seed 001's reproduction: our Tables 2-4 beside the paper's printed numbers.
+"""Report sections of the context-transfer paper's reproduction (:data:`~grasplens.report.papers.
+PAPERS` ``"seed001"``): our Tables 2-4 beside the paper's printed numbers.
 
 The numbers come from :func:`grasplens.analysis.paper_seed001.compare` and
 :func:`~grasplens.analysis.paper_seed001.pattern_table` (what :func:`grasplens.reproduce`
@@ -14,12 +15,15 @@ from typing import Any
 
 import pandas as pd
 
-from grasplens.analysis.paper_seed001 import DISPLAY, PAPER, side_by_side
+from grasplens.analysis.paper_seed001 import DISPLAY, side_by_side
 from grasplens.figures import figure_to_png, new_figure
 from grasplens.report.html import Section, image_html, paragraph_html, table_html
+from grasplens.report.papers import PAPERS
 from grasplens.report.reproduction_text import cell_text, verdict
 
 __all__ = ["comparison_figure", "reproduction_sections"]
+
+_TRANSFER = PAPERS["seed001"]
 
 #: table -> (caption, value columns, their header labels, format of each, scale of each)
 _TITLES = {
@@ -100,7 +104,7 @@ def reproduction_sections(
     notes: Sequence[str] = (),
     hypotheses: int | None = None,
 ) -> list[Section]:
-    """The sections of the seed 001 reproduction.
+    """The sections of the context-transfer paper's reproduction.
 
     comparison : :func:`grasplens.analysis.paper_seed001.compare`.
     patterns : :func:`grasplens.analysis.paper_seed001.pattern_table`.
@@ -111,13 +115,15 @@ def reproduction_sections(
     count = f"{hypotheses:,} hypotheses per object, context and preshape" if hypotheses else ""
     intro = [
         paragraph_html(
-            f"Reference: {PAPER}. Every table below shows, in each cell, the paper's number, "
-            f"ours and the difference (ours - paper). Ours: {count}; the paper used 100,000 "
-            "free-floating simulations per object and strategy. Our gripper 'parallel_jaw' "
-            "stands for the PG 70 (preshape c0) and 'sdh' for the SDH-2; float is our "
-            "free_float, side and upright are table:K contexts chosen from the object's stable "
-            "poses (upright: the object's +z within 30 degrees of up; side: its z axis within "
-            "30 degrees of horizontal; the most probable of each)."
+            f'Reference: "{_TRANSFER.title}" ({_TRANSFER.short}), Tables 2, 3 and 4: grasps '
+            "of the KIT objects corny, cup and tomato with the Schunk PG 70 and SDH-2, "
+            "simulated free-floating and on a table. Every table below shows, in each cell, the "
+            f"paper's number, ours and the difference (ours - paper). Ours: {count}; the paper "
+            "used 100,000 free-floating simulations per object and strategy. Our gripper "
+            "'parallel_jaw' stands for the PG 70 (preshape c0) and 'sdh' for the SDH-2; float "
+            "is our free_float, side and upright are table:K contexts chosen from the object's "
+            "stable poses (upright: the object's +z within 30 degrees of up; side: its z axis "
+            "within 30 degrees of horizontal; the most probable of each)."
         ),
         table_html(setup, caption="What stands for each of the paper's objects, and its poses"),
         *(paragraph_html(n, note=True) for n in notes),
@@ -128,7 +134,7 @@ def reproduction_sections(
         ),
         _patterns_html(patterns),
     ]
-    sections = [Section("Seed 001 reproduced: setup and findings", "".join(intro))]
+    sections = [Section(f"{_TRANSFER.short} reproduced: setup and findings", "".join(intro))]
     titles = {
         "table2": "Table 2 beside the paper's: success rates",
         "table3": "Table 3 beside the paper's: confusion matrices",
@@ -137,5 +143,5 @@ def reproduction_sections(
     for name, title in titles.items():
         caption = _TITLES[name]
         body = table_html(_shown(comparison[name], name), index=True, caption=caption)
-        sections.append(Section(title, f'<div style="overflow-x:auto">{body}</div>'))
+        sections.append(Section(title, body))
     return sections

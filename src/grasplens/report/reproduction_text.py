@@ -1,4 +1,5 @@
-"""Seed 001's reproduction as terminal text: Tables 2-4 beside the paper's, and its findings.
+"""The context-transfer paper's reproduction as terminal text: Tables 2-4 beside the paper's,
+and its findings.
 
 The numbers come from :func:`grasplens.analysis.paper_seed001.compare` and
 :func:`~grasplens.analysis.paper_seed001.pattern_table` (what :mod:`grasplens.reproduce`

@@ -1,5 +1,6 @@
-"""Report sections for simulated grasp databases: success rates (seed 001 Table 2) and the
-successful TCP positions per context (seed 001 Fig. 7), and the HTML file that holds them.
+"""Report sections for simulated grasp databases: success rates (Table 2 of the context-transfer
+paper, :data:`~grasplens.report.papers.PAPERS` ``"seed001"``) and the successful TCP positions
+per context (its Fig. 7), and the HTML file that holds them.
 
 Reads one or several output folders of ``grasplens simulate`` (for instance one per object)
 through :mod:`grasplens.database`; draws each object's mesh when
@@ -31,6 +32,7 @@ from grasplens.report.html import (
     table_html,
     write_report,
 )
+from grasplens.report.papers import PAPERS
 from grasplens.report.plots import (
     POSITION_COLUMNS,
     MeshLike,
@@ -49,6 +51,7 @@ __all__ = [
 ]
 
 _KEYS = ["object", "gripper", "preshape", "context"]
+_TRANSFER = PAPERS["seed001"]
 _FIG7_COLUMNS = ["hypothesis_id", *_KEYS, "outcome", *POSITION_COLUMNS]
 
 Outs: TypeAlias = str | os.PathLike[str] | Sequence[str | os.PathLike[str]]
@@ -138,8 +141,8 @@ def _percent(rate: float) -> str:
 def success_table(
     summary_df: pd.DataFrame, *, contexts: Sequence[str] | None = None
 ) -> pd.DataFrame:
-    """Seed 001 Table 2 as a frame of strings: rows (object, context), columns (gripper,
-    preshape, field).
+    """The context-transfer paper's Table 2 as a frame of strings: rows (object, context),
+    columns (gripper, preshape, field).
 
     Two fields per gripper and preshape: ``"success %"`` is ``"<without collisions> /
     <with collisions>"`` (``success_rate`` / ``success_rate_all`` of
@@ -248,14 +251,15 @@ def simulation_sections(
         ),
         paragraph_html(
             "Success rate without colliding grasps (successes / simulated, collisions never "
-            "simulated) / with colliding grasps (successes / all trials), as in seed 001 "
-            "Table 2; counts are successes / simulated / all trials."
+            "simulated) / with colliding grasps (successes / all trials), as in "
+            f"{_TRANSFER.ref('Table 2')}; counts are successes / simulated / all trials."
         ),
         table_html(success_table(table, contexts=contexts), index=True, caption="Success rates"),
         image_html(
             figure_to_png(success_rate_figure(table, contexts=contexts)),
             alt="Success rate per context",
-            caption="Success rate per context, without (left) and with (right) colliding grasps.",
+            caption="Success rate per context, without (left) and with (right) colliding "
+            "grasps; each panel has its own axis.",
         ),
     ]
     counts = table.copy()
@@ -272,7 +276,7 @@ def simulation_sections(
     positions: list[str] = [
         paragraph_html(
             "TCP positions (object frame) of the successful grasps; the same hypotheses in "
-            "every context, side by side, as in seed 001 Fig. 7."
+            f"every context, side by side, as in {_TRANSFER.ref('Fig. 7')}."
         )
     ]
     positions.extend(paragraph_html(n, note=True) for n in notes)
@@ -325,7 +329,8 @@ def simulation_meta(outs: Outs) -> dict[str, Any]:
         gripper = c.get("gripper")
         gripper = gripper.get("name", gripper) if isinstance(gripper, Mapping) else gripper
         meta[f"run {db.name}"] = (
-            f"{db.out} · seed {c.get('seed', '?')} · {c.get('hypotheses', '?')} hypotheses · "
+            f"{db.out} · random seed {c.get('seed', '?')} · "
+            f"{c.get('hypotheses', '?')} hypotheses · "
             f"contexts {', '.join(map(str, c.get('contexts', []))) or '?'} · gripper "
             f"{gripper or '?'} · objects {', '.join(map(str, c.get('objects', []))) or '?'} · "
             f"created {db.run.get('created', '?')}"

@@ -1,4 +1,5 @@
-"""Report sections of the transfer analysis: seed 001's Tables 2-4 and the MCC heat-map.
+"""Report sections of the transfer analysis: the context-transfer paper's Tables 2-4 (
+:data:`~grasplens.report.papers.PAPERS` ``"seed001"``) and the MCC heat-map.
 
 Numbers come from :mod:`grasplens.analysis`; this module only lays them out as HTML.
 """
@@ -13,9 +14,12 @@ import numpy as np
 import pandas as pd
 
 from grasplens.report.html import Section, image_html, paragraph_html, table_html
+from grasplens.report.papers import PAPERS
 from grasplens.report.plots import figure_to_png, mcc_heatmap_figure
 
 __all__ = ["transfer_sections"]
+
+_TRANSFER = PAPERS["seed001"]
 
 Outs: TypeAlias = str | os.PathLike[str] | Sequence[str | os.PathLike[str]]
 
@@ -58,11 +62,13 @@ def transfer_sections(outs: Outs, source: str = "free_float") -> list[Section]:
                 "source predicts the target perfectly, 0: no better than chance, '-': "
                 "undefined (a row or column of the confusion matrix is empty)."
             ),
-            image_html(figure_to_png(heatmap), "MCC heat-map", "Seed 001 Table 4 as a heat-map"),
+            image_html(
+                figure_to_png(heatmap), "MCC heat-map", f"{_TRANSFER.ref('Table 4')} as a heat-map"
+            ),
             table_html(
                 _flat_columns(tables["mcc"]),
                 float_format=_format_mcc,
-                caption="Matthews correlation coefficient (seed 001, Table 4)",
+                caption=f"Matthews correlation coefficient {_TRANSFER.ref('Table 4')}",
             ),
             table_html(
                 _flat_columns(tables["precision"]),
@@ -72,8 +78,8 @@ def transfer_sections(outs: Outs, source: str = "free_float") -> list[Section]:
             table_html(
                 _flat_columns(tables["confusion"]),
                 float_format="{:.0f}",
-                caption="Confusion matrices (seed 001, Table 3): rows target success / failure, "
-                "columns source success / failure",
+                caption=f"Confusion matrices {_TRANSFER.ref('Table 3')}: rows target success / "
+                "failure, columns source success / failure",
             ),
         ]
     )
