@@ -18,6 +18,10 @@ from grasplens.cli.common import cli, context_filter_option, echo_json, shows_da
 __all__ = ["explain", "metrics", "train"]
 
 
+#: How many ids of skipped rows ``train`` names before "and N more".
+_SHOWN_IDS = 10
+
+
 def _feature_list(features: str) -> list[str]:
     """``"q1, q2,"`` -> ``["q1", "q2"]``."""
     return [f.strip() for f in features.split(",") if f.strip()]
@@ -104,8 +108,9 @@ def train(sources: tuple[str, ...], features: str, model_names: str, context: st
     held-out grasps: ROC curves and AUC, the confusion matrix, accuracy.
 
     Sources are grasp databases (their simulated trials; success = the outcome) or CSV/Parquet
-    tables with the metric columns and a label (e.g. from `grasplens metrics`). Models are saved
-    with skops (and the threshold model as JSON), never pickled.
+    tables with the metric columns and a label (e.g. from `grasplens metrics`); table rows
+    without a label (an entry `metrics` could not measure) are skipped with one warning line
+    naming them. Models are saved with skops (and the threshold model as JSON), never pickled.
 
     \b
     Examples:
@@ -113,11 +118,21 @@ def train(sources: tuple[str, ...], features: str, model_names: str, context: st
       grasplens train photos/metrics.csv --features q1,q2,q3 --model threshold,svc --out m2
     """
     from grasplens.learn import MODELS
-    from grasplens.learn.pipeline import train_to_folder, training_table
+    from grasplens.learn.pipeline import drop_unlabelled, train_to_folder, training_table
 
     names = list(MODELS) if model_names == "all" else model_names.split(",")
     feature_list = _feature_list(features)
-    table = training_table(list(sources), feature_list, context)
+    table, skipped = drop_unlabelled(training_table(list(sources), feature_list, context))
+    if skipped:
+        shown = ", ".join(skipped[:_SHOWN_IDS]) + (
+            f" and {len(skipped) - _SHOWN_IDS} more" if len(skipped) > _SHOWN_IDS else ""
+        )
+        click.echo(
+            f"warning: skipping {len(skipped)} row(s) without a label ({shown}), e.g. "
+            f"annotation entries `grasplens metrics` could not measure; training on the "
+            f"other {len(table)}",
+            err=True,
+        )
     result = train_to_folder(table, feature_list, names, models_out, test_size=test_size,
                              random_state=seed)  # fmt: skip
     if as_json:

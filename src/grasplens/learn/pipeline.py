@@ -28,7 +28,7 @@ from grasplens.learn.persistence import save_model
 from grasplens.learn.plots import confusion_figure, roc_figure
 from grasplens.outcomes import COLLISION_OUTCOMES
 
-__all__ = ["GraspKey", "grasp_key", "training_table", "train_to_folder"]
+__all__ = ["GraspKey", "drop_unlabelled", "grasp_key", "training_table", "train_to_folder"]
 
 TABLE_SUFFIXES = (".csv", ".parquet")
 
@@ -173,6 +173,19 @@ def training_table(
             f"{sorted(c for c in table.columns if table[c].dtype.kind == 'f')}"
         )
     return table
+
+
+def drop_unlabelled(table: pd.DataFrame, label: str = "label") -> tuple[pd.DataFrame, list[str]]:
+    """``table`` without its rows whose ``label`` is missing (NaN), and those rows' grasp ids.
+
+    ``grasplens metrics`` keeps a row with an ``error`` and no label for an annotation entry it
+    cannot measure; training skips such rows instead of refusing the file. A table without a
+    ``label`` column comes back as it is.
+    """
+    if label not in table.columns:
+        return table, []
+    missing = table[label].isna().to_numpy()
+    return table.loc[~missing], [str(i) for i in table.index[missing]]
 
 
 def train_to_folder(
