@@ -21,7 +21,10 @@ if TYPE_CHECKING:
 
 __all__ = ["DEMO_OBJECTS", "DEMO_CONTEXTS", "run_demo"]
 
-DEMO_OBJECTS = ("mug", "box")
+#: Objects of the context-transfer experiment, each simulated into OUT/<spec>. The parallel
+#: jaw (6.8 cm opening) succeeds on both in every context (a 5 cm wide can); the built-in
+#: 5 x 15 x 20 cm box and a 5 x 6 x 15 cm one got no success on the table.
+DEMO_OBJECTS = ("mug", "cylinder:0.025x0.12")
 DEMO_CONTEXTS = ("free_float", "table:0", "table:1")
 #: Seed 000's experiment: the soft hand lowered onto four planar shapes on the table.
 SOFT_OBJECTS = ("triangle", "star", "blob", "zigzag")
