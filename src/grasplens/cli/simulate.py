@@ -97,8 +97,12 @@ def run_config(objects: Sequence[str], gripper: str, preshapes: Sequence[str],
                contexts: Sequence[str], hypotheses: int, seed: int, friction: float | None,
                table_friction: float | None, mass: float | None, density: float,
                grip_force: float | None, decomposition: str, sampler: str,
-               max_faces: int = 200_000) -> RunConfig:  # fmt: skip
-    """The run the options describe; mesh paths made absolute so that a resume finds them."""
+               max_faces: int = 200_000, hypotheses_from: Path | None = None,
+               tcp_offset: tuple[float, ...] | None = None) -> RunConfig:  # fmt: skip
+    """The run the options describe; mesh paths made absolute so that a resume finds them.
+
+    hypotheses_from : a file of given poses (then ``hypotheses`` is its number of poses).
+    """
     from grasplens.runner import RunConfig
     from grasplens.sim.contexts import DEFAULT_TABLE_FRICTION
     from grasplens.sim.scene import DEFAULT_FRICTION
@@ -122,7 +126,27 @@ def run_config(objects: Sequence[str], gripper: str, preshapes: Sequence[str],
         decomposition=decomposition,
         sampler=sampler,
         max_faces=max_faces,
+        hypotheses_from=None if hypotheses_from is None else str(hypotheses_from),
+        tcp_offset=tcp_offset,
     )
+
+
+def parse_tcp_offset(
+    ctx: click.Context, param: click.Parameter, value: str | None
+) -> tuple[float, ...] | None:
+    """``--tcp-offset X,Y,Z[,QW,QX,QY,QZ]`` as 3 or 7 numbers (checked by the run config)."""
+    if value is None:
+        return None
+    try:
+        numbers = tuple(float(v) for v in value.split(","))
+    except ValueError:
+        numbers = ()
+    if len(numbers) not in (3, 7):
+        raise click.BadParameter(
+            f"{value!r}; expected X,Y,Z or X,Y,Z,QW,QX,QY,QZ (metres, unit quaternion wxyz), "
+            "e.g. 0,0,0.1034"
+        )
+    return numbers
 
 
 def print_stats(stats: Any, out: Path) -> None:
@@ -138,19 +162,41 @@ def print_stats(stats: Any, out: Path) -> None:
 @cli.command()
 @click.argument("objects", nargs=-1, required=True, metavar="OBJECT...")
 @simulation_options
+@click.option(
+    "--hypotheses-from",
+    type=click.Path(exists=True, dir_okay=False, path_type=Path),
+    default=None,
+    metavar="FILE",
+    help="Simulate the grasp poses in FILE instead of sampling: CSV/Parquet with "
+    "columns x y z qw qx qy qz [id] (gripper frame in the object frame, metres, "
+    "unit quaternion wxyz), NPY of (N, 4, 4) transforms, or an ACRONYM .h5 file. "
+    "Ids: the id column, else 0..N-1.",
+)
+@click.option(
+    "--tcp-offset",
+    callback=parse_tcp_offset,
+    default=None,
+    metavar="X,Y,Z[,QW,QX,QY,QZ]",
+    help="The TCP (the point between the fingertips, +z approach, fingers closing "
+    "along x) in the file's gripper frame; each pose becomes pose @ offset. "
+    "Default: the file's poses are TCP poses.",
+)
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), required=True,
               help="Database folder (created; rerunning the same command resumes).")  # fmt: skip
-def simulate(objects: tuple[str, ...], gripper: str, preshapes: tuple[str, ...],
-             contexts: tuple[str, ...], hypotheses: int, seed: int, workers: int | None,
-             friction: float | None, table_friction: float | None, mass: float | None,
-             density: float, grip_force: float | None, max_faces: int, decomposition: str,
-             sampler: str, backend: str, address: str | None, progress: bool,
+@click.pass_context
+def simulate(ctx: click.Context, objects: tuple[str, ...], gripper: str,
+             preshapes: tuple[str, ...], contexts: tuple[str, ...], hypotheses: int, seed: int,
+             workers: int | None, friction: float | None, table_friction: float | None,
+             mass: float | None, density: float, grip_force: float | None, max_faces: int,
+             decomposition: str, sampler: str, backend: str, address: str | None,
+             progress: bool, hypotheses_from: Path | None, tcp_offset: tuple[float, ...] | None,
              out: Path) -> None:  # fmt: skip
     """Simulate grasp hypotheses around OBJECT(s) in one or more contexts into a database.
 
-    Hypothesis i is the same pose in every context (drawn from seed and i), so contexts can be
-    compared grasp by grasp. Rerunning the same command on the same --out resumes: stored
-    hypotheses are skipped. A different configuration on an existing --out is refused.
+    Hypothesis i is the same pose in every context (drawn from seed and i, or the pose with id
+    i in --hypotheses-from FILE), so contexts can be compared grasp by grasp. Rerunning the same
+    command on the same --out resumes: stored hypotheses are skipped. A different configuration
+    on an existing --out is refused.
 
     \b
     Examples:
@@ -163,12 +209,25 @@ def simulate(objects: tuple[str, ...], gripper: str, preshapes: tuple[str, ...],
           --context table:0 --hypotheses 200 --out soft-db
       grasplens simulate mug --context free_float --hypotheses 1000000 --backend ray \\
           --address auto --out mug-big
+      grasplens simulate mug.obj --hypotheses-from grasps.h5 --tcp-offset 0,0,0.1034 \\
+          --context free_float --context table:0 --out mug-given
     """
+    from click.core import ParameterSource
+
     from grasplens.runner import simulate as run_simulation
 
+    if hypotheses_from is not None:
+        for name, flag in (("hypotheses", "--hypotheses"), ("sampler", "--sampler")):
+            if ctx.get_parameter_source(name) is not ParameterSource.DEFAULT:
+                raise click.UsageError(
+                    f"{flag} and --hypotheses-from both choose the hypotheses; give one of them "
+                    "(the file's rows are the hypotheses)"
+                )
+    elif tcp_offset is not None:
+        raise click.UsageError("--tcp-offset applies to --hypotheses-from FILE; give the file")
     config = run_config(objects, gripper, preshapes, contexts, hypotheses, seed, friction,
                         table_friction, mass, density, grip_force, decomposition,
-                        sampler, max_faces)  # fmt: skip
+                        sampler, max_faces, hypotheses_from, tcp_offset)  # fmt: skip
     with Progress("simulate", enabled=progress) as bar:
         stats = run_simulation(
             config, out, workers=workers, backend=backend, address=address, progress=bar

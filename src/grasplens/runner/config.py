@@ -10,7 +10,7 @@ from __future__ import annotations
 import dataclasses
 import os
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import InitVar, dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -22,6 +22,7 @@ from grasplens.grippers import Gripper, get_gripper
 from grasplens.objects.loading import MAX_FACES
 from grasplens.sim.context_files import resolve_context
 from grasplens.sim.contexts import CONTEXT_KINDS, DEFAULT_TABLE_FRICTION, Context, is_context_file
+from grasplens.sim.given import GivenPoses, GivenSampler, read_given_poses, tcp_offset_pose
 
 if TYPE_CHECKING:
     from grasplens.objects.model import ObjectModel
@@ -51,6 +52,9 @@ def _top_down(pose_world_obj: SE3) -> Sampler:
 
     return TopDownSampler(pose_world_obj=pose_world_obj)
 
+
+#: The sampler name of a run on poses given in a file (``hypotheses_from``).
+GIVEN_SAMPLER = "given"
 
 SAMPLERS: dict[str, Callable[[SE3], Sampler]] = {
     "surface": lambda pose_world_obj: SurfaceSampler(),
@@ -106,6 +110,14 @@ class RunConfig:
         objects on a table; the same world-relative grasp in every context).
     max_faces : mesh files with more faces are refused (see ``grasplens.objects.MAX_FACES``);
         recorded in run.json only when not the default.
+    hypotheses_from : a file of given grasp poses (CSV/Parquet ``x y z qw qx qy qz [id]``,
+        NPY (N, 4, 4), ACRONYM ``.h5``; see :mod:`grasplens.sim.given`) simulated instead of
+        sampled; kept as its absolute path. The file is read when the configuration is made:
+        ``hypotheses`` becomes its number of poses (the value given is replaced), the ids are its
+        ``id`` column (else 0 .. N-1) and ``sampler`` is ``"given"``.
+    tcp_offset : (x, y, z, qw, qx, qy, qz), m and unit quaternion: grasplens' TCP in the file's
+        gripper frame (T_gripper_tcp); each pose becomes pose_obj_gripper @ tcp_offset. None:
+        the file's poses are TCP poses. Only with ``hypotheses_from``.
     """
 
     objects: tuple[str, ...]
@@ -124,8 +136,13 @@ class RunConfig:
     neighbourhood: Neighbourhood | None = None
     sampler: str = "surface"
     max_faces: int = MAX_FACES
+    hypotheses_from: str | None = None
+    tcp_offset: tuple[float, ...] | None = None
+    # False (a stored configuration): the file is read when first needed, not at once, so that
+    # analyses of a finished run do not need it.
+    read_hypotheses: InitVar[bool] = True
 
-    def __post_init__(self) -> None:
+    def __post_init__(self, read_hypotheses: bool = True) -> None:
         if not self.objects:
             raise ConfigError("a run needs at least one object")
         for spec in self.objects:
@@ -161,7 +178,8 @@ class RunConfig:
         if not (np.isfinite(self.density) and self.density > 0):
             raise ConfigError(f"density={self.density!r} kg/m^3; expected a positive number")
         object.__setattr__(self, "sim", dataclasses.replace(self.sim, friction=self.friction))
-        if self.sampler not in SAMPLERS:
+        self._check_given(read_hypotheses)
+        if self.sampler not in SAMPLERS and self.hypotheses_from is None:
             raise ConfigError(
                 f"unknown sampler {self.sampler!r}; expected one of {', '.join(SAMPLERS)}"
             )
@@ -174,6 +192,72 @@ class RunConfig:
         # Fail early, at the boundary, on names that would only fail inside a worker.
         self.resolved_preshapes()
 
+    def _check_given(self, read: bool) -> None:
+        """Check the options of given poses; read the file now unless ``read`` is False."""
+        if self.tcp_offset is not None and self.hypotheses_from is None:
+            raise ConfigError(
+                "tcp_offset is given without hypotheses_from; it applies to poses read from a "
+                "file, so give the file too or drop the offset"
+            )
+        if self.hypotheses_from is None:
+            if self.sampler == GIVEN_SAMPLER:
+                raise ConfigError(
+                    f"sampler {GIVEN_SAMPLER!r} needs hypotheses_from (the file of poses)"
+                )
+            return
+        if self.sampler not in ("surface", GIVEN_SAMPLER):
+            raise ConfigError(
+                f"sampler {self.sampler!r} and hypotheses_from {self.hypotheses_from!r} both "
+                "choose the poses; give one of them"
+            )
+        path = str(Path(os.fspath(self.hypotheses_from)).expanduser().resolve())
+        object.__setattr__(self, "hypotheses_from", path)
+        if self.tcp_offset is not None:
+            offset = tcp_offset_pose(self.tcp_offset)
+            object.__setattr__(self, "tcp_offset", (*offset.pos, *offset.quat))
+        object.__setattr__(self, "sampler", GIVEN_SAMPLER)
+        if not read:
+            return
+        given = self._read_poses()
+        if self.neighbourhood is None:
+            object.__setattr__(self, "hypotheses", len(given))
+            object.__setattr__(self, "_given", given)
+        else:
+            self._check_poses(given)
+
+    def _read_poses(self) -> GivenPoses:
+        assert self.hypotheses_from is not None
+        offset = None if self.tcp_offset is None else tcp_offset_pose(self.tcp_offset)
+        return read_given_poses(self.hypotheses_from, offset)
+
+    def _check_poses(self, given: GivenPoses) -> None:
+        nb = self.neighbourhood
+        if nb is not None:
+            given.rows(np.asarray(nb.parents))  # every parent must be one of the file's ids
+        elif len(given) != self.hypotheses:
+            raise ConfigError(
+                f"hypotheses file {given.path!r} now holds {len(given)} poses but the run has "
+                f"{self.hypotheses}; restore the file the run was made from"
+            )
+        object.__setattr__(self, "_given", given)
+
+    def given_poses(self) -> GivenPoses | None:
+        """The poses read from ``hypotheses_from`` (None for a sampled run); a stored
+        configuration reads its file here, the first time.
+
+        Raises
+        ------
+        ConfigError
+            The file cannot be read or no longer matches the run (another number of poses).
+        """
+        if self.hypotheses_from is None:
+            return None
+        given = getattr(self, "_given", None)
+        if given is None:
+            given = self._read_poses()
+            self._check_poses(given)
+        return given
+
     def with_neighbourhood(self, neighbourhood: Neighbourhood) -> RunConfig:
         """The same run (objects, gripper, contexts, seed, physics) on the neighbours of
         ``neighbourhood.parents`` instead of its own hypotheses."""
@@ -185,8 +269,9 @@ class RunConfig:
 
     def hypothesis_ids(self) -> range | list[int]:
         """The ids this run simulates in every context and preshape."""
+        given = self.given_poses()
         if self.neighbourhood is None:
-            return range(self.hypotheses)
+            return range(self.hypotheses) if given is None else sorted(given.ids.tolist())
         return self.neighbourhood.sampler().neighbour_ids(self.neighbourhood.parents).tolist()
 
     def resolve(self) -> RunPlan:
@@ -208,7 +293,8 @@ class RunConfig:
 
     def make_sampler(self, pose_world_obj: SE3) -> Sampler:
         """The sampler of this run in a context where the object rests at ``pose_world_obj``."""
-        base = SAMPLERS[self.sampler](pose_world_obj)
+        given = self.given_poses()
+        base = GivenSampler(given) if given is not None else SAMPLERS[self.sampler](pose_world_obj)
         if self.neighbourhood is None:
             return base
         return dataclasses.replace(self.neighbourhood.sampler(), base=base)
@@ -265,11 +351,13 @@ class RunConfig:
         }
         for key in ("objects", "contexts", "preshapes"):
             d[key] = tuple(d[key])
+        if d.get("tcp_offset") is not None:
+            d["tcp_offset"] = tuple(d["tcp_offset"])
         if d.get("neighbourhood") is not None:
             nb = dict(d["neighbourhood"])
             nb["parents"] = tuple(nb["parents"])
             d["neighbourhood"] = Neighbourhood(**nb)
-        return cls(**d)
+        return cls(**d, read_hypotheses=False)
 
     def to_dict(
         self, *, gripper: Gripper | None = None, preshapes: tuple[str, ...] | None = None
@@ -289,6 +377,11 @@ class RunConfig:
             d["neighbourhood"]["parents"] = list(self.neighbourhood.parents)
         if self.max_faces == MAX_FACES:  # run.json written before the limit stay resumable
             del d["max_faces"]
+        for key in ("hypotheses_from", "tcp_offset"):  # recorded only for runs on given poses
+            if d[key] is None:
+                del d[key]
+        if self.tcp_offset is not None:
+            d["tcp_offset"] = list(self.tcp_offset)
         d["sampler_version"] = SAMPLER_VERSION
         d["trial_version"] = TRIAL_VERSION
         return d
@@ -340,6 +433,8 @@ _CONFIG_TYPES: dict[str, tuple] = {
     "neighbourhood": (dict, type(None)),
     "sampler": (str,),
 }
+_OPTIONAL_TYPES: dict[str, tuple] = {"max_faces": (int,), "hypotheses_from": (str,),
+                                     "tcp_offset": (list,)}  # fmt: skip
 _ITEM_TYPES = {"objects": str, "contexts": str, "preshapes": str}
 
 
@@ -369,11 +464,13 @@ def _check_config_dict(d: Any) -> None:
             )
         if isinstance(value, bool) or not isinstance(value, _NUMBER):
             raise ConfigError(f"run configuration key 'sim.{key}' is {value!r}; expected a number")
-    if "max_faces" in d and (
-        isinstance(d["max_faces"], bool) or not isinstance(d["max_faces"], int)
-    ):
-        raise ConfigError(f"run configuration key 'max_faces' is {d['max_faces']!r}; expected int")
-    unknown = set(d) - set(_CONFIG_TYPES) - {"sampler_version", "trial_version", "max_faces"}
+    for key, types in _OPTIONAL_TYPES.items():  # keys to_dict writes only when not default
+        if key in d and (isinstance(d[key], bool) or not isinstance(d[key], types)):
+            raise ConfigError(
+                f"run configuration key {key!r} is {d[key]!r}; expected {types[0].__name__}"
+            )
+    unknown = set(d) - set(_CONFIG_TYPES) - set(_OPTIONAL_TYPES)
+    unknown -= {"sampler_version", "trial_version"}
     if unknown:
         raise ConfigError(
             f"run configuration has unknown keys {sorted(unknown)}; expected only RunConfig keys"

@@ -58,7 +58,8 @@ class RunPlan:
     contexts : parsed contexts, in ``config.contexts`` order.
     preshapes : the preshapes every hypothesis is tried with.
     inputs : for every input file (object meshes, object files, a user gripper's model, adapter
-        and the files they reference, context files): ``{"role", "name", "path", "sha256"}``;
+        and the files they reference, context files, a file of given grasp poses):
+        ``{"role", "name", "path", "sha256"}``;
         built-ins have no file; an object's first entry also records ``mass_kg`` and
         ``mass_source``.
     key : sha256 of :meth:`identity` and the configuration; names this plan in per-process caches.
@@ -99,10 +100,15 @@ class RunPlan:
         )
 
     def explicit_ids(self) -> np.ndarray | None:
-        """The planned ids when they are not simply 0 .. hypotheses-1 (neighbourhood runs)."""
-        if self.config.neighbourhood is None:
+        """The planned ids, ascending, when they are not simply 0 .. hypotheses-1 (neighbourhood
+        runs, and given poses whose file has its own ``id`` column)."""
+        nb, given = self.config.neighbourhood, self.config.given_poses()
+        if nb is None and given is None:
+            return None  # never build 0 .. hypotheses-1 (up to 10**9 of them) as an array
+        ids = np.asarray(self.config.hypothesis_ids(), dtype=np.int64)
+        if nb is None and np.array_equal(ids, np.arange(len(ids))):
             return None
-        return np.asarray(self.config.hypothesis_ids(), dtype=np.int64)
+        return ids
 
     def planned_trials(self) -> int:
         """Rows a complete database of this run holds."""
@@ -252,6 +258,17 @@ def _contexts(config: RunConfig) -> tuple[tuple[Context, ...], list[dict[str, An
     return tuple(contexts), inputs
 
 
+def _given_inputs(config: RunConfig) -> list[dict[str, Any]]:
+    """The entry of a file of given poses (hashed from the very bytes the poses came from)."""
+    given = config.given_poses()
+    if given is None:
+        return []
+    return [
+        {"role": "hypotheses file", "name": Path(given.path).name, "path": given.path,
+         "sha256": given.sha256, "poses": len(given)}
+    ]  # fmt: skip
+
+
 def resolve_plan(config: RunConfig) -> RunPlan:
     """Load the objects and build the gripper of ``config`` once: see :meth:`RunConfig.resolve`."""
     from grasplens.runner.config import load_run_objects
@@ -265,6 +282,7 @@ def resolve_plan(config: RunConfig) -> RunPlan:
         [i for s, o in zip(config.objects, objects, strict=True) for i in _object_input(s, o)]
         + _gripper_inputs(gripper)
         + context_inputs
+        + _given_inputs(config)
     )
     plan = RunPlan(config, tuple(objects), gripper, contexts, preshapes, inputs)
     identity = {"plan": plan.identity(), "config": plan.config_dict()}
