@@ -17,16 +17,17 @@ from grasplens.explain import (
     explain_all_failures,
     explanation_figure,
     explanation_sentence,
+    probability_text,
     values_sentence,
 )
 from grasplens.learn.threshold import MetricSumClassifier
 
 FIG5 = (
-    "The query grasp has a smaller regularity of the grasp polygon metric than the alternative; "
+    "The query grasp has a smaller regularity of the grasp polygon than the alternative; "
     "this implies the query grasp is likely to be unsuccessful compared to the alternative."
 )
 FIG4_COUNTERPART = (
-    "The query grasp has a larger centroid-to-centre-of-mass distance score metric than the "
+    "The query grasp has a larger centroid-to-centre-of-mass distance score than the "
     "alternative; this implies the query grasp is predicted to successfully grasp the object "
     "compared to the alternative."
 )
@@ -93,10 +94,19 @@ def test_with_a_fitted_metric_sum_model_the_alternative_has_the_opposite_predict
 def test_sentence_wording_for_both_predictions():
     assert explanation_sentence("q1", 0, 0.2, 0.7) == FIG5
     assert explanation_sentence("q1", 1, 0.9, 0.2).startswith(
-        "The query grasp has a larger regularity of the grasp polygon metric than"
+        "The query grasp has a larger regularity of the grasp polygon than"
     )
-    assert "the same area of the grasp polygon metric as" in explanation_sentence("q3", 1, 1, 1)
-    assert "a smaller my_metric metric" in explanation_sentence("my_metric", 0, 0, 1)
+    assert "the same area of the grasp polygon as" in explanation_sentence("q3", 1, 1, 1)
+    assert "a smaller my_metric than" in explanation_sentence("my_metric", 0, 0, 1)
+
+
+def test_sentences_name_the_metrics_plainly():
+    """No "distance score metric": a metric's plain name, not name + "metric"."""
+    for feature in ("q1", "q2", "q3"):
+        for prediction, (q, a) in ((0, (0.2, 0.7)), (1, (0.7, 0.2))):
+            sentence = explanation_sentence(feature, prediction, q, a)
+            assert " metric " not in sentence
+    assert "centroid-to-centre-of-mass distance score than" in explanation_sentence("q2", 0, 0, 1)
 
 
 def test_values_sentence_has_the_numbers():
@@ -160,6 +170,8 @@ def test_figure_has_two_image_panels_caption_and_values(failure_explanation):
     fig = explanation_figure(failure_explanation, query_image=image, alternative_image=image)
     assert len(fig.axes) == 2
     assert all(any(isinstance(a, AxesImage) for a in ax.get_children()) for ax in fig.axes)
+    legend = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert legend == ["finger-object contact (one colour per finger)", "centre of mass"]
     captions = " ".join(t.get_text() for t in fig.texts).replace("\n", " ")
     assert captions == FIG5
     assert "0.200" in fig.axes[0].get_xlabel() and "0.700" in fig.axes[1].get_xlabel()
@@ -246,3 +258,76 @@ def test_a_model_fitted_on_other_features_fails_with_the_inputs_named():
         + ".*expecting 3 features",
     ):
         explain(tree, TABLE.to_numpy(), None, 0, ["q1", "q2"])
+
+
+def _long_key_explanation(probability: float, prediction: int) -> Explanation:
+    key = "a_rather_long_object_name/soft_hand/default/table:0/{}"
+    return Explanation(
+        query_id=key.format(17),
+        alternative_id=key.format(123456),
+        feature="q2",
+        prediction=prediction,
+        probability=probability,
+        sentence=explanation_sentence("q2", prediction, 0.2, 0.9),
+        query_values={"q1": 0.5, "q2": 0.2},
+        alternative_values={"q1": 0.5, "q2": 0.9},
+    )
+
+
+def test_figure_text_stays_inside_and_says_what_the_marks_are():
+    """Long grasp keys are wrapped inside the figure; the legend names the dots, the cross and
+    the polygon; the caption sits right under the legend (no blank band) and can be left out."""
+    drawing = {
+        "contour": np.array([[0, 0], [4, 0], [4, 3], [0, 3]], dtype=float),
+        "contacts": np.array([[1, 0], [4, 2], [0, 2]], dtype=float),
+        "com": np.array([2.0, 1.5]),
+    }
+    exp = _long_key_explanation(0.3, 0)
+    fig = explanation_figure(exp, query_drawing=drawing, alternative_drawing=drawing)
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    box = fig.bbox
+    for ax in fig.axes:
+        title = ax.title.get_window_extent(renderer)
+        assert box.x0 <= title.x0 and title.x1 <= box.x1, ax.get_title()
+        assert "123456" in ax.get_title() or "17" in ax.get_title()
+    legend = fig.legends[0]
+    assert [t.get_text() for t in legend.get_texts()] == [
+        "finger-object contact",
+        "centre of mass",
+        "grasp polygon",
+    ]
+    (caption,) = fig.texts
+    assert caption.get_text().replace("\n", " ") == exp.sentence
+    gap = legend.get_window_extent(renderer).y0 - caption.get_window_extent(renderer).y1
+    assert 0 <= gap < 0.05 * box.height  # the caption follows the legend
+    plain = explanation_figure(exp, query_drawing=drawing, sentence=False)
+    assert plain.texts == [] and plain.get_figheight() < fig.get_figheight()
+
+
+@pytest.mark.parametrize(
+    ("probability", "prediction", "text"),
+    [
+        (0.43, 0, "P(success) = 0.43 < 0.5"),
+        (0.71, 1, "P(success) = 0.71 ≥ 0.5"),
+        (0.4996, 0, "P(success) = 0.4996 < 0.5"),
+        (0.5, 1, "P(success) = 0.50 ≥ 0.5"),
+        (0.57, 0, "P(success) = 0.57 ≥ 0.5 (this model's label is not P ≥ 0.5)"),
+    ],
+)
+def test_probability_text_stays_on_its_side_of_one_half(probability, prediction, text):
+    assert probability_text(probability, prediction) == text
+
+
+def test_metric_sum_explanation_shows_a_probability_that_agrees_with_its_label():
+    """Seen in the report: "predicted failure, P(success) = 0.57"; the query's title now
+    gives a probability on the label's side of 0.5."""
+    rng = np.random.default_rng(1)
+    table = pd.DataFrame(rng.random((60, 2)), columns=["q1", "q2"])
+    y = (table.sum(axis=1) + 0.4 * rng.standard_normal(60) > 1.3).astype(int)
+    model = MetricSumClassifier().fit(table, y)
+    for query in table.index[model.predict(table) == 0][:5]:
+        exp = explain(model, table, None, query, ["q1", "q2"])
+        assert exp.probability < 0.5
+        title = explanation_figure(exp).axes[0].get_title()
+        assert "predicted failure" in title and "< 0.5" in title

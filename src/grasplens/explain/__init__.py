@@ -9,7 +9,7 @@ sentences; :mod:`~grasplens.explain.explanation`: the :class:`Explanation` value
 from grasplens.errors import ExplainError
 from grasplens.explain.alternatives import alternative_scores, select_alternative
 from grasplens.explain.explanation import Explanation, explain, explain_all_failures
-from grasplens.explain.images import GraspDrawing, explanation_figure
+from grasplens.explain.images import GraspDrawing, explanation_figure, probability_text
 from grasplens.explain.salience import (
     HIGHER_IS_BETTER,
     higher_is_better,
@@ -39,6 +39,7 @@ __all__ = [
     "feature_phrase",
     "higher_is_better",
     "most_salient_feature",
+    "probability_text",
     "select_alternative",
     "standardised_deviation",
     "values_sentence",

@@ -37,10 +37,10 @@ def feature_phrase(feature: str) -> str:
 def _comparison(query_value: float, alternative_value: float) -> str:
     # Words follow the numbers, so a lower-is-better feature still reads truthfully.
     if query_value < alternative_value:
-        return "a smaller {phrase} metric than"
+        return "a smaller {phrase} than"
     if query_value > alternative_value:
-        return "a larger {phrase} metric than"
-    return "the same {phrase} metric as"
+        return "a larger {phrase} than"
+    return "the same {phrase} as"
 
 
 def explanation_sentence(
@@ -49,8 +49,10 @@ def explanation_sentence(
     """The caption of an explanation.
 
     For a predicted failure with a smaller regularity (seed 000, Fig. 5): "The query grasp has
-    a smaller regularity of the grasp polygon metric than the alternative; this implies the
-    query grasp is likely to be unsuccessful compared to the alternative."
+    a smaller regularity of the grasp polygon than the alternative; this implies the query
+    grasp is likely to be unsuccessful compared to the alternative." The phrases are the
+    metrics' plain names (:data:`FEATURE_PHRASES`), without the paper's trailing "metric",
+    which made "distance score metric" read as jargon.
     """
     comparison = _comparison(query_value, alternative_value).format(phrase=feature_phrase(feature))
     return (

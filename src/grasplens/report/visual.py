@@ -58,6 +58,7 @@ def _explanations(
             exp,
             query_image=grasp_picture(outs, exp.query_id),
             alternative_image=grasp_picture(outs, exp.alternative_id),
+            sentence=False,  # the caption below prints it, as selectable text
         )
         parts.append(image_html(figure_to_png(fig), f"explanation of {query}", exp.sentence))
     return parts
@@ -82,8 +83,8 @@ def visual_sections(
     html = [
         paragraph_html(
             f"{len(table)} simulated grasps with three finger contacts' metrics seen from "
-            "below the table: Q1 regularity of the grasp polygon, Q2 distance score of its "
-            "centroid to the centre of mass, Q3 its area. AUC of each metric alone against "
+            "below the table: Q1 regularity of the grasp polygon, Q2 centroid-to-centre-of-mass "
+            "distance score, Q3 area of the grasp polygon. AUC of each metric alone against "
             "the simulated outcome, next to what seed 000 found with a real soft hand."
         ),
         table_html(_auc_table(table), float_format="{:.3f}", caption="Which metric predicts"),
