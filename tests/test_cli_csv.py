@@ -76,3 +76,17 @@ def test_metrics_text_leaves_out_an_all_blank_reason_column(capsys, two_contexts
     code, text, err = run(capsys, ["transfer", str(two_contexts), "--metrics"])
     assert code == 0, err
     assert ("reason" in text.splitlines()[0]) == any(r["reason"] for r in rows)
+
+
+def test_db_summary_csv_is_one_row_per_group_and_context(capsys, two_contexts):
+    code, out, err = run(capsys, ["db", "summary", str(two_contexts), "--csv"])
+    assert code == 0, err
+    table = pd.read_csv(io.StringIO(out))
+    assert list(table.columns[:10]) == ["object", "gripper", "preshape", "context", "n",
+                                        "n_collision", "n_simulated", "n_success",
+                                        "success_rate", "success_rate_all"]  # fmt: skip
+    assert all(c.startswith("n_outcome_") for c in table.columns[10:])
+    assert table["context"].tolist() == ["free_float", "table:0"]
+    assert (table["n"] == 120).all()
+    outcomes = [c for c in table.columns if c.startswith("n_outcome_")]
+    assert (table[outcomes].sum(axis=1) == 120).all()

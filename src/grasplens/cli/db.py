@@ -27,9 +27,17 @@ def db() -> None:
 
 @db.command("summary")
 @click.argument("out", type=click.Path(path_type=Path))
-@click.option("--json", "as_json", is_flag=True, help="Print JSON records.")
+@click.option("--json", "fmt", flag_value="json", help="Print JSON records.")
+@click.option(
+    "--csv",
+    "fmt",
+    flag_value="csv",
+    help="Print CSV: one row per object, gripper, preshape and context with the counts "
+    "(n, n_collision, n_simulated, n_success, n_outcome_<outcome>) and the success rates as "
+    "fractions (success_rate of simulated trials, success_rate_all of all).",
+)
 @shows_database_warnings
-def db_summary(out: Path, as_json: bool) -> None:
+def db_summary(out: Path, fmt: str | None) -> None:
     """Trials, collisions and success rates per object, gripper, preshape and context.
 
     Success rates are given without and with colliding hypotheses, as seed 001 Table 2. A
@@ -39,12 +47,16 @@ def db_summary(out: Path, as_json: bool) -> None:
     \b
     Example:
       grasplens db summary mug-db --json
+      grasplens db summary mug-db --csv > summary.csv
     """
     from grasplens.database import summary
 
     table = summary(out)
-    if as_json:
+    if fmt == "json":
         echo_json(json.loads(table.to_json(orient="records")))
+        return
+    if fmt == "csv":
+        click.echo(table.to_csv(index=False, na_rep="", lineterminator="\n"), nl=False)
         return
     columns = ["object", "gripper", "preshape", "context", "n", "n_collision", "n_simulated",
                "n_success", "success_rate", "success_rate_all"]  # fmt: skip
