@@ -17,11 +17,13 @@ from numpy.testing import assert_allclose
 from grasplens.analysis import transfer_tables
 from grasplens.cli import main
 from grasplens.database import read
+from grasplens.database.acronym import export_acronym, read_acronym
 from grasplens.errors import ConfigError
 from grasplens.geometry.se3 import SE3, quat_to_matrix
 from grasplens.report.simulation import write_simulation_report
 from grasplens.runner import Neighbourhood, RunConfig, simulate
 from grasplens.runner.config import load_run_config
+from grasplens.sim.given import read_given_poses
 
 CONTEXTS = ("free_float", "table:0")
 POSE = ["pos_x", "pos_y", "pos_z", "quat_w", "quat_x", "quat_y", "quat_z"]
@@ -265,6 +267,15 @@ def test_the_cli_simulates_an_acronym_file_with_its_tcp_offset(sampled, tmp_path
     rows = read(tmp_path / "db")
     assert sorted(rows["hypothesis_id"]) == list(range(5))
     assert_allclose(rows.sort_values("hypothesis_id")[POSE].to_numpy(), pose, atol=1e-12)
+    # Exported back, the file holds the simulated TCP poses (ACRONYM's hand poses @ the offset)
+    # and grasplens' ids; read again, it gives the same poses.
+    (exported,) = export_acronym(tmp_path / "db", "free_float", tmp_path / "export")
+    back = read_acronym(exported)
+    tcp = np.array(hand) @ offset.as_matrix()
+    assert_allclose(back.transforms, tcp, atol=1e-9)
+    again = read_given_poses(exported)
+    assert_allclose(again.pos, pose[:, :3], atol=1e-9)
+    assert sorted(again.ids) == list(range(5))
 
 
 @pytest.mark.parametrize(

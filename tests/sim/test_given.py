@@ -251,21 +251,42 @@ def test_a_transform_that_is_not_rigid_is_refused_naming_it(tmp_path, edit, mess
 def test_an_acronym_file_without_transforms_is_refused(tmp_path):
     with h5py.File(tmp_path / "g.h5", "w") as f:
         f["object/scale"] = 1.0
-    with pytest.raises(ConfigError, match=r"g\.h5' has no dataset 'grasps/transforms'"):
+    with pytest.raises(ConfigError, match=r"g\.h5': 'grasps/transforms' is missing"):
         read_given_poses(tmp_path / "g.h5")
 
 
 def test_an_acronym_transform_that_is_not_rigid_is_named(tmp_path):
     transforms = _transforms()
     transforms[5, 3, 3] = 2.0
-    with pytest.raises(ConfigError, match=r"grasps/transforms 5: last row"):
+    with pytest.raises(ConfigError, match=r"g\.h5': 'grasps/transforms' row 5 .* is not a rigid"):
         read_given_poses(_acronym(tmp_path / "g.h5", transforms))
+
+
+def test_a_grasplens_export_keeps_its_hypothesis_ids(tmp_path):
+    from grasplens.database.acronym import GrasplensExtra, write_acronym
+
+    ids = np.array([40, 3, 7, 0, 12, 99])
+    extra = GrasplensExtra(
+        context="table:0",
+        gripper="parallel_jaw",
+        hypothesis_id=ids,
+        preshape=np.array(["default"] * N, dtype=object),
+        outcome=np.array(["success"] * N, dtype=object),
+        reason=np.array([""] * N, dtype=object),
+        n_contacts=np.zeros(N, dtype=np.int32),
+    )
+    write_acronym(
+        tmp_path / "g.h5", _transforms(), np.ones(N, bool), object_file="box", extra=extra
+    )
+    given = read_given_poses(tmp_path / "g.h5")
+    assert_array_equal(given.ids, ids)
+    assert_allclose(given.pos, POS, atol=1e-15)
 
 
 def test_a_file_that_is_not_hdf5_is_refused(tmp_path):
     path = tmp_path / "g.h5"
     path.write_bytes(b"plain text")
-    with pytest.raises(ConfigError, match=r"g\.h5' is not a readable HDF5 file"):
+    with pytest.raises(ConfigError, match=r"g\.h5' as an ACRONYM grasp file: not a readable HDF5"):
         read_given_poses(path)
 
 

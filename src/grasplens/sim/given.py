@@ -8,8 +8,10 @@ frame, metres:
   unit quaternion wxyz) and optionally ``id`` (distinct integers >= 0; default the row number
   0 .. N-1). Other columns are ignored.
 - NPY (``.npy``): an (N, 4, 4) float array of homogeneous transforms; ids 0 .. N-1.
-- ACRONYM grasp files (``.h5``, ``.hdf5``): ``grasps/transforms`` (N, 4, 4); ids 0 .. N-1.
-  ACRONYM's own success labels are not read here.
+- ACRONYM grasp files (``.h5``, ``.hdf5``, read by :mod:`grasplens.database.acronym`):
+  ``grasps/transforms`` (N, 4, 4); ids 0 .. N-1, or for a file grasplens exported its
+  ``grasplens/hypothesis_id`` when those are distinct (one preshape). ACRONYM's own success
+  labels are not used here.
 
 ``tcp_offset`` is grasplens' TCP in that gripper frame (T_gripper_tcp): the simulated pose is
 ``pose_obj_tcp = pose_obj_gripper @ tcp_offset``. grasplens' TCP has +z along the approach and
@@ -295,20 +297,20 @@ def _read_npy(name: str, data: bytes) -> tuple[np.ndarray, ...]:
 
 
 def _read_hdf5(name: str, data: bytes) -> tuple[np.ndarray, ...]:
-    # A small reader of ACRONYM's one dataset grasplens needs (grasps/transforms, (N, 4, 4)).
-    import h5py
+    """An ACRONYM grasp file, read (and checked) by :func:`grasplens.database.acronym.read_acronym`;
+    the ids of a file grasplens exported are its ``grasplens/hypothesis_id`` when distinct."""
+    from grasplens.database.acronym import read_acronym
+    from grasplens.errors import DatabaseError
 
     try:
-        with h5py.File(io.BytesIO(data), "r") as f:
-            if "grasps/transforms" not in f:
-                raise ConfigError(
-                    f"hypotheses file {name!r} has no dataset 'grasps/transforms'; expected an "
-                    "ACRONYM grasp file ((N, 4, 4) transforms)"
-                )
-            array = np.asarray(f["grasps/transforms"][()])
-    except OSError as exc:
-        raise ConfigError(f"hypotheses file {name!r} is not a readable HDF5 file: {exc}") from exc
-    return _transforms(name, array, "grasps/transforms")
+        grasps = read_acronym(name)
+    except DatabaseError as exc:
+        raise ConfigError(f"hypotheses file: {exc}") from exc
+    ids, pos, quat = _transforms(name, grasps.transforms, "grasps/transforms")
+    extra = grasps.grasplens
+    if extra is not None and len(np.unique(extra.hypothesis_id)) == len(ids):
+        ids = np.asarray(extra.hypothesis_id, dtype=np.int64)
+    return ids, pos, quat
 
 
 def _transforms(name: str, array: np.ndarray, what: str) -> tuple[np.ndarray, ...]:
