@@ -263,10 +263,11 @@ def test_demo_writes_a_report_of_both_objects_and_three_contexts(capsys, tmp_pat
 
     sweep = read_sweep(tmp_path / "sweep")
     assert len(sweep) == 240 and set(sweep["object_type"]) == {0, 1, 2, 3}
-    assert "(seed 003)" in html and "Gradient boosting" in html and "89.2" in html
+    assert "Success from operating parameters: Neural-network success prediction" in html
+    assert "Gradient boosting" in html and "89.2" in html
     # Seed 002's experiment: a plan on a rendered partial cloud, executed, and a short session.
     assert "Power grasp plan (explore)" in html and "The planned grasp, executed" in html
-    assert "Power grasp on incomplete point clouds (seed 002)" in html
+    assert "Learning session: Power grasp on incomplete point clouds" in html
     assert "5 exploratory grasps, 1 per test session" in html
     assert html.count("data:image/png;base64,") >= 4 + 2 + 2 + 6 + 2
 

@@ -25,7 +25,10 @@ def test_a_tiny_session_writes_its_files_and_prints_json(tmp_path, capsys):
     assert stored["summary"] == {k: summary[k] for k in stored["summary"]}
     assert len(stored["grasps"]) == 5 + 1 + 1 + 1
     assert stored["config"]["seed"] == 2
-    assert "seed 002" in (out / "report.html").read_text()
+    assert (
+        "Learning session: Power grasp on incomplete point clouds"
+        in (out / "report.html").read_text()
+    )
 
 
 def test_the_text_output_puts_rates_beside_the_papers(capsys):

@@ -268,7 +268,10 @@ def test_side_and_upright_on_one_pose_share_one_context(tmp_path, monkeypatch):
         (["--object", "cup"], "--object 'cup'; expected NAME=SPEC"),
         (["--object", "=mug"], "--object '=mug'; expected NAME=SPEC"),
         (["--object", "cup="], "--object 'cup='; expected NAME=SPEC"),
-        (["--object", "plate=mug"], "'plate' is not an object of seed 001; expected one of corny"),
+        (
+            ["--object", "plate=mug"],
+            "'plate' is not an object of the paper's experiment; expected one of corny",
+        ),
         (["--object", "cup=nosuch"], "--object cup=nosuch: object 'nosuch'"),
         (["--object", "cup=/nonexistent/cup.obj"], "--object cup=/nonexistent/cup.obj: mesh"),
         (["--object", "cup=mug", "--object", "cup=box"], "--object cup=... is given twice"),

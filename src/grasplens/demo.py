@@ -109,12 +109,13 @@ def _predictor_sections(
     from grasplens.errors import LearnError
     from grasplens.learn.fnn import import_torch
     from grasplens.report import Section, fnn_sections, paragraph_html
+    from grasplens.report.papers import PAPERS
     from grasplens.runner.sweep import SweepConfig, run_sweep
 
     try:
         import_torch()
     except LearnError as exc:
-        title = "Success predictor from operating parameters (seed 003)"
+        title = f"Success from operating parameters: {PAPERS['seed003'].short}"
         return [Section(title, paragraph_html(f"Not run: {exc}"))]
     bar = progress_factory("demo sweep", "trials") if progress_factory else nullcontext()
     with bar as callback:
@@ -141,6 +142,7 @@ def _power_grasp_sections(
     from grasplens.planning.execution import execute_grasp, plan_power_grasp
     from grasplens.planning.session import SessionConfig, run_session, standing_context
     from grasplens.report import Section, paragraph_html
+    from grasplens.report.papers import PAPERS
     from grasplens.report.planning import planning_sections
     from grasplens.report.power_grasp import power_grasp_sections
     from grasplens.sim.scene import build_scene
@@ -149,7 +151,7 @@ def _power_grasp_sections(
     try:
         cloud = simulated_cloud(PLAN_OBJECT, seed=seed, context=context.name)
     except SimulationError as exc:
-        title = "Power grasp on incomplete point clouds (seed 002)"
+        title = f"Power grasp plan: {PAPERS['seed002'].short}"
         return [Section(title, paragraph_html(f"Not run: {exc}"))]
     plan = plan_grasp(cloud.points, "explore", viewpoint=cloud.viewpoint, seed=seed)
     sections = planning_sections(plan)

@@ -52,7 +52,8 @@ def parse_object(text: str) -> ObjectSpec:
         )
     if name not in paper.OBJECTS:
         raise ConfigError(
-            f"--object {text!r}: {name!r} is not an object of seed 001; expected one of {choices}"
+            f"--object {text!r}: {name!r} is not an object of the paper's experiment; "
+            f"expected one of {choices}"
         )
     path = Path(spec).expanduser()
     if path.suffix and path.exists():

@@ -263,7 +263,7 @@ def test_reliability_refuses(curves, match) -> None:
 def test_scores_table_puts_the_paper_below_the_models(data: FnnReportData) -> None:
     table = scores_table(data.scores)
     assert list(table.columns) == ["Model", "Accuracy", "MSE", "AUC"]
-    assert table["Model"].iloc[-1] == "FNN (seed 003 paper)"
+    assert table["Model"].iloc[-1] == "FNN (the paper)"
     assert table["Accuracy"].tolist() == ["81.2%", "80.0%", "79.0%", "89.2%"]
     assert table["MSE"].iloc[-1] == 0.073 and np.isnan(table["AUC"].iloc[-1])
 
@@ -367,7 +367,7 @@ def test_study_section_shows_its_scores_and_all_pictures(study, tmp_path) -> Non
     for name, row in study.scores.iterrows():
         assert f"<td>{MODEL_LABELS[name]}</td><td>{row['accuracy']:.1%}</td>" in html
         assert f"<td>{row['mse']:.3f}</td><td>{row['auc']:.3f}</td>" in html
-    assert "<td>FNN (seed 003 paper)</td><td>89.2%</td><td>0.073</td>" in html
+    assert "<td>FNN (the paper)</td><td>89.2%</td><td>0.073</td>" in html
     assert f"<td>{study.best['probability'].iloc[0]:.4f}</td>" in html
 
 

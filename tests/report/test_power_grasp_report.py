@@ -37,7 +37,8 @@ def _with_sessions(session, low: bool, peak: bool):
 
 def test_the_section_shows_rates_the_curve_and_a_grasp(session):
     (section,) = power_grasp_sections(session)
-    assert isinstance(section, Section) and "seed 002" in section.title
+    assert isinstance(section, Section)
+    assert section.title == "Learning session: Power grasp on incomplete point clouds"
     assert section.html.count("data:image/png;base64") == 2
     for text in ("0.0028", "60 %", "85 %", "84 %"):
         assert text in section.html

@@ -40,9 +40,9 @@ def db() -> None:
 def db_summary(out: Path, fmt: str | None) -> None:
     """Trials, collisions and success rates per object, gripper, preshape and context.
 
-    Success rates are given without and with colliding hypotheses, as seed 001 Table 2. A
-    database that fails `grasplens db verify` is refused; an incomplete one is summarised with
-    a warning.
+    Success rates are given without and with colliding hypotheses, as Table 2 of the paper
+    "Context transfer of grasp databases". A database that fails `grasplens db verify` is
+    refused; an incomplete one is summarised with a warning.
 
     \b
     Example:

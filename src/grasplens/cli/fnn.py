@@ -55,14 +55,15 @@ def _format_table(frame: Any) -> str:
 @shows_database_warnings
 def train_fnn(data: Path, model_dir: Path, epochs: int, batch_size: int, seed: int,
               no_progress: bool, as_json: bool) -> None:  # fmt: skip
-    """Train seed 003's feed-forward network (x, y, force, angle, object type -> success) on a
+    """Train the feed-forward network of the paper "Neural-network success prediction" (x, y,
+    force, angle, object type -> success) on a
     7:3 split, beside logistic regression and gradient boosting, and save it.
 
     DATA is a sweep folder (`grasplens sweep --out`) or a CSV/Parquet table with the columns
     x, y, force, angle, object_type (0-3 or a name) and success. Rows whose outcome is
     sim_failure are dropped. The folder gets model.pt (a PyTorch state_dict), model.json
     (scaling, settings, loss per epoch), the three models' scores (scores.json, scores.csv) and
-    report.html with seed 003's pictures (also as PNG files in figures/).
+    report.html with the paper's pictures (also as PNG files in figures/).
     Needs PyTorch: pip install 'grasplens[nn]'.
 
     \b
@@ -92,7 +93,8 @@ def train_fnn(data: Path, model_dir: Path, epochs: int, batch_size: int, seed: i
 
     sections = fnn_sections(study, model_dir / FIGURES_DIR)
     meta = {"data": str(data), "epochs": epochs, "batch size": batch_size, "seed": seed}
-    write_report(model_dir / REPORT_HTML, "grasplens: seed 003 success predictor", sections, meta)
+    title = "grasplens: success from operating parameters"
+    write_report(model_dir / REPORT_HTML, title, sections, meta)
     if as_json:
         echo_json(document)
     else:

@@ -104,7 +104,8 @@ def metrics(annotations: Path, table_path: Path | None, as_json: bool) -> None:
 @shows_database_warnings
 def train(sources: tuple[str, ...], features: str, model_names: str, context: str | None,
           test_size: float, seed: int, models_out: Path, as_json: bool) -> None:  # fmt: skip
-    """Train classifiers that predict success from quality metrics (seed 000) and test them on
+    """Train classifiers that predict success from quality metrics (the paper "Soft-gripper
+    visual metrics") and test them on
     held-out grasps: ROC curves and AUC, the confusion matrix, accuracy.
 
     Sources are grasp databases (their simulated trials; success = the outcome) or CSV/Parquet
@@ -184,7 +185,8 @@ def train(sources: tuple[str, ...], features: str, model_names: str, context: st
 def explain(sources: tuple[str, ...], model_path: Path, features: str, grasps: tuple[str, ...],
             all_failures: bool, limit: int | None, context: str | None, explain_out: Path,
             as_json: bool) -> None:  # fmt: skip
-    """Contrastive explanations (seed 000): the query grasp beside the alternative grasp that
+    """Contrastive explanations (the paper "Soft-gripper visual metrics"): the query grasp
+    beside the alternative grasp that
     best shows why it is predicted to hold or to fail, with the sentence of the paper's Figs.
     4-5, pictures from below the table, and the numbers.
 

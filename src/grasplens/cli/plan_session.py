@@ -68,7 +68,8 @@ def plan_session(
     out: Path | None,
     as_json: bool,
 ) -> None:
-    """Learn v(curvature) from simulated grasps, then test it (seed 002's experiments).
+    """Learn v(curvature) from simulated grasps, then test it (the experiments of the paper
+    "Power grasp on incomplete point clouds").
 
     Each object stands on the table and is seen by a simulated depth camera from a few seeded
     views; partial clouds give the candidate points. 5 x TRIALS exploratory power grasps at

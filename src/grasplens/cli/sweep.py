@@ -78,7 +78,8 @@ __all__ = ["sweep"]
 def sweep(out: Path, samples: int, seed: int, workers: int | None, gripper: str,
           force_param: str, force_range: tuple[float, float] | None, friction_smooth: float,
           friction_rough: float, progress: bool) -> None:  # fmt: skip
-    """Simulate seed 003's dataset: grasp position, force level, angle and object type, each
+    """Simulate the dataset of the paper "Neural-network success prediction": grasp position,
+    force level, angle and object type, each
     sample labelled by a lift-and-shake trial.
 
     Object types: 0 handle_smooth (a mug), 1 handle_rough, 2 no_handle_smooth (a cylinder of

@@ -50,7 +50,8 @@ __all__ = ["transfer"]
 @shows_database_warnings
 def transfer(outs: tuple[str, ...], source: str, targets: tuple[str, ...], fmt: str | None,
              metrics: bool) -> None:  # fmt: skip
-    """How well outcomes in --source predict outcomes in other contexts (seed 001).
+    """How well outcomes in --source predict outcomes in other contexts (the paper "Context
+    transfer of grasp databases").
 
     Prints Table 2 (success % without / with colliding hypotheses), Table 3 (confusion
     matrices: rows target success / failure, columns source success / failure), Table 4 (the

@@ -36,6 +36,9 @@ from grasplens.report.fnn_figures import (
     training_curve_figure,
 )
 from grasplens.report.html import Section, escape, image_html, paragraph_html, table_html
+from grasplens.report.papers import PAPERS
+
+_PAPER = PAPERS["seed003"]
 
 if TYPE_CHECKING:  # grasplens.learn is imported on use: it brings torch and skops
     from grasplens.learn.fnn_study import FnnStudy
@@ -116,7 +119,7 @@ def scores_table(
     _check_columns(scores, _SCORE_COLUMNS, "the score table")
     shown = scores[list(_SCORE_COLUMNS)].copy()
     shown["model"] = shown["model"].astype(str)
-    row = {"model": f"{fnn_name} (seed 003 paper)", "auc": np.nan, **paper}
+    row = {"model": f"{fnn_name} (the paper)", "auc": np.nan, **paper}
     shown = pd.concat([shown, pd.DataFrame([row])], ignore_index=True)
     shown["accuracy"] = [f"{a:.1%}" if np.isfinite(a) else "–" for a in shown["accuracy"]]
     return shown.rename(
@@ -280,7 +283,7 @@ def fnn_report_sections(
         table_html(
             settings_table(data.best),
             float_format="{:.4f}",
-            caption="Settings with the highest predicted success (seed 003 Table 2)",
+            caption=f"Settings with the highest predicted success ({_PAPER.ref('Table 2')})",
         ),
         paragraph_html("Trends measured on the test grasps and in the FNN's predictions:"),
         "<ul>" + "".join(f"<li>{escape(s)}</li>" for s in trends) + "</ul>",
@@ -314,7 +317,7 @@ def fnn_report_sections(
             "probability, per bin",
         ),
     ]  # fmt: skip
-    return [Section("Success predictor from operating parameters (seed 003)", "".join(html))]
+    return [Section(f"Success from operating parameters: {_PAPER.short}", "".join(html))]
 
 
 def fnn_sections(study: FnnStudy, out_dir: str | os.PathLike[str] | None = None) -> list[Section]:

@@ -186,7 +186,7 @@ def training_curve_figure(history: Mapping[str, Sequence[float]]) -> Figure:
     ax.set_xlabel("Epoch")
     ax.set_ylabel("Binary cross-entropy loss")
     ax.set_xlim(1, max(int(epochs[-1]), 2))
-    ax.set_title("FNN training curve (seed 003 Fig. 1)", fontsize=10)
+    ax.set_title("FNN training curve (the paper's Fig. 1)", fontsize=10)
     ax.grid(alpha=0.3)
     ax.legend(fontsize="small")
     fig.tight_layout()
@@ -225,7 +225,7 @@ def probability_scatter_figure(rows: pd.DataFrame, column: str = "probability") 
         ax.set_xlabel("Position X (paper units)")
     for ax in axes[:, 0]:
         ax.set_ylabel("Position Y (paper units)")
-    fig.suptitle("Predicted success probability by position (seed 003 Fig. 2)", fontsize=11)
+    fig.suptitle("Predicted success probability by position (the paper's Fig. 2)", fontsize=11)
     fig.tight_layout(rect=(0.0, 0.0, 0.88, 1.0))
     cax = fig.add_axes((0.9, 0.12, 0.02, 0.76))
     fig.colorbar(images[0], cax=cax, label=_PROBABILITY_LABEL)  # one scale [0, 1] for all
@@ -261,7 +261,7 @@ def angle_heatmap_figure(grid: pd.DataFrame) -> Figure:
     ax.set_yticks(range(len(codes)), [TYPE_LABELS[c] for c in codes])
     ax.invert_yaxis()  # type 0 on top, as read
     ax.set_xlabel("Grasp angle (rad, 0 = horizontal)")
-    ax.set_title("Mean predicted success over the grasp angle (seed 003 Fig. 3)", fontsize=10)
+    ax.set_title("Mean predicted success over the grasp angle (the paper's Fig. 3)", fontsize=10)
     fig.colorbar(mesh, ax=ax, fraction=0.04, pad=0.02, label="Mean probability")
     fig.tight_layout()
     return fig
@@ -289,7 +289,7 @@ def force_curve_figure(grid: pd.DataFrame, observed: pd.DataFrame | None = None)
     ax.set_ylim(-0.02, 1.02)  # measured rates of 0 and 1 stay visible
     ax.set_xlabel("Gripping force level (1-10)")
     ax.set_ylabel("Mean predicted success probability")
-    title = "Success against force (seed 003 Fig. 4)"
+    title = "Success against force (the paper's Fig. 4)"
     ax.set_title(title + ("; x: measured rate" if observed is not None else ""), fontsize=10)
     ax.grid(alpha=0.3)
     ax.legend(fontsize="small", loc="lower right")  # success rises with force: that corner is free
@@ -299,8 +299,8 @@ def force_curve_figure(grid: pd.DataFrame, observed: pd.DataFrame | None = None)
 
 #: Seed 003 Figs. 5 and 6: which types share a histogram panel.
 HISTOGRAM_PANELS: tuple[tuple[str, tuple[int, int]], ...] = (
-    ("With handle (seed 003 Fig. 5)", (0, 1)),
-    ("Without handle (seed 003 Fig. 6)", (2, 3)),
+    ("With handle (the paper's Fig. 5)", (0, 1)),
+    ("Without handle (the paper's Fig. 6)", (2, 3)),
 )
 
 

@@ -19,6 +19,7 @@ from matplotlib.figure import Figure
 
 from grasplens.figures import figure_to_png
 from grasplens.report.html import Section, image_html, paragraph_html, table_html
+from grasplens.report.papers import PAPERS
 
 if TYPE_CHECKING:
     from grasplens.planning.session import GraspRecord, SessionResult
@@ -195,4 +196,4 @@ def power_grasp_sections(session: SessionResult, *, picture: bool = True) -> lis
             f"{len(session.grasps)} grasps in {session.seconds:.1f} s."
         )
     )
-    return [Section("Power grasp on incomplete point clouds (seed 002)", "".join(body))]
+    return [Section(f"Learning session: {PAPERS['seed002'].short}", "".join(body))]
