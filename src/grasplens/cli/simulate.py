@@ -79,8 +79,9 @@ def simulation_options(func: Callable[..., Any]) -> Callable[..., Any]:
                      help="Convex decomposition of mesh files for collisions."),
         click.option("--sampler", type=click.Choice(["surface", "top_down"]), default="surface",
                      show_default=True,
-                     help="surface: seed 001 eq. 2 around the object; top_down: straight down "
-                          "onto a flat object on the table (the soft-hand experiment)."),
+                     help="surface: around the object, as eq. 2 of 'Context transfer of grasp "
+                          "databases'; top_down: straight down onto a flat object on the table "
+                          "(the soft-hand experiment)."),
         click.option("--backend", type=click.Choice(["local", "ray"]), default="local",
                      show_default=True,
                      help="local: processes here; ray: Ray tasks (pip install grasplens[ray])."),

@@ -18,11 +18,13 @@ import pandas as pd
 
 from grasplens.figures import figure_to_png
 from grasplens.report.html import Section, image_html, paragraph_html, table_html
+from grasplens.report.papers import PAPERS
 
 __all__ = ["PAPER_FINDING", "visual_sections"]
 
 #: Seed 000, section II.B and IV: which visual metrics predicted the real soft hand's success.
 PAPER_FINDING = {"q1": "predictive", "q2": "predictive", "q3": "not predictive"}
+_PAPER = PAPERS["seed000"]
 
 Outs: TypeAlias = str | os.PathLike[str] | Sequence[str | os.PathLike[str]]
 
@@ -31,8 +33,8 @@ def _auc_table(table: pd.DataFrame) -> pd.DataFrame:
     from grasplens.analysis import metric_auc
 
     auc = metric_auc(table, ["q1", "q2", "q3"], by=None)
-    auc["paper (seed 000)"] = auc["metric"].map(PAPER_FINDING)
-    return auc[["metric", "n", "n_success", "n_failure", "auc", "paper (seed 000)"]]
+    auc["the paper"] = auc["metric"].map(PAPER_FINDING)
+    return auc[["metric", "n", "n_success", "n_failure", "auc", "the paper"]]
 
 
 def _explanations(
@@ -79,13 +81,13 @@ def visual_sections(
     outs = [outs] if isinstance(outs, (str, os.PathLike)) else list(outs)
     table = training_table(outs, ["q1", "q2", "q3"])
     table = table[np.isfinite(table[["q1", "q2", "q3"]].to_numpy(dtype=float)).all(axis=1)]
-    title = "Visual metrics and explanations (seed 000)"
+    title = f"Visual metrics and explanations: {_PAPER.short}"
     html = [
         paragraph_html(
             f"{len(table)} simulated grasps with three finger contacts' metrics seen from "
             "below the table: Q1 regularity of the grasp polygon, Q2 centroid-to-centre-of-mass "
             "distance score, Q3 area of the grasp polygon. AUC of each metric alone against "
-            "the simulated outcome, next to what seed 000 found with a real soft hand."
+            f"the simulated outcome, next to what {_PAPER.ref()} found with a real soft hand."
         ),
         table_html(_auc_table(table), float_format="{:.3f}", caption="Which metric predicts"),
     ]
@@ -103,7 +105,7 @@ def visual_sections(
     html += [
         paragraph_html(
             f"Classifiers on {', '.join(features)}, tested on {len(result.test_index)} held-out "
-            "grasps (seed 000 Fig. 3 and Table I)."
+            f"grasps ({_PAPER.ref('Fig. 3 and Table I')})."
         ),
         table_html(scores, float_format="{:.3f}", caption="Held-out AUC and accuracy"),
         image_html(figure_to_png(roc_figure(result)), "ROC curves", "ROC curves"),
@@ -114,6 +116,6 @@ def visual_sections(
         ),
     ]
     if explanations:
-        html.append(paragraph_html("Contrastive explanations (seed 000 Figs. 4-5):"))
+        html.append(paragraph_html(f"Contrastive explanations ({_PAPER.ref('Figs. 4-5')}):"))
         html += _explanations(result.models["threshold"], table, features, outs, explanations)
     return [Section(title, "".join(html))]
