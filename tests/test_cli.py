@@ -247,9 +247,9 @@ def test_demo_writes_a_report_of_both_objects_and_three_contexts(capsys, tmp_pat
     report = tmp_path / "report.html"
     assert str(report) in out
     html = report.read_text(encoding="utf-8")
-    for text in ("free_float", "table:0", "table:1", *DEMO_OBJECTS):
+    for text in ("free_float", "table:0", "table:1", *DEMO_OBJECTS.values()):
         assert text in html, text
-    for name in DEMO_OBJECTS:
+    for name in DEMO_OBJECTS:  # one folder a name, no ':' in it
         trials = database.read(tmp_path / name)
         assert len(trials) == 3 * N_HYP
         assert set(trials["context"]) == {"free_float", "table:0", "table:1"}

@@ -21,10 +21,10 @@ if TYPE_CHECKING:
 
 __all__ = ["DEMO_OBJECTS", "DEMO_CONTEXTS", "run_demo"]
 
-#: Objects of the context-transfer experiment, each simulated into OUT/<spec>. The parallel
-#: jaw (6.8 cm opening) succeeds on both in every context (a 5 cm wide can); the built-in
-#: 5 x 15 x 20 cm box and a 5 x 6 x 15 cm one got no success on the table.
-DEMO_OBJECTS = ("mug", "cylinder:0.025x0.12")
+#: Objects of the context-transfer experiment: folder name under OUT -> object spec. The
+#: parallel jaw (6.8 cm opening) succeeds on both in every context (a 5 cm wide can); the
+#: built-in 5 x 15 x 20 cm box and a 5 x 6 x 15 cm one got no success on the table.
+DEMO_OBJECTS: dict[str, str] = {"mug": "mug", "can": "cylinder:0.025x0.12"}
 DEMO_CONTEXTS = ("free_float", "table:0", "table:1")
 #: Seed 000's experiment: the soft hand lowered onto four planar shapes on the table.
 SOFT_OBJECTS = ("triangle", "star", "blob", "zigzag")
@@ -54,7 +54,7 @@ def run_demo(
 ) -> Path:
     """Simulate the demo into ``out`` and write ``out/report.html``.
 
-    ``out/mug`` and ``out/box``: the parallel jaw in free float and on the table in two poses
+    ``out/mug`` and ``out/can``: the parallel jaw in free float and on the table in two poses
     (seed 001). ``out/soft``: the soft hand lowered onto the four planar shapes (seed 000),
     ``soft_hypotheses`` grasps per shape. ``out/sweep``: seed 003's parameter sweep,
     ``sweep_samples`` lift-and-shake trials, on which the network (``epochs``), logistic
@@ -74,8 +74,8 @@ def run_demo(
 
     out = Path(out)
     runs = [
-        (name, RunConfig(objects=(name,), contexts=DEMO_CONTEXTS, hypotheses=hypotheses, seed=seed))
-        for name in DEMO_OBJECTS
+        (name, RunConfig(objects=(spec,), contexts=DEMO_CONTEXTS, hypotheses=hypotheses, seed=seed))
+        for name, spec in DEMO_OBJECTS.items()
     ]
     soft = RunConfig(
         objects=SOFT_OBJECTS, contexts=("table:0",), hypotheses=soft_hypotheses, seed=seed,

@@ -44,7 +44,7 @@ def report(outs: tuple[str, ...], html_path: Path, source: str, title: str) -> N
     \b
     Examples:
       grasplens report mug-db --html mug.html
-      grasplens report demo-out/mug demo-out/box --source free_float --html both.html
+      grasplens report demo-out/mug demo-out/can --source free_float --html both.html
     """
     from grasplens.report import write_simulation_report
 
@@ -83,7 +83,7 @@ def demo(out: Path, hypotheses: int, soft_hypotheses: int, sweep_samples: int, e
     """Run the four papers' experiments on built-in objects and write one HTML report.
 
     Context transfer of grasp databases: the mug and a 5 cm wide can with the parallel jaw in
-    free_float, table:0 and table:1 (OUT/mug, OUT/cylinder:0.025x0.12): success rates,
+    free_float, table:0 and table:1 (OUT/mug, OUT/can): success rates,
     successful grasp positions per context (Fig. 7), the transfer tables and MCC heat-map.
     Soft-gripper visual metrics: the soft hand lowered onto four planar shapes (OUT/soft): which
     of Q1-Q3 predicts success next to the paper's finding, classifiers with ROC curves and

@@ -66,7 +66,7 @@ def transfer(outs: tuple[str, ...], source: str, targets: tuple[str, ...], fmt: 
     \b
     Examples:
       grasplens transfer mug-db --source free_float
-      grasplens transfer demo-out/mug demo-out/box --markdown
+      grasplens transfer demo-out/mug demo-out/can --markdown
       grasplens transfer mug-db --json > transfer.json
       grasplens transfer mug-db --csv > transfer.csv
       grasplens transfer mug-db --metrics

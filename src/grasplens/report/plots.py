@@ -232,7 +232,8 @@ def grasp_positions_figure(
         n_sim = int((~in_context["outcome"].isin(COLLISION_OUTCOMES)).sum())
         n_success = int((in_context["outcome"] == "success").sum())
         rate = f"{100.0 * n_success / n_sim:.1f} %" if n_sim else "rate n/a"
-        title = f"{context}\n{n_success} successes / {n_sim} simulated ({rate})"
+        noun = "success" if n_success == 1 else "successes"
+        title = f"{context}\n{n_success} {noun} / {n_sim} simulated ({rate})"
         if vertices is not None and faces.size:
             ax.add_collection3d(
                 Poly3DCollection(
