@@ -38,7 +38,8 @@ def _feature_list(features: str) -> list[str]:
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the rows as JSON.")
 def metrics(annotations: Path, table_path: Path | None, as_json: bool) -> None:
-    """Seed 000's visual metrics Q1-Q3 of grasps in annotated photos.
+    """The visual metrics Q1-Q3 (the paper "Soft-gripper visual metrics") of grasps in annotated
+    photos.
 
     ANNOTATIONS is a JSON file of entries, each naming an image and giving the pixel contact
     points and either a contour polygon or a mask image (contour and centroid from OpenCV),
