@@ -113,3 +113,20 @@ def test_invalid_sweep_configuration_is_refused():
         SweepConfig(seed=-1)
     with pytest.raises(ConfigError, match="workers=0"):
         run_sweep(SweepConfig(samples=1), "/nonexistent-never-made", workers=0)
+
+
+def test_workers_above_the_cores_are_capped_with_one_warning(tmp_path):
+    import warnings
+
+    from grasplens.errors import GraspLensWarning
+    from grasplens.runner.local import default_workers
+
+    config = SweepConfig(samples=4, seed=1)
+    cores = default_workers()
+    with pytest.warns(GraspLensWarning, match=f"{cores + 5} workers asked for.*using {cores}"):
+        run_sweep(config, tmp_path / "s", workers=cores + 5)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        run_sweep(config, tmp_path / "s", workers=cores)
+    with pytest.raises(ConfigError, match="workers=0; expected at least 1"):
+        run_sweep(config, tmp_path / "s", workers=0)

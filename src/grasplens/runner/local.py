@@ -35,6 +35,7 @@ __all__ = [
     "BACKENDS",
     "START_METHODS",
     "RunStats",
+    "capped_workers",
     "default_workers",
     "plan_batches",
     "simulate",
@@ -212,7 +213,7 @@ def simulate(
         if backend not in BACKENDS:
             raise ConfigError(f"unknown backend {backend!r}; expected one of {', '.join(BACKENDS)}")
         execute_tasks = BACKENDS[backend](address)
-        workers = _capped_workers(workers, local=backend == "local" or address is None)
+        workers = capped_workers(workers, local=backend == "local" or address is None)
     start = time.perf_counter()
     workers = default_workers() if workers is None else workers
     plan = config.resolve()  # loads and checks every object and the gripper, once
@@ -257,7 +258,7 @@ def simulate(
     return RunStats(total, done, skipped, time.perf_counter() - start, outcomes, peak)
 
 
-def _capped_workers(workers: int | None, *, local: bool) -> int | None:
+def capped_workers(workers: int | None, *, local: bool = True) -> int | None:
     """``workers``, at most the cores here when they all run on this machine (with a warning)."""
     cores = default_workers()
     if workers is None or not local or workers <= cores:

@@ -32,7 +32,7 @@ import pyarrow as pa
 from grasplens.errors import ConfigError, SimulationError
 from grasplens.outcomes import OUTCOMES
 from grasplens.runner.config import MAX_SEED
-from grasplens.runner.local import default_workers, start_method
+from grasplens.runner.local import capped_workers, default_workers, start_method
 from grasplens.sim.scene import Scene
 from grasplens.sim.sweep import (
     OBJECT_TYPES,
@@ -192,7 +192,8 @@ def run_sweep(
 ) -> SweepStats:
     """Run (or resume) the sweep ``config`` into the folder ``out``.
 
-    workers : processes (default: the cores here); rows do not depend on it.
+    workers : processes (default: the cores here; more than the cores is capped with a
+        GraspLensWarning, as simulate does); rows do not depend on it.
     progress : called as progress(done, total) at the start and after each batch.
 
     Raises
@@ -208,9 +209,10 @@ def run_sweep(
 
     out = Path(out)
     start = time.perf_counter()
-    workers = default_workers() if workers is None else int(workers)
-    if workers < 1:
+    if workers is not None and int(workers) < 1:
         raise ConfigError(f"workers={workers}; expected at least 1")
+    capped = capped_workers(None if workers is None else int(workers))
+    workers = default_workers() if capped is None else capped
     with lock_run(out) as lock_file:
         open_run(out, config.to_dict(), data_dir=SAMPLES_DIR)
         stored = stored_sample_ids(out)
