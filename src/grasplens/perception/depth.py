@@ -21,6 +21,7 @@ import cv2
 import numpy as np
 
 from grasplens._files import write_atomic
+from grasplens._numbers import is_number
 from grasplens.geometry.se3 import SE3
 from grasplens.perception.clouds import PerceptionError
 
@@ -38,13 +39,9 @@ DEPTH_PNG_SCALE = 0.001
 _INTRINSIC_KEYS = ("fx", "fy", "cx", "cy")
 
 
-def _is_number(value: object) -> bool:
-    return isinstance(value, int | float | np.floating | np.integer) and not isinstance(value, bool)
-
-
 def _positive(value: object, name: str, unit: str) -> float:
     """``value`` as a float when it is a finite number > 0, else a PerceptionError naming it."""
-    number = float(value) if _is_number(value) else float("nan")  # type: ignore[arg-type]
+    number = float(value) if is_number(value) else float("nan")
     if not (np.isfinite(number) and number > 0):
         raise PerceptionError(f"{name}={value!r}; expected a positive number ({unit})")
     return number
@@ -80,7 +77,7 @@ class Intrinsics:
     def __post_init__(self) -> None:
         for name in _INTRINSIC_KEYS:
             value = getattr(self, name)
-            if not (_is_number(value) and np.isfinite(value)):
+            if not (is_number(value) and np.isfinite(value)):
                 raise PerceptionError(
                     f"intrinsics {name}={value!r}; expected a finite number (pixels)"
                 )

@@ -21,9 +21,10 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from grasplens._numbers import is_number
 from grasplens.geometry.se3 import SE3
 from grasplens.perception.clouds import PerceptionError
-from grasplens.perception.depth import Intrinsics, _is_number, _read_json_object, depth_to_cloud
+from grasplens.perception.depth import Intrinsics, _read_json_object, depth_to_cloud
 
 __all__ = [
     "SGBM_MODES",
@@ -136,7 +137,7 @@ class StereoCalibration:
     fy: float | None = None
 
     def __post_init__(self) -> None:
-        if not (_is_number(self.baseline) and np.isfinite(self.baseline) and self.baseline > 0):
+        if not (is_number(self.baseline) and np.isfinite(self.baseline) and self.baseline > 0):
             raise PerceptionError(
                 f"stereo baseline={self.baseline!r}; expected a positive distance in m"
             )
@@ -250,7 +251,7 @@ def disparity_to_depth(disparity: np.ndarray, fx: float, baseline: float) -> np.
     """Depth z = fx · baseline / disparity: (h, w) float32, m; 0 where the disparity is NaN or
     not positive. disparity : (h, w) float, pixels. fx : pixels. baseline : m."""
     for name, value in (("fx", fx), ("baseline", baseline)):
-        if not (_is_number(value) and np.isfinite(value) and value > 0):
+        if not (is_number(value) and np.isfinite(value) and value > 0):
             raise PerceptionError(
                 f"disparity_to_depth {name}={value!r}; expected a positive number "
                 "(fx in pixels, baseline in m)"

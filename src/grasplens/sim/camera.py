@@ -47,6 +47,7 @@ import mujoco.gl_context  # noqa: E402
 import numpy as np  # noqa: E402
 from numpy.typing import ArrayLike  # noqa: E402
 
+from grasplens._numbers import is_number
 from grasplens.errors import ConfigError, SimulationError  # noqa: E402
 from grasplens.geometry.se3 import SE3  # noqa: E402
 from grasplens.grippers.base import ENV_GROUP, OBJECT_GROUP  # noqa: E402
@@ -86,10 +87,6 @@ _TEXTURE_PIXELS = 256  # side of each procedural texture image
 _TEXTURE_BLOCK = 8  # texture pixels per grey block: 32 x 32 blocks per image
 
 
-def _is_number(value: object) -> bool:
-    return isinstance(value, int | float | np.floating | np.integer) and not isinstance(value, bool)
-
-
 @dataclass(frozen=True)
 class CameraIntrinsics:
     """A pinhole camera's image size and intrinsics (OpenCV convention, see the module).
@@ -112,19 +109,19 @@ class CameraIntrinsics:
                 raise ConfigError(f"camera {name}={value!r}; expected a positive integer (pixels)")
         for name in ("fx", "fy"):
             value = getattr(self, name)
-            if not (_is_number(value) and np.isfinite(value) and value > 0):
+            if not (is_number(value) and np.isfinite(value) and value > 0):
                 raise ConfigError(
                     f"camera {name}={value!r}; expected a positive focal length in pixels"
                 )
         for name in ("cx", "cy"):
             value = getattr(self, name)
-            if not (_is_number(value) and np.isfinite(value)):
+            if not (is_number(value) and np.isfinite(value)):
                 raise ConfigError(f"camera {name}={value!r}; expected a finite number of pixels")
 
     @classmethod
     def from_fovy(cls, width: int, height: int, fovy_deg: float = 45.0) -> CameraIntrinsics:
         """Square pixels, principal point at the image centre, vertical field of view in degrees."""
-        if not (_is_number(fovy_deg) and 0 < fovy_deg < 180):
+        if not (is_number(fovy_deg) and 0 < fovy_deg < 180):
             raise ConfigError(f"camera fovy={fovy_deg!r} degrees; expected between 0 and 180")
         f = (height / 2) / np.tan(np.deg2rad(fovy_deg) / 2)
         return cls(width, height, float(f), float(f), (width - 1) / 2, (height - 1) / 2)
@@ -147,11 +144,11 @@ class DepthNoise:
     dropout: float = 0.0
 
     def __post_init__(self) -> None:
-        if not (_is_number(self.sigma_at_1m) and np.isfinite(self.sigma_at_1m)):
+        if not (is_number(self.sigma_at_1m) and np.isfinite(self.sigma_at_1m)):
             raise ConfigError(f"depth noise sigma_at_1m={self.sigma_at_1m!r}; expected >= 0 m")
         if self.sigma_at_1m < 0:
             raise ConfigError(f"depth noise sigma_at_1m={self.sigma_at_1m!r}; expected >= 0 m")
-        if not (_is_number(self.dropout) and 0 <= self.dropout < 1):
+        if not (is_number(self.dropout) and 0 <= self.dropout < 1):
             raise ConfigError(f"depth noise dropout={self.dropout!r}; expected in [0, 1)")
 
 
@@ -397,9 +394,9 @@ def render_stereo(
     same orientation and intrinsics. ``image_noise`` : std of Gaussian noise added to each
     colour value (0-255 scale), drawn from ``rng``; 0 for none.
     """
-    if not (_is_number(baseline) and np.isfinite(baseline) and baseline > 0):
+    if not (is_number(baseline) and np.isfinite(baseline) and baseline > 0):
         raise ConfigError(f"stereo baseline={baseline!r}; expected a positive distance in m")
-    if not (_is_number(image_noise) and np.isfinite(image_noise) and image_noise >= 0):
+    if not (is_number(image_noise) and np.isfinite(image_noise) and image_noise >= 0):
         raise ConfigError(f"stereo image_noise={image_noise!r}; expected >= 0 (grey levels)")
     pose_world_right = pose_world_left @ SE3(pos=(float(baseline), 0.0, 0.0))
     with _offscreen(model, intrinsics) as context:
@@ -461,7 +458,7 @@ def camera_scene(
     No gripper. ``textured``: a random grey-block texture (seeded by ``seed``, blocks ``texel``
     m wide) on every geom, for the stereo matcher; without it the geoms keep their plain colours.
     """
-    if not (_is_number(texel) and np.isfinite(texel) and texel > 0):
+    if not (is_number(texel) and np.isfinite(texel) and texel > 0):
         raise ConfigError(f"texture texel={texel!r}; expected a positive size in m")
     spec = mujoco.MjSpec()
     spec.modelname = f"camera-{obj.name}-{context.name}"

@@ -48,6 +48,7 @@ from typing import Any
 
 import numpy as np
 
+from grasplens._numbers import is_finite_number
 from grasplens.errors import ConfigError
 from grasplens.geometry.se3 import SE3, matrix_to_quat
 from grasplens.sim.contexts import (
@@ -124,14 +125,14 @@ class _Reader:
                 )
 
     def number(self, value: Any, key: str, low: float, high: float, what: str) -> float:
-        if not _is_number(value) or not low <= float(value) <= high:
+        if not is_finite_number(value) or not low <= float(value) <= high:
             raise self.error(key, what, value)
         return float(value)
 
     def vector(
         self, value: Any, key: str, n: int, what: str, ok: Callable[[float], bool]
     ) -> list[float]:
-        if not (isinstance(value, list) and len(value) == n and all(map(_is_number, value))):
+        if not (isinstance(value, list) and len(value) == n and all(map(is_finite_number, value))):
             raise self.error(key, what, value)
         numbers = [float(v) for v in value]
         if not all(ok(v) for v in numbers):
@@ -174,15 +175,6 @@ class _Reader:
         if not isinstance(value, str) or not _NAME.fullmatch(value):
             raise self.error(key, "a letter, then up to 63 letters, digits, '_' or '-'", value)
         return value
-
-
-def _is_number(value: Any) -> bool:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        return False
-    try:
-        return math.isfinite(float(value))
-    except OverflowError:  # an integer beyond float range
-        return False
 
 
 def _show(value: Any) -> str:

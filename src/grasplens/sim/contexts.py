@@ -19,6 +19,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from grasplens._numbers import is_number
 from grasplens.errors import ConfigError
 from grasplens.sim.elements import (
     DEFAULT_TABLE_FRICTION,
@@ -30,7 +31,6 @@ from grasplens.sim.elements import (
     MeshElement,
     Placement,
     Plane,
-    _is_number,
 )
 
 __all__ = [
@@ -104,10 +104,10 @@ class Context:
                 f"context name {self.name!r}; expected a non-empty name without spaces around it"
             )
         label = f"context {self.name!r}"
-        if not (_is_number(self.gravity) and np.isfinite(self.gravity) and self.gravity >= 0):
+        if not (is_number(self.gravity) and np.isfinite(self.gravity) and self.gravity >= 0):
             raise ConfigError(f"{label}: gravity={self.gravity}; expected >= 0")
         if not (
-            _is_number(self.lift_height) and np.isfinite(self.lift_height) and self.lift_height > 0
+            is_number(self.lift_height) and np.isfinite(self.lift_height) and self.lift_height > 0
         ):
             raise ConfigError(
                 f"{label}: lift_height={self.lift_height} m; expected a positive distance"

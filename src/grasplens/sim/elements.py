@@ -14,10 +14,11 @@ import math
 import re
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, TypeAlias, TypeGuard
+from typing import TypeAlias
 
 import numpy as np
 
+from grasplens._numbers import is_number
 from grasplens.errors import ConfigError
 from grasplens.geometry.se3 import SE3
 
@@ -49,15 +50,9 @@ _ELEMENT_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_-]{0,63}")
 _RESERVED_PREFIX = "object"
 
 
-def _is_number(value: object) -> TypeGuard[int | float | np.integer[Any] | np.floating[Any]]:
-    return isinstance(value, int | float | np.integer | np.floating) and not isinstance(
-        value, bool | np.bool_
-    )
-
-
 def _finite(value: object) -> float | None:
     """``value`` as a float if it is a finite real number (not a bool), else None."""
-    if not _is_number(value):
+    if not is_number(value):
         return None
     number = float(value)
     return number if math.isfinite(number) else None
@@ -123,7 +118,7 @@ class Box:
         if (
             half is None
             or len(half) != 3
-            or not all(_is_number(h) and math.isfinite(h) and h > 0 for h in half)
+            or not all(is_number(h) and math.isfinite(h) and h > 0 for h in half)
         ):
             raise ConfigError(
                 f"{label}: half_extents={self.half_extents!r}; expected 3 positive numbers (m)"
@@ -214,7 +209,7 @@ class FittedBox:
                 isinstance(s, tuple)
                 and len(s) == 2
                 and s[0] in _REFERENCES
-                and _is_number(s[1])
+                and is_number(s[1])
                 and math.isfinite(s[1])
                 for s in sides
             )
@@ -290,7 +285,7 @@ class Placement:
         if resting and number is not None:
             object.__setattr__(self, "stable_pose", int(number))
         height = self.support_height
-        if not (_is_number(height) and math.isfinite(height)):
+        if not (is_number(height) and math.isfinite(height)):
             raise ConfigError(
                 f"placement {self.kind!r}: support_height={height!r}; expected a number (m)"
             )

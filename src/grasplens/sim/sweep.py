@@ -53,6 +53,7 @@ from typing import Any
 
 import numpy as np
 
+from grasplens._numbers import is_finite_number
 from grasplens.errors import ConfigError, GripperError
 from grasplens.geometry.se3 import SE3, matrix_to_quat
 from grasplens.grippers import Gripper, get_gripper
@@ -131,10 +132,6 @@ PAPER_TO_SIM: MappingProxyType[str, str] = MappingProxyType(
 )
 
 
-def _is_number(value: Any) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-
-
 @dataclass(frozen=True)
 class SweepSpace:
     """What a sweep varies and how (see the module docstring; SI units).
@@ -159,7 +156,7 @@ class SweepSpace:
 
     def __post_init__(self) -> None:
         given = tuple(self.force_range)
-        if len(given) != 2 or not all(map(_is_number, given)):
+        if len(given) != 2 or not all(map(is_finite_number, given)):
             raise ConfigError(f"force range {self.force_range!r}; expected two numbers LO HI")
         low, high = float(given[0]), float(given[1])
         if not 0 < low <= high:
@@ -167,11 +164,11 @@ class SweepSpace:
         object.__setattr__(self, "force_range", (float(low), float(high)))
         for name in ("friction_smooth", "friction_rough"):
             value = getattr(self, name)
-            if not (_is_number(value) and value >= 0):
+            if not (is_finite_number(value) and value >= 0):
                 raise ConfigError(f"{name}={value!r}; expected a number >= 0")
-        if not (_is_number(self.offset_range) and self.offset_range >= 0):
+        if not (is_finite_number(self.offset_range) and self.offset_range >= 0):
             raise ConfigError(f"offset_range={self.offset_range!r} m; expected a number >= 0")
-        if not (_is_number(self.mass) and self.mass > 0):
+        if not (is_finite_number(self.mass) and self.mass > 0):
             raise ConfigError(f"mass={self.mass!r} kg; expected a positive number")
         object.__setattr__(self, "gripper_params", tuple(sorted(dict(self.gripper_params).items())))
         self.gripper_at(FORCE_LEVELS[1])  # fail here, not in a worker
@@ -195,7 +192,7 @@ class SweepSpace:
             parameters), or refuses the value.
         """
         base = get_gripper(self.gripper, **dict(self.gripper_params))
-        numeric = sorted(k for k, v in base.config().items() if _is_number(v) and k != "name")
+        numeric = sorted(k for k, v in base.config().items() if is_finite_number(v) and k != "name")
         if self.force_param not in numeric:
             raise GripperError(
                 f"gripper {base.name!r} has no numeric parameter {self.force_param!r} to set the "
