@@ -25,6 +25,7 @@ from grasplens.errors import ConfigError, MassGuessWarning, MeshError
 from grasplens.objects.builtin import (
     BUILTIN_OBJECTS,
     PLANAR_OBJECTS,
+    BuiltinGeometry,
     builtin_geometry,
     is_builtin_spec,
 )
@@ -44,6 +45,7 @@ from grasplens.objects.stable_poses import stable_poses
 __all__ = [
     "GENERIC_DECLARED_NAMES",
     "GENERIC_MESH_STEMS",
+    "builtin_model",
     "describe",
     "described_name",
     "load_object",
@@ -91,6 +93,26 @@ def described_name(description: ObjectDescription) -> str:
     if declared and not {declared.lower(), Path(declared).stem.lower()} & generic:
         return declared
     return object_name(description.path)
+
+
+def builtin_model(
+    geometry: BuiltinGeometry, *, mass: float | None = None, density: float = DEFAULT_DENSITY
+) -> ObjectModel:
+    """The :class:`ObjectModel` of a built-in's geometry (mesh and primitive collision parts,
+    object frame): mass ``mass`` kg, else density x volume; inertia and centre of mass from
+    the mesh."""
+    props = mass_properties(geometry.mesh, mass=mass, density=density)
+    return ObjectModel(
+        name=geometry.name,
+        mesh=geometry.mesh,
+        mass=props.mass,
+        com=props.com,
+        inertia=props.inertia,
+        parts=geometry.parts,
+        source=geometry.spec,
+        mesh_hash=mesh_hash(geometry.mesh.vertices, geometry.mesh.faces),
+        mass_source="density" if mass is None else "user",
+    )
 
 
 def load_object(
@@ -147,19 +169,7 @@ def load_object(
         )
     text = str(spec)
     if not isinstance(spec, PathLike) and is_builtin_spec(text):
-        geometry = builtin_geometry(text)
-        props = mass_properties(geometry.mesh, mass=mass, density=density)
-        return ObjectModel(
-            name=geometry.name,
-            mesh=geometry.mesh,
-            mass=props.mass,
-            com=props.com,
-            inertia=props.inertia,
-            parts=geometry.parts,
-            source=geometry.spec,
-            mesh_hash=mesh_hash(geometry.mesh.vertices, geometry.mesh.faces),
-            mass_source="density" if mass is None else "user",
-        )
+        return builtin_model(builtin_geometry(text), mass=mass, density=density)
 
     path = Path(text).expanduser()
     if is_description_file(path):

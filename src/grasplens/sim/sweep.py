@@ -57,9 +57,9 @@ from grasplens._numbers import is_finite_number
 from grasplens.errors import ConfigError, GripperError
 from grasplens.geometry.se3 import SE3, matrix_to_quat
 from grasplens.grippers import Gripper, get_gripper
-from grasplens.objects.builtin import MugSize, mug_mesh, mug_parts
-from grasplens.objects.mass import mass_properties
-from grasplens.objects.model import CollisionPart, ObjectModel, mesh_hash
+from grasplens.objects.builtin import BuiltinGeometry, MugSize, mug_mesh, mug_parts
+from grasplens.objects.library import builtin_model
+from grasplens.objects.model import CollisionPart, ObjectModel
 from grasplens.sim.contexts import GRAVITY, Context, Placement, Plane
 from grasplens.sim.sampler import hypothesis_uniforms
 from grasplens.sim.scene import Scene, Shake, SimOptions, build_scene
@@ -252,18 +252,7 @@ def sweep_object(object_type: int, mass: float = 0.2) -> ObjectModel:
         mesh = trimesh.creation.cylinder(radius=size.radius, height=size.height, sections=64)
         parts = (CollisionPart("cylinder", (size.radius, size.height / 2)),)
         name = "sweep_cylinder"
-    props = mass_properties(mesh, mass=mass)
-    return ObjectModel(
-        name=name,
-        mesh=mesh,
-        mass=props.mass,
-        com=props.com,
-        inertia=props.inertia,
-        parts=parts,
-        source=name,
-        mesh_hash=mesh_hash(mesh.vertices, mesh.faces),
-        mass_source="user",
-    )
+    return builtin_model(BuiltinGeometry(name, name, mesh, parts), mass=mass)
 
 
 @dataclass(frozen=True, eq=False)
