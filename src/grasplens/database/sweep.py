@@ -64,11 +64,15 @@ SWEEP_SCHEMA = pa.schema(
 _SHOWN_IDS = 5  # ids a message lists before "..."
 
 
+def _is_sweep(config: Any) -> bool:
+    """Whether a run.json ``config`` is a parameter sweep's."""
+    return isinstance(config, dict) and config.get("kind") == SWEEP_KIND
+
+
 def refuse_sweep_folder(out: str | os.PathLike[str], doc: Mapping[str, Any]) -> None:
     """Raise a DatabaseError saying what ``out`` is when its run.json ``doc`` is a sweep's:
     the grasp-database readers and ``verify`` call it before they look for trials."""
-    config = doc.get("config")
-    if isinstance(config, dict) and config.get("kind") == SWEEP_KIND:
+    if _is_sweep(doc.get("config")):
         raise DatabaseError(
             f"{str(out)!r} is a parameter-sweep folder (written by `grasplens sweep`), not a "
             "grasp database; read it with grasplens.database.sweep.read_sweep or train on it "
@@ -95,7 +99,7 @@ def sweep_config(out: str | os.PathLike[str]) -> dict:
             f"{str(out)!r} has no {RUN_FILE}; expected a folder written by `grasplens sweep`"
         )
     config = read_run_file(path)["config"]
-    if not isinstance(config, dict) or config.get("kind") != SWEEP_KIND:
+    if not _is_sweep(config):
         raise DatabaseError(
             f"{str(path)!r} is not a parameter sweep's run.json (config kind "
             f"{config.get('kind') if isinstance(config, dict) else None!r}, expected "
