@@ -39,6 +39,8 @@ def test_section_has_the_figure_the_regions_and_the_ranked_candidates(cloud, arm
     assert "Power grasp plan (explore)" == sections[0].title
     assert "data:image/png;base64," in html
     assert "Candidates, best score first" in html and "Regions" in html
+    # the paper by its short title, not the project's file name "seed 002"
+    assert "[Power grasp on incomplete point clouds]" in html and "eed 002" not in html
     assert html.count("<tr>") >= 1 + len(plan.regions) + 1 + 4  # headers + rows
     assert render_report("t", sections, meta={}).startswith("<!DOCTYPE html>")
     lines = plan_summary(plan)

@@ -20,6 +20,7 @@ from matplotlib.figure import Figure
 from grasplens.figures import figure_to_png, new_figure, save_png
 from grasplens.planning.pipeline import GraspPlan
 from grasplens.report.html import Section, image_html, paragraph_html, table_html
+from grasplens.report.papers import PAPERS
 
 __all__ = ["PLAN_FIGURE", "plan_figure", "plan_summary", "planning_sections"]
 
@@ -170,7 +171,8 @@ def planning_sections(plan: GraspPlan, figures_dir: str | Path | None = None) ->
         save_png(fig, folder / PLAN_FIGURE)
     parts = [
         paragraph_html(
-            "Seed 002's pipeline on one partial cloud: table plane (RANSAC), object cluster, "
+            f"The pipeline of {PAPERS['seed002'].ref()} on one partial cloud: table plane "
+            "(RANSAC), object cluster, "
             "minimum-area box by rotating calipers, normals and curvature by local PCA, region "
             "growing, candidates scored s = w1 t + w2 v, then for the best n the palm aligned "
             "with the normal, m rotations about it, IK and the highest manipulability. World "
