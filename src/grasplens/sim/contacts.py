@@ -23,9 +23,12 @@ __all__ = [
     "NO_POINTS",
     "NO_VALUES",
     "SUNK_SHARE_LIMIT",
+    "ContactArrays",
     "FingerContacts",
     "finger_contacts",
+    "finger_contacts_of",
     "fingers_sank_through",
+    "fingers_sank_through_of",
     "trial_views",
     "visual_metrics",
 ]
@@ -89,6 +92,18 @@ class FingerContacts(NamedTuple):
     pos_world: np.ndarray  # (c, 3) float, m, world frame
 
 
+class ContactArrays(NamedTuple):
+    """All c contacts of one world at one instant, as a batched simulator lists them (MuJoCo
+    Warp's ``Data.contact``, cut to one world): what the ``*_of`` functions read instead of
+    ``MjData``."""
+
+    geom: np.ndarray  # (c, 2) int, the two geoms
+    dist: np.ndarray  # (c,) float, m, negative when penetrating
+    pos: np.ndarray  # (c, 3) float, m, world frame
+    normal: np.ndarray  # (c, 3) float, unit, world frame, from geom[:, 0] to geom[:, 1]
+    force: np.ndarray  # (c,) float, N, normal force (0 for a contact outside the constraints)
+
+
 _NO_CONTACTS = FingerContacts(NO_POINTS, NO_POINTS, NO_VALUES, NO_FINGERS, NO_POINTS)
 
 
@@ -119,10 +134,45 @@ def finger_contacts(
         for k, i in enumerate(chosen):
             mujoco.mj_contactForce(m, d, int(i), wrench)
             force[k] = wrench[0]
-    # The contact frame's normal points from geom1 to geom2; ours from the finger into the object.
-    normal = contact.frame[chosen, :3] * sign[chosen, None]
-    pos_world = contact.pos[chosen]
     fingers = v.pair_finger[geom1[chosen], geom2[chosen]]
+    return _in_object_frame(
+        contact.frame[chosen, :3] * sign[chosen, None], contact.pos[chosen], force, fingers,
+        pos_obj, rot_obj,
+    )  # fmt: skip
+
+
+def finger_contacts_of(
+    v: TrialViews, world: ContactArrays, pos_obj: np.ndarray, rot_obj: np.ndarray
+) -> FingerContacts:
+    """:func:`finger_contacts` of contacts given as arrays (one world of a batched simulator).
+
+    v : the scene's views (only its pair lookups are read). world : that world's contacts.
+    pos_obj, rot_obj : the object's world position (3,) and rotation matrix (3, 3).
+    """
+    if len(world.dist) == 0:
+        return _NO_CONTACTS
+    geom1, geom2 = world.geom.T
+    sign = v.pair_sign[geom1, geom2]
+    (chosen,) = sign.nonzero()
+    if len(chosen) == 0:
+        return _NO_CONTACTS
+    fingers = v.pair_finger[geom1[chosen], geom2[chosen]]
+    return _in_object_frame(
+        world.normal[chosen] * sign[chosen, None], world.pos[chosen], world.force[chosen],
+        fingers, pos_obj, rot_obj,
+    )  # fmt: skip
+
+
+def _in_object_frame(
+    normal: np.ndarray,
+    pos_world: np.ndarray,
+    force: np.ndarray,
+    fingers: np.ndarray,
+    pos_obj: np.ndarray,
+    rot_obj: np.ndarray,
+) -> FingerContacts:
+    """FingerContacts of finger-object contacts: normal (c, 3) from the finger into the
+    object and pos_world (c, 3), world frame; force (c,) N; fingers (c,) int16."""
     # Row vectors: v @ R is R^T v, world → object frame.
     return FingerContacts(
         (pos_world - pos_obj) @ rot_obj, normal @ rot_obj, force, fingers, pos_world
@@ -156,13 +206,37 @@ def fingers_sank_through(scene: Scene, v: TrialViews | None = None) -> tuple[flo
         return None
     finger = v.pair_finger[geom1[chosen], geom2[chosen]]
     normal = contact.frame[chosen, :3] * sign[chosen, None]  # from the finger into the object
+    return _sank_through(finger, normal, contact.pos[chosen], contact.dist[chosen])
+
+
+def fingers_sank_through_of(v: TrialViews, world: ContactArrays) -> tuple[float, float] | None:
+    """:func:`fingers_sank_through` of contacts given as arrays (one world of a batched
+    simulator); v : the scene's views (only its pair lookups are read)."""
+    if len(world.dist) < 2:
+        return None
+    geom1, geom2 = world.geom.T
+    sign = v.pair_sign[geom1, geom2]
+    (chosen,) = sign.nonzero()
+    if len(chosen) < 2:
+        return None
+    finger = v.pair_finger[geom1[chosen], geom2[chosen]]
+    normal = world.normal[chosen] * sign[chosen, None]
+    return _sank_through(finger, normal, world.pos[chosen], world.dist[chosen])
+
+
+def _sank_through(
+    finger: np.ndarray, normal: np.ndarray, pos: np.ndarray, dist: np.ndarray
+) -> tuple[float, float] | None:
+    """The test of :func:`fingers_sank_through` on the c >= 2 finger-object contacts: their
+    fingers (c,), normals (c, 3) from the finger into the object, points (c, 3) and MuJoCo
+    distances (c,), m (negative: penetration)."""
     opposed = (normal @ normal.T < _OPPOSED) & (finger[:, None] != finger[None, :])
     if not opposed.any():
         return None
-    depth = np.maximum(-contact.dist[chosen], 0.0)
+    depth = np.maximum(-dist, 0.0)
     # The object's surface at contact k, and the thickness from k's surface to l's along k's
     # normal: thickness[k, l]; the two fingers sank depth[k] + depth[l] into it.
-    surface = contact.pos[chosen] - normal * (depth / 2)[:, None]
+    surface = pos - normal * (depth / 2)[:, None]
     between = surface[None, :, :] - surface[:, None, :]  # [k, l]: from k's surface to l's
     thickness = np.einsum("kli,ki->kl", between, normal)
     lateral = np.sqrt(np.maximum(np.einsum("kli,kli->kl", between, between) - thickness**2, 0))
@@ -178,7 +252,11 @@ def fingers_sank_through(scene: Scene, v: TrialViews | None = None) -> tuple[flo
 
 
 def visual_metrics(
-    scene: Scene, contacts: FingerContacts, pos_obj: np.ndarray, rot_obj: np.ndarray
+    scene: Scene,
+    contacts: FingerContacts,
+    pos_obj: np.ndarray,
+    rot_obj: np.ndarray,
+    com_world: np.ndarray | None = None,
 ) -> dict[str, float]:
     """Q1-Q3 of the grasp after closing, as a camera under a clear table would see it.
 
@@ -190,7 +268,7 @@ def visual_metrics(
         return {}
     # The arrays are the trial's own, well formed: skip the public functions' validation.
     points = finger_centroids_unchecked(contacts.pos_world[:, :2], contacts.force, contacts.finger)
-    com = scene.data.xipos[scene.object_body][:2]
+    com = (scene.data.xipos[scene.object_body] if com_world is None else com_world)[:2]
     outline = (scene.hull_obj @ rot_obj.T + pos_obj)[:, :2]
     quality = visual_quality_unchecked(points, com, outline)
     return {"q1": quality.q1, "q2": quality.q2, "q3": quality.q3}

@@ -81,7 +81,7 @@ class SceneCache:
     views : the trial's views into the scene's arrays; made again when the scene's ``MjData``
         is replaced.
     qpos0 : per preshape, the read-only (nq,) qpos a trial starts from
-        (:func:`grasplens.sim.trial.initial_qpos`).
+        (:func:`grasplens.sim.protocol.initial_qpos`).
     plans : per preshape, the closing and lifting every trial does the same way.
     overlap_filters : per preshape, the vectorised overlap pre-filter of a batch.
     """
