@@ -32,7 +32,7 @@ from grasplens.sim.scene import Scene
 from grasplens.sim.scene_cache import OverlapTest
 from grasplens.sim.trial import TrialResult, collision_result, run_trial_world, tcp_in_world
 
-__all__ = ["BatchTask", "run_batch", "trial_table"]
+__all__ = ["BatchTask", "Screened", "run_batch", "screen", "trial_table"]
 
 
 @dataclass(frozen=True)
@@ -142,6 +142,55 @@ def _result_columns(results: list[TrialResult], names: tuple[str, ...]) -> list[
     return list(zip(*map(read, results), strict=True))
 
 
+@dataclass(frozen=True)
+class Screened:
+    """A batch's hypotheses, in the world, and those the pre-filter rejected.
+
+    pos_world, quat_world : (B, 3) m and (B, 4) wxyz TCP poses. results : (B,) the collision
+    result of each rejected hypothesis (one object per kind, shared by their rows), None for
+    those left to simulate.
+    """
+
+    hypotheses: Hypotheses
+    pos_world: np.ndarray
+    quat_world: np.ndarray
+    results: list[TrialResult | None]
+
+
+def screen(
+    scene: Scene,
+    mesh: trimesh.Trimesh,
+    preshape: str,
+    seed: int,
+    ids: np.ndarray,
+    sampler: Sampler | None = None,
+    *,
+    prefilter: bool = True,
+) -> Screened:
+    """Sample hypotheses ``ids`` and reject, in one vectorised test, those whose open gripper
+    surely overlaps the object or surely collides with the context's environment only
+    (:class:`grasplens.sim.prefilter.OverlapFilter`; none if not ``prefilter``): what every
+    engine does before MuJoCo's own check of the rest."""
+    hypotheses = (sampler or SurfaceSampler()).sample(mesh, seed, np.asarray(ids, dtype=np.int64))
+    pos_world, quat_world = tcp_in_world(scene, hypotheses.pos, hypotheses.quat)
+    results: list[TrialResult | None] = [None] * len(hypotheses)
+    if prefilter and len(hypotheses):
+        start = time.perf_counter()
+        overlap = _overlap_filter(scene, preshape)
+        on_object = overlap.sure_object_overlap(pos_world, quat_world)
+        on_environment = overlap.sure_environment_collision(pos_world, quat_world)
+        per_hypothesis = (time.perf_counter() - start) / len(hypotheses)
+        for outcome, flagged in (
+            ("collision", on_environment & ~on_object),
+            ("object_collision", on_object),
+        ):
+            result = collision_result(outcome)
+            result.wall_time = per_hypothesis
+            for i in np.flatnonzero(flagged).tolist():
+                results[i] = result
+    return Screened(hypotheses, pos_world, quat_world, results)
+
+
 def run_batch(
     scene: Scene,
     mesh: trimesh.Trimesh,
@@ -155,32 +204,17 @@ def run_batch(
 ) -> pa.Table:
     """Sample and simulate hypotheses ``ids`` in ``scene``; rows in the database schema.
 
-    prefilter : reject the hypotheses whose open gripper surely overlaps the object, or surely
-        collides with the context's environment only, in one vectorised test
-        (:class:`grasplens.sim.prefilter.OverlapFilter`) before MuJoCo's own check. It gives the
+    prefilter : reject the hypotheses that surely collide first (:func:`screen`). It gives the
         same rows (except ``wall_time``), only faster; False is for tests.
     """
-    hypotheses = (sampler or SurfaceSampler()).sample(mesh, seed, np.asarray(ids, dtype=np.int64))
-    pos_world, quat_world = tcp_in_world(scene, hypotheses.pos, hypotheses.quat)
-    # 0: simulate; 1: surely overlaps the object; 2: surely collides with the environment only.
-    verdict = np.zeros(len(hypotheses), dtype=np.int8)
-    # The result of every flagged hypothesis of a kind: one object, shared by their rows.
-    rejected = {1: collision_result("object_collision"), 2: collision_result("collision")}
-    if prefilter and len(hypotheses):
-        start = time.perf_counter()
-        overlap = _overlap_filter(scene, preshape)
-        on_object = overlap.sure_object_overlap(pos_world, quat_world)
-        on_environment = overlap.sure_environment_collision(pos_world, quat_world)
-        verdict[on_environment & ~on_object] = 2
-        verdict[on_object] = 1
-        per_hypothesis = (time.perf_counter() - start) / len(hypotheses)
-        for result in rejected.values():
-            result.wall_time = per_hypothesis
+    screened = screen(scene, mesh, preshape, seed, ids, sampler, prefilter=prefilter)
     results = [
-        rejected[flag] if flag else run_trial_world(scene, pos, quat, preshape)
-        for flag, pos, quat in zip(verdict.tolist(), pos_world, quat_world, strict=True)
+        run_trial_world(scene, pos, quat, preshape) if rejected is None else rejected
+        for rejected, pos, quat in zip(
+            screened.results, screened.pos_world, screened.quat_world, strict=True
+        )
     ]
-    return trial_table(scene, object_name, preshape, seed, hypotheses, results)
+    return trial_table(scene, object_name, preshape, seed, screened.hypotheses, results)
 
 
 def _overlap_filter(scene: Scene, preshape: str) -> OverlapTest:

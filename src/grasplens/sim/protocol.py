@@ -31,6 +31,7 @@ __all__ = [
     "TrialResult",
     "collision_result",
     "dropped_result",
+    "failure_result",
     "hold_verdict",
     "initial_qpos",
     "left_behind",
@@ -143,6 +144,16 @@ def trial_plan(scene: Scene, preshape: str) -> TrialPlan:
 def collision_result(outcome: str) -> TrialResult:
     """The result of a hypothesis rejected before dynamics ("object_collision" or "collision")."""
     return TrialResult(outcome, reason=_COLLISION_REASONS[outcome])
+
+
+def failure_result(scene: Scene, reason: str, sim_time: float) -> TrialResult:
+    """sim_failure: the physics went wrong ``sim_time`` s after the trial's reset."""
+    return TrialResult(
+        "sim_failure",
+        reason=reason,
+        sim_time=sim_time,
+        steps=round(sim_time / scene.options.timestep),
+    )
 
 
 def sank_reason(sank: tuple[float, float]) -> str:

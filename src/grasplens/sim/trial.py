@@ -38,6 +38,7 @@ from grasplens.sim.protocol import (
     TrialResult,
     collision_result,
     dropped_result,
+    failure_result,
     hold_verdict,
     initial_qpos,
     left_behind,
@@ -185,10 +186,7 @@ def run_trial_world(
 
 def _failure(scene: Scene, reason: str) -> TrialResult:
     """A sim_failure with the steps taken until then (time counts from the trial's reset)."""
-    t = scene.data.time
-    return TrialResult(
-        "sim_failure", reason=reason, sim_time=t, steps=round(t / scene.options.timestep)
-    )
+    return failure_result(scene, reason, scene.data.time)
 
 
 def open_gripper_collision(
