@@ -5,11 +5,12 @@ STAMP := $(VENV)/.installed
 
 .PHONY: setup demo test lint bench clean
 
-$(STAMP): pyproject.toml requirements-dev.txt requirements-nn.txt
+$(STAMP): pyproject.toml requirements-dev.txt requirements-nn.txt requirements-gpu.txt
 	python3 -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -r requirements-dev.txt
 	$(PY) -m pip install --quiet -r requirements-nn.txt
+	$(PY) -m pip install --quiet -r requirements-gpu.txt
 	$(PY) -m pip install --quiet --no-deps -e .
 	touch $(STAMP)
 

@@ -82,11 +82,19 @@ def simulation_options(func: Callable[..., Any]) -> Callable[..., Any]:
                      help="surface: around the object, as eq. 2 of 'Context transfer of grasp "
                           "databases'; top_down: straight down onto a flat object on the table "
                           "(the soft-hand experiment)."),
-        click.option("--backend", type=click.Choice(["local", "ray"]), default="local",
+        click.option("--backend", type=click.Choice(["local", "ray", "warp"]), default="local",
                      show_default=True,
-                     help="local: processes here; ray: Ray tasks (pip install grasplens[ray])."),
+                     help="local: processes here; ray: Ray tasks (pip install grasplens[ray]); "
+                          "warp: thousands of trials at once with MuJoCo Warp on a GPU, or on "
+                          "the CPU without one (pip install grasplens[gpu])."),
         click.option("--address", default=None,
                      help="Ray cluster address (e.g. auto); default: a local Ray instance."),
+        click.option("--nworld", type=click.IntRange(min=1), default=None,
+                     help="warp: parallel worlds (default: 64 on the CPU; on a GPU enough to "
+                          "fill half its free memory, at most 32768)."),
+        click.option("--device", default=None,
+                     help="warp: Warp device, e.g. cuda:0 or cpu (default: the first GPU, "
+                          "else the CPU)."),
         click.option("--progress/--no-progress", default=True, show_default=True),
     ]  # fmt: skip
     for option in reversed(options):
@@ -190,7 +198,8 @@ def simulate(ctx: click.Context, objects: tuple[str, ...], gripper: str,
              workers: int | None, friction: float | None, table_friction: float | None,
              mass: float | None, density: float, grip_force: float | None, max_faces: int,
              decomposition: str, sampler: str, backend: str, address: str | None,
-             progress: bool, hypotheses_from: Path | None, tcp_offset: tuple[float, ...] | None,
+             nworld: int | None, device: str | None, progress: bool,
+             hypotheses_from: Path | None, tcp_offset: tuple[float, ...] | None,
              out: Path) -> None:  # fmt: skip
     """Simulate grasp hypotheses around OBJECT(s) in one or more contexts into a database.
 
@@ -210,6 +219,8 @@ def simulate(ctx: click.Context, objects: tuple[str, ...], gripper: str,
           --context table:0 --hypotheses 200 --out soft-db
       grasplens simulate mug --context free_float --hypotheses 1000000 --backend ray \\
           --address auto --out mug-big
+      grasplens simulate mug --context table:0 --hypotheses 1000000 --backend warp \\
+          --device cuda:0 --out mug-gpu
       grasplens simulate mug.obj --hypotheses-from grasps.h5 --tcp-offset 0,0,0.1034 \\
           --context free_float --context table:0 --out mug-given
     """
@@ -229,11 +240,25 @@ def simulate(ctx: click.Context, objects: tuple[str, ...], gripper: str,
     config = run_config(objects, gripper, preshapes, contexts, hypotheses, seed, friction,
                         table_friction, mass, density, grip_force, decomposition,
                         sampler, max_faces, hypotheses_from, tcp_offset)  # fmt: skip
+    engine = warp_backend(backend, address, nworld, device)
     with Progress("simulate", enabled=progress) as bar:
-        stats = run_simulation(
-            config, out, workers=workers, backend=backend, address=address, progress=bar
-        )
+        stats = run_simulation(config, out, workers=workers, backend=backend, address=address,
+                               progress=bar, execute_tasks=engine)  # fmt: skip
     print_stats(stats, out)
+
+
+def warp_backend(backend: str, address: str | None, nworld: int | None, device: str | None) -> Any:
+    """The warp backend that --nworld and --device ask for (None for the other backends)."""
+    if backend != "warp":
+        for flag, value in (("--nworld", nworld), ("--device", device)):
+            if value is not None:
+                raise click.UsageError(f"{flag} applies to --backend warp (not {backend})")
+        return None
+    if address is not None:
+        raise click.UsageError("--address applies to --backend ray; the warp backend has none")
+    from grasplens.runner.warp_backend import WarpBackend
+
+    return WarpBackend(nworld=nworld, device=device)
 
 
 # ------------------------------------------------------------------------------------ robustness

@@ -343,6 +343,7 @@ class RunConfig:
         d = dict(d)
         d.pop("sampler_version", None)  # checked by the resume comparison, not fields
         d.pop("trial_version", None)
+        d.pop("physics", None)  # the engine (see runner.local.simulate), compared likewise
         d["sim"] = SimOptions(**d["sim"])
         d["gripper_params"] = {
             k: tuple(v) if isinstance(v, list) else v
@@ -470,7 +471,7 @@ def _check_config_dict(d: Any) -> None:
                 f"run configuration key {key!r} is {d[key]!r}; expected {types[0].__name__}"
             )
     unknown = set(d) - set(_CONFIG_TYPES) - set(_OPTIONAL_TYPES)
-    unknown -= {"sampler_version", "trial_version"}
+    unknown -= {"sampler_version", "trial_version", "physics"}
     if unknown:
         raise ConfigError(
             f"run configuration has unknown keys {sorted(unknown)}; expected only RunConfig keys"

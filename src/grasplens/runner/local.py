@@ -174,9 +174,18 @@ def _local_backend(address: str | None) -> Backend:
     return _run_tasks
 
 
+def _warp_backend(address: str | None) -> Backend:
+    from grasplens.runner.warp_backend import WarpBackend
+
+    if address is not None:
+        raise ConfigError(f"--address {address!r} needs --backend ray; the warp backend has none")
+    return WarpBackend()
+
+
 BACKENDS: dict[str, Callable[[str | None], Backend]] = {
     "local": _local_backend,
     "ray": _ray_backend,
+    "warp": _warp_backend,
 }
 
 
@@ -195,8 +204,11 @@ def simulate(
     """Run (or resume) the simulation of ``config`` into the database folder ``out``.
 
     workers : processes (local) or CPUs of a local Ray instance; default: the cores here.
-    backend : "local" (process pool) or "ray" (tasks on the Ray cluster at ``address``, or on
-        a local Ray instance when ``address`` is None). Results are the same with either.
+    backend : "local" (process pool), "ray" (tasks on the Ray cluster at ``address``, or on
+        a local Ray instance when ``address`` is None) or "warp" (MuJoCo Warp on a GPU, or
+        on Warp's CPU device; :class:`grasplens.runner.warp_backend.WarpBackend`). Results
+        are the same with local and ray; warp's agree in most trials, not bit for bit, so a
+        database is resumed only with the engine that began it (CPU MuJoCo or MuJoCo Warp).
     progress : called as progress(done, total) after each finished batch.
     execute_tasks : a backend object to use instead of ``backend`` (same call signature).
     flush_rows, flush_seconds : finished rows are written once this many are buffered or this
@@ -219,8 +231,10 @@ def simulate(
     plan = config.resolve()  # loads and checks every object and the gripper, once
     with lock_run(out):
         check_inputs(out, _stored_plan(out), plan)
-        name = backend if given is None else getattr(given, "name", getattr(given, "__name__", "?"))
-        open_run(out, plan.config_dict(), plan=plan.identity(), backend=name)
+        name = getattr(execute_tasks, "name", None)
+        if name is None:
+            name = backend if given is None else getattr(given, "__name__", "?")
+        open_run(out, _config_of(plan, execute_tasks), plan=plan.identity(), backend=name)
         total, tasks = plan_batches(plan, stored_ids(out), workers)
         skipped = plan.planned_trials() - total
         outcomes: dict[str, int] = {}
@@ -256,6 +270,16 @@ def simulate(
             buffer.flush()
     peak = pool.peak_rss if pool is not None else peak_rss()
     return RunStats(total, done, skipped, time.perf_counter() - start, outcomes, peak)
+
+
+def _config_of(plan: RunPlan, execute_tasks: Backend) -> dict:
+    """run.json's configuration: the plan's, and the physics engine when it is not CPU MuJoCo
+    (a backend's ``physics``), so that a resume with another engine is refused by name."""
+    config = plan.config_dict()
+    physics = getattr(execute_tasks, "physics", "mujoco")
+    if physics != "mujoco":
+        config["physics"] = physics
+    return config
 
 
 def capped_workers(workers: int | None, *, local: bool = True) -> int | None:
