@@ -231,6 +231,7 @@ def simulate(
     plan = config.resolve()  # loads and checks every object and the gripper, once
     with lock_run(out):
         check_inputs(out, _stored_plan(out), plan)
+        _check_engine(out, execute_tasks)
         name = getattr(execute_tasks, "name", None)
         if name is None:
             name = backend if given is None else getattr(given, "__name__", "?")
@@ -293,6 +294,28 @@ def capped_workers(workers: int | None, *, local: bool = True) -> int | None:
         stacklevel=3,
     )
     return cores
+
+
+_ENGINES = {
+    "mujoco": "CPU MuJoCo (--backend local or ray)",
+    "mujoco_warp": "MuJoCo Warp (--backend warp)",
+}
+
+
+def _check_engine(out: Path, execute_tasks: Backend) -> None:
+    """Refuse to resume a database with another physics engine than the one that began it:
+    their numerics differ, so the rows would depend on which engine ran which batch."""
+    from grasplens.database import read_run_config
+
+    if not (out / "run.json").is_file():
+        return
+    stored = read_run_config(out).get("physics", "mujoco")
+    new = getattr(execute_tasks, "physics", "mujoco")
+    if stored != new:
+        raise ConfigError(
+            f"{str(out)!r} was simulated with {_ENGINES.get(stored, stored)}; resume it with the "
+            f"same engine, not {_ENGINES.get(new, new)}, or choose a new --out folder"
+        )
 
 
 def _stored_plan(out: Path) -> dict | None:
