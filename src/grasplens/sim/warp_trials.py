@@ -205,22 +205,19 @@ class WarpTrials(Generic[K]):
         kind = self._mjw.OverflowType
         return int(kind.ITERATIONS | kind.LS_ITERATIONS)
 
-    def _contacts(self, worlds: set[int], forces: bool) -> dict[int, ContactArrays]:
-        """The contacts of ``worlds`` now, per world (normal forces if ``forces``)."""
+    def _contacts(self, worlds: list[int], forces: bool) -> dict[int, ContactArrays]:
+        """The contacts of ``worlds`` now, per world (normal forces if ``forces``). Only the
+        contacts in use are copied from the device."""
         wp, mjw, d = self._wp, self._mjw, self.data
         n = min(int(d.nacon.numpy()[0]), d.naconmax)
-        empty = ContactArrays(
-            np.zeros((0, 2), int), np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0)
-        )
-        if n == 0:
-            return dict.fromkeys(worlds, empty)
         c = d.contact
-        world = c.worldid.numpy()[:n]
-        rows = np.flatnonzero(np.isin(world, list(worlds)))
-        geom = c.geom.numpy()[:n][rows].astype(int)
-        dist = c.dist.numpy()[:n][rows].astype(float)
-        pos = c.pos.numpy()[:n][rows].astype(float)
-        normal = c.frame.numpy()[:n][rows, 0, :].astype(float)
+        world = c.worldid[:n].numpy()
+        rows = np.flatnonzero(np.isin(world, worlds))
+        rows = rows[np.argsort(world[rows], kind="stable")]  # grouped by world, in order
+        geom = c.geom[:n].numpy()[rows].astype(int)
+        dist = c.dist[:n].numpy()[rows].astype(float)
+        pos = c.pos[:n].numpy()[rows].astype(float)
+        normal = c.frame[:n].numpy()[rows, 0, :].astype(float)
         force = np.zeros(len(rows))
         if forces and len(rows):
             with wp.ScopedDevice(self.device):
@@ -228,11 +225,14 @@ class WarpTrials(Generic[K]):
                 out = wp.zeros(len(rows), dtype=wp.spatial_vector)
                 mjw.contact_force(self.model, d, ids, False, out)
             force = out.numpy()[:, 0].astype(float)
-        by_world = {w: empty for w in worlds}
-        for w in worlds:
-            k = world[rows] == w
-            by_world[w] = ContactArrays(geom[k], dist[k], pos[k], normal[k], force[k])
-        return by_world
+        bounds = (
+            np.searchsorted(world[rows], worlds, side="left"),
+            np.searchsorted(world[rows], worlds, side="right"),
+        )
+        return {
+            w: ContactArrays(geom[a:b], dist[a:b], pos[a:b], normal[a:b], force[a:b])
+            for w, a, b in zip(worlds, bounds[0].tolist(), bounds[1].tolist(), strict=True)
+        }
 
     # -- the protocol -----------------------------------------------------------------------
 
@@ -273,13 +273,14 @@ class WarpTrials(Generic[K]):
                 self._fill([w for w, _ in ended], pending)
 
     def _read(self) -> dict[str, np.ndarray]:
-        d = self.data
+        """What the protocol reads of every world after a chunk (only the bodies it needs)."""
+        d, tcp, obj = self.data, self.scene.tcp_body, self.scene.object_body
         return {
             "qpos": d.qpos.numpy().astype(float),
             "qvel": d.qvel.numpy().astype(float),
-            "xpos": d.xpos.numpy()[:, self.scene.tcp_body].astype(float),
-            "xmat": d.xmat.numpy()[:, self.scene.tcp_body].astype(float),
-            "xipos": d.xipos.numpy()[:, self.scene.object_body].astype(float),
+            "xpos": d.xpos[:, tcp].numpy().astype(float),
+            "xmat": d.xmat[:, tcp].numpy().astype(float),
+            "xipos": d.xipos[:, obj].numpy().astype(float),
         }
 
     def _set_ctrl(self) -> None:
@@ -350,7 +351,7 @@ class WarpTrials(Generic[K]):
             (steps[closing] >= plan.min_close) & (fingers < STOP_SPEED)
         )
         stopped = closing[done].tolist()
-        contacts = self._contacts(set(stopped), forces=True) if stopped else {}
+        contacts = self._contacts(stopped, forces=True) if stopped else {}
         for w in stopped:
             result = self._end_close(w, contacts[w], s, rel[w])
             if result is not None:
@@ -385,7 +386,7 @@ class WarpTrials(Generic[K]):
             else:
                 judge.append(w)
         if judge:
-            touching = self._contacts(set(judge), forces=False)
+            touching = self._contacts(judge, forces=False)
             for w in judge:
                 ended.append((w, self._judge(w, touching[w], s, rel[w])))
         return ended
