@@ -10,12 +10,17 @@ primitive fits a triangle or a star point. Specs are a name
 ``"cylinder:0.03x0.10"`` radius x height, ``"sphere:0.035"`` radius). The origin of every
 built-in is the centre of its axis-aligned bounding box (for the box, cylinder and sphere this
 is also the centre of mass); cylinders and the mug stand along +z, the mug's handle points +x.
-Not for loading files (see :mod:`grasplens.objects.loading`).
+The box, cylinder and sphere are built in numpy (:mod:`grasplens.objects.primitives`: trimesh's
+meshes, bit for bit) and the mug is read from the objects' cache once trimesh has built it on
+this machine, so a run on them does not import trimesh; the planar shapes need trimesh and
+shapely. Not for loading files (see :mod:`grasplens.objects.loading`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import functools
+import io
 import re
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -23,13 +28,16 @@ from types import MappingProxyType
 from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
 
 from grasplens.errors import ConfigError, MeshError
 from grasplens.geometry.se3 import matrix_to_quat
+from grasplens.objects.cache import cache_file, write_cache
 from grasplens.objects.model import CollisionPart
+from grasplens.objects.primitives import box_surface, cylinder_surface, icosphere_surface
+from grasplens.objects.surface import SurfaceMesh
 
 if TYPE_CHECKING:
+    import trimesh
     from shapely.geometry import Polygon
 
 __all__ = [
@@ -79,11 +87,11 @@ MUG = MugSize()
 
 @dataclass(frozen=True, eq=False)
 class BuiltinGeometry:
-    """A built-in's mesh and primitive collision parts, object frame, metres."""
+    """A built-in's surface and collision parts, object frame, metres."""
 
     name: str
     spec: str
-    mesh: trimesh.Trimesh
+    surface: SurfaceMesh
     parts: tuple[CollisionPart, ...]
 
 
@@ -98,35 +106,50 @@ def _quat_z_to(direction: np.ndarray) -> tuple[float, float, float, float]:
     return w, qx, qy, qz
 
 
-def _centred(
-    name: str, spec: str, mesh: trimesh.Trimesh, parts: list[CollisionPart]
-) -> BuiltinGeometry:
-    """Shift mesh and parts so the bounding-box centre is the origin."""
+def _centring(mesh: trimesh.Trimesh) -> np.ndarray:
+    """(3,) float: the shift that moves the mesh's bounding-box centre to the origin; the mesh
+    is moved by it."""
     shift = -mesh.bounds.mean(axis=0)
     mesh.apply_translation(shift)
-    moved = tuple(
+    return np.asarray(shift, dtype=float)
+
+
+def _moved(parts: list[CollisionPart], shift: np.ndarray) -> tuple[CollisionPart, ...]:
+    return tuple(
         CollisionPart(p.kind, p.size, tuple(np.add(p.pos, shift)), p.quat, p.vertices, p.faces)
         for p in parts
     )
-    return BuiltinGeometry(name, spec, mesh, moved)
+
+
+def _primitive(name: str, spec: str, surface: SurfaceMesh, part: CollisionPart) -> BuiltinGeometry:
+    """A primitive, centred as the other built-ins are. Its mesh is built symmetric about the
+    origin, so the centring shift is (-)0 and trimesh would not move the mesh (it skips
+    translations under 1e-8 m); the part is moved by the shift all the same, as before."""
+    if not len(surface.faces):
+        raise ConfigError(
+            f"object spec {spec!r} is too small to mesh (faces under 1e-8 m^2); expected sizes "
+            "of a millimetre or more"
+        )
+    shift = -surface.bounds.mean(axis=0)
+    assert np.abs(shift).max() < 1e-8, f"primitive {spec!r} is not built centred: {shift}"
+    return BuiltinGeometry(name, spec, surface, _moved([part], shift))
 
 
 def _box(spec: str, extents: tuple[float, ...]) -> BuiltinGeometry:
-    mesh = trimesh.creation.box(extents=extents)
     part = CollisionPart("box", tuple(e / 2 for e in extents))
-    return _centred("box", spec, mesh, [part])
+    return _primitive("box", spec, box_surface(extents), part)
 
 
 def _cylinder(spec: str, size: tuple[float, ...]) -> BuiltinGeometry:
     radius, height = size
-    mesh = trimesh.creation.cylinder(radius=radius, height=height, sections=64)
-    return _centred("cylinder", spec, mesh, [CollisionPart("cylinder", (radius, height / 2))])
+    part = CollisionPart("cylinder", (radius, height / 2))
+    return _primitive("cylinder", spec, cylinder_surface(radius, height, sections=64), part)
 
 
 def _sphere(spec: str, size: tuple[float, ...]) -> BuiltinGeometry:
     (radius,) = size
-    mesh = trimesh.creation.icosphere(subdivisions=3, radius=radius)
-    return _centred("sphere", spec, mesh, [CollisionPart("sphere", (radius,))])
+    part = CollisionPart("sphere", (radius,))
+    return _primitive("sphere", spec, icosphere_surface(subdivisions=3, radius=radius), part)
 
 
 def mug_mesh(size: MugSize = MUG) -> trimesh.Trimesh:
@@ -137,6 +160,8 @@ def mug_mesh(size: MugSize = MUG) -> trimesh.Trimesh:
 @functools.lru_cache(maxsize=4)
 def _mug_mesh(size: MugSize) -> trimesh.Trimesh:
     """The mug's mesh, built once per process (two booleans: about 10 ms, every run)."""
+    import trimesh
+
     outer = trimesh.creation.cylinder(radius=size.radius, height=size.height, sections=64)
     cavity_height = size.height - size.bottom + 0.01  # pokes out of the rim: clean boolean
     cavity = trimesh.creation.cylinder(
@@ -206,8 +231,49 @@ def mug_parts(size: MugSize = MUG, *, n_wall: int = 18, n_handle: int = 5) -> li
     return parts
 
 
+# Bumped when what the mug's cache file holds, or how it is made, changes.
+_MUG_CACHE_FORMAT = 1
+
+
+def _mug_cache_key(size: MugSize) -> dict[str, object]:
+    from importlib.metadata import version
+
+    # The libraries that build it: another version may mesh it differently.
+    libraries = {name: version(name) for name in ("trimesh", "manifold3d")}
+    return {"format": _MUG_CACHE_FORMAT, "size": dataclasses.asdict(size), **libraries}
+
+
+@functools.lru_cache(maxsize=4)
+def _mug_arrays(size: MugSize) -> dict[str, np.ndarray]:
+    """The centred mug's vertices, faces and hull vertices, and the shift that centred it:
+    from the objects' cache, else built by trimesh and stored there (np.savez keeps every bit).
+    """
+    file = cache_file("mug", _mug_cache_key(size), ".npz")
+    names = ("vertices", "faces", "hull", "shift")
+    try:
+        with np.load(file) as stored:
+            return {name: stored[name] for name in names}
+    except (OSError, ValueError, KeyError):  # missing or damaged: build it again
+        pass
+    mesh = mug_mesh(size)
+    shift = _centring(mesh)
+    surface = SurfaceMesh.of(mesh)
+    arrays = {"vertices": surface.vertices, "faces": surface.faces,
+              "hull": surface.hull_vertices, "shift": shift}  # fmt: skip
+    buffer = io.BytesIO()
+    np.savez(buffer, vertices=arrays["vertices"], faces=arrays["faces"], hull=arrays["hull"],
+             shift=shift)  # fmt: skip
+    try:
+        write_cache(file, lambda handle: handle.write(buffer.getvalue()))
+    except OSError:  # a read-only cache folder only costs the next run the booleans
+        pass
+    return arrays
+
+
 def _mug(spec: str, size: tuple[float, ...]) -> BuiltinGeometry:
-    return _centred("mug", spec, mug_mesh(MUG), mug_parts(MUG))
+    mug = _mug_arrays(MUG)  # a new surface each time: its trimesh mesh is the caller's own
+    surface = SurfaceMesh(mug["vertices"], mug["faces"], mug["hull"])
+    return BuiltinGeometry("mug", spec, surface, _moved(mug_parts(MUG), mug["shift"]))
 
 
 #: Thickness of the 3D-printed planar shapes, metres. Seed 000 gives neither the size, thickness
@@ -301,6 +367,8 @@ def convex_pieces(polygon: Polygon) -> list[Polygon]:
 def _prism_part(piece: Polygon, thickness: float) -> CollisionPart:
     """A convex polygon extruded from z = 0 to ``thickness`` as a convex mesh part."""
     xy = np.asarray(piece.exterior.coords)[:-1]
+    import trimesh
+
     corners = np.concatenate([np.column_stack([xy, np.full(len(xy), z)]) for z in (0, thickness)])
     prism = trimesh.convex.convex_hull(corners)
     return CollisionPart("mesh", vertices=prism.vertices, faces=prism.faces)
@@ -308,10 +376,13 @@ def _prism_part(piece: Polygon, thickness: float) -> CollisionPart:
 
 def _planar(name: str) -> Callable[[str, tuple[float, ...]], BuiltinGeometry]:
     def build(spec: str, size: tuple[float, ...]) -> BuiltinGeometry:
+        import trimesh
+
         polygon = planar_polygon(name)
         mesh = trimesh.creation.extrude_polygon(polygon, PLANAR_THICKNESS)
         parts = [_prism_part(p, PLANAR_THICKNESS) for p in convex_pieces(polygon)]
-        return _centred(name, spec, mesh, parts)
+        shift = _centring(mesh)
+        return BuiltinGeometry(name, spec, SurfaceMesh.of(mesh), _moved(parts, shift))
 
     return build
 

@@ -16,14 +16,16 @@ import warnings
 from collections.abc import Callable
 from os import PathLike
 from pathlib import Path
-from typing import Any, TypeAlias
+from typing import TYPE_CHECKING, Any, TypeAlias
 
 import numpy as np
-import trimesh
 
 from grasplens.errors import ConfigError, MeshError
 from grasplens.objects.cache import CACHE_ENV_VAR, cache_directory, cache_file, write_cache
 from grasplens.objects.model import mesh_hash
+
+if TYPE_CHECKING:
+    import trimesh
 
 __all__ = [
     "CACHE_ENV_VAR",  # re-exported from grasplens.objects.cache, its home
@@ -114,6 +116,8 @@ DECOMPOSITION_METHODS: tuple[str, ...] = tuple(_METHODS)
 
 def _convex_pieces(pieces: list[Part]) -> list[Part]:
     """Each piece as its own convex hull; flat or tiny pieces (MuJoCo rejects them) dropped."""
+    import trimesh
+
     out = []
     for vertices, _faces in pieces:
         if len(vertices) < 4:

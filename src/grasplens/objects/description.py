@@ -25,9 +25,9 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
 
 from grasplens.errors import MeshError
 from grasplens.objects.description_types import FileInertial, ObjectDescription
@@ -35,6 +35,9 @@ from grasplens.objects.mass import DEFAULT_DENSITY, MassProperties, mass_propert
 from grasplens.objects.mjcf_reader import read_mjcf
 from grasplens.objects.urdf_reader import read_urdf
 from grasplens.objects.xml_reader import MAX_DESCRIPTION_BYTES, XmlReader
+
+if TYPE_CHECKING:
+    import trimesh
 
 __all__ = [
     "DESCRIPTION_EXTENSIONS",

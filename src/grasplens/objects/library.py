@@ -17,9 +17,7 @@ from __future__ import annotations
 import warnings
 from os import PathLike
 from pathlib import Path
-from typing import Any
-
-import trimesh
+from typing import TYPE_CHECKING, Any
 
 from grasplens.errors import ConfigError, MassGuessWarning, MeshError
 from grasplens.objects.builtin import (
@@ -41,6 +39,10 @@ from grasplens.objects.loading import MAX_FACES, SUPPORTED_EXTENSIONS, check_max
 from grasplens.objects.mass import DEFAULT_DENSITY, MassProperties, mass_properties
 from grasplens.objects.model import CollisionPart, ObjectModel, mesh_hash
 from grasplens.objects.stable_poses import stable_poses
+from grasplens.objects.surface import SurfaceMesh
+
+if TYPE_CHECKING:
+    import trimesh
 
 __all__ = [
     "GENERIC_DECLARED_NAMES",
@@ -98,19 +100,20 @@ def described_name(description: ObjectDescription) -> str:
 def builtin_model(
     geometry: BuiltinGeometry, *, mass: float | None = None, density: float = DEFAULT_DENSITY
 ) -> ObjectModel:
-    """The :class:`ObjectModel` of a built-in's geometry (mesh and primitive collision parts,
+    """The :class:`ObjectModel` of a built-in's geometry (surface and primitive collision parts,
     object frame): mass ``mass`` kg, else density x volume; inertia and centre of mass from
-    the mesh."""
-    props = mass_properties(geometry.mesh, mass=mass, density=density)
+    the surface."""
+    surface = geometry.surface
+    props = mass_properties(surface, mass=mass, density=density)
     return ObjectModel(
         name=geometry.name,
-        mesh=geometry.mesh,
+        surface=surface,
         mass=props.mass,
         com=props.com,
         inertia=props.inertia,
         parts=geometry.parts,
         source=geometry.spec,
-        mesh_hash=mesh_hash(geometry.mesh.vertices, geometry.mesh.faces),
+        mesh_hash=mesh_hash(surface.vertices, surface.faces),
         mass_source="density" if mass is None else "user",
     )
 
@@ -196,7 +199,7 @@ def load_object(
     parts = tuple(CollisionPart("mesh", vertices=v, faces=f) for v, f in pieces)
     obj = ObjectModel(
         name=name,
-        mesh=mesh,
+        surface=SurfaceMesh.of(mesh),
         mass=props.mass,
         com=props.com,
         inertia=props.inertia,
@@ -249,7 +252,7 @@ def describe(obj: ObjectModel, *, max_poses: int = 8) -> dict[str, Any]:
         "extents_m": [float(v) for v in obj.extents],
         "com_m": [float(v) for v in obj.com],
         "inertia_kg_m2": [[float(v) for v in row] for row in obj.inertia],
-        "n_faces": int(len(obj.mesh.faces)),
+        "n_faces": int(len(obj.surface.faces)),
         "n_collision_parts": len(obj.parts),
         "n_convex_parts": kinds.get("mesh", 0),
         "collision_part_kinds": kinds,

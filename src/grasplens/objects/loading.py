@@ -18,11 +18,14 @@ from __future__ import annotations
 from numbers import Integral
 from os import PathLike
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
 
 from grasplens.errors import ConfigError, MeshError
+
+if TYPE_CHECKING:
+    import trimesh
 
 __all__ = [
     "MAX_EXTENT_M",
@@ -98,6 +101,8 @@ def load_mesh(
         )
     if not file.is_file():
         raise MeshError(f"{label} does not exist; expected a path to a mesh file")
+    import trimesh
+
     try:
         raw = trimesh.load(file, force="mesh", process=False)
     except Exception as exc:  # trimesh raises anything from ValueError to IndexError
@@ -128,6 +133,8 @@ def repair_mesh(vertices: np.ndarray, faces: np.ndarray, *, label: str = "mesh")
     vertices : (n, 3) float, metres. faces : (m, 3) int indices into ``vertices``.
     label : how error messages name the mesh (e.g. ``"mesh '/path/x.obj'"``).
     """
+    import trimesh
+
     if len(faces) == 0:
         raise MeshError(f"{label} has 0 faces; expected a closed triangle surface")
     bad = ~np.isfinite(vertices).all(axis=1)

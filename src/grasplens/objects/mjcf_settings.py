@@ -15,7 +15,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from grasplens.geometry.se3 import quat_to_matrix
 from grasplens.objects.xml_reader import XmlReader
@@ -132,6 +131,8 @@ def mjcf_rotation(
         )
     if not given:
         return np.eye(3)
+    from scipy.spatial.transform import Rotation  # on use: scipy.spatial takes a while to load
+
     key = given[0]
     label = f"{where} {key}"
     value = get(key)

@@ -1,8 +1,10 @@
 """The object data model: a watertight mesh with its mass properties and collision parts.
 
 An :class:`ObjectModel` is what the simulator, the grasp sampler and the reports receive: the
-visual/sampling mesh, mass, centre of mass, inertia and the collision geometry
+visual/sampling surface, mass, centre of mass, inertia and the collision geometry
 (:class:`CollisionPart`, MuJoCo primitives or convex mesh pieces), all in the object frame.
+The surface is held as arrays (:class:`~grasplens.objects.surface.SurfaceMesh`), so a run on a
+built-in never imports trimesh; :attr:`ObjectModel.mesh` is the same surface as a trimesh mesh.
 This module holds the values; it does not load, repair, decompose or summarise meshes (see
 :mod:`grasplens.objects.loading`, :mod:`grasplens.objects.decomposition` and
 :mod:`grasplens.objects.library`).
@@ -12,13 +14,17 @@ from __future__ import annotations
 
 import hashlib
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import trimesh
 
 from grasplens.errors import ConfigError
 from grasplens.geometry.se3 import quat_canonical
+from grasplens.objects.mass import unit_density_properties
+from grasplens.objects.surface import SurfaceMesh
+
+if TYPE_CHECKING:
+    import trimesh
 
 __all__ = ["MASS_SOURCES", "PART_KINDS", "CollisionPart", "ObjectModel", "mesh_hash"]
 
@@ -101,8 +107,11 @@ class ObjectModel:
     """An object ready to be simulated and sampled.
 
     name : short identifier (built-in name or file stem).
-    mesh : watertight, consistently wound mesh; metres, object frame. Used for rendering,
-        surface sampling and stable poses.
+    surface : watertight, consistently wound mesh; metres, object frame. Used for surface
+        sampling, placement and the outline; :attr:`mesh` is the same as a trimesh mesh
+        (rendering, stable poses). A ``trimesh.Trimesh`` given here is wrapped
+        (:meth:`SurfaceMesh.of <grasplens.objects.surface.SurfaceMesh.of>`), so
+        ``ObjectModel(name, mesh, mass, ...)`` works as before the surface was arrays.
     mass : kg.
     com : (3,) float, metres, object frame.
     inertia : (3, 3) float, kg m^2, about ``com``, object-frame axes.
@@ -117,7 +126,7 @@ class ObjectModel:
     """
 
     name: str
-    mesh: trimesh.Trimesh
+    surface: SurfaceMesh
     mass: float
     com: np.ndarray
     inertia: np.ndarray
@@ -128,6 +137,8 @@ class ObjectModel:
     mesh_file: str | None = None
 
     def __post_init__(self) -> None:
+        if not isinstance(self.surface, SurfaceMesh):  # a trimesh.Trimesh
+            object.__setattr__(self, "surface", SurfaceMesh.of(self.surface))
         if self.mass_source not in MASS_SOURCES:
             raise ConfigError(
                 f"mass_source {self.mass_source!r} is unknown; expected one of "
@@ -139,14 +150,19 @@ class ObjectModel:
         object.__setattr__(self, "parts", tuple(self.parts))
 
     @property
+    def mesh(self) -> trimesh.Trimesh:
+        """The surface as a ``trimesh.Trimesh`` (made, and trimesh imported, on first use)."""
+        return self.surface.trimesh
+
+    @property
     def extents(self) -> np.ndarray:
         """(3,) float, metres: axis-aligned bounding-box size in the object frame."""
-        return np.asarray(self.mesh.extents, dtype=float)
+        return np.asarray(self.surface.extents, dtype=float)
 
     @property
     def volume(self) -> float:
         """Enclosed volume of the mesh, m^3."""
-        return float(self.mesh.volume)
+        return unit_density_properties(self.surface.triangles)[0]
 
     def __repr__(self) -> str:
         ext = "x".join(f"{e:.3f}" for e in self.extents)

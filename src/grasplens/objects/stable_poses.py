@@ -6,7 +6,8 @@ share of random drop orientations that settle on it), without its random perturb
 result is the same on every call and every worker, and caches it per object. Not a dynamic drop
 simulation: bouncing and rolling are ignored. The poses are also kept on disk, beside the convex
 decompositions (:func:`grasplens.objects.cache.cache_directory`), keyed by the mesh hash,
-the centre of mass and trimesh's version, so a new process does not compute them again.
+the centre of mass and trimesh's version, so a new process does not compute them again (nor
+import trimesh: the version is read from the package's metadata).
 """
 
 from __future__ import annotations
@@ -18,7 +19,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
 
 from grasplens.errors import ConfigError
 from grasplens.geometry.se3 import SE3
@@ -26,6 +26,7 @@ from grasplens.objects.cache import cache_file, write_cache
 
 if TYPE_CHECKING:
     from grasplens.objects.model import ObjectModel
+    from grasplens.objects.surface import SurfaceMesh
 
 __all__ = ["StablePose", "stable_poses"]
 
@@ -46,10 +47,10 @@ class StablePose:
 
 
 class _Key:
-    """Hashes an object by its geometry and centre of mass, carrying the mesh along."""
+    """Hashes an object by its geometry and centre of mass, carrying the surface along."""
 
     def __init__(self, obj: ObjectModel) -> None:
-        self.mesh = obj.mesh
+        self.surface: SurfaceMesh = obj.surface
         self.com = np.array(obj.com, dtype=float)
         self.value = (obj.mesh_hash, tuple(np.round(self.com, 12)))
 
@@ -68,10 +69,12 @@ _TIE_DECIMALS = 9
 
 
 def _cache_file(key: _Key) -> Path:
+    from importlib.metadata import version
+
     payload = {
         "format": _CACHE_FORMAT,
         "key": [key.value[0], list(key.value[1])],
-        "trimesh": trimesh.__version__,
+        "trimesh": version("trimesh"),  # trimesh.__version__, without importing trimesh
     }
     return cache_file("stable-poses", payload, ".json")
 
@@ -114,11 +117,13 @@ def _compute(key: _Key) -> tuple[StablePose, ...]:
 
 
 def _from_trimesh(key: _Key) -> tuple[StablePose, ...]:
+    import trimesh
+
     # Resting depends only on the convex hull; giving it directly skips trimesh's own hull. It
     # is taken about the centre of mass, and ties are broken by the face that points down, so
     # the poses do not depend on where the mesh lies in its file (a cube's six equal faces
     # came out in a different order once the cube was moved).
-    hull = key.mesh.convex_hull
+    hull = key.surface.trimesh.convex_hull
     centred = trimesh.Trimesh(hull.vertices - key.com, hull.faces, process=False)
     transforms, probabilities = trimesh.poses.compute_stable_poses(
         centred, center_mass=np.zeros(3), sigma=0.0, n_samples=1

@@ -13,7 +13,6 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from grasplens.objects.description_types import FileInertial, ObjectDescription
 from grasplens.objects.xml_reader import XmlReader, mesh_scale, mesh_transform, named
@@ -54,6 +53,8 @@ def _urdf_origin(
 ) -> tuple[np.ndarray, ...]:
     """(rotation (3, 3), position (3,) metres) of a URDF ``<origin xyz rpy>`` (rpy: radians,
     fixed axes x, y, z)."""
+    from scipy.spatial.transform import Rotation  # on use: scipy.spatial takes a while to load
+
     if origin is None:
         return np.eye(3), np.zeros(3)
     xyz = reader.numbers(origin.get("xyz"), 3, f"{where} <origin xyz>", "metres",

@@ -110,6 +110,6 @@ def stored_grasp(
     obj = plan.objects[index]
     scene = prepare(plan, index, plan.context(context).name)
     ids = np.array([int(hypothesis_id)], dtype=np.int64)
-    hypothesis = plan.make_sampler(scene.pose_world_obj).sample(obj.mesh, plan.config.seed, ids)
+    hypothesis = plan.make_sampler(scene.pose_world_obj).sample(obj.surface, plan.config.seed, ids)
     pose = SE3(tuple(hypothesis.pos[0]), tuple(hypothesis.quat[0]))
     return StoredGrasp(plan, obj, scene, preshape, int(hypothesis_id), pose)

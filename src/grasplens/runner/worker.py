@@ -44,7 +44,7 @@ def execute(plan: RunPlan, task: BatchTask) -> pa.Table:
     scene = prepare(plan, task.object_index, task.context)
     return run_batch(
         scene,
-        obj.mesh,
+        obj.surface,
         obj.name,
         task.preshape,
         plan.config.seed,

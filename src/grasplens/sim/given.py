@@ -31,9 +31,9 @@ import io
 import os
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
 
 from grasplens.errors import ConfigError
 from grasplens.geometry.se3 import (
@@ -44,6 +44,11 @@ from grasplens.geometry.se3 import (
     quat_to_matrix,
 )
 from grasplens.sim.sampler import Hypotheses
+
+if TYPE_CHECKING:
+    import trimesh
+
+    from grasplens.objects.surface import SurfaceMesh
 
 __all__ = [
     "GIVEN_FORMATS",
@@ -112,13 +117,17 @@ class GivenSampler:
 
     poses: GivenPoses
 
-    def sample(self, mesh: trimesh.Trimesh, seed: int, ids: np.ndarray) -> Hypotheses:
+    def sample(self, mesh: SurfaceMesh | trimesh.Trimesh, seed: int, ids: np.ndarray) -> Hypotheses:
         """The given poses of ``ids`` (n,) int; poses in the object frame."""
         ids = np.asarray(ids, dtype=np.int64).reshape(-1)
         rows = self.poses.rows(ids)
         pos, quat = self.poses.pos[rows], self.poses.quat[rows]
         if len(ids):
-            surface, _, _ = trimesh.proximity.closest_point(mesh, pos)
+            import trimesh
+
+            from grasplens.objects.surface import as_trimesh
+
+            surface, _, _ = trimesh.proximity.closest_point(as_trimesh(mesh), pos)
         else:
             surface = np.empty((0, 3))
         approach = quat_to_matrix(quat)[:, :, 2] if len(ids) else np.empty((0, 3))

@@ -13,13 +13,15 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
-import trimesh
 from numpy.typing import ArrayLike
 
 from grasplens.geometry.se3 import quat_canonical, quat_to_matrix, quaternions_from_uniforms
 
-if TYPE_CHECKING:  # the TypedDict numpy's stubs declare for Philox.state (no runtime name)
-    from numpy.random._philox import _PhiloxState
+if TYPE_CHECKING:
+    import trimesh
+    from numpy.random._philox import _PhiloxState  # the TypedDict of Philox.state (stubs only)
+
+    from grasplens.objects.surface import SurfaceMesh
 
 __all__ = [
     "SAMPLER_VERSION",
@@ -155,9 +157,12 @@ class Hypotheses:
 
 class Sampler(Protocol):
     """What the runner asks of a sampler: the hypotheses of ``ids`` on ``mesh`` for ``seed``,
-    each reproducible from (seed, id) alone."""
+    each reproducible from (seed, id) alone. ``mesh`` is an object's surface
+    (:class:`~grasplens.objects.surface.SurfaceMesh`, what runs pass) or a ``trimesh.Trimesh``."""
 
-    def sample(self, mesh: trimesh.Trimesh, seed: int, ids: np.ndarray) -> Hypotheses: ...
+    def sample(
+        self, mesh: SurfaceMesh | trimesh.Trimesh, seed: int, ids: np.ndarray
+    ) -> Hypotheses: ...
 
 
 @dataclass(frozen=True)
@@ -166,8 +171,9 @@ class SurfaceSampler:
 
     offset_range: tuple[float, float] = (-0.04, 0.04)
 
-    def sample(self, mesh: trimesh.Trimesh, seed: int, ids: np.ndarray) -> Hypotheses:
-        """Hypotheses for ``ids`` on ``mesh`` (object frame).
+    def sample(self, mesh: SurfaceMesh | trimesh.Trimesh, seed: int, ids: np.ndarray) -> Hypotheses:
+        """Hypotheses for ``ids`` on ``mesh`` (object frame; its faces' ``triangles`` and
+        ``area_faces``).
 
         ids : (n,) int. The draws of hypothesis i come from ``hypothesis_rng(seed, i)`` in a
         fixed order (face, barycentric pair, rotation (3), offset), so a batch never shifts them.
@@ -217,7 +223,7 @@ class NeighbourhoodSampler:
         parents = np.asarray(parents, dtype=np.int64).reshape(-1, 1)
         return (parents * self.k + np.arange(self.k)).reshape(-1)
 
-    def sample(self, mesh: trimesh.Trimesh, seed: int, ids: np.ndarray) -> Hypotheses:
+    def sample(self, mesh: SurfaceMesh | trimesh.Trimesh, seed: int, ids: np.ndarray) -> Hypotheses:
         from scipy.spatial.transform import Rotation
 
         ids = np.asarray(ids, dtype=np.int64).reshape(-1)

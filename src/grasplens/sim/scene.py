@@ -253,7 +253,7 @@ def object_pose_in_context(obj: ObjectModel, context: Context) -> SE3:
 
 def object_bounds_world(obj: ObjectModel, pose_world_obj: SE3) -> np.ndarray:
     """(2, 3) float, m, world frame: lowest and highest corner of the object's mesh at a pose."""
-    verts = pose_world_obj.apply(np.asarray(obj.mesh.vertices, dtype=float))
+    verts = pose_world_obj.apply(np.asarray(obj.surface.vertices, dtype=float))
     return np.stack([verts.min(axis=0), verts.max(axis=0)])
 
 
@@ -476,7 +476,7 @@ def build_scene(
         geom_role=geom_role,
         geom_finger=geom_finger,
         n_fingers=len(build.finger_geoms),
-        hull_obj=np.asarray(obj.mesh.convex_hull.vertices, dtype=float),
+        hull_obj=np.asarray(obj.surface.hull_vertices, dtype=float),
         com_obj=np.asarray(obj.com, dtype=float),
         shake=shake,
     )

@@ -60,6 +60,8 @@ from grasplens.grippers import Gripper, get_gripper
 from grasplens.objects.builtin import BuiltinGeometry, MugSize, mug_mesh, mug_parts
 from grasplens.objects.library import builtin_model
 from grasplens.objects.model import CollisionPart, ObjectModel
+from grasplens.objects.primitives import cylinder_surface
+from grasplens.objects.surface import SurfaceMesh
 from grasplens.sim.contexts import GRAVITY, Context, Placement, Plane
 from grasplens.sim.sampler import hypothesis_uniforms
 from grasplens.sim.scene import Scene, Shake, SimOptions, build_scene
@@ -239,20 +241,19 @@ class SweepSpace:
 def sweep_object(object_type: int, mass: float = 0.2) -> ObjectModel:
     """The object of a type code (0..3): the mug (0, 1) or the cylinder (2, 3), upright along
     +z, origin on the cup's axis at mid-height, ``mass`` kg."""
-    import trimesh
-
     if object_type not in range(len(OBJECT_TYPES)):
         raise ConfigError(
             f"object type {object_type!r}; expected a code 0..3 or one of {', '.join(OBJECT_TYPES)}"
         )
     size = SWEEP_MUG
     if _HANDLE[object_type]:
-        mesh, parts, name = mug_mesh(size), tuple(mug_parts(size)), "sweep_mug"
-    else:
-        mesh = trimesh.creation.cylinder(radius=size.radius, height=size.height, sections=64)
+        surface = SurfaceMesh.of(mug_mesh(size))
+        parts, name = tuple(mug_parts(size)), "sweep_mug"
+    else:  # trimesh.creation.cylinder's mesh, without trimesh
+        surface = cylinder_surface(size.radius, size.height, sections=64)
         parts = (CollisionPart("cylinder", (size.radius, size.height / 2)),)
         name = "sweep_cylinder"
-    return builtin_model(BuiltinGeometry(name, name, mesh, parts), mass=mass)
+    return builtin_model(BuiltinGeometry(name, name, surface, parts), mass=mass)
 
 
 @dataclass(frozen=True, eq=False)

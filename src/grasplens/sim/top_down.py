@@ -12,13 +12,18 @@ free float or for poses with tilt (see :class:`grasplens.sim.sampler.SurfaceSamp
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
 
 from grasplens.errors import ConfigError
 from grasplens.geometry.se3 import SE3, quat_canonical, quat_multiply, rotate
 from grasplens.sim.sampler import Hypotheses, hypothesis_uniforms
+
+if TYPE_CHECKING:
+    import trimesh
+
+    from grasplens.objects.surface import SurfaceMesh
 
 __all__ = ["STREAM_TOP_DOWN", "TopDownSampler"]
 
@@ -65,11 +70,14 @@ class TopDownSampler:
                 f"top-down sampler height_fraction={self.height_fraction!r}; expected 0 to 1"
             )
 
-    def sample(self, mesh: trimesh.Trimesh, seed: int, ids: np.ndarray) -> Hypotheses:
+    def sample(self, mesh: SurfaceMesh | trimesh.Trimesh, seed: int, ids: np.ndarray) -> Hypotheses:
         """Hypotheses for ``ids`` on ``mesh`` (object frame); poses in the object frame.
 
         ids : (n,) int. Three draws per hypothesis, in order: x offset, y offset, yaw.
         """
+        from grasplens.objects.surface import as_trimesh
+
+        mesh = as_trimesh(mesh)  # its centre of mass, rays and nearest points are trimesh's
         ids = np.asarray(ids, dtype=np.int64).reshape(-1)
         pose = self.pose_world_obj or SE3()
         rot, shift = pose.rotation, pose.translation
@@ -101,6 +109,8 @@ def _surface_below(
 
     verts_world : (v, 3) mesh vertices in the world. points_world : (n, 3). Returns (n, 3).
     """
+    import trimesh
+
     world_mesh = trimesh.Trimesh(verts_world, mesh.faces, process=False)
     origins = points_world.copy()
     origins[:, 2] = top + 0.01
