@@ -16,17 +16,19 @@ import json
 import os
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 from urllib.parse import quote, unquote
 
 import pyarrow as pa
-import pyarrow.dataset as ds
 
 # Temp files (grasplens._files' TEMP_PREFIX) start with '.', which pyarrow.dataset ignores, so a
 # half-written file is invisible.
 from grasplens._files import TEMP_PREFIX
 from grasplens.database.schema import PARTITION_COLUMNS, TRIAL_SCHEMA
 from grasplens.errors import DatabaseError
+
+if TYPE_CHECKING:  # imported on use: pyarrow.dataset loads pandas, which a writer never needs
+    import pyarrow.dataset as ds
 
 __all__ = [
     "LOCK_FILE",
@@ -213,6 +215,8 @@ def read_run_file(path: Path) -> dict[str, Any]:
 
 def trials_dataset(out: str | os.PathLike[str], schema: pa.Schema = TRIAL_SCHEMA) -> ds.Dataset:
     """The trials dataset of ``out`` with partition columns as plain strings."""
+    import pyarrow.dataset as ds
+
     partitioning = ds.partitioning(
         pa.schema([TRIAL_SCHEMA.field(c) for c in PARTITION_COLUMNS]), flavor="hive"
     )

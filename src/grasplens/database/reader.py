@@ -21,7 +21,6 @@ from typing import TYPE_CHECKING, Any, TypeAlias
 
 import numpy as np
 import pyarrow as pa
-import pyarrow.dataset as ds
 import pyarrow.parquet as pq
 
 from grasplens.database.layout import (
@@ -43,14 +42,16 @@ from grasplens.database.verify import (
 from grasplens.errors import DatabaseError, IncompleteDatabaseWarning
 from grasplens.outcomes import COLLISION_OUTCOMES
 
-if TYPE_CHECKING:  # pandas is imported on use: workers that only write never pay for it
+if TYPE_CHECKING:  # pandas (and pyarrow.dataset, which loads it) imported on use: workers
+    # that only write, and a new run, never pay for them
     import pandas as pd
+    import pyarrow.dataset as ds
 
 __all__ = ["read", "read_run_config", "read_run_plan", "read_table", "summary"]
 
 #: Outcomes that were never simulated because the gripper started in collision.
 
-Filters: TypeAlias = ds.Expression | Sequence[Any] | None
+Filters: TypeAlias = "ds.Expression | Sequence[Any] | None"
 
 
 def _check_database(out: str | os.PathLike[str]) -> tuple[Path, dict[str, Any]]:
@@ -95,6 +96,8 @@ def read_run_plan(out: str | os.PathLike[str]) -> dict[str, Any] | None:
 
 
 def _expression(filters: Filters) -> ds.Expression | None:
+    import pyarrow.dataset as ds
+
     if filters is None or isinstance(filters, ds.Expression):
         return filters
     try:

@@ -19,6 +19,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.compute as pc
 
+from grasplens.database import arrow
 from grasplens.errors import DatabaseError
 from grasplens.outcomes import OUTCOMES
 
@@ -289,22 +290,23 @@ def conform_table(table: pa.Table) -> pa.Table:
 
 def _check_outcomes(table: pa.Table) -> None:
     outcome = table.column("outcome")
-    bad = pc.invert(pc.is_in(outcome, value_set=pa.array(OUTCOMES)))
+    bad = pc.invert(pc.is_in(outcome, value_set=arrow.strings(OUTCOMES)))
     if pc.any(bad).as_py():
         unknown = sorted(set(pc.filter(outcome, bad).to_pylist()))
         raise DatabaseError(f"unknown outcome(s) {unknown}; expected one of {_ALLOWED}")
 
 
 def _check_contact_lengths(table: pa.Table) -> None:
+    true = arrow.scalar(True, pa.bool_())  # pa.scalar(True) would load pandas
     names = [*CONTACT_COLUMNS, "n_contacts"]
     lengths = [pc.list_value_length(table.column(n)).cast(pa.int64()) for n in CONTACT_COLUMNS]
     lengths.append(table.column("n_contacts").cast(pa.int64()))
     # Every pair, because a null (a column not recorded) compares as unknown and is skipped.
     for i in range(len(names)):
         for j in range(i + 1, len(names)):
-            same = pc.fill_null(pc.equal(lengths[i], lengths[j]), True)
+            same = pc.fill_null(pc.equal(lengths[i], lengths[j]), true)
             if not pc.all(same).as_py():
-                row = pc.index(same, False).as_py()
+                row = pc.index(same, arrow.scalar(False, pa.bool_())).as_py()
                 raise DatabaseError(
                     f"row {row}: {names[i]!r} and {names[j]!r} have different lengths "
                     f"({lengths[i][row].as_py()} vs {lengths[j][row].as_py()}); "

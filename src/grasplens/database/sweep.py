@@ -20,7 +20,6 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pyarrow as pa
 import pyarrow.compute as pc
-import pyarrow.dataset as ds
 
 from grasplens.database.layout import RUN_FILE, read_run_file
 from grasplens.database.writer import write_part_file
@@ -28,6 +27,7 @@ from grasplens.errors import DatabaseError, IncompleteDatabaseWarning
 
 if TYPE_CHECKING:
     import pandas as pd
+    import pyarrow.dataset as ds
 
 __all__ = [
     "SAMPLES_DIR",
@@ -129,6 +129,8 @@ def write_samples(out: str | os.PathLike[str], table: pa.Table) -> Path | None:
 
 
 def _dataset(out: str | os.PathLike[str]) -> ds.Dataset:
+    import pyarrow.dataset as ds  # on use: it loads pandas
+
     directory = Path(out, SAMPLES_DIR)
     if not directory.is_dir():
         return ds.dataset(pa.Table.from_batches([], schema=SWEEP_SCHEMA))

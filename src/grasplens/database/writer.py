@@ -25,11 +25,13 @@ from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from grasplens._files import atomic_writer, write_atomic
+from grasplens.database import arrow
 from grasplens.database.layout import (
     LOCK_FILE,
     PARQUET_WRITE_OPTIONS,
@@ -284,16 +286,17 @@ def write_batch(
     table = conform_table(batch) if isinstance(batch, pa.Table) else rows_to_table(batch)
     if table.num_rows == 0:
         return []
-    keys = table.select(list(PARTITION_COLUMNS)).group_by(list(PARTITION_COLUMNS)).aggregate([])
+    # The rows of each (object, gripper, context), in table order. Grouped here rather than by
+    # Table.group_by, which loads pyarrow.dataset and with it pandas.
+    groups: dict[tuple[str, str, str], list[int]] = {}
+    columns = [table.column(c).to_pylist() for c in PARTITION_COLUMNS]
+    for row, key in enumerate(zip(*columns, strict=True)):
+        groups.setdefault(key, []).append(row)
     data_columns = [n for n in TRIAL_SCHEMA.names if n not in PARTITION_COLUMNS]
     written = []
-    for key in keys.to_pylist():
-        mask = None
-        for column in PARTITION_COLUMNS:
-            eq = pc.equal(table.column(column), key[column])
-            mask = eq if mask is None else pc.and_(mask, eq)
-        part = table.filter(mask).select(data_columns)
-        directory = partition_dir(out, key["object"], key["gripper"], key["context"])
+    for (obj, gripper, context), rows in groups.items():
+        part = table.take(arrow.numbers(np.array(rows), pa.int64())).select(data_columns)
+        directory = partition_dir(out, obj, gripper, context)
         first_id = pc.min(part.column("hypothesis_id")).as_py()
         written.append(write_part_file(directory, part, first_id, "trials"))
     return written
@@ -335,6 +338,8 @@ def stored_ids(
     """
     out = Path(out)
     _check_run(out)
+    if not any((out / TRIALS_DIR).rglob("*.parquet")):  # a new run: nothing to scan (and no
+        return {}  # pyarrow.dataset to load, which loads pandas)
     columns = ["object", "gripper", "preshape", "context", "hypothesis_id"]
     try:
         table = trials_dataset(out).to_table(columns=columns)

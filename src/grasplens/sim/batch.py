@@ -12,12 +12,12 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from operator import attrgetter
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pyarrow as pa
-import trimesh
 
+from grasplens.database import arrow
 from grasplens.database.schema import (
     TRIAL_COLUMNS,
     TRIAL_SCHEMA,
@@ -31,6 +31,11 @@ from grasplens.sim.sampler import Hypotheses, Sampler, SurfaceSampler
 from grasplens.sim.scene import Scene
 from grasplens.sim.scene_cache import OverlapTest
 from grasplens.sim.trial import TrialResult, collision_result, run_trial_world, tcp_in_world
+
+if TYPE_CHECKING:
+    import trimesh
+
+    from grasplens.objects.surface import SurfaceMesh
 
 __all__ = ["BatchTask", "Screened", "run_batch", "screen", "trial_table"]
 
@@ -74,8 +79,9 @@ def trial_table(
     distinct = list(first.values())
     slot = {key: j for j, key in enumerate(first)}
     rows = np.array(list(map(slot.__getitem__, ids)), dtype=np.int64)
-    take = pa.array(rows)
-    task = {
+    # Arrays are built from buffers (grasplens.database.arrow): pa.array would load pandas.
+    take = arrow.numbers(rows, pa.int64())
+    task: dict[str, str | int] = {
         "object": object_name,
         "gripper": scene.gripper.name,
         "preshape": preshape,
@@ -87,16 +93,16 @@ def trial_table(
     for column in columns:
         if column.origin is Origin.TASK:
             # pa.repeat fills the array in C: converting a list of n equal values costs more.
-            arrays[column.name] = pa.repeat(pa.scalar(task[column.name], type=column.type), n)
+            arrays[column.name] = pa.repeat(arrow.scalar(task[column.name], column.type), n)
         elif column.origin is Origin.HYPOTHESIS:
             arrays[column.name] = _hypothesis_column(hypotheses, column)
     result_names = names_of(Origin.RESULT, columns)
     for name, values in zip(result_names, _result_columns(distinct, result_names), strict=True):
-        arrays[name] = pa.array(values, type=schema.field(name).type).take(take)
+        arrays[name] = arrow.array(values, schema.field(name).type).take(take)
     # Contact lists, in row order: only rows with contacts add values.
     counts = np.array([len(r.contact_force) for r in distinct], dtype=np.int32)
     row_counts = counts[rows]
-    offsets = pa.array(np.concatenate([[0], np.cumsum(row_counts)]).astype(np.int32))
+    offsets = arrow.numbers(np.concatenate([[0], np.cumsum(row_counts)]), pa.int32())
     holders = [distinct[j] for j in rows[row_counts > 0]]
     for column in columns:
         if column.origin is Origin.CONTACTS:
@@ -113,7 +119,7 @@ def _hypothesis_column(hypotheses: Hypotheses, column: Column) -> pa.Array:
     values = getattr(hypotheses, attribute)
     if values is None:  # e.g. parent_ids outside a neighbourhood run
         return pa.nulls(len(hypotheses), type=column.type)
-    return pa.array(values if index is None else values[:, index], type=column.type)
+    return arrow.array(values if index is None else values[:, index], column.type)
 
 
 def _contact_column(holders: list[TrialResult], column: Column, offsets: pa.Array) -> pa.Array:
@@ -122,10 +128,10 @@ def _contact_column(holders: list[TrialResult], column: Column, offsets: pa.Arra
     item = column.type.value_type  # a list's item: a number, or a fixed-size list of them
     width = item.list_size if pa.types.is_fixed_size_list(item) else None
     leaf = item.value_type if width is not None else item
-    dtype = leaf.to_pandas_dtype()
+    dtype = arrow.numpy_type(leaf)
     parts = [getattr(r, column.name) for r in holders]
     flat = np.concatenate(parts).astype(dtype).reshape(-1) if parts else np.zeros(0, dtype)
-    values = pa.array(flat, type=leaf)  # no type inference pass
+    values = arrow.numbers(flat, leaf)  # no type inference pass
     if width is not None:
         values = pa.FixedSizeListArray.from_arrays(values, width)
     return pa.ListArray.from_arrays(offsets, values)
@@ -159,7 +165,7 @@ class Screened:
 
 def screen(
     scene: Scene,
-    mesh: trimesh.Trimesh,
+    mesh: SurfaceMesh | trimesh.Trimesh,
     preshape: str,
     seed: int,
     ids: np.ndarray,
@@ -193,7 +199,7 @@ def screen(
 
 def run_batch(
     scene: Scene,
-    mesh: trimesh.Trimesh,
+    mesh: SurfaceMesh | trimesh.Trimesh,
     object_name: str,
     preshape: str,
     seed: int,
