@@ -1,18 +1,22 @@
-"""Gripper models: the ``Gripper`` interface, the built-in grippers and user MJCF/URDF models."""
+"""Gripper models: the ``Gripper`` interface, the built-in grippers and user MJCF/URDF models.
 
-from typing import Any, TypeAlias
+The built-ins are imported with the package (:data:`GRIPPERS` holds them); the MJCF/URDF
+adapter (:mod:`grasplens.grippers.mjcf`) is imported on first use of its names (``_EXPORTS``,
+see :mod:`grasplens`) or of a model path in :func:`get_gripper`.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any, TypeAlias
 
 from grasplens.errors import GripperError
 from grasplens.grippers.base import Gripper, GripperBuild
-from grasplens.grippers.mjcf import (
-    MjcfGripper,
-    gripper_from_path,
-    is_model_path,
-    load_mjcf_gripper,
-)
 from grasplens.grippers.parallel_jaw import PG70, ParallelJaw
 from grasplens.grippers.soft_hand import SOFT_HAND, SoftHand
 from grasplens.grippers.three_finger import SDH2, ThreeFinger
+
+if TYPE_CHECKING:
+    from grasplens.grippers.mjcf import MjcfGripper, load_mjcf_gripper
 
 __all__ = [
     "GRIPPERS",
@@ -29,6 +33,23 @@ __all__ = [
     "load_mjcf_gripper",
 ]
 
+#: Where each lazily imported name of ``__all__`` is defined.
+_EXPORTS: dict[str, str] = {
+    "MjcfGripper": "grasplens.grippers.mjcf",
+    "load_mjcf_gripper": "grasplens.grippers.mjcf",
+}
+
+if not TYPE_CHECKING:  # type checkers see the imports above, not a catch-all __getattr__
+
+    def __getattr__(name: str) -> object:
+        from grasplens import _lazy_attribute
+
+        return _lazy_attribute(__name__, _EXPORTS, name)
+
+    def __dir__() -> list[str]:
+        return sorted({*globals(), *__all__})
+
+
 # The built-ins are frozen dataclasses, so get_gripper can list their fields and replace them.
 BuiltinGripper: TypeAlias = ParallelJaw | ThreeFinger | SoftHand
 
@@ -40,9 +61,11 @@ def get_gripper(name: str, **overrides: Any) -> Gripper:
     .urdf, with its TOML adapter beside it), with parameters replaced by ``overrides``."""
     import dataclasses
 
-    if is_model_path(name):
-        return gripper_from_path(name, **overrides)
-    if name not in GRIPPERS:
+    if name not in GRIPPERS:  # a built-in's name is never a model path: no adapter to load
+        from grasplens.grippers.mjcf import gripper_from_path, is_model_path
+
+        if is_model_path(name):
+            return gripper_from_path(name, **overrides)
         raise GripperError(
             f"unknown gripper {name!r}; expected one of {', '.join(GRIPPERS)} "
             "or a path to an MJCF/URDF model with a TOML adapter"

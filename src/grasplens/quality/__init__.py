@@ -8,41 +8,52 @@ camera, built on :mod:`~grasplens.quality.polygon` (the grasp polygon's geometry
 :mod:`grasplens.quality.annotations`: the same from annotated real images, with the file's
 schema and limits in :mod:`~grasplens.quality.annotation_schema`, its reading in
 :mod:`~grasplens.quality.annotation_file` and masks in :mod:`~grasplens.quality.masks`.
+
+Every name is imported from its module on first use (``_EXPORTS``; see
+:mod:`grasplens`), so importing the package loads none of them.
 """
 
-from grasplens.quality.analytic import (
-    DEFAULT_FRICTION,
-    DEFAULT_N_EDGES,
-    METRIC_COLUMNS,
-    AnalyticQuality,
-    QualityError,
-    analytic_quality,
-    cone_wrenches,
-    contact_frames,
-    grasp_matrix,
-    gws_metrics,
-    quality_table,
-)
-from grasplens.quality.annotations import (
-    ANNOTATION_COLUMNS,
-    AnnotationEntry,
-    AnnotationProblem,
-    annotation_metrics,
-    annotation_schema,
-    load_annotations,
-    write_metrics_table,
-)
-from grasplens.quality.visual import (
-    VISUAL_COLUMNS,
-    VisualQuality,
-    finger_centroids,
-    grasp_polygon,
-    q1_regularity,
-    q2_centroid_distance,
-    q3_area,
-    visual_metrics,
-    visual_quality,
-)
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+# Also the name of a submodule: bound now, since importing that submodule (which the package's
+# own modules do) would set the attribute to the module instead.
+from grasplens.quality.annotations import annotation_schema
+from grasplens.quality.visual import finger_centroids
+
+if TYPE_CHECKING:
+    from grasplens.quality.analytic import (
+        DEFAULT_FRICTION,
+        DEFAULT_N_EDGES,
+        METRIC_COLUMNS,
+        AnalyticQuality,
+        QualityError,
+        analytic_quality,
+        cone_wrenches,
+        contact_frames,
+        grasp_matrix,
+        gws_metrics,
+        quality_table,
+    )
+    from grasplens.quality.annotations import (
+        ANNOTATION_COLUMNS,
+        AnnotationEntry,
+        AnnotationProblem,
+        annotation_metrics,
+        load_annotations,
+        write_metrics_table,
+    )
+    from grasplens.quality.visual import (
+        VISUAL_COLUMNS,
+        VisualQuality,
+        grasp_polygon,
+        q1_regularity,
+        q2_centroid_distance,
+        q3_area,
+        visual_metrics,
+        visual_quality,
+    )
 
 __all__ = [
     "ANNOTATION_COLUMNS",
@@ -73,3 +84,42 @@ __all__ = [
     "gws_metrics",
     "quality_table",
 ]
+
+#: Where each lazily imported name of ``__all__`` is defined.
+_EXPORTS: dict[str, str] = {
+    "ANNOTATION_COLUMNS": "grasplens.quality.annotations",
+    "VISUAL_COLUMNS": "grasplens.quality.visual",
+    "AnnotationEntry": "grasplens.quality.annotations",
+    "AnnotationProblem": "grasplens.quality.annotations",
+    "VisualQuality": "grasplens.quality.visual",
+    "annotation_metrics": "grasplens.quality.annotations",
+    "grasp_polygon": "grasplens.quality.visual",
+    "load_annotations": "grasplens.quality.annotations",
+    "q1_regularity": "grasplens.quality.visual",
+    "q2_centroid_distance": "grasplens.quality.visual",
+    "q3_area": "grasplens.quality.visual",
+    "visual_metrics": "grasplens.quality.visual",
+    "visual_quality": "grasplens.quality.visual",
+    "write_metrics_table": "grasplens.quality.annotations",
+    "DEFAULT_FRICTION": "grasplens.quality.analytic",
+    "DEFAULT_N_EDGES": "grasplens.quality.analytic",
+    "METRIC_COLUMNS": "grasplens.quality.analytic",
+    "AnalyticQuality": "grasplens.quality.analytic",
+    "QualityError": "grasplens.quality.analytic",
+    "analytic_quality": "grasplens.quality.analytic",
+    "cone_wrenches": "grasplens.quality.analytic",
+    "contact_frames": "grasplens.quality.analytic",
+    "grasp_matrix": "grasplens.quality.analytic",
+    "gws_metrics": "grasplens.quality.analytic",
+    "quality_table": "grasplens.quality.analytic",
+}
+
+if not TYPE_CHECKING:  # type checkers see the imports above, not a catch-all __getattr__
+
+    def __getattr__(name: str) -> object:
+        from grasplens import _lazy_attribute
+
+        return _lazy_attribute(__name__, _EXPORTS, name)
+
+    def __dir__() -> list[str]:
+        return sorted({*globals(), *__all__})

@@ -134,17 +134,16 @@ def bottom_view(
         except Exception as exc:  # no GL context: EGL/OSMesa missing, bad size
             reason = f"{type(exc).__name__}: {exc}"
     if renderer is None:
+        # Drawn before warning: the drawing's first call imports matplotlib and scipy, whose
+        # imports reset the warning registries, and the next call would warn again.
+        image = fallback_bottom_view(scene, width=width, height=height, marks=marks)
         warnings.warn(
             "the view from below is drawn with matplotlib instead of MuJoCo's OpenGL "
             f"renderer: {reason}",
             RenderFallbackWarning,
             stacklevel=1,  # one place: Python's default filter then shows each reason once
         )
-        return BottomView(
-            fallback_bottom_view(scene, width=width, height=height, marks=marks),
-            "matplotlib",
-            reason,
-        )
+        return BottomView(image, "matplotlib", reason)
     try:
         image = _render_gl(renderer, scene, marks)
     finally:
