@@ -2,27 +2,37 @@
 place, the output formats (JSON, progress bar, one-line warnings) and :func:`main`, which turns
 errors into one line and an exit status.
 
-It holds no command; each command group has its own module in this package and registers itself
-on :data:`cli` when the package is imported.
+It holds no command; each command group has its own module in this package, which registers
+its commands on :data:`cli` when it is imported. :data:`COMMANDS` says which module defines
+which command, and :class:`LazyGroup` imports a module only when one of its commands is run or
+its help is shown, so ``grasplens simulate`` never loads the code of ``grasplens plan``
+(``grasplens --help``, which lists them all, loads every command module: only click).
 """
 
 from __future__ import annotations
 
 import functools
+import importlib
 import json
 import time
 import warnings
 from collections.abc import Callable
-from typing import Any, TextIO, TypeVar, cast
+from typing import TYPE_CHECKING, Any, TextIO, TypeVar, cast
 
 import click
 
 from grasplens.errors import GraspLensError
 
+if TYPE_CHECKING:
+    from rich.progress import Progress as RichProgress
+    from rich.progress import TaskID
+
 __all__ = [
+    "COMMANDS",
     "CONTEXT_HELP",
     "EXIT_ERROR",
     "EXIT_USAGE",
+    "LazyGroup",
     "Progress",
     "cli",
     "context_filter_option",
@@ -38,8 +48,69 @@ EXIT_ERROR = 1
 
 F = TypeVar("F", bound=Callable[..., Any])
 
+#: Every ``grasplens`` subcommand and the module of this package that defines it.
+COMMANDS: dict[str, str] = {
+    "best": "fnn",
+    "db": "db",
+    "demo": "report",
+    "explain": "learn",
+    "export": "export",
+    "metrics": "learn",
+    "objects": "objects",
+    "plan": "plan",
+    "plan-session": "plan_session",
+    "predict": "fnn",
+    "report": "report",
+    "reproduce": "reproduce",
+    "robustness": "simulate",
+    "simulate": "simulate",
+    "sweep": "sweep",
+    "train": "learn",
+    "train-fnn": "fnn",
+    "transfer": "transfer",
+}
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+
+class _Commands(dict[str, click.Command]):
+    """The subcommands registered so far; looking one up that is not (``commands[name]``)
+    imports its module, whose decorators register it here."""
+
+    def __missing__(self, name: str) -> click.Command:
+        if name not in COMMANDS:
+            raise KeyError(name)
+        importlib.import_module(f"grasplens.cli.{COMMANDS[name]}")
+        return dict.__getitem__(self, name)
+
+
+class LazyGroup(click.Group):
+    """A click group whose subcommands (:data:`COMMANDS`) are imported when first looked up."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.commands = _Commands(self.commands)
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return sorted({*COMMANDS, *self.commands})
+
+    def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
+        try:
+            return self.commands[cmd_name]
+        except KeyError:
+            return None
+
+    def resolve_command(
+        self, ctx: click.Context, args: list[str]
+    ) -> tuple[str | None, click.Command | None, list[str]]:
+        if args and self.get_command(ctx, args[0]) is None:  # a typo: every command may be
+            for name in COMMANDS:  # the "Did you mean" click suggests, so load them all
+                self.get_command(ctx, name)
+        return super().resolve_command(ctx, args)
+
+
+@click.group(
+    cls=LazyGroup,
+    context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100},
+)
 @click.version_option(package_name="grasplens")
 def cli() -> None:
     """grasplens: how likely a grasp is to hold, why, and whether it transfers between contexts.
@@ -89,46 +160,24 @@ def _json_default(value: Any) -> Any:
 
 class Progress:
     """A rich progress bar with a rate (``unit``/s) and ETA, on stderr; called as
-    ``bar(done, total)``. Leaving it with an error erases it, so only the error line remains."""
+    ``bar(done, total)``. Leaving it with an error erases it, so only the error line remains.
+    Not ``enabled`` (``--no-progress``), it does nothing and rich is not imported."""
 
     def __init__(self, description: str, enabled: bool = True, *, unit: str = "trials") -> None:
-        from rich.console import Console
-        from rich.progress import (
-            BarColumn,
-            MofNCompleteColumn,
-            TaskID,
-            TaskProgressColumn,
-            TextColumn,
-            TimeElapsedColumn,
-            TimeRemainingColumn,
-        )
-        from rich.progress import Progress as RichProgress
-
-        self._progress = RichProgress(
-            TextColumn("[bold]{task.description}"),
-            BarColumn(),
-            MofNCompleteColumn(),
-            TaskProgressColumn(),
-            TextColumn("{task.fields[rate]}"),
-            TimeElapsedColumn(),
-            TextColumn("ETA"),
-            TimeRemainingColumn(),
-            console=Console(stderr=True),
-            disable=not enabled,
-            # Redrawn on each update instead of by a refresh thread: a process without extra
-            # threads can fork its workers (see grasplens.runner.local.start_method).
-            auto_refresh=False,
-        )
         self._description = description
         self._unit = unit
         self._task: TaskID | None = None
         self._start = 0.0
+        self._progress: RichProgress | None = _rich_progress() if enabled else None
 
     def __enter__(self) -> Progress:
-        self._progress.__enter__()
+        if self._progress is not None:
+            self._progress.__enter__()
         return self
 
     def __exit__(self, *exc: Any) -> None:
+        if self._progress is None:
+            return
         if exc[0] is not None and not issubclass(exc[0], KeyboardInterrupt | click.Abort):
             # An error (e.g. a context the object has no pose for, found after the first
             # ``bar(0, total)``): erase the bar so the error line is all the user sees. After
@@ -137,6 +186,8 @@ class Progress:
         self._progress.__exit__(*exc)
 
     def __call__(self, done: int, total: int) -> None:
+        if self._progress is None:
+            return
         if self._task is None:
             self._task = self._progress.add_task(self._description, total=total, rate="")
             self._start = time.perf_counter()
@@ -144,6 +195,35 @@ class Progress:
         per_second = done / elapsed if elapsed > 0 and done else 0.0
         rate = f"{per_second:.{0 if per_second >= 10 else 1}f} {self._unit}/s" if done else ""
         self._progress.update(self._task, completed=done, total=total, rate=rate, refresh=True)
+
+
+def _rich_progress() -> RichProgress:
+    """The bar's rich Progress (rich is imported here, on use)."""
+    from rich.console import Console
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        TaskProgressColumn,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+    from rich.progress import Progress as RichProgress
+
+    return RichProgress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TaskProgressColumn(),
+        TextColumn("{task.fields[rate]}"),
+        TimeElapsedColumn(),
+        TextColumn("ETA"),
+        TimeRemainingColumn(),
+        console=Console(stderr=True),
+        # Redrawn on each update instead of by a refresh thread: a process without extra
+        # threads can fork its workers (see grasplens.runner.local.start_method).
+        auto_refresh=False,
+    )
 
 
 def shows_database_warnings(func: F) -> F:
