@@ -93,10 +93,9 @@ class LazyGroup(click.Group):
         return sorted({*COMMANDS, *self.commands})
 
     def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
-        try:
-            return self.commands[cmd_name]
-        except KeyError:
+        if cmd_name not in COMMANDS and cmd_name not in self.commands:
             return None
+        return self.commands[cmd_name]  # imports the command's module the first time
 
     def resolve_command(
         self, ctx: click.Context, args: list[str]
