@@ -14,6 +14,9 @@ through it) and reports, for each nworld:
   and the ceiling it gives, raw world-steps/s / mean steps per trial: the share of it reached
   is what the protocol's host work (reading states, contacts and metrics between chunks)
   costs;
+- host ms/trial: the wall time outside stepping and reading the states back (the protocol's
+  checks, contacts, Q1-Q3, resets and refills), per trial: 1000 / it bounds trials/s whatever
+  the device;
 - the device memory in use with the engine built (a GPU's memory pool; "-" on the CPU).
 
 nworld doubles from ``--nworld`` (default 256 on a GPU) until trials/s grows by less than 5 %
@@ -86,6 +89,30 @@ def raw_world_steps_per_second(engine: WarpTrials, pool, chunks: int) -> float:
     return chunks * engine.chunk * engine.nworld / elapsed
 
 
+def timed_run(engine: WarpTrials, trials) -> tuple[float, float]:
+    """(trials/s, host seconds per trial) of one run: the host time is the wall time outside
+    stepping and reading the states back (on a GPU the read waits for the steps)."""
+    device_time = 0.0
+    step, read = engine._step_chunk, engine._read
+
+    def timed(function):
+        def call():
+            nonlocal device_time
+            start = time.perf_counter()
+            result = function()
+            device_time += time.perf_counter() - start
+            return result
+
+        return call
+
+    engine._step_chunk, engine._read = timed(step), timed(read)
+    start = time.perf_counter()
+    done = sum(1 for _ in engine.run(trials))
+    elapsed = time.perf_counter() - start
+    del engine._step_chunk, engine._read  # back to the class's methods
+    return done / elapsed, (elapsed - device_time) / done
+
+
 def _cycle(pool, n: int):
     return [(k, pool[k % len(pool)][1], pool[k % len(pool)][2]) for k in range(n)]
 
@@ -128,7 +155,8 @@ def main() -> None:
     )
     print()
     header = (f"{'nworld':>7} {'trials/s':>10} {'x CPU core':>10} {'raw wsteps/s':>13} "
-              f"{'ceiling/s':>10} {'of ceiling':>10} {'memory':>10}")  # fmt: skip
+              f"{'ceiling/s':>10} {'of ceiling':>10} {'host ms/trial':>13} "
+              f"{'memory':>10}")  # fmt: skip
     print(header)
     print("-" * len(header))
     sizes = args.nworld or [256 * 2**k for k in range(10)]
@@ -136,14 +164,12 @@ def main() -> None:
     for nworld in sizes:
         engine = WarpTrials(scene, preshape, nworld, str(device))
         list(engine.run(_cycle(pool, nworld)))  # warm-up: kernels, graph capture
-        trials = _cycle(pool, args.trials_per_world * nworld)
-        start = time.perf_counter()
-        done = sum(1 for _ in engine.run(trials))
-        rate = done / (time.perf_counter() - start)
+        rate, host = timed_run(engine, _cycle(pool, args.trials_per_world * nworld))
         raw = raw_world_steps_per_second(engine, pool, args.raw_chunks)
         ceiling = raw / steps
         print(f"{nworld:>7} {rate:>10.0f} {rate / cpu_rate:>10.2f} {raw:>13.0f} "
-              f"{ceiling:>10.0f} {rate / ceiling:>10.2f} {memory_in_use(device):>10}",
+              f"{ceiling:>10.0f} {rate / ceiling:>10.2f} {1000 * host:>13.3f} "
+              f"{memory_in_use(device):>10}",
               flush=True)  # fmt: skip
         best = max(best, (rate, nworld))
         del engine

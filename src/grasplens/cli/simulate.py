@@ -90,7 +90,7 @@ def simulation_options(func: Callable[..., Any]) -> Callable[..., Any]:
         click.option("--address", default=None,
                      help="Ray cluster address (e.g. auto); default: a local Ray instance."),
         click.option("--nworld", type=click.IntRange(min=1), default=None,
-                     help="warp: parallel worlds (default: 64 on the CPU; on a GPU enough to "
+                     help="warp: parallel worlds (default: 256 on the CPU; on a GPU enough to "
                           "fill half its free memory, at most 32768)."),
         click.option("--device", default=None,
                      help="warp: Warp device, e.g. cuda:0 or cpu (default: the first GPU, "

@@ -53,7 +53,7 @@ class WarpBackend:
     ``simulate(..., execute_tasks=...)`` (``backend="warp"`` makes one with the defaults).
 
     nworld : parallel worlds; None: from the device (:func:`grasplens.sim.warp_trials.
-        default_nworld`: 64 on the CPU, enough to fill half a GPU's free memory there).
+        default_nworld`: 256 on the CPU, enough to fill half a GPU's free memory there).
     device : a Warp device ("cuda:0", "cpu"); None: Warp's default, the first GPU if any.
     """
 

@@ -52,7 +52,7 @@ from grasplens.sim.scene import Scene
 
 __all__ = ["CPU_NWORLD", "WarpTrials", "default_nworld", "import_warp", "warp_versions"]
 
-CPU_NWORLD = 64  # worlds on Warp's CPU device: more only queue behind its few threads
+CPU_NWORLD = 256  # worlds on Warp's CPU device (2 cores here: 16 trials/s with 64, 35 with 256)
 MAX_NWORLD = 32768  # the default's ceiling on a GPU: beyond it a chunk's host work dominates
 _IDLE_HEIGHT = 10.0  # m: how far above its start pose an idle world's gripper waits
 _MEMORY_SHARE = 0.5  # of the GPU's free memory the default nworld may take
