@@ -103,13 +103,13 @@ def _capacity(scene: Scene) -> tuple[int, int]:
     return nconmax, 4 * nconmax + 64
 
 
-def _per_world_bytes(scene: Scene) -> int:
+def _per_world_bytes(scene: Scene, device: Any) -> int:
     """Device memory one more world takes (its state, contacts and constraints)."""
     wp, mjw = import_warp()
     nconmax, njmax = _capacity(scene)
     sizes = []
     for nworld in (1, 2):
-        with wp.ScopedDevice("cpu"):
+        with wp.ScopedDevice(device):
             data = mjw.make_data(scene.model, nworld=nworld, nconmax=nconmax, njmax=njmax)
         sizes.append(_array_bytes(data, wp))
     return max(1, sizes[1] - sizes[0])
@@ -133,7 +133,7 @@ def default_nworld(scene: Scene, device: str | None = None) -> int:
     dev = wp.get_device(device)
     if not dev.is_cuda:
         return CPU_NWORLD
-    fits = int(_MEMORY_SHARE * dev.free_memory // _per_world_bytes(scene))
+    fits = int(_MEMORY_SHARE * dev.free_memory // _per_world_bytes(scene, dev))
     return int(min(MAX_NWORLD, 2 ** max(8, int(math.log2(max(fits, 1))))))
 
 
