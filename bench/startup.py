@@ -101,7 +101,7 @@ def main() -> None:
         mesh = args.mesh or (YCB_MESH if YCB_MESH.is_file() else prism_obj(work / "prism.obj"))
         env = {**os.environ, "GRASPLENS_CACHE_DIR": str(work / "cache")}
         grasplens = grasplens_command()
-        run = ["--hypotheses", "10", "--no-progress", "--out"]
+        run = ["--hypotheses", "10", "--out"]  # as a user types it (the bar goes to stderr)
         commands = {
             "python -c pass": ([sys.executable, "-c", "pass"], None),
             "import grasplens": ([sys.executable, "-c", "import grasplens"], None),
