@@ -118,9 +118,7 @@ def finger_contacts(
     if d.ncon == 0:
         return _NO_CONTACTS
     contact = d.contact  # a new wrapper at each access: read once
-    geom1, geom2 = contact.geom.T
-    sign = v.pair_sign[geom1, geom2]
-    (chosen,) = sign.nonzero()
+    chosen, sign, fingers = _finger_object(v, contact.geom)
     if len(chosen) == 0:
         return _NO_CONTACTS
     if m.opt.cone == _ELLIPTIC:
@@ -134,9 +132,8 @@ def finger_contacts(
         for k, i in enumerate(chosen):
             mujoco.mj_contactForce(m, d, int(i), wrench)
             force[k] = wrench[0]
-    fingers = v.pair_finger[geom1[chosen], geom2[chosen]]
     return _in_object_frame(
-        contact.frame[chosen, :3] * sign[chosen, None], contact.pos[chosen], force, fingers,
+        contact.frame[chosen, :3] * sign[:, None], contact.pos[chosen], force, fingers,
         pos_obj, rot_obj,
     )  # fmt: skip
 
@@ -149,18 +146,23 @@ def finger_contacts_of(
     v : the scene's views (only its pair lookups are read). world : that world's contacts.
     pos_obj, rot_obj : the object's world position (3,) and rotation matrix (3, 3).
     """
-    if len(world.dist) == 0:
-        return _NO_CONTACTS
-    geom1, geom2 = world.geom.T
-    sign = v.pair_sign[geom1, geom2]
-    (chosen,) = sign.nonzero()
+    chosen, sign, fingers = _finger_object(v, world.geom)
     if len(chosen) == 0:
         return _NO_CONTACTS
-    fingers = v.pair_finger[geom1[chosen], geom2[chosen]]
     return _in_object_frame(
-        world.normal[chosen] * sign[chosen, None], world.pos[chosen], world.force[chosen],
-        fingers, pos_obj, rot_obj,
+        world.normal[chosen] * sign[:, None], world.pos[chosen], world.force[chosen], fingers,
+        pos_obj, rot_obj,
     )  # fmt: skip
+
+
+def _finger_object(v: TrialViews, geom: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Which of c contacts (their geoms, (c, 2) int) are between a finger and the object: their
+    indices, the sign (+1/-1) that turns each one's normal from the finger into the object, and
+    each one's finger."""
+    geom1, geom2 = geom.T
+    sign = v.pair_sign[geom1, geom2]
+    (chosen,) = sign.nonzero()
+    return chosen, sign[chosen], v.pair_finger[geom1[chosen], geom2[chosen]]
 
 
 def _in_object_frame(
@@ -199,28 +201,20 @@ def fingers_sank_through(scene: Scene, v: TrialViews | None = None) -> tuple[flo
         return None
     v = v or trial_views(scene)
     contact = d.contact  # a new wrapper at each access: read once
-    geom1, geom2 = contact.geom.T
-    sign = v.pair_sign[geom1, geom2]
-    (chosen,) = sign.nonzero()
+    chosen, sign, finger = _finger_object(v, contact.geom)
     if len(chosen) < 2:
         return None
-    finger = v.pair_finger[geom1[chosen], geom2[chosen]]
-    normal = contact.frame[chosen, :3] * sign[chosen, None]  # from the finger into the object
+    normal = contact.frame[chosen, :3] * sign[:, None]  # from the finger into the object
     return _sank_through(finger, normal, contact.pos[chosen], contact.dist[chosen])
 
 
 def fingers_sank_through_of(v: TrialViews, world: ContactArrays) -> tuple[float, float] | None:
     """:func:`fingers_sank_through` of contacts given as arrays (one world of a batched
     simulator); v : the scene's views (only its pair lookups are read)."""
-    if len(world.dist) < 2:
-        return None
-    geom1, geom2 = world.geom.T
-    sign = v.pair_sign[geom1, geom2]
-    (chosen,) = sign.nonzero()
+    chosen, sign, finger = _finger_object(v, world.geom)
     if len(chosen) < 2:
         return None
-    finger = v.pair_finger[geom1[chosen], geom2[chosen]]
-    normal = world.normal[chosen] * sign[chosen, None]
+    normal = world.normal[chosen] * sign[:, None]
     return _sank_through(finger, normal, world.pos[chosen], world.dist[chosen])
 
 

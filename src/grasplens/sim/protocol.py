@@ -17,7 +17,13 @@ from typing import Any
 import numpy as np
 
 from grasplens.outcomes import OUTCOMES
-from grasplens.sim.contacts import NO_FINGERS, NO_POINTS, NO_VALUES, FingerContacts
+from grasplens.sim.contacts import (
+    NO_FINGERS,
+    NO_POINTS,
+    NO_VALUES,
+    FingerContacts,
+    visual_metrics,
+)
 from grasplens.sim.grip import grip_squeeze, squeeze
 from grasplens.sim.scene import Scene
 from grasplens.sim.scene_cache import TrialPlan
@@ -29,6 +35,7 @@ __all__ = [
     "STOP_SPEED",
     "TRIAL_VERSION",
     "TrialResult",
+    "closing_measures",
     "collision_result",
     "dropped_result",
     "failure_result",
@@ -139,6 +146,32 @@ def trial_plan(scene: Scene, preshape: str) -> TrialPlan:
             shake_speeds=scene.shake.lift_speeds(CHECK_EVERY * opts.timestep),
         )
     return plan
+
+
+def closing_measures(
+    scene: Scene,
+    plan: TrialPlan,
+    contacts: FingerContacts,
+    pos_obj: np.ndarray,
+    rot_obj: np.ndarray,
+    opening: float,
+    disp_close: float,
+    com_world: np.ndarray | None = None,
+) -> dict[str, Any]:
+    """The TrialResult attributes measured at the end of closing, by name: the finger-object
+    ``contacts``, Q1-Q3 (with the object's pose pos_obj (3,), rot_obj (3, 3) and its centre of
+    mass com_world, see :func:`~grasplens.sim.contacts.visual_metrics`), the finger opening
+    commanded and reached (m) and how far the object moved (m)."""
+    return dict(
+        **visual_metrics(scene, contacts, pos_obj, rot_obj, com_world),
+        contact_pos=contacts.pos_obj,
+        contact_normal=contacts.normal_obj,
+        contact_force=contacts.force,
+        contact_finger=contacts.finger,
+        finger_opening_cmd=plan.opening_cmd,
+        finger_opening=opening,
+        disp_close=disp_close,
+    )
 
 
 def collision_result(outcome: str) -> TrialResult:

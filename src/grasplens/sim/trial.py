@@ -27,7 +27,6 @@ from grasplens.sim.contacts import (
     finger_contacts,
     fingers_sank_through,
     trial_views,
-    visual_metrics,
 )
 from grasplens.sim.protocol import (
     CHECK_EVERY,
@@ -36,6 +35,7 @@ from grasplens.sim.protocol import (
     STOP_SPEED,
     TRIAL_VERSION,
     TrialResult,
+    closing_measures,
     collision_result,
     dropped_result,
     failure_result,
@@ -276,16 +276,7 @@ def _close(scene: Scene, preshape: str) -> _Closed:
     opening = scene.gripper.opening(v.qpos[scene.joint_qpos])
     pos_now, rot_now = _object_pose(v, scene.com_obj)
     contacts = finger_contacts(scene, v, pos_now, rot_now)
-    measured = dict(
-        **visual_metrics(scene, contacts, pos_now, rot_now),
-        contact_pos=contacts.pos_obj,
-        contact_normal=contacts.normal_obj,
-        contact_force=contacts.force,
-        contact_finger=contacts.finger,
-        finger_opening_cmd=plan.opening_cmd,
-        finger_opening=opening,
-        disp_close=disp_close,
-    )
+    measured = closing_measures(scene, plan, contacts, pos_now, rot_now, opening, disp_close)
     return _Closed(plan, steps, contacts, measured)
 
 

@@ -31,13 +31,13 @@ from grasplens.sim.contacts import (
     finger_contacts_of,
     fingers_sank_through_of,
     trial_views,
-    visual_metrics,
 )
 from grasplens.sim.protocol import (
     CHECK_EVERY,
     DIVERGED_SPEED,
     STOP_SPEED,
     TrialResult,
+    closing_measures,
     dropped_result,
     failure_result,
     hold_verdict,
@@ -442,15 +442,9 @@ class WarpTrials(Generic[K]):
         disp_close = float(np.linalg.norm(s["qpos"][w, oq : oq + 3] - self._qpos0[oq : oq + 3]))
         pos_now, rot_now = self._object_pose(w, s)
         touching = finger_contacts_of(v, contacts, pos_now, rot_now)
-        measured = dict(
-            **visual_metrics(scene, touching, pos_now, rot_now, com_world=s["xipos"][w]),
-            contact_pos=touching.pos_obj,
-            contact_normal=touching.normal_obj,
-            contact_force=touching.force,
-            contact_finger=touching.finger,
-            finger_opening_cmd=plan.opening_cmd,
-            finger_opening=scene.gripper.opening(s["qpos"][w, scene.joint_qpos]),
-            disp_close=disp_close,
+        opening = scene.gripper.opening(s["qpos"][w, scene.joint_qpos])
+        measured = closing_measures(
+            scene, plan, touching, pos_now, rot_now, opening, disp_close, s["xipos"][w]
         )
         if len(touching.finger) == 0:
             return missed_result(measured, self._sim_time(w), steps)
