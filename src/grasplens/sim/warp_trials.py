@@ -257,17 +257,19 @@ class WarpTrials(Generic[K]):
         self._close_steps = np.zeros(n, dtype=np.int64)
         self._fill(list(range(n)), pending)
         while (self._phase != _IDLE).any():
-            self._set_ctrl()
             start = time.perf_counter()
+            self._set_ctrl()
             self._step_chunk()
             state = self._read()
             active = np.flatnonzero(self._phase != _IDLE)
-            self._wall[active] += (time.perf_counter() - start) / len(active)
             self._check_overflow()
             self._phase_steps[active] += self.chunk
             ended = self._advance(active, state)
+            # A trial's wall time: its share of each chunk it took part in, checks included.
+            self._wall[active] += (time.perf_counter() - start) / len(active)
             for w, result in ended:
                 result.wall_time = float(self._wall[w])
+                self._closed.pop(w, None)
                 yield self._keys[w], result
             if ended:
                 self._fill([w for w, _ in ended], pending)
