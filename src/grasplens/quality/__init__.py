@@ -18,9 +18,10 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 # Also the name of a submodule: bound now, since importing that submodule (which the package's
-# own modules do) would set the attribute to the module instead.
-from grasplens.quality.annotations import annotation_schema
-from grasplens.quality.visual import finger_centroids
+# own modules do) would set the attribute to the module instead. Each is defined in the
+# submodule of its name (annotations and visual re-export them).
+from grasplens.quality.annotation_schema import annotation_schema
+from grasplens.quality.finger_centroids import finger_centroids
 
 if TYPE_CHECKING:
     from grasplens.quality.analytic import (
