@@ -55,7 +55,7 @@ def hypothesis_pool(context: str, size: int, seed: int = 0):
     start, block = 0, 4096
     while len(pool) < size and start < 100 * size:
         ids = np.arange(start, start + block)
-        s = screen(scene, obj.mesh, preshape, seed, ids, sampler)
+        s = screen(scene, obj.surface, preshape, seed, ids, sampler)
         for i, rejected in enumerate(s.results):
             pos, quat = s.pos_world[i], s.quat_world[i]
             if rejected is None and open_gripper_collision(scene, pos, quat, preshape) is None:

@@ -28,7 +28,7 @@ def _scene_and_poses(obj: str, context: str, gripper: str = "parallel_jaw", n: i
     scene = plan.build_scene(0, plan.contexts[0].name)
     preshape = plan.preshapes[0]
     hypotheses = plan.make_sampler(scene.pose_world_obj).sample(
-        plan.objects[0].mesh, 3, np.arange(n)
+        plan.objects[0].surface, 3, np.arange(n)
     )
     pos, quat = tcp_in_world(scene, hypotheses.pos, hypotheses.quat)
     free = [i for i in range(n) if open_gripper_collision(scene, pos[i], quat[i], preshape) is None]

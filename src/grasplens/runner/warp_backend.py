@@ -134,7 +134,7 @@ def _start(plan: RunPlan, scene: Scene, task: BatchTask) -> _Open:
     what is left (None results) goes to the worlds."""
     obj = plan.objects[task.object_index]
     screened = screen(
-        scene, obj.mesh, task.preshape, plan.config.seed, np.array(task.ids),
+        scene, obj.surface, task.preshape, plan.config.seed, np.array(task.ids),
         plan.make_sampler(scene.pose_world_obj),
     )  # fmt: skip
     results = list(screened.results)
