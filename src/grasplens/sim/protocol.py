@@ -25,7 +25,7 @@ from grasplens.sim.contacts import (
     visual_metrics,
 )
 from grasplens.sim.grip import grip_squeeze, squeeze
-from grasplens.sim.scene import Scene
+from grasplens.sim.scene import Scene, free_joint_qpos
 from grasplens.sim.scene_cache import TrialPlan
 
 __all__ = [
@@ -111,8 +111,6 @@ def initial_qpos(scene: Scene, preshape: str) -> np.ndarray:
 
     Cached per preshape in the scene and shared by every trial, so it is read-only.
     """
-    from grasplens.sim.scene import free_joint_qpos
-
     cached = scene.cache.qpos0
     if preshape not in cached:
         qpos = scene.model.qpos0.copy()
