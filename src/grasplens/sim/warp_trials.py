@@ -25,6 +25,7 @@ from typing import Any, Generic, TypeVar
 import numpy as np
 
 from grasplens.errors import ConfigError, SimulationError
+from grasplens.geometry.se3 import quat_to_matrix
 from grasplens.sim.contacts import (
     ContactArrays,
     FingerContacts,
@@ -164,6 +165,10 @@ class WarpTrials(Generic[K]):
             self.model = _put_model(scene, nworld)
             self.data = mjw.make_data(scene.model, nworld=nworld, nconmax=nconmax, njmax=njmax)
         self._graph: Any = None
+        # Overflows that make results wrong; not the solver using all its iterations (CPU
+        # MuJoCo stops there too, without a warning).
+        kind = mjw.OverflowType
+        self._overflows = int(kind.ALL & ~(kind.ITERATIONS | kind.LS_ITERATIONS))
         self._qpos0 = np.asarray(initial_qpos(scene, preshape), dtype=np.float32)
         self._body_pos = self.model.body_pos.numpy()
         self._body_quat = self.model.body_quat.numpy()
@@ -189,8 +194,7 @@ class WarpTrials(Generic[K]):
     def _check_overflow(self) -> None:
         """A SimulationError if any world ran out of room for contacts or constraints (their
         forces would be wrong): the capacities are sized from the scene, so this is a bug."""
-        flags = self.data.overflow.numpy()
-        bad = flags & int(self._mjw.OverflowType.ALL & ~self._solver_limits())
+        bad = self.data.overflow.numpy() & self._overflows
         if bad.any():
             names = self._mjw.OverflowType(int(np.bitwise_or.reduce(bad))).name
             raise SimulationError(
@@ -198,12 +202,6 @@ class WarpTrials(Generic[K]):
                 f", njmax={self.data.njmax}: the scene needs more contacts than grasplens "
                 "allotted; please report it with the object and gripper"
             )
-
-    def _solver_limits(self) -> int:
-        """Overflow flags that only say the solver used all its iterations (CPU MuJoCo stops
-        there too, without a warning)."""
-        kind = self._mjw.OverflowType
-        return int(kind.ITERATIONS | kind.LS_ITERATIONS)
 
     def _contacts(self, worlds: list[int], forces: bool) -> dict[int, ContactArrays]:
         """The contacts of ``worlds`` now, per world (normal forces if ``forces``). Only the
@@ -276,13 +274,12 @@ class WarpTrials(Generic[K]):
 
     def _read(self) -> dict[str, np.ndarray]:
         """What the protocol reads of every world after a chunk (only the bodies it needs)."""
-        d, tcp, obj = self.data, self.scene.tcp_body, self.scene.object_body
+        d, tcp = self.data, self.scene.tcp_body
         return {
             "qpos": d.qpos.numpy().astype(float),
             "qvel": d.qvel.numpy().astype(float),
             "xpos": d.xpos[:, tcp].numpy().astype(float),
             "xmat": d.xmat[:, tcp].numpy().astype(float),
-            "xipos": d.xipos[:, obj].numpy().astype(float),
         }
 
     def _set_ctrl(self) -> None:
@@ -341,7 +338,7 @@ class WarpTrials(Generic[K]):
         top = np.where(finite, speed.max(axis=1, initial=0.0), np.inf)
         bad = ~finite | (top > DIVERGED_SPEED)
         ended: list[tuple[int, TrialResult]] = [
-            (w, self._failure(w, _failure_reason(fastest), s))
+            (w, self._failure(w, _failure_reason(fastest)))
             for w, fastest in zip(checked[bad].tolist(), top[bad].tolist(), strict=True)
         ]
         ok = checked[~bad]
@@ -353,7 +350,9 @@ class WarpTrials(Generic[K]):
             (steps[closing] >= plan.min_close) & (fingers < STOP_SPEED)
         )
         stopped = closing[done].tolist()
-        contacts = self._contacts(stopped, forces=True) if stopped else {}
+        if stopped:  # their contacts with normal forces, and the centres of mass (Q2)
+            contacts = self._contacts(stopped, forces=True)
+            s["xipos"] = self.data.xipos[:, scene.object_body].numpy().astype(float)
         for w in stopped:
             result = self._end_close(w, contacts[w], s, rel[w])
             if result is not None:
@@ -424,10 +423,10 @@ class WarpTrials(Generic[K]):
         """World ``w``'s object frame: position (3,) and rotation matrix (3, 3)."""
         oq = self.scene.object_qpos
         q = s["qpos"][w, oq : oq + 7]
-        rot = _quat_to_matrix(q[3:] / np.linalg.norm(q[3:]))
+        rot = quat_to_matrix(q[3:] / np.linalg.norm(q[3:]))
         return q[:3] - rot @ self.scene.com_obj, rot
 
-    def _failure(self, w: int, reason: str, s: dict[str, np.ndarray]) -> TrialResult:
+    def _failure(self, w: int, reason: str) -> TrialResult:
         return failure_result(self.scene, reason, self._sim_time(w))
 
     def _end_close(
@@ -439,7 +438,7 @@ class WarpTrials(Generic[K]):
         steps = int(self._phase_steps[w])
         sank = fingers_sank_through_of(v, contacts)
         if sank is not None:
-            return self._failure(w, sank_reason(sank), s)
+            return self._failure(w, sank_reason(sank))
         oq = scene.object_qpos
         disp_close = float(np.linalg.norm(s["qpos"][w, oq : oq + 3] - self._qpos0[oq : oq + 3]))
         pos_now, rot_now = self._object_pose(w, s)
@@ -469,18 +468,6 @@ class WarpTrials(Generic[K]):
             self.scene, plan, closed, held, disp_lift, measured, self._sim_time(w),
             self._total_steps(w),
         )  # fmt: skip
-
-
-def _quat_to_matrix(q: np.ndarray) -> np.ndarray:
-    """Rotation matrix (3, 3) of a unit quaternion wxyz."""
-    w, x, y, z = q.tolist()
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
 
 
 def _failure_reason(fastest: float) -> str:
