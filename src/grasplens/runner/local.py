@@ -273,12 +273,20 @@ def simulate(
     return RunStats(total, done, skipped, time.perf_counter() - start, outcomes, peak)
 
 
+_CPU_PHYSICS = "mujoco"  # the engine of a backend that names none (local, ray)
+
+
+def _physics(execute_tasks: Backend) -> str:
+    """The physics engine a backend simulates with (its ``physics``, else CPU MuJoCo)."""
+    return str(getattr(execute_tasks, "physics", _CPU_PHYSICS))
+
+
 def _config_of(plan: RunPlan, execute_tasks: Backend) -> dict:
     """run.json's configuration: the plan's, and the physics engine when it is not CPU MuJoCo
     (a backend's ``physics``), so that a resume with another engine is refused by name."""
     config = plan.config_dict()
-    physics = getattr(execute_tasks, "physics", "mujoco")
-    if physics != "mujoco":
+    physics = _physics(execute_tasks)
+    if physics != _CPU_PHYSICS:
         config["physics"] = physics
     return config
 
@@ -297,7 +305,7 @@ def capped_workers(workers: int | None, *, local: bool = True) -> int | None:
 
 
 _ENGINES = {
-    "mujoco": "CPU MuJoCo (--backend local or ray)",
+    _CPU_PHYSICS: "CPU MuJoCo (--backend local or ray)",
     "mujoco_warp": "MuJoCo Warp (--backend warp)",
 }
 
@@ -309,8 +317,8 @@ def _check_engine(out: Path, execute_tasks: Backend) -> None:
 
     if not (out / "run.json").is_file():
         return
-    stored = read_run_config(out).get("physics", "mujoco")
-    new = getattr(execute_tasks, "physics", "mujoco")
+    stored = read_run_config(out).get("physics", _CPU_PHYSICS)
+    new = _physics(execute_tasks)
     if stored != new:
         raise ConfigError(
             f"{str(out)!r} was simulated with {_ENGINES.get(stored, stored)}; resume it with the "
