@@ -1,4 +1,5 @@
-"""Is a value a number? The one check every boundary that reads user settings uses.
+"""Is a value a number? The one check every boundary that reads user settings uses, and the one
+spelling of a value that is not defined.
 
 A setting from a TOML file, a JSON document or a Python caller is a number when it is an int or
 float (or a NumPy integer or floating scalar), never a bool (``True`` is an ``int`` in Python,
@@ -12,7 +13,12 @@ from typing import Any, TypeGuard
 
 import numpy as np
 
-__all__ = ["is_finite_number", "is_number"]
+__all__ = ["UNDEFINED", "is_finite_number", "is_number"]
+
+#: How every text table and CLI line prints a value that is not defined (an MCC whose
+#: confusion matrix has an empty row, a success rate of no trials): one spelling everywhere.
+#: JSON writes null and CSV an empty field instead.
+UNDEFINED = "n/a"
 
 
 def is_number(value: object) -> TypeGuard[int | float | np.integer[Any] | np.floating[Any]]:

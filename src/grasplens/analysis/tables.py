@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from grasplens._files import write_atomic
+from grasplens._numbers import UNDEFINED
 from grasplens.analysis.transfer import (
     GROUP_COLUMNS,
     _check_columns,
@@ -45,7 +46,6 @@ __all__ = [
     "transfer_tables",
 ]
 
-UNDEFINED = "-"
 #: The ``kind`` of :func:`to_markdown` that prints a flat frame as it is.
 FLAT = "flat"
 
@@ -57,7 +57,7 @@ RATE_COLUMNS: tuple[str, ...] = ("without collisions", "with collisions")
 
 
 def _is_undefined(value: Any) -> bool:
-    """None, NaN and pandas.NA: the values printed as ``-`` and written as JSON null."""
+    """None, NaN and pandas.NA: the values printed as :data:`UNDEFINED` and written as JSON null."""
     import pandas as pd
 
     return value is None or bool(pd.isna(value))
@@ -108,7 +108,7 @@ def success_table(df: pd.DataFrame, source: str | None = None) -> pd.DataFrame:
     "without collisions" = successes / trials that were simulated (neither ``collision`` nor
     ``object_collision``); "with collisions" = successes / all trials, colliding ones included
     (both colliding outcomes, as in the paper, whose free-float column can only have collisions
-    with the object). Same definitions as :func:`grasplens.database.summary`. NaN (printed ``-``)
+    with the object). Same definitions as :func:`grasplens.database.summary`. NaN (printed ``n/a``)
     when a denominator is zero. Percent, 0-100.
 
     Rows: (object, context), the ``source`` context first when given, the others sorted.
@@ -268,7 +268,7 @@ def mcc_table(
 ) -> pd.DataFrame:
     """Seed 001's Table 4: MCC per (object, target) row and (gripper, preshape) column.
 
-    Float; NaN where the MCC is undefined (printed ``-``, null in JSON).
+    Float; NaN where the MCC is undefined (printed ``n/a``, null in JSON).
     """
     flat = transfer_table(df, source, targets, sim_failure=sim_failure)
     return _per_cell(flat, "mcc", "mcc", source)

@@ -14,6 +14,7 @@ from __future__ import annotations
 import functools
 import importlib
 import json
+import signal
 import time
 import warnings
 from collections.abc import Callable
@@ -40,6 +41,7 @@ __all__ = [
     "echo_json",
     "main",
     "one_line_warning",
+    "progress_option",
     "shows_database_warnings",
 ]
 
@@ -134,6 +136,14 @@ CONTEXT_HELP = (
 
 #: ``--context`` of the commands that simulate: the contexts of a run (repeatable).
 contexts_option = click.option("--context", "contexts", multiple=True, help=CONTEXT_HELP)
+
+#: ``--progress/--no-progress`` of every command that can run for seconds: a bar on stderr.
+progress_option = click.option(
+    "--progress/--no-progress",
+    default=True,
+    show_default=True,
+    help="Show a progress bar on stderr.",
+)
 
 #: ``--context`` of the commands that read stored trials: keep one context's trials.
 context_filter_option = click.option(
@@ -274,6 +284,21 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the console script; returns the exit status."""
     # A warning is one line for a person, not Python's file:line and source excerpt.
     warnings.formatwarning = one_line_warning
+    # SIGTERM (a cluster's scheduler, `kill`) ends a run as Ctrl-C does: what was committed
+    # stays, and the user is told how to go on.
+    previous_sigterm = signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        return _run(argv)
+    finally:
+        signal.signal(signal.SIGTERM, previous_sigterm)
+
+
+def _interrupt(signum: int, frame: object) -> None:
+    """Turn SIGTERM into the KeyboardInterrupt a Ctrl-C raises."""
+    raise KeyboardInterrupt
+
+
+def _run(argv: list[str] | None) -> int:
     try:
         cli.main(args=argv, prog_name="grasplens", standalone_mode=False)
     except click.exceptions.Exit as exc:
@@ -284,7 +309,7 @@ def main(argv: list[str] | None = None) -> int:
     except GraspLensError as exc:
         click.echo(f"error: {exc}", err=True)
         return EXIT_ERROR
-    except (KeyboardInterrupt, click.Abort):  # click turns a Ctrl-C into Abort
+    except (KeyboardInterrupt, click.Abort):  # click turns a Ctrl-C into Abort; SIGTERM too
         click.echo("interrupted; rerun the same command to resume", err=True)
         return 130
     return 0
