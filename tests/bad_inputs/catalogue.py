@@ -9,7 +9,7 @@ from contextlib import redirect_stderr, redirect_stdout
 from dataclasses import dataclass, field
 from pathlib import Path
 
-__all__ = ["Case", "Outcome", "assert_refused", "expand", "run_case"]
+__all__ = ["Case", "Outcome", "assert_refused", "expand", "run_case", "small_database"]
 
 SHARED = Path(__file__).resolve().parents[3] / "shared"
 
@@ -38,9 +38,23 @@ class Outcome:
     err: str
 
 
+def small_database(folder: Path) -> Path:
+    """``{db}``: a finished grasp database of a built-in box, two contexts, 8 hypotheses each
+    (a few seconds to simulate); made once per test session by the ``database`` fixture."""
+    from grasplens.cli import main
+
+    code = main(["simulate", "box:0.05x0.05x0.05", "--context", "free_float", "--context",
+                 "table:0", "--hypotheses", "8", "--workers", "1", "--no-progress",
+                 "--out", str(folder)])  # fmt: skip
+    assert code == 0, f"could not build the catalogue's database in {folder}"
+    return folder
+
+
 def expand(text: str, tmp: Path, db: Path | None = None) -> str:
-    return text.replace("{tmp}", str(tmp)).replace("{db}", str(db or "")).replace(
-        "{shared}", str(SHARED)
+    return (
+        text.replace("{tmp}", str(tmp))
+        .replace("{db}", str(db or ""))
+        .replace("{shared}", str(SHARED))
     )
 
 

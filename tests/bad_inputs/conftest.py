@@ -10,3 +10,15 @@ spelled ``error: ...``, naming the fragments, no traceback, and nothing written 
 Each module here holds a list ``CASES`` and one parametrized test over it;
 ``bench/bad_inputs.py`` runs every module's cases and prints how many were handled.
 """
+
+from __future__ import annotations
+
+import pytest
+
+from tests.bad_inputs.catalogue import small_database
+
+
+@pytest.fixture(scope="session")
+def database(tmp_path_factory):
+    """The ``{db}`` of the cases: ``assert_refused(case, tmp_path, database)``."""
+    return small_database(tmp_path_factory.mktemp("catalogue") / "db")
