@@ -294,7 +294,7 @@ def test_unreadable_file_raises(tmp_path):
         (b'{"__loader__": ', "schema.json is not valid JSON: "),
         (b"\xff\xfe", "schema.json is not valid JSON: "),
         (b"[1, 2]", "schema.json holds no skops object"),
-        (b"[" * 100_000 + b"]" * 100_000, "schema.json is not valid JSON: "),
+        (b"[" * 100_000 + b"]" * 100_000, "schema.json nests arrays/objects 100,000 levels deep"),
     ],
     ids=["no-schema", "truncated-json", "not-utf8", "not-an-object", "nested-too-deep"],
 )
@@ -367,9 +367,7 @@ def test_unreadable_threshold_json_names_the_file(broken, tmp_path):
         path.mkdir()
     else:
         path.write_text('{"format": ')
-    with pytest.raises(
-        LearnError, match=re.escape(f"cannot read metric-sum classifier JSON '{path}': ")
-    ):
+    with pytest.raises(LearnError, match=re.escape(f"metric-sum classifier JSON '{path}' ")):
         load_model(path)
 
 
@@ -410,3 +408,84 @@ def test_a_save_that_fails_mid_write_keeps_the_previous_model_whole(name, data, 
     assert f"'{path}'" in child.stdout and "File too large" in child.stdout
     assert path.read_bytes() == before
     assert [p.name for p in tmp_path.iterdir()] == [name]  # the temp file was removed
+
+
+# ----------------------------------------------------------------- untrusted sizes (issue 22)
+def _zip_with(path, members):
+    with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED) as archive:
+        for name, data in members.items():
+            archive.writestr(name, data)
+    return path
+
+
+def test_a_schema_that_inflates_beyond_the_limit_is_refused_unparsed(tmp_path):
+    from grasplens.learn.limits import MAX_SCHEMA_BYTES
+
+    bomb = b"[" + b"{}," * (MAX_SCHEMA_BYTES // 3 + 1) + b"{}]"  # 16 MiB of {} in 16 KiB
+    path = _zip_with(tmp_path / "bomb.skops", {"schema.json": bomb})
+    assert path.stat().st_size < 100_000
+    with pytest.raises(LearnError) as err:
+        load_model(path)
+    message = str(err.value)
+    assert f"model file '{path}'" in message and "member 'schema.json'" in message
+    assert f"{len(bomb):,} bytes" in message and "MAX_SCHEMA_BYTES" in message
+    assert f"{MAX_SCHEMA_BYTES:,} bytes" in message
+
+
+def test_a_schema_of_millions_of_objects_within_the_size_limit_is_refused_unparsed(tmp_path):
+    from grasplens.learn.limits import MAX_JSON_CONTAINERS
+
+    schema = b'{"__loader__": "ObjectNode", "x": [' + b"{}," * MAX_JSON_CONTAINERS + b"{}]}"
+    path = _zip_with(tmp_path / "many.skops", {"schema.json": schema})
+    with pytest.raises(LearnError, match=r"holds 4,000,003 arrays/objects; expected at most"):
+        load_model(path)
+
+
+def test_an_archive_of_too_many_members_is_refused(tmp_path, monkeypatch):
+    import grasplens.learn.limits as limits
+
+    monkeypatch.setattr(limits, "MAX_ZIP_MEMBERS", 20)
+    path = _zip_with(tmp_path / "many.skops", {f"{i}.npy": b"" for i in range(21)})
+    with pytest.raises(LearnError, match=r"zip archive of 21 members; expected at most 20"):
+        load_model(path)
+
+
+@pytest.mark.parametrize("which", ["member", "total"])
+def test_an_array_member_beyond_the_limits_is_refused(which, tmp_path, monkeypatch):
+    import grasplens.learn.limits as limits
+
+    if which == "member":
+        monkeypatch.setattr(limits, "MAX_MEMBER_BYTES", 1000)
+        expected = r"member 'a\.npy' is 1,001 bytes uncompressed, .*MAX_MEMBER_BYTES"
+    else:
+        monkeypatch.setattr(limits, "MAX_UNCOMPRESSED_BYTES", 1500)
+        expected = r"its 3 members are 1,603 bytes \(1.57 KiB\) uncompressed.*UNCOMPRESSED_BYTES\)"
+    members = {"a.npy": b"0" * 1001, "b.npy": b"0" * 600, "schema.json": b"{}"}
+    with pytest.raises(LearnError, match=expected):
+        load_model(_zip_with(tmp_path / "big.skops", members))
+
+
+def test_a_model_file_larger_than_the_limit_is_refused_unread(tmp_path, monkeypatch):
+    import grasplens.learn.limits as limits
+    import grasplens.learn.persistence as persistence
+
+    monkeypatch.setattr(persistence, "MAX_MODEL_FILE_BYTES", 10)
+    path = tmp_path / "m.skops"
+    path.write_bytes(b"x" * 11)
+    with pytest.raises(LearnError, match=r"'.*m\.skops' is 11 bytes; expected at most 10 bytes"):
+        load_model(path)
+    assert limits.human_size(3 * 1024**2) == "3,145,728 bytes (3 MiB)"
+
+
+def test_a_threshold_json_larger_than_its_limit_is_refused_unread(tmp_path):
+    from grasplens.learn.persistence import MAX_THRESHOLD_JSON_BYTES
+
+    path = tmp_path / "threshold.json"
+    path.write_text("[" + " " * MAX_THRESHOLD_JSON_BYTES + "]")
+    with pytest.raises(LearnError, match=r"threshold\.json' is 1,048,578 bytes .*at most"):
+        load_model(path)
+
+
+def test_a_model_path_that_is_a_folder_says_so(tmp_path):
+    with pytest.raises(LearnError, match=r"is a folder; expected a \.skops or \.json file"):
+        load_model(tmp_path)

@@ -24,12 +24,21 @@ import skops.io as sio
 
 from grasplens._files import atomic_writer, write_atomic
 from grasplens.errors import LearnError
+from grasplens.learn.limits import (
+    MAX_MODEL_FILE_BYTES,
+    MAX_SCHEMA_BYTES,
+    check_file_size,
+    check_zip_members,
+    parse_json_limited,
+    read_json_limited,
+)
 from grasplens.learn.threshold import MetricSumClassifier
 
 __all__ = [
     "ALLOWED_NODES",
     "ALLOWED_TYPES",
     "JSON_FORMAT",
+    "MAX_THRESHOLD_JSON_BYTES",
     "load_model",
     "load_threshold_json",
     "model_file_nodes",
@@ -74,6 +83,8 @@ ALLOWED_NODES: Mapping[str, frozenset[str]] = MappingProxyType(
 #: Every class named in :data:`ALLOWED_NODES`: the exact list skops is told to trust.
 ALLOWED_TYPES: frozenset[str] = frozenset().union(*ALLOWED_NODES.values())
 JSON_FORMAT = "grasplens.metric_sum_classifier/1"
+#: Largest metric-sum classifier JSON read (``grasplens train`` writes about 1 KiB).
+MAX_THRESHOLD_JSON_BYTES = 1024**2
 _SCHEMA = "schema.json"
 
 
@@ -95,11 +106,41 @@ def save_model(model: Any, path: str | Path) -> Path:
 
 
 def _read_schema(path: Path, data: bytes) -> Any:
-    """The parsed ``schema.json`` of the skops file ``path`` whose bytes are ``data``."""
+    """The parsed ``schema.json`` of the skops file ``path`` whose bytes are ``data``.
+
+    The archive's members (count, uncompressed sizes) and ``schema.json``'s size, nesting and
+    number of arrays/objects are checked against :mod:`grasplens.learn.limits` before it is
+    parsed.
+    """
     expected = "expected a .skops file written by `grasplens train`"
     try:
-        with zipfile.ZipFile(io.BytesIO(data)) as archive:
-            raw = archive.read(_SCHEMA)
+        archive = zipfile.ZipFile(io.BytesIO(data))
+    except (zipfile.BadZipFile, OSError, EOFError, ValueError) as exc:
+        raise LearnError(
+            f"model file '{path}' is not a readable skops model file (not a zip archive: {exc}); "
+            f"{expected}"
+        ) from exc
+    with archive:
+        check_zip_members(path, archive, limits={_SCHEMA: (MAX_SCHEMA_BYTES, "MAX_SCHEMA_BYTES")})
+        raw = _read_member(path, archive, expected)
+    try:
+        schema = parse_json_limited(raw, _SCHEMA)
+    except LearnError as exc:
+        raise LearnError(
+            f"model file '{path}' is not a readable skops model file ({exc}); {expected}"
+        ) from exc
+    if not isinstance(schema, dict) or "__loader__" not in schema:
+        raise LearnError(
+            f"model file '{path}' is not a readable skops model file ({_SCHEMA} holds no skops "
+            f"object); {expected}"
+        )
+    return schema
+
+
+def _read_member(path: Path, archive: zipfile.ZipFile, expected: str) -> bytes:
+    """The bytes of ``schema.json`` in the skops file ``path``."""
+    try:
+        return archive.read(_SCHEMA)
     except zipfile.BadZipFile as exc:
         raise LearnError(
             f"model file '{path}' is not a readable skops model file (not a zip archive: {exc}); "
@@ -115,20 +156,6 @@ def _read_schema(path: Path, data: bytes) -> Any:
             f"model file '{path}' is not a readable skops model file (cannot read {_SCHEMA}: "
             f"{exc}); {expected}"
         ) from exc
-    try:
-        schema = json.loads(raw)
-    except (ValueError, RecursionError) as exc:  # JSONDecodeError and bad UTF-8 are ValueErrors
-        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise LearnError(
-            f"model file '{path}' is not a readable skops model file ({_SCHEMA} is not valid "
-            f"JSON: {reason}); {expected}"
-        ) from exc
-    if not isinstance(schema, dict) or "__loader__" not in schema:
-        raise LearnError(
-            f"model file '{path}' is not a readable skops model file ({_SCHEMA} holds no skops "
-            f"object); {expected}"
-        )
-    return schema
 
 
 def _schema_nodes(schema: Any) -> set[tuple[str, str]]:
@@ -175,8 +202,14 @@ def model_file_nodes(path: str | Path) -> frozenset[tuple[str, str]]:
 
 
 def _read_bytes(path: Path) -> bytes:
+    check_file_size(path, MAX_MODEL_FILE_BYTES, "MAX_MODEL_FILE_BYTES", "model file")
     try:
         return path.read_bytes()
+    except IsADirectoryError:
+        raise LearnError(
+            f"model file '{path}' is a folder; expected a .skops or .json file written by "
+            "`grasplens train`"
+        ) from None
     except OSError as exc:
         raise LearnError(
             f"cannot read model file '{path}': {exc.strerror or exc}; expected a .skops or .json "
@@ -286,10 +319,9 @@ def save_threshold_json(model: MetricSumClassifier, path: str | Path) -> Path:
 def load_threshold_json(path: str | Path) -> MetricSumClassifier:
     """Read a classifier written by :func:`save_threshold_json`."""
     path = Path(path)
-    try:
-        data = json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as exc:
-        raise LearnError(f"cannot read metric-sum classifier JSON '{path}': {exc}") from exc
+    data = read_json_limited(
+        path, MAX_THRESHOLD_JSON_BYTES, "MAX_THRESHOLD_JSON_BYTES", "metric-sum classifier JSON"
+    )
     try:
         return threshold_from_dict(data)
     except LearnError as exc:  # the document's own error does not know the file's name

@@ -1,0 +1,194 @@
+"""Limits on the model files grasplens reads from users, checked before anything is parsed.
+
+A model file may come from anyone: a colleague, a download, a crafted attachment. Before a
+byte of one is parsed, its size on disk, a zip archive's member count and each member's
+uncompressed size (from the archive's directory, which :mod:`zipfile` never reads past), and a
+JSON document's size, nesting and number of arrays/objects (a scan of its bytes) are checked
+against the constants below, each far beyond what ``grasplens train``, ``train-fnn`` or
+``plan-session`` write. A 204 kB skops file whose ``schema.json`` expands to 200 MB of ``{}``
+(a minute and 5.7 GB to parse) is refused in milliseconds, in one line naming the file, the
+member, its size and the limit. Not for checking what a file holds once parsed (see
+:mod:`grasplens.learn.persistence` and :mod:`grasplens.learn.fnn_files`).
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import zipfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from grasplens.errors import GraspLensError, LearnError
+
+__all__ = [
+    "MAX_JSON_CONTAINERS",
+    "MAX_JSON_NESTING",
+    "MAX_MEMBER_BYTES",
+    "MAX_MODEL_FILE_BYTES",
+    "MAX_SCHEMA_BYTES",
+    "MAX_UNCOMPRESSED_BYTES",
+    "MAX_ZIP_MEMBERS",
+    "check_file_size",
+    "check_zip_members",
+    "human_size",
+    "json_shape",
+    "parse_json_limited",
+    "read_json_limited",
+]
+
+#: Largest model file read (skops archive, model.pt): 2 GiB on disk.
+MAX_MODEL_FILE_BYTES = 2 * 1024**3
+#: Most members of a model's zip archive (a 100-tree random forest has about 500).
+MAX_ZIP_MEMBERS = 10_000
+#: Largest uncompressed member of a model's zip archive (one array): 1 GiB.
+MAX_MEMBER_BYTES = 1024**3
+#: Largest sum of the uncompressed members of a model's zip archive: 4 GiB.
+MAX_UNCOMPRESSED_BYTES = 4 * 1024**3
+#: Largest ``schema.json`` of a skops file: 16 MiB (a 100-tree random forest's is 1.5 MiB).
+MAX_SCHEMA_BYTES = 16 * 1024**2
+#: Deepest nesting of arrays/objects in a JSON model document (skops' SVC schema: 23).
+MAX_JSON_NESTING = 64
+#: Most arrays and objects in a JSON model document (a 100-tree forest's schema: about 6,000;
+#: a 10,000-trial plan-session's session.json: about 10^6).
+MAX_JSON_CONTAINERS = 4_000_000
+
+# A JSON string, escapes included (the unrolled form is linear, with no backtracking).
+_JSON_STRING = re.compile(rb'"[^"\\]*(?:\\.[^"\\]*)*"')
+
+
+def human_size(n: int, constant: str | None = None) -> str:
+    """``209,715,200 bytes (200 MiB)``: exact bytes and a rounded binary unit; with the name of
+    the limit ``constant``: ``16,777,216 bytes (16 MiB, MAX_SCHEMA_BYTES)``."""
+    notes = [constant] if constant else []
+    for unit, scale in (("GiB", 1024**3), ("MiB", 1024**2), ("KiB", 1024)):
+        if n >= scale:
+            notes.insert(0, f"{n / scale:.3g} {unit}")
+            break
+    return f"{n:,} bytes" + (f" ({', '.join(notes)})" if notes else "")
+
+
+def check_file_size(
+    path: Path, limit: int, constant: str, what: str, error: type[GraspLensError] = LearnError
+) -> int:
+    """The size of ``path`` in bytes; raise ``error`` naming the file, its size and ``limit``
+    (``constant`` is the limit's name) when it is larger. Unreadable files pass (their read
+    says why)."""
+    try:
+        size = path.stat().st_size
+    except OSError:
+        return 0
+    if size > limit:
+        raise error(
+            f"{what} '{path}' is {human_size(size)}; expected at most "
+            f"{human_size(limit, constant)}; not a file grasplens writes"
+        )
+    return size
+
+
+def check_zip_members(
+    path: Path,
+    archive: zipfile.ZipFile,
+    *,
+    what: str = "model file",
+    limits: dict[str, tuple[int, str]] | None = None,
+) -> None:
+    """Refuse ``archive`` (the zip file ``path``) when it has more than :data:`MAX_ZIP_MEMBERS`
+    members, a member larger than :data:`MAX_MEMBER_BYTES` uncompressed (or than the limit of
+    ``limits[name] = (limit, its constant's name)`` for a named member), or more than :data:`MAX_UNCOMPRESSED_BYTES` in all.
+
+    Only the archive's directory is read: the sizes it declares bound what :mod:`zipfile`
+    returns (a member that inflates beyond its declared size fails its CRC check).
+    """
+    limits = limits or {}
+    members = archive.infolist()
+    if len(members) > MAX_ZIP_MEMBERS:
+        raise LearnError(
+            f"{what} '{path}' is a zip archive of {len(members):,} members; expected at most "
+            f"{MAX_ZIP_MEMBERS:,} (MAX_ZIP_MEMBERS); not a file grasplens writes"
+        )
+    total = 0
+    for info in members:
+        limit, constant = limits.get(info.filename, (MAX_MEMBER_BYTES, "MAX_MEMBER_BYTES"))
+        if info.file_size > limit:
+            raise LearnError(
+                f"{what} '{path}': member '{info.filename}' is {human_size(info.file_size)} "
+                f"uncompressed, {info.compress_size:,} bytes in the archive; expected at "
+                f"most {human_size(limit, constant)}; not a file grasplens writes"
+            )
+        total += info.file_size
+    if total > MAX_UNCOMPRESSED_BYTES:
+        raise LearnError(
+            f"{what} '{path}': its {len(members):,} members are {human_size(total)} "
+            f"uncompressed; expected at most "
+            f"{human_size(MAX_UNCOMPRESSED_BYTES, 'MAX_UNCOMPRESSED_BYTES')}; not a file grasplens "
+            "writes"
+        )
+
+
+def json_shape(data: bytes) -> tuple[int, int]:
+    """(deepest nesting, number of arrays and objects) of the JSON text ``data``, from a scan of
+    its bytes (brackets inside strings do not count): what parsing it would build, known before
+    parsing it."""
+    code = np.frombuffer(_JSON_STRING.sub(b'""', data), dtype=np.uint8)
+    opening = (code == ord("[")) | (code == ord("{"))
+    closing = (code == ord("]")) | (code == ord("}"))
+    where = np.flatnonzero(opening | closing)
+    if len(where) == 0:
+        return 0, 0
+    depth = np.cumsum(np.where(opening[where], 1, -1))
+    return int(depth.max()), int(np.count_nonzero(opening))
+
+
+def parse_json_limited(
+    data: bytes, name: str, *, max_nesting: int = MAX_JSON_NESTING,
+    max_containers: int = MAX_JSON_CONTAINERS,
+) -> Any:  # fmt: skip
+    """Parse JSON ``data`` (named ``name`` in messages) after checking its nesting and its
+    number of arrays/objects.
+
+    Raises
+    ------
+    LearnError
+        Nested deeper than ``max_nesting``, more than ``max_containers`` arrays/objects, not
+        UTF-8 or not valid JSON.
+    """
+    depth, containers = json_shape(data)
+    if depth > max_nesting:
+        raise LearnError(
+            f"{name} nests arrays/objects {depth:,} levels deep; expected at most {max_nesting} "
+            "(MAX_JSON_NESTING)"
+        )
+    if containers > max_containers:
+        raise LearnError(
+            f"{name} holds {containers:,} arrays/objects; expected at most {max_containers:,} "
+            "(MAX_JSON_CONTAINERS)"
+        )
+    try:
+        return json.loads(data)
+    except (ValueError, RecursionError) as exc:  # JSONDecodeError and bad UTF-8 are ValueErrors
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise LearnError(f"{name} is not valid JSON: {reason}") from exc
+
+
+def read_json_limited(path: Path, limit: int, constant: str, what: str) -> Any:
+    """Read and parse the JSON file ``path`` (``what``: how messages name it) after checking its
+    size against ``limit`` (named ``constant``), then as :func:`parse_json_limited`.
+
+    Raises
+    ------
+    LearnError
+        The file is larger than ``limit``, cannot be read, or fails :func:`parse_json_limited`.
+    """
+    check_file_size(path, limit, constant, what)
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise LearnError(f"{what} '{path}' does not exist") from None
+    except IsADirectoryError:
+        raise LearnError(f"{what} '{path}' is a folder; expected a JSON file") from None
+    except OSError as exc:
+        raise LearnError(f"cannot read {what} '{path}': {exc.strerror or exc}") from exc
+    return parse_json_limited(data, f"{what} '{path}'")
