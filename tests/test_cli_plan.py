@@ -125,7 +125,7 @@ def test_a_missing_cloud_and_a_bad_model_are_one_line_errors(tmp_path, capsys):
     np.save(path, np.random.default_rng(0).uniform(size=(50, 3)))
     (tmp_path / "m.json").write_text("{not json")
     assert main(["plan", str(path), "--lssvm", str(tmp_path / "m.json")]) == 1
-    assert "is not readable JSON" in capsys.readouterr().err
+    assert "is not valid JSON" in capsys.readouterr().err
     assert main(["plan", str(path), "--lssvm", str(tmp_path / "missing.json")]) == 1
     assert "does not exist; expected the lssvm.json (or session.json)" in capsys.readouterr().err
 

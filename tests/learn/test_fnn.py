@@ -305,3 +305,23 @@ def test_save_into_a_file_path_is_a_learn_error(fitted, tmp_path: Path) -> None:
     (tmp_path / "file").write_text("x")
     with pytest.raises(LearnError, match="cannot save the network to"):
         save_fnn(fitted, tmp_path / "file")
+
+
+def test_a_model_json_beyond_its_limit_is_refused_unread(saved, monkeypatch) -> None:
+    import grasplens.learn.fnn_files as fnn_files
+
+    monkeypatch.setattr(fnn_files, "MAX_FNN_JSON_BYTES", 100)
+    size = (saved / MODEL_JSON).stat().st_size
+    with pytest.raises(LearnError, match=rf"model.json' is {size:,} bytes .*at most 100 bytes"):
+        load_fnn(saved)
+
+
+def test_weights_whose_archive_inflates_beyond_the_limit_are_refused_unread(
+    saved, monkeypatch
+) -> None:
+    import grasplens.learn.limits as limits
+
+    monkeypatch.setattr(limits, "MAX_MEMBER_BYTES", 100)
+    with pytest.raises(LearnError, match=r"network weights '.*model.pt': member '.*' is [\d,]+ "
+                       r"bytes uncompressed.*MAX_MEMBER_BYTES"):  # fmt: skip
+        load_fnn(saved)

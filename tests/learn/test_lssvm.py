@@ -291,3 +291,25 @@ def test_from_dict_refuses_bad_files(sample):
 )
 def test_sklearn_estimator_contract(estimator, check):
     check(estimator)
+
+
+def test_load_lssvm_refuses_more_samples_than_the_refit_can_hold_before_refitting(tmp_path):
+    from grasplens.learn.lssvm import FORMAT, MAX_SAMPLES, load_lssvm
+
+    n = MAX_SAMPLES + 1
+    doc = {"format": FORMAT, "gamma": 1.0, "sigma": 1.0, "X": [[0.0]] * n, "y": [0.0] * n,
+           "alpha": [0.0] * n, "b": 0.0}  # fmt: skip
+    path = tmp_path / "lssvm.json"
+    path.write_text(json.dumps(doc))
+    with pytest.raises(LearnError, match=rf"'{path}': .* has 20,001 samples; expected at most"):
+        load_lssvm(path)  # refused before the 20,001 x 20,001 system is built
+
+
+def test_load_lssvm_refuses_a_file_beyond_its_size_limit_unread(tmp_path, monkeypatch):
+    import grasplens.learn.lssvm as lssvm
+
+    monkeypatch.setattr(lssvm, "MAX_LSSVM_JSON_BYTES", 10)
+    path = tmp_path / "lssvm.json"
+    path.write_text("[" * 20)
+    with pytest.raises(LearnError, match=r"LS-SVM model '.*' is 20 bytes; expected at most 10"):
+        lssvm.load_lssvm(path)

@@ -65,21 +65,9 @@ def _camera_pose(text: str | None) -> SE3 | None:
 def _read_lssvm(path: Path | None) -> LSSVMRegressor | None:
     if path is None:
         return None
-    from grasplens.errors import LearnError
-    from grasplens.learn.lssvm import LSSVMRegressor
+    from grasplens.learn.lssvm import load_lssvm
 
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise LearnError(
-            f"LS-SVM model {str(path)!r} does not exist; expected the lssvm.json (or "
-            "session.json) that `grasplens plan-session --out` writes"
-        ) from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise LearnError(f"LS-SVM model {str(path)!r} is not readable JSON: {exc}") from exc
-    if isinstance(data, dict) and isinstance(data.get("model"), dict):  # a session.json
-        data = data["model"]
-    return LSSVMRegressor.from_dict(data)
+    return load_lssvm(path)
 
 
 def _input_cloud(

@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 import pickle
 import warnings
+import zipfile
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -24,12 +25,21 @@ from grasplens._files import atomic_writer, write_atomic
 from grasplens.errors import LearnError
 from grasplens.learn.fnn import FNNClassifier, _expected_shapes, _network, import_torch
 from grasplens.learn.fnn_data import FNN_FEATURES, NUMERIC_FEATURES, OBJECT_TYPES
+from grasplens.learn.limits import (
+    MAX_MODEL_FILE_BYTES,
+    check_file_size,
+    check_zip_members,
+    parse_json_limited,
+)
 
-__all__ = ["FNN_FORMAT", "MODEL_JSON", "MODEL_PT", "load_fnn", "save_fnn"]
+__all__ = ["FNN_FORMAT", "MAX_FNN_JSON_BYTES", "MODEL_JSON", "MODEL_PT", "load_fnn", "save_fnn"]
 
 MODEL_PT = "model.pt"
 MODEL_JSON = "model.json"
 FNN_FORMAT = "grasplens.fnn/1"
+#: Largest model.json read: 64 MiB (its loss history for 10^6 epochs is about 40 MiB; the
+#: paper's 1000 epochs write 50 KiB).
+MAX_FNN_JSON_BYTES = 64 * 1024**2
 
 
 def save_fnn(model: FNNClassifier, directory: str | Path) -> Path:
@@ -117,15 +127,13 @@ def _numbers_field(document: Mapping[str, Any], path: Path, key: str, n: int) ->
 
 
 def _read_document(path: Path) -> dict[str, Any]:
+    expected = "expected a model folder written by `grasplens train-fnn`"
+    check_file_size(path, MAX_FNN_JSON_BYTES, "MAX_FNN_JSON_BYTES", "model document")
     try:
-        document = json.loads(path.read_text(encoding="utf-8"))
+        data = path.read_bytes()
     except OSError as exc:
-        raise LearnError(
-            f"cannot read '{path}': {exc.strerror or exc}; expected a model folder written by "
-            "`grasplens train-fnn`"
-        ) from exc
-    except ValueError as exc:
-        raise LearnError(f"'{path}' is not valid JSON: {exc}") from exc
+        raise LearnError(f"cannot read '{path}': {exc.strerror or exc}; {expected}") from exc
+    document = parse_json_limited(data, f"'{path}'")
     if not isinstance(document, dict) or document.get("format") != FNN_FORMAT:
         found = document.get("format") if isinstance(document, dict) else type(document).__name__
         raise LearnError(f"'{path}' has format {found!r}; expected {FNN_FORMAT!r}")
@@ -144,7 +152,28 @@ def _unpickler_reason(exc: Exception) -> str:
     return f"weights-only unpickler: {lines[0].split('. ')[0]}" if found and lines else "refused"
 
 
+def _check_archive(path: Path) -> None:
+    """Refuse ``model.pt`` before torch reads it when it is larger than
+    :data:`~grasplens.learn.limits.MAX_MODEL_FILE_BYTES` or, as the zip archive ``torch.save``
+    writes, has too many or too large members (torch would inflate them into memory)."""
+    check_file_size(path, MAX_MODEL_FILE_BYTES, "MAX_MODEL_FILE_BYTES", "network weights")
+    try:
+        is_zip = zipfile.is_zipfile(path)
+    except OSError:
+        return  # torch.load says why it cannot be read
+    if not is_zip:
+        return
+    try:
+        with zipfile.ZipFile(path) as archive:
+            check_zip_members(path, archive, what="network weights")
+    except (zipfile.BadZipFile, OSError, EOFError) as exc:
+        raise LearnError(
+            f"cannot read '{path}': {exc}; expected a state_dict written by `grasplens train-fnn`"
+        ) from exc
+
+
 def _read_state(path: Path, torch: Any, hidden_units: int) -> dict[str, Any]:
+    _check_archive(path)
     try:
         with warnings.catch_warnings():  # torch's note on a foreign pickle protocol; refused below
             warnings.filterwarnings("ignore", message="Detected pickle protocol")

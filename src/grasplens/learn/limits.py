@@ -97,7 +97,8 @@ def check_zip_members(
 ) -> None:
     """Refuse ``archive`` (the zip file ``path``) when it has more than :data:`MAX_ZIP_MEMBERS`
     members, a member larger than :data:`MAX_MEMBER_BYTES` uncompressed (or than the limit of
-    ``limits[name] = (limit, its constant's name)`` for a named member), or more than :data:`MAX_UNCOMPRESSED_BYTES` in all.
+    ``limits[name] = (limit, its constant's name)`` for a named member), or more than
+    :data:`MAX_UNCOMPRESSED_BYTES` in all.
 
     Only the archive's directory is read: the sizes it declares bound what :mod:`zipfile`
     returns (a member that inflates beyond its declared size fails its CRC check).

@@ -16,6 +16,7 @@ large n (memory and time grow as n² per update), not a classifier, no sparse ap
 from __future__ import annotations
 
 import warnings
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -27,14 +28,27 @@ from sklearn.exceptions import DataConversionWarning, NotFittedError
 from sklearn.utils.validation import validate_data
 
 from grasplens.errors import LearnError
+from grasplens.learn.limits import read_json_limited
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
-__all__ = ["FORMAT", "LSSVMNotFittedError", "LSSVMRegressor", "rbf_kernel"]
+__all__ = [
+    "FORMAT",
+    "MAX_LSSVM_JSON_BYTES",
+    "MAX_SAMPLES",
+    "LSSVMNotFittedError",
+    "LSSVMRegressor",
+    "load_lssvm",
+    "rbf_kernel",
+]
 
 #: ``to_dict()["format"]``; ``from_dict`` refuses any other value.
 FORMAT = "grasplens.lssvm/1"
+#: Most samples ``from_dict`` refits on: H and its inverse are n x n (20,000: 3.2 GB each).
+MAX_SAMPLES = 20_000
+#: Largest lssvm.json or session.json :func:`load_lssvm` reads: 256 MiB.
+MAX_LSSVM_JSON_BYTES = 256 * 1024**2
 
 
 class LSSVMNotFittedError(LearnError, NotFittedError):
@@ -402,6 +416,11 @@ class LSSVMRegressor(RegressorMixin, BaseEstimator):
                     f"{ndim} dimensions"
                 )
         n = arrays["X"].shape[0]
+        if n > MAX_SAMPLES:
+            raise LearnError(
+                f"saved LSSVMRegressor has {n:,} samples; expected at most {MAX_SAMPLES:,} "
+                "(MAX_SAMPLES: the refit holds two n x n matrices)"
+            )
         for key in ("y", "alpha"):
             if arrays[key].shape != (n,):
                 raise LearnError(
@@ -420,3 +439,33 @@ class LSSVMRegressor(RegressorMixin, BaseEstimator):
                 "own X, y, gamma, sigma; the file was altered or mixed up: re-save the model"
             )
         return model
+
+
+def load_lssvm(path: str | Path) -> LSSVMRegressor:
+    """The model of an ``lssvm.json`` (``to_dict()`` as JSON) or of the ``model`` of a
+    ``session.json``, both written by ``grasplens plan-session --out``.
+
+    The file's size (:data:`MAX_LSSVM_JSON_BYTES`), nesting and number of arrays/objects are
+    checked before it is parsed (:mod:`grasplens.learn.limits`).
+
+    Raises
+    ------
+    LearnError
+        The file is missing, too large, not JSON, or not a saved model (see :meth:`from_dict`).
+    """
+    path = Path(path)
+    expected = (
+        "expected the lssvm.json (or session.json) that `grasplens plan-session --out` writes"
+    )
+    if not path.exists():
+        raise LearnError(f"LS-SVM model '{path}' does not exist; {expected}")
+    try:
+        data = read_json_limited(path, MAX_LSSVM_JSON_BYTES, "MAX_LSSVM_JSON_BYTES", "LS-SVM model")
+    except LearnError as exc:
+        raise LearnError(f"{exc}; {expected}") from exc
+    if isinstance(data, dict) and isinstance(data.get("model"), dict):  # a session.json
+        data = data["model"]
+    try:
+        return LSSVMRegressor.from_dict(data)
+    except LearnError as exc:  # the document's own error does not know the file's name
+        raise LearnError(f"LS-SVM model '{path}': {exc}") from exc

@@ -410,13 +410,15 @@ _BUILDERS: dict[str, _Builder] = {
         _planar("triangle"),
         (),
         "",
-        "flat right triangle, legs 10 x 7 cm, 12 mm thick, 21 g (seed 000)",
+        'flat right triangle, legs 10 x 7 cm, 12 mm thick, 21 g (the paper "Soft-gripper '
+        'visual metrics")',
     ),
     "star": _Builder(
         _planar("star"),
         (),
         "",
-        "flat five-pointed star, 12 cm across, 12 mm thick, 26.5 g (seed 000)",
+        'flat five-pointed star, 12 cm across, 12 mm thick, 26.5 g (the paper "Soft-gripper '
+        'visual metrics")',
     ),
     "blob": _Builder(
         _planar("blob"), (), "", "flat concave heptagon with a deep bay, ~10 cm, 12 mm thick, 36 g"

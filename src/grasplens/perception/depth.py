@@ -27,6 +27,7 @@ from grasplens.perception.clouds import PerceptionError
 
 __all__ = [
     "DEPTH_PNG_SCALE",
+    "MAX_PARAMETER_JSON_BYTES",
     "Intrinsics",
     "depth_to_cloud",
     "read_depth_png",
@@ -37,6 +38,8 @@ __all__ = [
 #: m per unit of a 16-bit depth PNG: millimetres, as most RGB-D cameras and datasets store it.
 DEPTH_PNG_SCALE = 0.001
 _INTRINSIC_KEYS = ("fx", "fy", "cx", "cy")
+#: Largest intrinsics or stereo calibration file read (a few numbers: 64 KiB is generous).
+MAX_PARAMETER_JSON_BYTES = 64 * 1024
 
 
 def _positive(value: object, name: str, unit: str) -> float:
@@ -196,13 +199,25 @@ def _read_json_object(
     and ``optional``; a PerceptionError names ``what`` and the file otherwise."""
     expected = ", ".join(required) + (f" and optionally {', '.join(optional)}" if optional else "")
     try:
+        size = file.stat().st_size if file.is_file() else 0
+    except OSError:
+        size = 0  # the read below says why
+    if size > MAX_PARAMETER_JSON_BYTES:  # a handful of numbers: refused unread
+        raise PerceptionError(
+            f"{what} {str(file)!r} is {size:,} bytes; expected a small JSON object like "
+            f"{example} (at most {MAX_PARAMETER_JSON_BYTES:,} bytes, MAX_PARAMETER_JSON_BYTES)"
+        )
+    if file.is_dir():
+        raise PerceptionError(f"{what} {str(file)!r} is a folder; expected a JSON file")
+    try:
         data = json.loads(file.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise PerceptionError(
             f"{what} {str(file)!r} does not exist; expected JSON with {', '.join(required)}"
         ) from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise PerceptionError(f"{what} {str(file)!r} is not readable JSON: {exc}") from exc
+    except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise PerceptionError(f"{what} {str(file)!r} is not readable JSON: {reason}") from exc
     if not isinstance(data, dict):
         raise PerceptionError(
             f"{what} {str(file)!r} holds a {type(data).__name__}; expected an object like {example}"
