@@ -31,7 +31,8 @@ from grasplens.sim.batch import BatchTask, Screened, screen, trial_table
 from grasplens.sim.protocol import TrialResult, collision_result
 from grasplens.sim.scene import Scene
 from grasplens.sim.trial import open_gripper_collision
-from grasplens.sim.warp_trials import WarpTrials, default_nworld, import_warp, warp_versions
+from grasplens.sim.warp_import import import_warp, warp_versions
+from grasplens.sim.warp_trials import WarpTrials, default_nworld
 
 __all__ = ["PHYSICS", "WarpBackend"]
 

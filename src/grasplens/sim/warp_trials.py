@@ -50,15 +50,9 @@ from grasplens.sim.protocol import (
     trial_plan,
 )
 from grasplens.sim.scene import Scene
+from grasplens.sim.warp_import import import_warp, warp_versions
 
-__all__ = [
-    "CPU_NWORLD",
-    "WarpTrials",
-    "check_pair",
-    "default_nworld",
-    "import_warp",
-    "warp_versions",
-]
+__all__ = ["CPU_NWORLD", "WarpTrials", "default_nworld", "import_warp", "warp_versions"]
 
 CPU_NWORLD = 256  # worlds on Warp's CPU device (2 cores here: 16 trials/s with 64, 35 with 256)
 MAX_NWORLD = 32768  # the default's ceiling on a GPU: beyond it a chunk's host work dominates
@@ -66,48 +60,6 @@ _IDLE_HEIGHT = 10.0  # m: how far above its start pose an idle world's gripper w
 _MEMORY_SHARE = 0.5  # of the GPU's free memory the default nworld may take
 # A trial's phases, per world.
 _IDLE, _CLOSE, _LIFT, _HOLD, _SHAKE = range(5)
-_INSTALL = "pip install 'grasplens[gpu]' (MuJoCo Warp and NVIDIA Warp)"
-# MuJoCo Warp reads MuJoCo's model structs field by field, so each mujoco-warp release series goes
-# with the mujoco series of the same number (mujoco-warp 4.0 with mujoco 4.2 fails on a renamed
-# field, nefm0dof). The pair grasplens[gpu] installs; a user with another pair is told this one.
-_PAIR = "pip install 'mujoco>=4.0,<4.1' 'mujoco-warp>=4.0,<4.1'"
-
-
-def import_warp() -> tuple[Any, Any]:
-    """(warp, mujoco_warp), imported quietly; a ConfigError saying how to install them."""
-    try:
-        import warp as wp
-
-        wp.config.quiet = True  # before anything initialises Warp: no banner on stdout
-        wp.config.log_level = wp.LOG_WARNING  # nor a line per compiled or cached module
-        import mujoco_warp as mjw
-    except ImportError as exc:
-        raise ConfigError(f"the warp backend needs MuJoCo Warp ({exc}); {_INSTALL}") from exc
-    import mujoco
-
-    check_pair(str(mujoco.__version__), str(mjw.__version__))
-    return wp, mjw
-
-
-def check_pair(mujoco_version: str, mujoco_warp_version: str) -> None:
-    """A ConfigError unless mujoco and mujoco-warp are of one release series (``4.0.x`` with
-    ``4.0.y``), saying which versions to install; checked before any model reaches Warp."""
-
-    def series(version: str) -> tuple[str, ...]:
-        return tuple(version.split(".")[:2])
-
-    if series(mujoco_version) != series(mujoco_warp_version):
-        raise ConfigError(
-            f"the warp backend needs mujoco and mujoco-warp of one release series; installed are "
-            f"mujoco {mujoco_version} and mujoco-warp {mujoco_warp_version}. Install the pair "
-            f"grasplens[gpu] is tested with: {_PAIR}"
-        )
-
-
-def warp_versions() -> dict[str, str]:
-    """The versions a database made with MuJoCo Warp records."""
-    wp, mjw = import_warp()
-    return {"mujoco_warp": str(mjw.__version__), "warp": str(wp.config.version)}
 
 
 def _put_model(scene: Scene, nworld: int) -> Any:
