@@ -98,6 +98,48 @@ def test_errors_are_one_line(capsys, simulated, tmp_path):
     assert "'npz' is not 'acronym'" in line
 
 
+CUBE_OBJ = "".join(f"v {x} {y} {z}\n" for z in (0, 0.04) for x, y in
+                   ((0, 0), (0.04, 0), (0.04, 0.04), (0, 0.04))) + "".join(
+    f"f {a} {b} {c}\n" for a, b, c in ((1, 3, 2), (1, 4, 3), (5, 6, 7), (5, 7, 8), (1, 2, 6),
+                                        (1, 6, 5), (2, 3, 7), (2, 7, 6), (3, 4, 8), (3, 8, 7),
+                                        (4, 1, 5), (4, 5, 8)))  # fmt: skip
+
+
+def test_objects_whose_names_differ_in_punctuation_get_one_file_each(capsys, tmp_path):
+    # "a b", "a-b" and "a:b" all became a-b_free_float.h5 before: two objects' grasps lost.
+    sizes = {"a b": 1.0, "a-b": 0.75, "a:b": 0.5}  # each cube its own size: its own poses
+    paths = []
+    for name, scale in sizes.items():
+        path = tmp_path / "meshes" / f"{name}.obj"
+        path.parent.mkdir(exist_ok=True)
+        path.write_text(CUBE_OBJ.replace("0.04", f"{0.04 * scale:g}"))
+        paths.append(str(path))
+    db = tmp_path / "db"
+    argv = ["simulate", *paths, "--context", "free_float", "--hypotheses", "6", "--mass",
+            "0.1", "--decomposition", "hull", "--workers", "1", "--no-progress",
+            "--out", str(db)]  # fmt: skip
+    assert run(capsys, argv)[0] == 0
+    code, out, err = run(capsys, ["export", str(db), "--context", "free_float", "--out",
+                                  str(tmp_path / "acronym"), "--json"])  # fmt: skip
+    assert code == 0, err
+    written = sorted(Path(p).name for p in json.loads(out))
+    assert written == ["a%20b_free_float.h5", "a%3Ab_free_float.h5", "a-b_free_float.h5"]
+    assert sorted(p.name for p in (tmp_path / "acronym").iterdir()) == written
+    stored = database.read(db)
+    for name in sizes:
+        grasps = read_acronym(tmp_path / "acronym" / database_name(name))
+        rows = stored[stored["object"] == name]
+        assert len(grasps) == len(rows) == 6
+        assert grasps.object_file.endswith(f"{name}.obj")
+        assert_allclose(grasps.transforms[:, :3, 3], rows[["pos_x", "pos_y", "pos_z"]], atol=1e-9)
+
+
+def database_name(name: str) -> str:
+    from grasplens.database.acronym import export_file_name
+
+    return export_file_name(name, "free_float")
+
+
 def test_help_has_examples(capsys):
     code, out, _ = run(capsys, ["export", "--help"])
     assert code == 0

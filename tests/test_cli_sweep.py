@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import json
+
 import grasplens.cli.sweep  # noqa: F401  (registers the command until cli/__init__ imports it)
 from grasplens.cli import main
 from grasplens.database.sweep import read_sweep
+from grasplens.sim.sweep import OBJECT_TYPES
 
 
 def test_sweep_writes_a_folder_and_prints_rates_per_type(tmp_path, capsys):
@@ -18,6 +21,15 @@ def test_sweep_writes_a_folder_and_prints_rates_per_type(tmp_path, capsys):
     assert len(read_sweep(out)) == 12
     assert main(args) == 0
     assert "0 samples simulated, 12 already stored" in capsys.readouterr().err
+    assert main([*args, "--json"]) == 0  # the same table as JSON
+    rates = json.loads(capsys.readouterr().out)
+    table = read_sweep(out)
+    assert [r["name"] for r in rates] == list(OBJECT_TYPES)
+    for r in rates:
+        rows = table[table["object_type"] == r["object_type"]]
+        assert (r["samples"], r["successes"]) == (len(rows), int(rows["success"].sum()))
+        assert r["success_rate"] == (rows["success"].mean() if len(rows) else None)
+    assert sum(r["samples"] for r in rates) == 12
 
 
 def test_sweep_help_has_examples(capsys):

@@ -26,8 +26,12 @@ def test_neighbourhood_parents_must_be_hypothesis_ids(parents, expected):
     ("field", "expected"),
     [
         ({"contexts": ()}, "a run needs at least one context"),
-        ({"density": 0.0}, "density=0.0 kg/m^3; expected a positive number"),
-        ({"density": float("nan")}, "density=nan kg/m^3; expected a positive number"),
+        ({"density": 0.0}, "density 0.0 is invalid; expected a finite value > 0 kg/m^3"),
+        ({"density": float("nan")}, "density nan is invalid; expected a finite value > 0"),
+        ({"density": 1e-300}, "density 1e-300 kg/m^3 is outside 1 .. 22,600 kg/m^3"),
+        ({"mass": 1e-300}, "mass 1e-300 kg is outside 1e-06 .. 10,000 kg"),
+        ({"friction": 11.0}, "friction=11.0; expected a sliding friction coefficient from 0 to 10"),
+        ({"table_friction": float("nan")}, "table_friction=nan; expected a sliding friction"),
         ({"sampler": "grid"}, "unknown sampler 'grid'; expected one of surface, top_down"),
     ],
 )

@@ -178,7 +178,7 @@ def test_bad_configuration_values_are_refused_before_anything_runs():
         _config(contexts=("wall",))
     with pytest.raises(ConfigError, match="friction=-1"):
         _config(friction=-1.0)
-    with pytest.raises(ConfigError, match="mass=0"):
+    with pytest.raises(ConfigError, match="mass 0.0 is invalid"):
         _config(mass=0.0)
     with pytest.raises(ConfigError, match="seed=-3"):
         _config(seed=-3)

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import click
 
-from grasplens.cli.common import cli, echo_json, shows_database_warnings
+from grasplens.cli.common import Progress, cli, echo_json, progress_option, shows_database_warnings
 
 __all__ = ["export"]
 
@@ -48,12 +48,15 @@ FORMATS = {"acronym": "ACRONYM HDF5 grasp files, one per object"}
     "outcome in grasplens/outcome (mark), or leave them out (exclude).",
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the files written as a JSON list.")
+@progress_option
 @shows_database_warnings
 def export(out: Path, fmt: str, context: str, directory: Path, collisions: str,
-           as_json: bool) -> None:  # fmt: skip
+           as_json: bool, progress: bool) -> None:  # fmt: skip
     """Write the trials of one --context of database OUT as files of another tool.
 
-    ACRONYM: one <object>_<context>.h5 per object, in ACRONYM's layout: grasps/transforms
+    ACRONYM: one <object>_<context>.h5 per object (characters of an object's name other than
+    letters, digits and ._-~ are percent-encoded, 'a b' -> a%20b, so every object has its own
+    file; table:0 -> table-0), in ACRONYM's layout: grasps/transforms
     (N, 4, 4), the TCP pose of each grasp in the object frame (metres);
     grasps/qualities/flex/object_in_gripper, 1 where the outcome is success; object/file,
     object/scale (1.0), object/mass, object/friction; and grasplens' outcome, reason, context,
@@ -66,7 +69,9 @@ def export(out: Path, fmt: str, context: str, directory: Path, collisions: str,
     """
     from grasplens.database.acronym import export_acronym
 
-    paths = export_acronym(out, context, directory, collisions=collisions)  # type: ignore[arg-type]
+    with Progress("export", enabled=progress, unit="files") as bar:
+        paths = export_acronym(out, context, directory, collisions=collisions,  # type: ignore[arg-type]
+                               progress=bar)  # fmt: skip
     if as_json:
         echo_json([str(p) for p in paths])
         return

@@ -14,12 +14,25 @@ from typing import TYPE_CHECKING, Any
 
 import click
 
-from grasplens.cli.common import Progress, cli, contexts_option, echo_json, shows_database_warnings
+from grasplens.cli.common import (
+    Progress,
+    cli,
+    contexts_option,
+    echo_json,
+    progress_option,
+    shows_database_warnings,
+)
 
 if TYPE_CHECKING:
     from grasplens.runner import RunConfig
 
 __all__ = ["robustness", "simulate"]
+
+# Bounds of robustness's options, spelled here (not imported from grasplens.runner.config) so
+# that --help loads no simulator; RunConfig's Neighbourhood checks the same values.
+MAX_NEIGHBOURS = 10_000
+MAX_TRANSLATION = 0.1  # m
+MAX_ROTATION = 3.141592653589793  # rad
 
 
 def simulation_options(func: Callable[..., Any]) -> Callable[..., Any]:
@@ -53,22 +66,25 @@ def simulation_options(func: Callable[..., Any]) -> Callable[..., Any]:
             default=None,
             help="Worker processes (default: number of cores). Results do not depend on it.",
         ),
+        # Numbers, not click ranges: the run's configuration checks them and says the bounds.
         click.option(
             "--friction",
-            type=click.FloatRange(min=0),
+            type=float,
             default=None,
-            help="Object-finger sliding friction (default 0.8).",
+            help="Object-finger sliding friction, 0 to 10 (default 0.8).",
         ),
         click.option(
             "--table-friction",
-            type=click.FloatRange(min=0),
+            type=float,
             default=None,
-            help="Friction of the table, bin and shelf surfaces with the object (default 0.3).",
+            help="Friction of the table, bin and shelf surfaces with the object, 0 to 10 "
+                 "(default 0.3).",
         ),
-        click.option("--mass", type=click.FloatRange(min=0, min_open=True), default=None,
-                     help="Object mass in kg (default: the object file's, else density x volume)."),
-        click.option("--density", type=click.FloatRange(min=0, min_open=True), default=500.0,
-                     show_default=True, help="Object density, kg/m^3."),
+        click.option("--mass", type=float, default=None,
+                     help="Object mass in kg, 1e-6 to 1e4 (default: the object file's, else "
+                          "density x volume)."),
+        click.option("--density", type=float, default=500.0, show_default=True,
+                     help="Object density, kg/m^3, 1 (aerogel) to 22,600 (osmium)."),
         click.option("--grip-force", type=click.FloatRange(min=0, min_open=True), default=None,
                      help="Per-finger grip force in N (parallel jaw default 80)."),
         click.option("--max-faces", type=click.IntRange(min=1), default=200_000,
@@ -95,7 +111,7 @@ def simulation_options(func: Callable[..., Any]) -> Callable[..., Any]:
         click.option("--device", default=None,
                      help="warp: Warp device, e.g. cuda:0 or cpu (default: the first GPU, "
                           "else the CPU)."),
-        click.option("--progress/--no-progress", default=True, show_default=True),
+        progress_option,
     ]  # fmt: skip
     for option in reversed(options):
         func = option(func)
@@ -269,65 +285,120 @@ def parent_ids(
     in_context: str | None,
     contexts: tuple[str, ...],
 ) -> tuple[int, ...]:
-    """The parents of a neighbourhood run: the ``--ids`` given, or the first ``--successes``
-    hypotheses that succeeded in ``--in`` (default: the run's first context)."""
+    """The parents of a neighbourhood run: the ``--ids`` given, each a hypothesis stored in
+    ``db``, or the first ``--successes`` hypotheses that succeeded in ``--context`` (default:
+    the run's first context)."""
     from grasplens.database import read
 
     if (ids is None) == (successes is None):
         raise click.UsageError("give exactly one of --ids and --successes")
+    if in_context is not None and in_context not in contexts:
+        raise click.BadParameter(
+            f"{in_context!r} is not a context of {str(db)!r}; expected one of "
+            f"{', '.join(contexts)}",
+            param_hint="--context",
+        )
     if ids is not None:
         try:
-            return tuple(int(v) for v in ids.split(","))
+            given = tuple(int(v) for v in ids.split(","))
         except ValueError:
             raise click.BadParameter(
                 f"{ids!r}; expected ids like 3,17,42", param_hint="--ids"
             ) from None
+        _check_stored(db, given, ids)
+        return given
     trials = read(db, columns=["context", "hypothesis_id", "outcome"])
     context = in_context or contexts[0]
     chosen = trials[(trials["context"] == context) & (trials["outcome"] == "success")]
     if chosen.empty:
         raise click.UsageError(
-            f"no successful hypothesis in context {context!r} of {db}; expected --in to name a "
-            f"context of the run with successes ({', '.join(contexts)}), or give --ids"
+            f"no successful hypothesis in context {context!r} of {db}; expected --context to "
+            f"name a context of the run with successes ({', '.join(contexts)}), or give --ids"
         )
     return tuple(sorted(int(i) for i in chosen["hypothesis_id"].unique())[:successes])
 
 
+def _check_stored(db: Path, parents: tuple[int, ...], text: str) -> None:
+    """Refuse parent ids that are not hypotheses stored in ``db`` (their neighbours would be
+    perturbations of a grasp the database never tried)."""
+    import numpy as np
+
+    from grasplens.database import read
+
+    stored = np.unique(read(db, columns=["hypothesis_id"])["hypothesis_id"].to_numpy())
+    missing = [p for p in parents if p < 0 or not np.isin(p, stored)]
+    if not missing:
+        return
+    if not len(stored):
+        held = "no trials yet"
+    elif len(stored) == stored[-1] - stored[0] + 1:
+        held = f"hypothesis ids {stored[0]} to {stored[-1]}"
+    else:
+        held = f"{len(stored):,} hypothesis ids from {stored[0]} to {stored[-1]}"
+    shown = ", ".join(map(str, missing[:5])) + (", ..." if len(missing) > 5 else "")
+    raise click.BadParameter(
+        f"{text!r} names hypothesis {shown}, which {str(db)!r} does not hold (it holds "
+        f"{held}); expected ids of its hypotheses, or --successes N",
+        param_hint="--ids",
+    )
+
+
+def _renamed(old: str, new: str, old_value: Any, new_value: Any, default: Any = None) -> Any:
+    """The value of an option given under its old spelling ``old`` (hidden, kept working) or
+    its new one; a note on stderr says the new name."""
+    if old_value is None:
+        return new_value
+    if new_value != default:
+        raise click.UsageError(f"{old} and {new} are one option; give {new} only")
+    click.echo(f"note: {old} is now {new}", err=True)
+    return old_value
+
+
+def _print_table(frame: Any) -> None:
+    """A table as text, numbers with three decimals, undefined values as UNDEFINED."""
+    from grasplens._numbers import UNDEFINED
+
+    click.echo(frame.to_string(index=False, float_format=lambda v: f"{v:.3f}", na_rep=UNDEFINED))
+
+
 @cli.command()
 @click.argument("db", metavar="OUT", type=click.Path(path_type=Path))
-@click.option("--ids", default=None, help="Parent hypothesis ids, comma-separated.")
+@click.option("--ids", default=None, help="Parent hypothesis ids of OUT, comma-separated.")
 @click.option(
     "--successes",
     type=click.IntRange(min=1),
     default=None,
-    help="Use the first N hypotheses that succeeded in --in as parents.",
+    help="Use the first N hypotheses that succeeded in --context as parents.",
 )
 @click.option(
-    "--in",
+    "--context",
     "in_context",
     default=None,
     help="Context whose successes --successes picks (default: the run's first).",
 )
+@click.option("--in", "old_in", default=None, hidden=True)  # the old spelling of --context
 @click.option(
-    "--k",
-    type=click.IntRange(min=1),
+    "--neighbours",
+    type=click.IntRange(min=1, max=MAX_NEIGHBOURS),
     default=10,
     show_default=True,
-    help="Perturbed neighbours per parent.",
+    help=f"Perturbed neighbours per parent (1 .. {MAX_NEIGHBOURS:,}).",
 )
+@click.option("--k", "old_k", type=click.IntRange(min=1, max=MAX_NEIGHBOURS), default=None,
+              hidden=True)  # the old spelling of --neighbours  # fmt: skip
 @click.option(
     "--translation",
-    type=click.FloatRange(min=0),
+    type=float,
     default=0.005,
     show_default=True,
-    help="Translation noise, standard deviation per axis, metres.",
+    help=f"Translation noise, standard deviation per axis, metres (0 .. {MAX_TRANSLATION:g}).",
 )
 @click.option(
     "--rotation",
-    type=click.FloatRange(min=0),
+    type=float,
     default=0.05,
     show_default=True,
-    help="Rotation noise, standard deviation per axis, radians.",
+    help=f"Rotation noise, standard deviation per axis, radians (0 .. {MAX_ROTATION:.4g}).",
 )
 @click.option(
     "--source",
@@ -343,21 +414,24 @@ def parent_ids(
 )
 @click.option("--workers", type=click.IntRange(min=1), default=None)
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
-@click.option("--progress/--no-progress", default=True, show_default=True)
+@progress_option
 @shows_database_warnings
 def robustness(db: Path, ids: str | None, successes: int | None, in_context: str | None,
-               k: int, translation: float, rotation: float, source: str | None, nb_out: Path,
-               workers: int | None, as_json: bool, progress: bool) -> None:  # fmt: skip
-    """Neighbourhood robustness: simulate k small perturbations of chosen hypotheses of OUT
-    in the same contexts, and report their mean success per context and its transfer.
+               old_in: str | None, neighbours: int, old_k: int | None, translation: float,
+               rotation: float, source: str | None, nb_out: Path, workers: int | None,
+               as_json: bool, progress: bool) -> None:  # fmt: skip
+    """Neighbourhood robustness: simulate small perturbations (--neighbours per parent) of
+    chosen hypotheses of OUT in the same contexts, and report their mean success per context
+    and its transfer.
 
     The neighbours are stored in their own database (--out), each linked to its parent by
     parent_id; the object, gripper, contexts, seed and physics are those of OUT's run.
 
     \b
     Examples:
-      grasplens robustness mug-db --successes 20 --in free_float --out mug-nb
-      grasplens robustness mug-db --ids 3,17,42 --k 25 --translation 0.003 --out mug-nb3 --json
+      grasplens robustness mug-db --successes 20 --context free_float --out mug-nb
+      grasplens robustness mug-db --ids 3,17,42 --neighbours 25 --translation 0.003 \\
+          --out mug-nb3 --json
     """
     from grasplens.analysis import (
         neighbourhood_robustness,
@@ -369,14 +443,26 @@ def robustness(db: Path, ids: str | None, successes: int | None, in_context: str
     from grasplens.runner import simulate as run_simulation
     from grasplens.runner.config import load_run_config
 
+    in_context = _renamed("--in", "--context", old_in, in_context)
+    k = _renamed("--k", "--neighbours", old_k, neighbours, default=10)
+    if nb_out.resolve() == db.resolve():
+        raise click.BadParameter(
+            f"{str(nb_out)!r} is OUT itself; expected a folder of its own for the neighbours",
+            param_hint="--out",
+        )
     base = load_run_config(db)
-    parents = parent_ids(db, ids, successes, in_context, base.context_names())
+    contexts = list(base.context_names())
+    if source is not None and source not in contexts:
+        raise click.BadParameter(
+            f"{source!r} is not a context of {str(db)!r}; expected one of {', '.join(contexts)}",
+            param_hint="--source",
+        )
+    parents = parent_ids(db, ids, successes, in_context, tuple(contexts))
     config = base.with_neighbourhood(Neighbourhood(parents, k, translation, rotation))
     with Progress("neighbourhood", enabled=progress) as bar:
         stats = run_simulation(config, nb_out, workers=workers, progress=bar)
     print_stats(stats, nb_out)
     rob = neighbourhood_robustness(read(nb_out))
-    contexts = list(config.context_names())
     source = source or ("free_float" if "free_float" in contexts else contexts[0])
     change = robustness_transfer(rob, source)
     per_context = robustness_per_context(rob)
@@ -391,7 +477,7 @@ def robustness(db: Path, ids: str | None, successes: int | None, in_context: str
         )
         return
     click.echo("Mean neighbourhood robustness per context (successes / non-colliding neighbours)")
-    click.echo(per_context.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+    _print_table(per_context)
     click.echo()
     click.echo(f"Robustness transfer from {source}")
-    click.echo(change.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+    _print_table(change)

@@ -8,10 +8,12 @@ parses the options, shows progress and prints the success rate per object type.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import click
 
-from grasplens.cli.common import Progress, cli
+from grasplens._numbers import UNDEFINED
+from grasplens.cli.common import Progress, cli, echo_json, progress_option
 
 __all__ = ["sweep"]
 
@@ -62,22 +64,23 @@ __all__ = ["sweep"]
 )
 @click.option(
     "--friction-smooth",
-    type=click.FloatRange(min=0),
+    type=float,
     default=0.3,
     show_default=True,
-    help="Object-finger friction of the smooth types (0, 2).",
+    help="Object-finger friction of the smooth types (0, 2), 0 to 10.",
 )
 @click.option(
     "--friction-rough",
-    type=click.FloatRange(min=0),
+    type=float,
     default=0.9,
     show_default=True,
-    help="Object-finger friction of the rough types (1, 3).",
+    help="Object-finger friction of the rough types (1, 3), 0 to 10.",
 )
-@click.option("--progress/--no-progress", default=True, show_default=True)
+@click.option("--json", "as_json", is_flag=True, help="Print the success rates as JSON.")
+@progress_option
 def sweep(out: Path, samples: int, seed: int, workers: int | None, gripper: str,
           force_param: str, force_range: tuple[float, float] | None, friction_smooth: float,
-          friction_rough: float, progress: bool) -> None:  # fmt: skip
+          friction_rough: float, as_json: bool, progress: bool) -> None:  # fmt: skip
     """Simulate the dataset of the paper "Neural-network success prediction": grasp position,
     force level, angle and object type, each
     sample labelled by a lift-and-shake trial.
@@ -119,10 +122,20 @@ def sweep(out: Path, samples: int, seed: int, workers: int | None, gripper: str,
         err=True,
     )
     table = read_sweep(out)
-    click.echo("success rate per object type (successes / samples):")
+    rates: list[dict[str, Any]] = []
     for code, name in enumerate(OBJECT_TYPES):
         rows = table[table["object_type"] == code]
-        share = rows["success"].mean() if len(rows) else float("nan")
+        successes = int(rows["success"].sum())
+        rates.append({"object_type": code, "name": name, "samples": len(rows),
+                      "successes": successes,
+                      "success_rate": successes / len(rows) if len(rows) else None})  # fmt: skip
+    if as_json:
+        echo_json(rates)
+        return
+    click.echo("success rate per object type (successes / samples):")
+    for r in rates:
+        share = r["success_rate"]
+        shown = UNDEFINED if share is None else f"{share:.1%}"
         click.echo(
-            f"  {code} {name:<17} {share:6.1%}  ({int(rows['success'].sum())} / {len(rows)})"
+            f"  {r['object_type']} {r['name']:<17} {shown:>6}  ({r['successes']} / {r['samples']})"
         )

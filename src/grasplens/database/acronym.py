@@ -26,10 +26,11 @@ from __future__ import annotations
 
 import os
 import re
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
+from urllib.parse import quote
 
 import numpy as np
 
@@ -48,6 +49,7 @@ __all__ = [
     "AcronymGrasps",
     "GrasplensExtra",
     "export_acronym",
+    "export_file_name",
     "read_acronym",
     "write_acronym",
 ]
@@ -64,6 +66,7 @@ EXTRA_GROUP = "grasplens"
 #: Version of the ``grasplens/`` group's layout (``grasplens/format_version``).
 EXTRA_VERSION = 1
 
+_MAX_FILE_NAME_BYTES = 255  # the longest file name ext4, APFS and NTFS take
 _RIGID_TOL = 1e-6  # orthonormality of a stored rotation; float32 files still pass
 
 
@@ -405,8 +408,39 @@ def _object_entry(plan: Mapping[str, Any] | None, name: str) -> tuple[str, float
     return spec, mass
 
 
-def _file_name(obj: str, context: str) -> str:
-    return re.sub(r"[^A-Za-z0-9._-]", "-", f"{obj}_{context}") + ".h5"
+def export_file_name(obj: str, context: str) -> str:
+    """The file an export writes the grasps of object ``obj`` in ``context`` to:
+    ``<object>_<context>.h5``.
+
+    The object's name is kept where it is made of letters, digits and ``._-~``; every other
+    character is percent-encoded as in a URL (``a b`` -> ``a%20b``, ``a:b`` -> ``a%3Ab``,
+    ``%`` -> ``%25``), so distinct objects never share a file and
+    ``urllib.parse.unquote`` gives the name back. In the context, characters other than
+    letters, digits and ``._-`` become ``-`` (``table:0`` -> ``table-0``).
+    """
+    return f"{quote(obj, safe='._-')}_{re.sub(r'[^A-Za-z0-9._-]', '-', context)}.h5"
+
+
+def _check_file_names(names: Sequence[str], context: str) -> None:
+    """Refuse objects whose files would be one on a file system that ignores case (macOS,
+    Windows): one object's grasps would replace the other's."""
+    seen: dict[str, str] = {}
+    for obj in names:
+        name = export_file_name(obj, context)
+        if len(name.encode()) > _MAX_FILE_NAME_BYTES:
+            raise DatabaseError(
+                f"object {obj!r} would be exported to a file name of {len(name.encode())} "
+                f"bytes ({name[:40]!r}...), more than the {_MAX_FILE_NAME_BYTES} a file system "
+                "allows; export it with grasplens' Python API under a name of your own"
+            )
+        key = name.casefold()
+        if key in seen:
+            raise DatabaseError(
+                f"objects {seen[key]!r} and {obj!r} would be exported to one file "
+                f"{export_file_name(obj, context)!r} on a file system that ignores case; "
+                "export them to separate --out folders (pass one object at a time)"
+            )
+        seen[key] = obj
 
 
 def export_acronym(
@@ -416,11 +450,14 @@ def export_acronym(
     *,
     collisions: Collisions = "mark",
     objects: Sequence[str] | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> list[Path]:
     """Write the trials of one context of a grasp database as ACRONYM files, one per object.
 
-    Each file is ``<directory>/<object>_<context>.h5`` (characters other than letters, digits,
-    ``._-`` become ``-``, so ``table:0`` is ``table-0``). Row i: ``grasps/transforms[i]`` is the
+    Each file is ``<directory>/<object>_<context>.h5`` (:func:`export_file_name`: an object
+    name's other characters than letters, digits and ``._-~`` are percent-encoded, so every
+    object has its own file; in the context they become ``-``, so ``table:0`` is
+    ``table-0``). Row i: ``grasps/transforms[i]`` is the
     TCP pose of trial i (``pos_*``, ``quat_*``) as a TCP-to-object transform, object frame,
     metres; ``object_in_gripper`` is 1 exactly where ``outcome == "success"``. Grasps that
     started in collision (never simulated) are kept with label 0 and their outcome in
@@ -430,13 +467,15 @@ def export_acronym(
     ``object/scale`` is 1.0 (grasplens objects are in metres); ``object/mass`` the plan's mass;
     ``object/friction`` and ``object/density`` the run's configuration; ``gripper/type`` the
     grasplens gripper name. ``objects`` limits the export (default: all of the plan's).
+    ``progress`` is called as progress(files written, files to write).
 
     Raises
     ------
     DatabaseError
         ``out_db`` is not a readable database (as :func:`grasplens.database.read`), it holds no
-        trial of ``context`` (the message lists its contexts) or of a named object, or
-        ``collisions`` is unknown, or a file cannot be written.
+        trial of ``context`` (the message lists its contexts) or of a named object, two
+        objects' files differ only in case, ``collisions`` is unknown, or a file cannot be
+        written; everything but the last is found before any file is written.
     """
     from grasplens.database.reader import read, read_run_config, read_run_plan
 
@@ -460,12 +499,17 @@ def export_acronym(
             f"{str(out_db)!r} holds no trials of object(s) {missing} in context {context!r}; "
             f"its objects: {', '.join(sorted(set(frame['object'])))}"
         )
+    _check_file_names(names, context)
     directory = Path(directory)
+    if directory.exists() and not directory.is_dir():
+        raise DatabaseError(f"export folder {str(directory)!r} is a file; expected a folder")
     try:
         directory.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise DatabaseError(f"cannot create export folder {str(directory)!r}: {exc}") from exc
-    written = []
+    written: list[Path] = []
+    if progress:
+        progress(0, len(names))
     for obj in names:
         rows = frame[frame["object"] == obj]
         if collisions == "exclude":
@@ -482,7 +526,7 @@ def export_acronym(
             n_contacts=n_contacts,
         )
         path = write_acronym(
-            directory / _file_name(obj, context),
+            directory / export_file_name(obj, context),
             pose_matrices(rows),
             (rows["outcome"] == "success").to_numpy(),
             object_file=object_file,
@@ -494,4 +538,6 @@ def export_acronym(
             extra=extra,
         )
         written.append(path)
+        if progress:
+            progress(len(written), len(names))
     return written

@@ -10,6 +10,7 @@ velocity and friction can carry the object. Simulation logic lives in ``grasplen
 from __future__ import annotations
 
 import abc
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import mujoco
@@ -20,11 +21,13 @@ __all__ = [
     "GRIPPER_GROUP",
     "LIMIT_SOLIMP",
     "LIMIT_SOLREF",
+    "MAX_PARAMETER",
     "OBJECT_GROUP",
     "Gripper",
     "GripperBuild",
     "check_positive",
     "hard_limits",
+    "mujoco_message",
 ]
 
 # Collision bitmasks: gripper geoms never collide with each other; everything else collides.
@@ -47,8 +50,27 @@ LIMIT_SOLREF: tuple[float, float] = (0.004, 1.0)
 LIMIT_SOLIMP: tuple[float, float, float, float, float] = (0.99, 0.999, 0.001, 0.5, 2.0)
 
 
-def check_positive(gripper: object, label: str, names: tuple[str, ...]) -> None:
-    """Raise GripperError naming the first of ``names`` that is not a finite positive number."""
+#: The largest value a parameter of a built-in gripper may take in its SI unit (m, kg, N,
+#: N m, s, rad/s) unless its gripper gives a tighter one: far above any real hand, it refuses a
+#: slip of digits (1e300 N) before MuJoCo turns it into NaN.
+MAX_PARAMETER = 1e4
+
+
+def mujoco_message(exc: BaseException) -> str:
+    """MuJoCo's message in one line: its compiler errors run over several (``Error: ...``, then
+    ``Element name 'x', id 2``), and an error is shown to a person as one line."""
+    lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
+    return "; ".join(lines) or type(exc).__name__
+
+
+def check_positive(
+    gripper: object,
+    label: str,
+    names: tuple[str, ...],
+    highs: Mapping[str, tuple[float, str]] | None = None,
+) -> None:
+    """Raise GripperError naming the first of ``names`` that is not a finite positive number
+    up to its bound: ``highs[name]`` (value, unit) where given, else :data:`MAX_PARAMETER`."""
     from grasplens.errors import GripperError
 
     for name in names:
@@ -56,6 +78,12 @@ def check_positive(gripper: object, label: str, names: tuple[str, ...]) -> None:
         is_real = isinstance(value, (int, float, np.integer, np.floating))
         if isinstance(value, bool) or not (is_real and np.isfinite(value) and value > 0):
             raise GripperError(f"{label} {name}={value!r}; expected a positive number")
+        high, unit = (highs or {}).get(name, (MAX_PARAMETER, ""))
+        if value > high:
+            raise GripperError(
+                f"{label} {name}={value!r}; expected a positive number up to {high:g}"
+                + (f" {unit}" if unit else " (SI units)")
+            )
 
 
 def hard_limits(joint: mujoco.MjsJoint) -> mujoco.MjsJoint:

@@ -36,7 +36,7 @@ import numpy as np
 from grasplens.errors import GripperError
 from grasplens.geometry.se3 import SE3
 from grasplens.grippers.base import Gripper, GripperBuild
-from grasplens.grippers.mjcf_adapter import EXAMPLE, listing, load_adapter
+from grasplens.grippers.mjcf_adapter import EXAMPLE_LINE, listing, load_adapter
 from grasplens.grippers.mjcf_files import (
     missing_file_error,
     referenced_files,
@@ -273,7 +273,8 @@ def _model_and_adapter(
     """The absolute paths of the model and its adapter, both existing files."""
     model = Path(model_path).expanduser().resolve()
     if not model.is_file():
-        raise GripperError(f"gripper model {str(model)!r} not found; expected an MJCF or URDF file")
+        what = "is a directory, not a file" if model.is_dir() else "not found"
+        raise GripperError(f"gripper model {str(model)!r} {what}; expected an MJCF or URDF file")
     adapter = (
         model.with_suffix(".toml")
         if adapter_path is None
@@ -282,7 +283,7 @@ def _model_and_adapter(
     if not adapter.is_file():
         raise GripperError(
             f"gripper model {str(model)!r} needs an adapter; none at {str(adapter)!r}. "
-            f"Write one there, for example:\n{EXAMPLE}"
+            f"Write one there, {EXAMPLE_LINE}"
         )
     return model, adapter
 

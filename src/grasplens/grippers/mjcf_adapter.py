@@ -68,6 +68,10 @@ from grasplens.grippers.mjcf_prepare import AddedActuator, SpecSettings
 
 __all__ = [
     "EXAMPLE",
+    "EXAMPLE_LINE",
+    "MAX_OPENING",
+    "MAX_OPENING_WEIGHT",
+    "MAX_TCP_DISTANCE",
     "PRESHAPE_KEYS",
     "Adapter",
     "listing",
@@ -95,12 +99,29 @@ EXAMPLE = """\
     [preshapes.default]
     open = { left_act = 0.0, right_act = 0.0 }
     close = { left_act = 0.04, right_act = 0.04 }"""
+#: :data:`EXAMPLE` told in one line, for an error message (which is one line).
+EXAMPLE_LINE = (
+    'e.g. tcp_site = "tcp", fingers = ["left_finger", "right_finger"] and a '
+    "[preshapes.default] table with open = { left_act = 0.0, right_act = 0.0 } and "
+    'close = { left_act = 0.04, right_act = 0.04 } (README, "User grippers", has the format)'
+)
+#: m: how far the TCP may lie from the body that carries it, and the largest opening_offset;
+#: the widest parallel grippers open about 0.3 m, so 1 m is a slip of units, not a hand.
+MAX_TCP_DISTANCE = 1.0
+MAX_OPENING = 1.0
+#: The largest |weight| of an opening joint (m per m or per rad): a finger 1 m long moves its
+#: tip 1 m per rad, so 10 is no gripper's.
+MAX_OPENING_WEIGHT = 10.0
 
 
 def listing(names: Iterable[str | None]) -> str:
     """The non-empty names, sorted and comma-separated, or ``(none)``."""
     present = sorted(n for n in names if n)
     return ", ".join(present) if present else "(none)"
+
+
+def _finite(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
 
 
 def _plural(kind: str) -> str:
@@ -127,18 +148,31 @@ class Adapter:
             )
 
     def number(self, value: Any, where: str) -> float:
-        if (
-            isinstance(value, bool)
-            or not isinstance(value, (int, float))
-            or not math.isfinite(value)
-        ):
+        if not _finite(value):
             raise self.error(f"{where} = {value!r}; expected a finite number")
         return float(value)
 
     def vector(self, value: Any, n: int, where: str) -> tuple[float, ...]:
         if not isinstance(value, list) or len(value) != n:
             raise self.error(f"{where} = {value!r}; expected a list of {n} numbers")
-        return tuple(self.number(v, where) for v in value)
+        for v in value:
+            if not _finite(v):
+                raise self.error(f"{where} = {value!r}; expected a list of {n} finite numbers")
+        return tuple(float(v) for v in value)
+
+    def bounded(self, value: Any, where: str, low: float, high: float, what: str) -> float:
+        """A finite number from ``low`` to ``high``, described as ``what`` when it is not."""
+        number = self.number(value, where)
+        if not low <= number <= high:
+            raise self.error(f"{where} = {value!r}; expected {what}")
+        return number
+
+    def span(self, value: Any, where: str) -> tuple[float, float]:
+        """Two numbers ``[low, high]`` with low < high."""
+        low, high = self.vector(value, 2, where)
+        if not low < high:
+            raise self.error(f"{where} = {value!r}; expected [low, high] with low < high")
+        return low, high
 
     def names(self, value: Any, where: str) -> list[str]:
         if not isinstance(value, list) or not value or not all(isinstance(v, str) for v in value):
@@ -209,8 +243,20 @@ def _tcp(adapter: Adapter, spec: mujoco.MjSpec) -> tuple[str | None, str | None,
     tcp_body = tcp["body"]
     if not isinstance(tcp_body, str) or tcp_body not in spec_bodies:
         raise adapter.unknown("body", tcp_body, spec_bodies, "[tcp] body")
-    x, y, z = adapter.vector(tcp.get("pos", [0.0, 0.0, 0.0]), 3, "[tcp] pos")
-    qw, qx, qy, qz = adapter.vector(tcp.get("quat", [1.0, 0.0, 0.0, 0.0]), 4, "[tcp] quat")
+    pos = tcp.get("pos", [0.0, 0.0, 0.0])
+    x, y, z = adapter.vector(pos, 3, "[tcp] pos")
+    if math.hypot(x, y, z) > MAX_TCP_DISTANCE:
+        raise adapter.error(
+            f"[tcp] pos = {pos!r}; expected a point within {MAX_TCP_DISTANCE:g} m of body "
+            f"{tcp_body!r} (metres, in the body's frame)"
+        )
+    quat = tcp.get("quat", [1.0, 0.0, 0.0, 0.0])
+    qw, qx, qy, qz = adapter.vector(quat, 4, "[tcp] quat")
+    if not any((qw, qx, qy, qz)):
+        raise adapter.error(
+            f"[tcp] quat = {quat!r}; expected a rotation w, x, y, z, not all 0 "
+            "(e.g. [1.0, 0.0, 0.0, 0.0], no rotation)"
+        )
     return None, tcp_body, SE3((x, y, z), (qw, qx, qy, qz))
 
 
@@ -240,11 +286,20 @@ def _added_actuator(
             raise adapter.error(f'{where} lacks {key}; expected joint = "<joint>" and kp = <gain>')
     if not isinstance(entry["joint"], str) or entry["joint"] not in spec_joints:
         raise adapter.unknown("joint", entry["joint"], spec_joints, f"{where} joint")
+    kp = adapter.number(entry["kp"], f"{where} kp")
+    if kp <= 0:
+        raise adapter.error(f"{where} kp = {entry['kp']!r}; expected a gain > 0 (N/m or N m/rad)")
     return AddedActuator(
         name=name,
         joint=entry["joint"],
-        kp=adapter.number(entry["kp"], f"{where} kp"),
-        kv=adapter.number(entry.get("kv", 0.0), f"{where} kv"),
+        kp=kp,
+        kv=adapter.bounded(
+            entry.get("kv", 0.0),
+            f"{where} kv",
+            0.0,
+            math.inf,
+            "a damping >= 0 (N s/m or N m s/rad)",
+        ),  # fmt: skip
         forcerange=_optional_range(adapter, entry, "forcerange", where),
         ctrlrange=_optional_range(adapter, entry, "ctrlrange", where),
     )
@@ -255,5 +310,4 @@ def _optional_range(
 ) -> tuple[float, float] | None:
     if key not in entry:
         return None
-    low, high = adapter.vector(entry[key], 2, f"{where} {key}")
-    return low, high
+    return adapter.span(entry[key], f"{where} {key}")

@@ -20,8 +20,11 @@ import numpy as np
 
 from grasplens.errors import GripperError
 from grasplens.geometry.se3 import SE3
+from grasplens.grippers.base import mujoco_message
 from grasplens.grippers.mjcf_adapter import (
-    EXAMPLE,
+    EXAMPLE_LINE,
+    MAX_OPENING,
+    MAX_OPENING_WEIGHT,
     PRESHAPE_KEYS,
     Adapter,
     listing,
@@ -116,7 +119,13 @@ def resolve(adapter: Adapter, spec: mujoco.MjSpec) -> tuple[Resolved, mujoco.MjS
         finger_geoms=finger_geoms,
         shapes=shapes,
         opening_weights=weights,
-        opening_offset=adapter.number(adapter.raw.get("opening_offset", 0.0), "opening_offset"),
+        opening_offset=adapter.bounded(
+            adapter.raw.get("opening_offset", 0.0),
+            "opening_offset",
+            0.0,
+            MAX_OPENING,
+            f"an opening from 0 to {MAX_OPENING:g} m (the opening when every opening joint is 0)",
+        ),  # fmt: skip
         pose_model_tcp=pose_model_tcp,
         added_actuators=settings.added_actuators,
     ), attachable
@@ -135,7 +144,9 @@ def _compile(spec: mujoco.MjSpec, model: Path) -> mujoco.MjModel:
     try:
         return spec.compile()
     except Exception as exc:  # MuJoCo raises ValueError with its compiler message
-        raise GripperError(f"cannot compile gripper model {str(model)!r}: {exc}") from exc
+        raise GripperError(
+            f"cannot compile gripper model {str(model)!r}: {mujoco_message(exc)}"
+        ) from exc
 
 
 def _names(m: mujoco.MjModel, kind: mujoco.mjtObj, n: int) -> list[str]:
@@ -205,7 +216,7 @@ def _closing_actuators(adapter: Adapter, actuator_names: list[str]) -> tuple[lis
     actuator_names : every actuator of the compiled model, by id."""
     raw = adapter.raw
     if "preshapes" not in raw or not raw["preshapes"]:
-        raise adapter.error(f"lacks [preshapes.<name>] tables; for example:\n{EXAMPLE}")
+        raise adapter.error(f"lacks [preshapes.<name>] tables; {EXAMPLE_LINE}")
     preshapes = adapter.table(raw["preshapes"], "[preshapes]")
     first_name, first = next(iter(preshapes.items()))
     first = adapter.table(first, f"[preshapes.{first_name}]")
@@ -289,7 +300,10 @@ def _opening_weights(adapter: Adapter, joints: list[str]) -> tuple[float, ...]:
     for joint, value in spec_w.items():
         if joint not in joints:
             raise adapter.unknown("gripper joint", joint, joints, "opening_joints")
-        w[joints.index(joint)] = adapter.number(value, f"opening_joints {joint}")
+        w[joints.index(joint)] = adapter.bounded(
+            value, f"opening_joints {joint}", -MAX_OPENING_WEIGHT, MAX_OPENING_WEIGHT,
+            f"a weight from -{MAX_OPENING_WEIGHT:g} to {MAX_OPENING_WEIGHT:g} (m per joint unit)",
+        )  # fmt: skip
     return tuple(map(float, w))
 
 

@@ -24,6 +24,18 @@ from grasplens.grippers.base import (
 __all__ = ["ParallelJaw", "PG70"]
 
 
+#: Upper bounds of the jaw's parameters (value, unit): the PG 70 grips with up to 200 N per
+#: finger and the strongest industrial parallel grippers with a few kN; 10 kN, 1 m of stroke or
+#: 10 m/s are slips of digits or units, not hands.
+_HIGHS: dict[str, tuple[float, str]] = {
+    "max_opening": (1.0, "m"),
+    "grip_force": (10_000.0, "N"),
+    "pad_thickness": (0.1, "m"),
+    "finger_mass": (100.0, "kg"),
+    "close_speed": (10.0, "m/s"),
+}
+
+
 @dataclass(frozen=True)
 class ParallelJaw(Gripper):
     """Parameters of a two-finger parallel gripper (SI units).
@@ -55,6 +67,7 @@ class ParallelJaw(Gripper):
             self,
             "parallel jaw",
             ("max_opening", "grip_force", "pad_thickness", "finger_mass", "close_speed"),
+            _HIGHS,
         )
 
     @property

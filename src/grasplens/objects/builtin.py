@@ -32,6 +32,7 @@ import numpy as np
 from grasplens.errors import ConfigError, MeshError
 from grasplens.geometry.se3 import matrix_to_quat
 from grasplens.objects.cache import cache_file, write_cache
+from grasplens.objects.loading import MAX_EXTENT_M, MIN_EXTENT_M
 from grasplens.objects.model import CollisionPart
 from grasplens.objects.primitives import box_surface, cylinder_surface, icosphere_surface
 from grasplens.objects.surface import SurfaceMesh
@@ -484,5 +485,29 @@ def builtin_geometry(spec: str) -> BuiltinGeometry:
                 f"object spec {spec!r} has a size that is not positive; "
                 f"expected '{key}:{builder.syntax}' with sizes > 0"
             )
+        _check_sizes(spec, key, builder, values)
     canonical = f"{key}:{_format(values)}" if values else key
-    return builder.build(canonical, values)
+    geometry = builder.build(canonical, values)
+    extent = float(np.max(np.ptp(np.asarray(geometry.surface.vertices), axis=0)))
+    if extent > MAX_EXTENT_M:
+        raise ConfigError(
+            f"object spec {spec!r} is {extent:.4g} m across; expected at most "
+            f"{MAX_EXTENT_M:g} m, as for mesh files ('{key}:{builder.syntax}')"
+        )
+    return geometry
+
+
+#: m: the smallest size a built-in takes (half the smallest extent of a mesh file, so that a
+#: radius of 0.5 mm is a 1 mm sphere).
+MIN_BUILTIN_SIZE = MIN_EXTENT_M / 2
+
+
+def _check_sizes(spec: str, key: str, builder: _Builder, values: tuple[float, ...]) -> None:
+    """Refuse sizes outside MIN_BUILTIN_SIZE .. MAX_EXTENT_M (before anything is built: a
+    size of 1e300 m overflows the mesh's arithmetic)."""
+    for value in values:
+        if not MIN_BUILTIN_SIZE <= value <= MAX_EXTENT_M:
+            raise ConfigError(
+                f"object spec {spec!r} has size {value:g} m; expected '{key}:{builder.syntax}' "
+                f"with sizes from {MIN_BUILTIN_SIZE:g} to {MAX_EXTENT_M:g} m"
+            )

@@ -15,6 +15,8 @@ object read from a file is a density guess;
 from __future__ import annotations
 
 import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
 from os import PathLike
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -172,13 +174,18 @@ def load_object(
         )
     text = str(spec)
     if not isinstance(spec, PathLike) and is_builtin_spec(text):
-        return builtin_model(builtin_geometry(text), mass=mass, density=density)
+        geometry = builtin_geometry(text)
+        with _mass_of(text):
+            return builtin_model(geometry, mass=mass, density=density)
 
     path = Path(text).expanduser()
+    if path.is_dir():
+        raise MeshError(_directory_message(text, path))
     if is_description_file(path):
         description = read_description(path)
         mesh = _described_mesh(description, max_faces)
-        props, source = description_mass(description, mesh, mass=mass, density=density)
+        with _mass_of(text):
+            props, source = description_mass(description, mesh, mass=mass, density=density)
         name, origin = described_name(description), str(description.path)
     elif path.suffix.lower() not in SUPPORTED_EXTENSIONS and not path.is_file():
         raise ConfigError(
@@ -190,7 +197,8 @@ def load_object(
         )
     else:
         mesh = load_mesh(path, max_faces=max_faces)
-        props = mass_properties(mesh, mass=mass, density=density)
+        with _mass_of(text):
+            props = mass_properties(mesh, mass=mass, density=density)
         source = "density" if mass is None else "user"
         name, origin = object_name(path), mesh.metadata["file_path"]
     pieces = convex_decomposition(
@@ -212,6 +220,30 @@ def load_object(
     if source == "density":
         warnings.warn(_guess_warning(obj, props, density), stacklevel=2)
     return obj
+
+
+@contextmanager
+def _mass_of(text: str) -> Iterator[None]:
+    """Name the object in a refused mass or density (the value alone does not say whose)."""
+    try:
+        yield
+    except ConfigError as exc:
+        raise ConfigError(f"object {text!r}: {exc}") from exc
+
+
+def _directory_message(text: str, path: Path) -> str:
+    """Why a folder is not an object, with the object and mesh files it holds (a few)."""
+    inside = sorted(
+        p.name
+        for p in path.iterdir()
+        if p.suffix.lower() in SUPPORTED_EXTENSIONS + DESCRIPTION_EXTENSIONS and p.is_file()
+    )
+    hint = f"; it holds {', '.join(inside[:5])}" + (", ..." if len(inside) > 5 else "")
+    return (
+        f"object {text!r} is a directory, not a file; expected a mesh file "
+        f"({', '.join(SUPPORTED_EXTENSIONS)}) or object file ({', '.join(DESCRIPTION_EXTENSIONS)})"
+        + (hint if inside else "")
+    )
 
 
 def _described_mesh(description: ObjectDescription, max_faces: int) -> trimesh.Trimesh:

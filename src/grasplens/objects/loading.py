@@ -99,6 +99,8 @@ def load_mesh(
             f"{label} has unsupported extension {file.suffix or '(none)'!r}; "
             f"expected one of {', '.join(SUPPORTED_EXTENSIONS)}"
         )
+    if file.is_dir():
+        raise MeshError(f"{label} is a directory, not a file; expected a path to a mesh file")
     if not file.is_file():
         raise MeshError(f"{label} does not exist; expected a path to a mesh file")
     import trimesh

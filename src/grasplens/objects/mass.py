@@ -21,10 +21,25 @@ if TYPE_CHECKING:
 
     from grasplens.objects.surface import SurfaceMesh
 
-__all__ = ["DEFAULT_DENSITY", "MassProperties", "mass_properties"]
+__all__ = [
+    "DEFAULT_DENSITY",
+    "DENSITY_RANGE",
+    "MASS_RANGE",
+    "MassProperties",
+    "check_density",
+    "check_mass",
+    "mass_properties",
+]
 
 #: Default density, kg/m^3: between cardboard-and-air packaging and solid wood or plastic.
 DEFAULT_DENSITY = 500.0
+#: kg/m^3: the densities an object may have, from the lightest solids (silica aerogels, about
+#: 1 kg/m^3) to osmium, the densest element (22,590 kg/m^3). A value outside is a slip of units
+#: (g/cm^3 for kg/m^3) or of a digit; far below, MuJoCo refuses the inertia it gives.
+DENSITY_RANGE: tuple[float, float] = (1.0, 22_600.0)
+#: kg: the masses an object may have, 1 mg (a grain of sand) to 10 t (more than any gripper
+#: lifts; a 2 m mesh of density 500 kg/m^3 is 4 t). Below it MuJoCo's inertia checks fail.
+MASS_RANGE: tuple[float, float] = (1e-6, 1e4)
 
 
 @dataclass(frozen=True, eq=False)
@@ -41,13 +56,40 @@ class MassProperties:
     inertia: np.ndarray
 
 
-def _check_positive(name: str, value: float, unit: str) -> float:
+def _check_positive(name: str, value: object, unit: str) -> float:
     try:
-        number = float(value)
+        number = float(value)  # type: ignore[arg-type]  # refused below if it is no number
     except (TypeError, ValueError) as exc:
         raise ConfigError(f"{name} {value!r} is not a number; expected a positive {unit}") from exc
     if not np.isfinite(number) or number <= 0.0:
         raise ConfigError(f"{name} {value!r} is invalid; expected a finite value > 0 {unit}")
+    return number
+
+
+def check_density(value: object) -> float:
+    """``value`` as a float if it is a density within :data:`DENSITY_RANGE`; ConfigError
+    naming the value and the range otherwise."""
+    low, high = DENSITY_RANGE
+    number = _check_positive("density", value, "kg/m^3")
+    if not low <= number <= high:
+        raise ConfigError(
+            f"density {value!r} kg/m^3 is outside {low:g} .. {high:,.0f} kg/m^3; expected a "
+            "density between the lightest solids (aerogels, about 1 kg/m^3) and osmium, the "
+            "densest element (22,590 kg/m^3)"
+        )
+    return number
+
+
+def check_mass(value: object, what: str = "mass") -> float:
+    """``value`` as a float if it is a mass (kg) within :data:`MASS_RANGE`; ConfigError naming
+    ``what``, the value and the range otherwise."""
+    low, high = MASS_RANGE
+    number = _check_positive(what, value, "kg")
+    if not low <= number <= high:
+        raise ConfigError(
+            f"{what} {value!r} kg is outside {low:g} .. {high:,.0f} kg; expected an object "
+            "mass from 1 mg to 10 t"
+        )
     return number
 
 
@@ -117,13 +159,15 @@ def mass_properties(
     Raises
     ------
     ConfigError
-        ``mass`` or ``density`` is not a finite positive number.
+        ``mass`` or ``density`` is not a finite positive number, or outside
+        :data:`MASS_RANGE` or :data:`DENSITY_RANGE`; the mass density x volume gives is
+        outside :data:`MASS_RANGE`.
     MeshError
         The mesh encloses no positive volume.
     """
     if mass is not None:
-        mass = _check_positive("mass", mass, "kg")
-    density = _check_positive("density", density, "kg/m^3")
+        mass = check_mass(mass)
+    density = check_density(density)
     volume, com, inertia = 0.0, np.zeros(3), np.zeros((3, 3))
     if len(mesh.triangles):
         with np.errstate(divide="ignore", invalid="ignore"):  # flat: volume 0, refused below
@@ -131,6 +175,8 @@ def mass_properties(
     if not np.isfinite(volume) or volume <= 0.0:
         raise MeshError(f"mesh volume {volume:.3g} m^3 is not positive; cannot derive a mass")
     total = mass if mass is not None else density * volume
+    if mass is None:
+        check_mass(total, f"mass density {density:g} kg/m^3 x volume {volume:.4g} m^3 =")
     # Unit density gives inertia per kg/m^3; scaling by the actual density keeps the COM.
     scale = total / volume
     return MassProperties(

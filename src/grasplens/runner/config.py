@@ -16,12 +16,20 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from grasplens._numbers import is_finite_number
 from grasplens.errors import ConfigError
 from grasplens.geometry.se3 import SE3
 from grasplens.grippers import Gripper, get_gripper
 from grasplens.objects.loading import MAX_FACES
+from grasplens.objects.mass import check_density, check_mass
 from grasplens.sim.context_files import resolve_context
-from grasplens.sim.contexts import CONTEXT_KINDS, DEFAULT_TABLE_FRICTION, Context, is_context_file
+from grasplens.sim.contexts import (
+    CONTEXT_KINDS,
+    DEFAULT_TABLE_FRICTION,
+    MAX_FRICTION,
+    Context,
+    is_context_file,
+)
 from grasplens.sim.given import GivenPoses, GivenSampler, read_given_poses, tcp_offset_pose
 
 if TYPE_CHECKING:
@@ -33,6 +41,9 @@ from grasplens.sim.trial import TRIAL_VERSION
 
 __all__ = [
     "MAX_HYPOTHESES",
+    "MAX_NEIGHBOURS",
+    "MAX_ROTATION",
+    "MAX_TRANSLATION",
     "MAX_SEED",
     "Neighbourhood",
     "RunConfig",
@@ -40,6 +51,12 @@ __all__ = [
     "load_run_objects",
 ]
 
+#: The most neighbours per parent of a neighbourhood run, and the largest noise of a neighbour's
+#: pose (standard deviation per axis): 10 cm and pi rad, beyond which a "neighbour" is another
+#: grasp altogether.
+MAX_NEIGHBOURS = 10_000
+MAX_TRANSLATION = 0.1  # m
+MAX_ROTATION = float(np.pi)  # rad
 #: The largest seed: seeds are stored as int64 and key NumPy's Philox generator.
 MAX_SEED = 2**63 - 1
 #: The most hypotheses per object, context and preshape in one run (ids are stored as int64;
@@ -81,12 +98,18 @@ class Neighbourhood:
             raise ConfigError(f"parent ids {list(self.parents)}; expected non-negative integers")
         if len(set(self.parents)) != len(self.parents):
             raise ConfigError(f"parent ids {list(self.parents)} repeat an id; give each once")
-        if int(self.k) != self.k or self.k < 1:
-            raise ConfigError(f"k={self.k!r} neighbours; expected a positive integer")
-        for name in ("translation", "rotation"):
+        if int(self.k) != self.k or not 1 <= self.k <= MAX_NEIGHBOURS:
+            raise ConfigError(
+                f"k={self.k!r} neighbours; expected an integer from 1 to {MAX_NEIGHBOURS:,}"
+            )
+        for name, high, unit in (("translation", MAX_TRANSLATION, "m"),
+                                 ("rotation", MAX_ROTATION, "rad")):  # fmt: skip
             value = getattr(self, name)
-            if not (np.isfinite(value) and value >= 0):
-                raise ConfigError(f"{name} noise {value!r}; expected a number >= 0")
+            if not (is_finite_number(value) and 0 <= value <= high):
+                raise ConfigError(
+                    f"{name} noise {value!r} {unit}; expected a standard deviation from 0 to "
+                    f"{high:.4g} {unit} (a neighbour further away is another grasp)"
+                )
 
     def sampler(self) -> NeighbourhoodSampler:
         return NeighbourhoodSampler(k=self.k, translation=self.translation, rotation=self.rotation)
@@ -171,12 +194,11 @@ class RunConfig:
         object.__setattr__(self, "contexts", canonical)
         _check_count("hypotheses", self.hypotheses, 1, MAX_HYPOTHESES)
         _check_count("seed", self.seed, 0, MAX_SEED)
-        if not (np.isfinite(self.friction) and self.friction >= 0):
-            raise ConfigError(f"friction={self.friction!r}; expected a number >= 0")
-        if self.mass is not None and not (np.isfinite(self.mass) and self.mass > 0):
-            raise ConfigError(f"mass={self.mass!r} kg; expected a positive number")
-        if not (np.isfinite(self.density) and self.density > 0):
-            raise ConfigError(f"density={self.density!r} kg/m^3; expected a positive number")
+        for name in ("friction", "table_friction"):
+            _check_friction(name, getattr(self, name))
+        if self.mass is not None:
+            check_mass(self.mass)
+        check_density(self.density)
         object.__setattr__(self, "sim", dataclasses.replace(self.sim, friction=self.friction))
         self._check_given(read_hypotheses)
         if self.sampler not in SAMPLERS and self.hypotheses_from is None:
@@ -402,6 +424,14 @@ def load_run_objects(config: RunConfig) -> list[ObjectModel]:
         )
         for spec in config.objects
     ]
+
+
+def _check_friction(name: str, value: Any) -> None:
+    if not (is_finite_number(value) and 0 <= value <= MAX_FRICTION):
+        raise ConfigError(
+            f"{name}={value!r}; expected a sliding friction coefficient from 0 to "
+            f"{MAX_FRICTION:g} (real surfaces: about 0.04 for PTFE to 2 for soft rubber)"
+        )
 
 
 def _check_count(name: str, value: Any, low: int, high: int) -> None:

@@ -228,7 +228,7 @@ def simulate(
         workers = capped_workers(workers, local=backend == "local" or address is None)
     start = time.perf_counter()
     workers = default_workers() if workers is None else workers
-    plan = config.resolve()  # loads and checks every object and the gripper, once
+    plan = _checked_plan(config, out)
     with lock_run(out):
         check_inputs(out, _stored_plan(out), plan)
         _check_engine(out, execute_tasks)
@@ -271,6 +271,32 @@ def simulate(
             buffer.flush()
     peak = pool.peak_rss if pool is not None else peak_rss()
     return RunStats(total, done, skipped, time.perf_counter() - start, outcomes, peak)
+
+
+def _checked_plan(config: RunConfig, out: Path) -> RunPlan:
+    """``config`` resolved (every object, context and the gripper loaded and checked, once)
+    and, for a new ``out``, every scene compiled. Warnings given on the way (a mass guessed
+    from the density) are shown only once the plan passed: a refused run shows its error
+    alone."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        plan = config.resolve()
+        if not (out / "run.json").is_file():
+            _check_scenes(plan)  # a new run: nothing is written for a plan that cannot run
+    for w in caught:
+        warnings.warn_explicit(w.message, w.category, w.filename, w.lineno, source=w.source)
+    return plan
+
+
+def _check_scenes(plan: RunPlan) -> None:
+    """Compile the scene of every (object, context) of ``plan`` here, before the run writes
+    anything: a scene MuJoCo refuses (an element where the object rests, a gripper that does
+    not fit a context) ends the command before OUT exists, not in a worker with an empty
+    database left behind. The scenes stay in this process's cache (:func:`prepare`), so the
+    batches run here and the workers forked from here compile none of them again."""
+    for index in range(len(plan.objects)):
+        for context in plan.contexts:
+            prepare(plan, index, context.name)
 
 
 _CPU_PHYSICS = "mujoco"  # the engine of a backend that names none (local, ray)

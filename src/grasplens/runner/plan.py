@@ -239,6 +239,45 @@ def _check_distinct_names(specs: tuple[str, ...], objects: list[ObjectModel]) ->
         first[obj.name] = spec
 
 
+def _check_placements(
+    objects: list[ObjectModel], contexts: tuple[Context, ...], files: Mapping[str, str]
+) -> None:
+    """Refuse a context that rests an object in a stable pose it does not have (``table:999``,
+    a context file's ``stable_pose = 999``) before anything is written; ``files``: the path of
+    each context read from a file, by its name."""
+    from grasplens.objects import stable_poses
+
+    for context in contexts:
+        index = context.placement.stable_pose
+        if context.placement.kind != "stable_pose" or index is None:
+            continue
+        for obj in objects:
+            count = len(stable_poses(obj))
+            if index < count:
+                continue
+            where = (
+                f"context file {files[context.name]!r}: placement.stable_pose = {index}"
+                if context.name in files
+                else f"context {context.name!r}"
+            )
+            raise ConfigError(
+                f"{where}: object {obj.name!r} has {count} stable poses; expected an index "
+                f"from 0 to {count - 1} (0 = most probable)"
+            )
+
+
+def _check_names(
+    objects: list[ObjectModel], gripper: Gripper, contexts: tuple[Context, ...]
+) -> None:
+    """Refuse a name the database cannot store its rows under (empty, too long for a folder
+    name, or the partition null marker), before anything is written."""
+    from grasplens.database.layout import partition_dir
+
+    for obj in objects:
+        for context in contexts:
+            partition_dir("", obj.name, gripper.name, context.name)
+
+
 def _contexts(config: RunConfig) -> tuple[tuple[Context, ...], list[dict[str, Any]]]:
     """The run's contexts, and an input entry for each context file (hashed from the very
     bytes its context was read from)."""
@@ -278,6 +317,8 @@ def resolve_plan(config: RunConfig) -> RunPlan:
     gripper = config.make_gripper()
     preshapes = config.resolved_preshapes(gripper)
     contexts, context_inputs = _contexts(config)
+    _check_names(objects, gripper, contexts)
+    _check_placements(objects, contexts, {i["name"]: i["path"] for i in context_inputs})
     inputs = tuple(
         [i for s, o in zip(config.objects, objects, strict=True) for i in _object_input(s, o)]
         + _gripper_inputs(gripper)

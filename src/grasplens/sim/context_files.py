@@ -56,6 +56,7 @@ from grasplens.sim.contexts import (
     DEFAULT_TABLE_FRICTION,
     GRAVITY,
     LIFT_HEIGHT,
+    MAX_FRICTION,
     Box,
     Context,
     MeshElement,
@@ -86,7 +87,7 @@ MAX_MESH_VERTICES = 10_000
 MAX_LENGTH = 100.0
 _MAX_GRAVITY = 100.0  # m/s^2
 _MAX_LIFT = 10.0  # m
-_MAX_FRICTION = 10.0
+_MAX_FRICTION = MAX_FRICTION
 _MAX_STABLE_POSE = 1000
 _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_-]{0,63}")
 _TOP_KEYS = ("name", "gravity", "lift_height", "placement", "elements")

@@ -24,6 +24,7 @@ from grasplens.errors import ConfigError
 from grasplens.sim.elements import (
     DEFAULT_TABLE_FRICTION,
     ELEMENT_TYPES,
+    MAX_FRICTION,
     PLACEMENT_KINDS,
     Box,
     Element,
@@ -42,6 +43,7 @@ __all__ = [
     "ELEMENT_TYPES",
     "GRAVITY",
     "LIFT_HEIGHT",
+    "MAX_FRICTION",
     "PLACEMENT_KINDS",
     "SHELF_BOARD_THICKNESS",
     "SHELF_CLEARANCE",

@@ -24,6 +24,7 @@ from grasplens.geometry.se3 import SE3
 
 __all__ = [
     "DEFAULT_TABLE_FRICTION",
+    "MAX_FRICTION",
     "ELEMENT_TYPES",
     "PLACEMENT_KINDS",
     "Box",
@@ -35,6 +36,10 @@ __all__ = [
 ]
 
 DEFAULT_TABLE_FRICTION = 0.3  # seed 001, section 6: the default friction of every element
+#: The largest sliding friction coefficient a surface may have: real pairs lie between about
+#: 0.04 (PTFE on steel) and 2 (soft rubber, silicone); 10 leaves room for a deliberately
+#: "sticky" surface while refusing a slip of digits (MuJoCo accepts any value).
+MAX_FRICTION = 10.0
 
 #: What a :class:`FittedBox` side is measured from, on each world axis of the resting object's
 #: bounding box ``[low, high]``: (low, high) -> coordinate (m).

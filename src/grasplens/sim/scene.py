@@ -42,6 +42,7 @@ from grasplens.grippers.base import (
     OBJECT_CONTYPE,
     OBJECT_GROUP,
     Gripper,
+    mujoco_message,
 )
 from grasplens.sim.contexts import Box, Context, MeshElement, Plane
 from grasplens.sim.scene_cache import SceneCache
@@ -430,7 +431,7 @@ def build_scene(
     except Exception as exc:  # MuJoCo raises ValueError with its compiler message
         raise SimulationError(
             f"cannot compile scene of object {obj.name!r}, gripper {gripper.name!r}, "
-            f"context {context.name!r}: {exc}"
+            f"context {context.name!r}: {mujoco_message(exc)}"
         ) from exc
     data = mujoco.MjData(model)
 

@@ -62,7 +62,7 @@ from grasplens.objects.library import builtin_model
 from grasplens.objects.model import CollisionPart, ObjectModel
 from grasplens.objects.primitives import cylinder_surface
 from grasplens.objects.surface import SurfaceMesh
-from grasplens.sim.contexts import GRAVITY, Context, Placement, Plane
+from grasplens.sim.contexts import GRAVITY, MAX_FRICTION, Context, Placement, Plane
 from grasplens.sim.sampler import hypothesis_uniforms
 from grasplens.sim.scene import Scene, Shake, SimOptions, build_scene
 from grasplens.sim.trial import TrialResult, run_trial_world
@@ -166,14 +166,24 @@ class SweepSpace:
         object.__setattr__(self, "force_range", (float(low), float(high)))
         for name in ("friction_smooth", "friction_rough"):
             value = getattr(self, name)
-            if not (is_finite_number(value) and value >= 0):
-                raise ConfigError(f"{name}={value!r}; expected a number >= 0")
+            if not (is_finite_number(value) and 0 <= value <= MAX_FRICTION):
+                raise ConfigError(
+                    f"{name}={value!r}; expected a sliding friction coefficient from 0 to "
+                    f"{MAX_FRICTION:g}"
+                )
         if not (is_finite_number(self.offset_range) and self.offset_range >= 0):
             raise ConfigError(f"offset_range={self.offset_range!r} m; expected a number >= 0")
         if not (is_finite_number(self.mass) and self.mass > 0):
             raise ConfigError(f"mass={self.mass!r} kg; expected a positive number")
         object.__setattr__(self, "gripper_params", tuple(sorted(dict(self.gripper_params).items())))
-        self.gripper_at(FORCE_LEVELS[1])  # fail here, not in a worker
+        self.gripper_at(FORCE_LEVELS[0])  # fail here, not in a worker: a name, a parameter...
+        try:  # ...and the gripper's bound at the top level
+            self.gripper_at(FORCE_LEVELS[1])
+        except GripperError as exc:
+            raise GripperError(
+                f"force range {low:g} .. {high:g} ({self.force_param} at levels "
+                f"{FORCE_LEVELS[0]} and {FORCE_LEVELS[1]}): {exc}"
+            ) from exc
 
     def force_value(self, level: np.ndarray | int) -> np.ndarray:
         """The force parameter of force level(s) ``level`` (1..10): linear over force_range."""
