@@ -52,39 +52,67 @@ def test_db_verify_help_has_examples(capsys) -> None:
 
 def test_db_verify_of_a_clean_database(capsys, tmp_path: Path) -> None:
     out = _database(tmp_path / "db", range(8))
-    code, text, err = run(capsys, ["db", "verify", str(out)])
+    code, text, err = run(capsys, ["db", "verify", str(out), "--no-progress"])
     assert (code, err) == (0, "")
     assert "part files: 1 in 1 partition(s), 8 rows" in text
     assert "object=mug gripper=parallel_jaw context=table:0: 1 file(s), 8 rows" in text
     assert "complete: 8 of 8 planned trials" in text
-    assert text.strip().endswith("OK")
-    code, text, _ = run(capsys, ["db", "verify", str(out), "--json"])
+    assert text.strip().splitlines()[-2:] == [
+        "OK",
+        "status: complete: 8 of 8 planned trials stored, in the 1 part file(s) the run committed",
+    ]
+    code, text, err = run(capsys, ["db", "verify", str(out), "--json"])
     doc = json.loads(text)
     assert code == 0 and doc["ok"] and doc["stored_rows"] == 8 and doc["planned"] == 8
+    assert (doc["status"], doc["exit_code"], doc["ledger"], doc["committed_files"]) == (
+        "complete",
+        0,
+        "ok",
+        1,
+    )
+    assert doc["status_line"].startswith("complete: 8 of 8 planned trials stored")
+    assert doc["run_id"] == json.loads((out / "run.json").read_text())["run_id"]
+    assert err == ""  # a database this small shows no progress bar: nothing to wait for
 
 
-def test_db_verify_of_an_incomplete_database_prints_it_and_exits_0(capsys, tmp_path):
+def test_db_verify_help_documents_every_exit_code(capsys) -> None:
+    _, out, _ = run(capsys, ["db", "verify", "--help"])
+    text = " ".join(out.split())
+    for line in ("0 complete:", "3 unfinished:", "4 lost:", "5 foreign:", "6 damaged:",
+                 "1 OUT is not a grasp database", "--progress / --no-progress"):  # fmt: skip
+        assert line in text, line
+
+
+def test_db_verify_of_an_incomplete_database_exits_3_with_one_warning_line(capsys, tmp_path):
     out = _database(tmp_path / "db", range(5))
-    code, text, err = run(capsys, ["db", "verify", str(out)])
-    assert code == 0 and err == ""
-    assert (
-        "incomplete: 5 of 8 planned trials stored; rerun the same `grasplens simulate` command "
+    code, text, err = run(capsys, ["db", "verify", str(out), "--no-progress"])
+    tail = (
+        "5 of 8 planned trials stored; rerun the same `grasplens simulate` command "
         f"with --out {out} to finish"
-    ) in text
+    )
+    assert code == 3
+    assert err.splitlines() == [f"warning: {str(out)!r} is unfinished: {tail}"]
+    assert f"incomplete: {tail}" in text and f"status: unfinished: {tail}" in text
     assert "mug/parallel_jaw/c0/table:0: 5 of 8" in text
+    code, text, _ = run(capsys, ["db", "verify", str(out), "--json", "--no-progress"])
+    doc = json.loads(text)
+    assert (code, doc["status"], doc["exit_code"], doc["ok"]) == (3, "unfinished", 3, True)
 
 
-def test_db_verify_of_duplicates_exits_1_naming_the_files(capsys, tmp_path: Path) -> None:
+def test_db_verify_of_duplicates_exits_6_naming_the_files(capsys, tmp_path: Path) -> None:
     out = _database(tmp_path / "db", range(8))
     [part] = partition_dir(out, "mug", "parallel_jaw", "table:0").glob("part-*.parquet")
     shutil.copy(part, part.with_name("part-0-copy0000.parquet"))
-    code, text, err = run(capsys, ["db", "verify", str(out)])
-    assert code == 1
+    code, text, err = run(capsys, ["db", "verify", str(out), "--no-progress"])
+    assert code == 6
     assert "error: duplicates: 8 (object, gripper, preshape, context, hypothesis_id)" in text
     assert "part-0-copy0000.parquet" in text and "1 problem(s) found" in text
-    assert err.strip() == f"error: {str(out)!r} fails verification: 1 problem(s), listed above"
-    code, text, _ = run(capsys, ["db", "verify", str(out), "--json"])
-    assert code == 1 and json.loads(text)["duplicate_rows"] == 8
+    [line] = err.splitlines()
+    assert line.startswith(f"error: {str(out)!r} is damaged: duplicates: 8 (object, gripper")
+    assert "part-0-copy0000.parquet" in line
+    code, text, _ = run(capsys, ["db", "verify", str(out), "--json", "--no-progress"])
+    doc = json.loads(text)
+    assert code == 6 and doc["duplicate_rows"] == 8 and doc["status"] == "damaged"
     # And every command that reads it refuses it in one line.
     code, _, err = run(capsys, ["db", "summary", str(out)])
     assert code == 1 and len(err.strip().splitlines()) == 1
@@ -124,7 +152,7 @@ def test_db_verify_names_a_missing_configuration_key_in_one_line(capsys, tmp_pat
     doc = json.loads((out / "run.json").read_text())
     del doc["config"]["sim"]
     (out / "run.json").write_text(json.dumps(doc))
-    code, text, err = run(capsys, ["db", "verify", str(out)])
+    code, text, err = run(capsys, ["db", "verify", str(out), "--no-progress"])
     assert code == 1 and "complete: 8 of 8 planned trials" in text
     name = str(out / "run.json")
     assert err == f"error: {name!r}: run configuration has no 'sim'; expected every RunConfig key\n"

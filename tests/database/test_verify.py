@@ -26,6 +26,7 @@ from grasplens.database import (
     write_batch,
 )
 from grasplens.database.layout import TEMP_PREFIX, partition_dir
+from grasplens.database.ledger import with_run_id
 from grasplens.errors import DatabaseError, IncompleteDatabaseWarning
 
 CONTEXTS = ["free_float", "table:0"]
@@ -71,7 +72,12 @@ def test_a_complete_database_verifies_and_reads_without_warning(complete: Path) 
     text = report.to_text()
     assert "complete: 20 of 20 planned trials" in text
     assert "integrity: 4 of 4 part file(s) read (page checksums, schema)" in text
-    assert text.endswith("OK")
+    assert f"ledger: 4 committed part file(s) of run {report.run_id} (sha256 checked)" in text
+    assert text.endswith(
+        "\nOK\nstatus: complete: 20 of 20 planned trials stored, in the 4 part file(s) the run "
+        "committed"
+    )
+    assert (report.status, report.exit_code, report.ledger) == ("complete", 0, "ok")
     doc = json.loads(json.dumps(report.to_dict()))
     assert doc["ok"] and doc["complete"] and doc["errors"] == []
     assert doc["partitions"][0]["rows"] == 10
@@ -260,17 +266,22 @@ def test_an_incomplete_database_reads_with_a_warning(tmp_path: Path, config, mak
 
 
 # ------------------------------------------------------------------------ corrupt and stray files
-def test_a_file_with_other_columns_is_named_as_corrupt(complete: Path) -> None:
+def test_a_file_with_other_columns_is_foreign_or_corrupt_by_its_identity(complete: Path) -> None:
     folder = partition_dir(complete, "mug", "pg70", "table:0")
-    pq.write_table(pa.table({"hypothesis_id": ["0"], "preshape": ["default"]}),
-                   folder / "part-0-foreign0.parquet")  # fmt: skip
+    shown = "trials/object=mug/gripper=pg70/context=table%3A0/part-0-foreign0.parquet"
+    table = pa.table({"hypothesis_id": ["0"], "preshape": ["default"]})
+    pq.write_table(table, folder / "part-0-foreign0.parquet")
+    report = verify(complete)  # no run identity: not this run's, whatever it holds
+    assert report.status == "foreign" and report.corrupt_files == ()
+    assert report.foreign_files == ((shown, f"it carries no run identity (this run is "
+                                             f"{report.run_id})"),)  # fmt: skip
+    with pytest.raises(DatabaseError, match="fails verification: foreign: 1 part file.*foreign0"):
+        read(complete)
+    # The same columns under this run's identity: a part of this run that is not a trial table.
+    pq.write_table(with_run_id(table, report.run_id), folder / "part-0-foreign0.parquet")
     report = verify(complete)
-    assert report.corrupt_files == (
-        (
-            "trials/object=mug/gripper=pg70/context=table%3A0/part-0-foreign0.parquet",
-            "column 'hypothesis_id' is string, expected int64",
-        ),
-    )
+    assert report.status == "damaged" and report.unledgered_files == (shown,)
+    assert report.corrupt_files == ((shown, "column 'hypothesis_id' is string, expected int64"),)
     assert "corrupt: part file 'trials/object=mug/" in report.errors()[0]
     # The read casts the strings to ids, but the file is still named and refused.
     with pytest.raises(DatabaseError, match="fails verification: corrupt: part file .*foreign0"):
@@ -283,8 +294,8 @@ def test_a_file_that_is_not_parquet_is_named(complete: Path) -> None:
     report = verify(complete)
     assert [p for p, _ in report.corrupt_files] == [_relative(complete, bad)]
     assert report.stored_rows == 20
-    expected = re.escape(f"cannot read trials of {str(complete)!r}: part file ")
-    with pytest.raises(DatabaseError, match=expected + ".*part-9-trunc000.parquet"):
+    expected = re.escape(f"{str(complete)!r} fails verification: corrupt: part file ")
+    with pytest.raises(DatabaseError, match=expected + ".*part-9-trunc000.parquet.*delete it"):
         read(complete)
 
 
@@ -355,7 +366,10 @@ def test_a_flipped_bit_is_an_error_naming_the_file_never_a_changed_value(
             got = read_table(tmp_path)
         except DatabaseError as exc:
             assert shown in str(exc), str(exc)
-            assert shown in dict(verify(tmp_path).corrupt_files)
+            # The ledger's sha256 no longer matches: a committed part changed, so it is lost.
+            report = verify(tmp_path)
+            assert report.status == "lost" and shown in dict(report.lost_files)
+            assert "changed since it was committed (sha256 " in dict(report.lost_files)[shown]
             outcomes["error"] += 1
             continue
         assert got.equals(original), f"bit {bit} of byte {offset} changed values silently"

@@ -300,7 +300,8 @@ def _interrupt(signum: int, frame: object) -> None:
 
 def _run(argv: list[str] | None) -> int:
     try:
-        cli.main(args=argv, prog_name="grasplens", standalone_mode=False)
+        # A command ending with ctx.exit(code) (db verify's statuses) returns the code here.
+        status = cli.main(args=argv, prog_name="grasplens", standalone_mode=False)
     except click.exceptions.Exit as exc:
         return exc.exit_code
     except click.ClickException as exc:
@@ -312,4 +313,4 @@ def _run(argv: list[str] | None) -> int:
     except (KeyboardInterrupt, click.Abort):  # click turns a Ctrl-C into Abort; SIGTERM too
         click.echo("interrupted; rerun the same command to resume", err=True)
         return 130
-    return 0
+    return status if type(status) is int else 0

@@ -1,16 +1,20 @@
 """``grasplens db``: a grasp database's summary (trials and success rates per group) and its
-verification (part files, duplicates, the plan)."""
+verification (the committed part files, duplicates, the plan), with one exit code per state."""
 
 from __future__ import annotations
 
 import json
+import time
+from contextlib import ExitStack
 from pathlib import Path
 
 import click
 
-from grasplens.cli.common import cli, echo_json, shows_database_warnings
+from grasplens.cli.common import Progress, cli, echo_json, progress_option, shows_database_warnings
 
 __all__ = ["db"]
+
+_BAR_AFTER_SECONDS = 0.5  # db verify shows its progress bar once it has run this long
 
 
 @cli.group()
@@ -49,6 +53,7 @@ def db_summary(out: Path, fmt: str | None) -> None:
       grasplens db summary mug-db --json
       grasplens db summary mug-db --csv > summary.csv
     """
+    from grasplens._numbers import UNDEFINED
     from grasplens.database import summary
 
     table = summary(out)
@@ -62,7 +67,7 @@ def db_summary(out: Path, fmt: str | None) -> None:
                "n_success", "success_rate", "success_rate_all"]  # fmt: skip
     shown = table[columns].copy()
     for col in ("success_rate", "success_rate_all"):
-        shown[col] = shown[col].map(lambda v: "-" if v != v else f"{100 * v:.1f}%")
+        shown[col] = shown[col].map(lambda v: UNDEFINED if v != v else f"{100 * v:.1f}%")
     shown = shown.rename(
         columns={"success_rate": "success (no coll.)", "success_rate_all": "success (all)"}
     )
@@ -72,14 +77,29 @@ def db_summary(out: Path, fmt: str | None) -> None:
 @db.command("verify")
 @click.argument("out", type=click.Path(path_type=Path))
 @click.option("--json", "as_json", is_flag=True, help="Print the report as JSON.")
-def db_verify(out: Path, as_json: bool) -> None:
-    """Check a database: every part file (opens, Parquet page checksums, schema), trials stored
-    twice, trials outside the run's plan, and how many planned trials are stored.
+@progress_option
+@click.pass_context
+def db_verify(ctx: click.Context, out: Path, as_json: bool, progress: bool) -> None:
+    """Check a database: every part file against what the run committed (its ledger: each
+    file's sha256) and the run it belongs to, every file read whole (Parquet page checksums,
+    schema), trials stored twice or outside the run's plan, and how many planned trials are
+    stored.
 
-    Lists the part files per partition (files, rows, bytes) and names the files that hold each
-    problem, and files in the trials folder that are not part files. Exit status 0 when clean (an
-    incomplete database is reported but is not an error), 1 when trials are duplicated or
-    outside the plan, or a file is corrupt or stray.
+    Lists the part files per partition (files, rows, bytes), names the files that hold each
+    problem, and ends with the database's status in one line (also the JSON's "status" and
+    "status_line"); any status but complete is repeated on stderr.
+
+    \b
+    Exit status:
+      0  complete: every planned trial is stored, in the part files the run committed
+      3  unfinished: planned trials are missing (the run was stopped); rerun the
+         same command with the same --out to finish
+      4  lost: a committed part file is missing, or its bytes changed (sha256)
+      5  foreign: a part file of another run (or of none), or rows outside the plan
+      6  damaged: a file that does not read or is not a part file, a trial stored
+         twice, or the ledger missing or unreadable
+      1  OUT is not a grasp database (no folder, no run.json, unreadable run.json)
+    With several problems the status is the first of lost, foreign, damaged, unfinished.
 
     \b
     Examples:
@@ -87,16 +107,27 @@ def db_verify(out: Path, as_json: bool) -> None:
       grasplens db verify mug-db --json > verify.json
     """
     from grasplens.database import verify
-    from grasplens.errors import DatabaseError
     from grasplens.runner.config import load_run_config
 
-    report = verify(out)
+    with ExitStack() as stack:
+        bar: Progress | None = None
+        start = time.monotonic()
+
+        def show(done: int, total: int) -> None:
+            # A bar only once verifying takes a moment: a small database prints none.
+            nonlocal bar
+            if bar is None and time.monotonic() - start > _BAR_AFTER_SECONDS:
+                bar = stack.enter_context(Progress("verifying", unit="files"))
+            if bar is not None:
+                bar(done, total)
+
+        report = verify(out, progress=show if progress else None)
     if as_json:
         echo_json(report.to_dict())
     else:
         click.echo(report.to_text())
     load_run_config(out)  # a configuration with a missing key or a wrong type: one line
-    if not report.ok:
-        raise DatabaseError(
-            f"{str(out)!r} fails verification: {len(report.errors())} problem(s), listed above"
-        )
+    if report.status != "complete":
+        kind = "warning" if report.status == "unfinished" else "error"
+        click.echo(f"{kind}: {str(out)!r} is {report.status_line()}", err=True)
+        ctx.exit(report.exit_code)

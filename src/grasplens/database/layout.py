@@ -40,6 +40,7 @@ __all__ = [
     "TEMP_PREFIX",
     "TRIALS_DIR",
     "check_output_folder",
+    "check_partition_names",
     "check_plan",
     "is_hidden",
     "part_file_partition",
@@ -77,12 +78,20 @@ _MAX_NAME_BYTES = 255
 
 
 def _segment(column: str, value: str) -> str:
-    if not value or value == _HIVE_NULL:
+    if not isinstance(value, str) or not value or value == _HIVE_NULL:
+        why = " (hive's marker of a missing value: it would read back as null)"
         raise DatabaseError(
-            f"{column} name {value!r} cannot be a partition value; expected a non-empty name"
+            f"{column} name {value!r} cannot be a partition value"
+            f"{why if value == _HIVE_NULL else ''}; expected a non-empty name, not {_HIVE_NULL}"
         )
-    # safe="" encodes '/', ':', '%', '+' and the rest; pyarrow's uri segment decoding undoes it.
-    segment = f"{column}={quote(value, safe='')}"
+    try:
+        # safe="" encodes '/', ':', '%', '+' and the rest; pyarrow's uri decoding undoes it.
+        segment = f"{column}={quote(value, safe='')}"
+    except UnicodeEncodeError as exc:
+        raise DatabaseError(
+            f"{column} name {value!r} is not valid text ({exc.reason}); expected a name that "
+            "encodes as UTF-8"
+        ) from exc
     if len(segment.encode()) > _MAX_NAME_BYTES:
         raise DatabaseError(
             f"{column} name {value!r} is too long for a folder name once encoded "
@@ -102,6 +111,23 @@ def partition_dir(out: str | os.PathLike[str], obj: str, gripper: str, context: 
     values = (obj, gripper, context)
     parts = [_segment(c, v) for c, v in zip(PARTITION_COLUMNS, values, strict=True)]
     return Path(out, TRIALS_DIR, *parts)
+
+
+def check_partition_names(plan: Mapping[str, Any]) -> None:
+    """Refuse a plan whose object, gripper or context names cannot be partition folders (see
+    :func:`partition_dir`): called before anything of a run is written, so a run that would fail
+    at its first write is refused with nothing on disk.
+
+    Raises
+    ------
+    DatabaseError
+        As :func:`partition_dir`, naming the plan's offending name.
+    """
+    names = [("object", o) for o in plan.get("objects") or ()]
+    names.append(("gripper", plan.get("gripper")))
+    names += [("context", c) for c in plan.get("contexts") or ()]
+    for column, value in names:
+        _segment(column, value)
 
 
 def part_file_partition(relative: str | os.PathLike[str]) -> tuple[str, str, str] | None:

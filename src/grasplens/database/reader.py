@@ -3,11 +3,14 @@
 Every reader checks first that the folder is a grasplens output (it has a readable ``run.json``)
 and returns rows in a stable order (object, gripper, preshape, context, hypothesis_id), with the
 partition columns as plain strings holding the original names. Reading verifies (unless told
-``verify=False``): Parquet page checksums of everything read; a key stored twice, a row outside
-the run's plan, or a file in ``trials/`` that is not a part file is a :class:`DatabaseError`
-pointing at ``grasplens db verify``; fewer rows than planned is an
-:class:`~grasplens.errors.IncompleteDatabaseWarning`. The checks use the key columns, which
-every read scans anyway. Writing is :mod:`grasplens.database.writer`; cross-context analysis
+``verify=False``): Parquet page checksums of everything read; a committed part file missing or
+changed (lost: against the run's ledger, by size), a part file of another run or of none
+(foreign: by the run identity in its footer), a key stored twice, a row outside the run's plan,
+or a file in ``trials/`` that is not a part file is a :class:`DatabaseError` naming the folder,
+the file and what to do, and pointing at ``grasplens db verify``; fewer rows than planned, or a
+part of this run not yet ledgered, is an :class:`~grasplens.errors.IncompleteDatabaseWarning`.
+The checks use the ledger, the part files' footers and the key columns, which every read scans
+anyway. Writing is :mod:`grasplens.database.writer`; cross-context analysis
 lives elsewhere.
 """
 
@@ -31,6 +34,7 @@ from grasplens.database.layout import (
     run_plan,
     trials_dataset,
 )
+from grasplens.database.ledger import LEDGER_FILE, compare, doc_run_id
 from grasplens.database.schema import KEY_COLUMNS, OUTCOMES, TRIAL_SCHEMA
 from grasplens.database.sweep import refuse_sweep_folder
 from grasplens.database.verify import (
@@ -140,6 +144,20 @@ def _check_files(out: Path, dataset: ds.Dataset) -> None:
         )
 
 
+def _check_parts(out: Path, doc: Mapping[str, Any], dataset: ds.Dataset) -> tuple[str, ...]:
+    """Refuse lost, foreign and unreadable part files and a damaged ledger (cheap: sizes and
+    the footers of the files the ledger lacks); the part files of this run not yet ledgered."""
+    trials = out / TRIALS_DIR
+    files = {
+        Path(TRIALS_DIR, _relative(f, trials)).as_posix(): f for f in getattr(dataset, "files", [])
+    }
+    found = compare(out, doc_run_id(doc, out / RUN_FILE), files, TRIALS_DIR)
+    refusal = found.refusal(out, resume_command(doc["config"]), TRIALS_DIR)
+    if refusal is not None:
+        raise DatabaseError(f"{str(out)!r} fails verification: {refusal}; {_verify_advice(out)}")
+    return found.unledgered
+
+
 def _read_error(out: Path, dataset: ds.Dataset, columns: list[str], exc: Exception) -> Exception:
     """The error of a failed scan, naming the part file that fails (found by reading each)."""
     for fragment in dataset.get_fragments():
@@ -155,8 +173,11 @@ def _read_error(out: Path, dataset: ds.Dataset, columns: list[str], exc: Excepti
     return DatabaseError(f"cannot read trials of {str(out)!r}: {exc}")
 
 
-def _check_keys(out: Path, doc: Mapping[str, Any], keys: pa.Table) -> None:
-    """Refuse duplicates and rows outside the plan; warn when planned rows are missing."""
+def _check_keys(
+    out: Path, doc: Mapping[str, Any], keys: pa.Table, unledgered: Sequence[str] = ()
+) -> None:
+    """Refuse duplicates and rows outside the plan; warn when planned rows are missing, or else
+    when parts of this run are not ledgered yet."""
     plan = run_plan(doc, out / RUN_FILE)
     found = check_keys(keys, plan, detail=False)
     if not found.ok:
@@ -170,9 +191,18 @@ def _check_keys(out: Path, doc: Mapping[str, Any], keys: pa.Table) -> None:
             f"{str(out)!r} fails verification: " + "; ".join(problems) + f"; {_verify_advice(out)}"
         )
     planned, complete = found.planned, found.complete_rows  # both None without a plan
+    command = resume_command(doc["config"])
     if planned is not None and complete is not None and complete < planned:
         warnings.warn(
-            incomplete_text(str(out), complete, planned, resume_command(doc["config"])),
+            incomplete_text(str(out), complete, planned, command),
+            IncompleteDatabaseWarning,
+            stacklevel=3,
+        )
+    elif unledgered:
+        warnings.warn(
+            f"{str(out)!r} is unfinished: {len(unledgered):,} part file(s) of this run are not "
+            f"in {LEDGER_FILE} yet (the run was stopped); rerun the same `{command}` command "
+            f"with --out {out} to finish",
             IncompleteDatabaseWarning,
             stacklevel=3,
         )
@@ -204,13 +234,16 @@ def read_table(
     ------
     DatabaseError
         ``out`` is not a readable grasplens database, a column is unknown, or a file is corrupt
-        (named); with ``verify``, also when a key is stored twice, a row is outside the run's
-        plan or a file in ``trials/`` is not a part file.
+        (named); with ``verify``, also when a committed part file is missing or changed (lost),
+        a part file is another run's or no run's (foreign), the ledger is missing or damaged, a
+        key is stored twice, a row is outside the run's plan or a file in ``trials/`` is not a
+        part file.
 
     Warns
     -----
     IncompleteDatabaseWarning
-        With ``verify``: the database holds fewer trials than its plan (a run stopped early).
+        With ``verify``: the database holds fewer trials than its plan (a run stopped early),
+        or parts of this run are not ledgered yet (a run killed as it wrote).
     """
     out, doc = _check_database(out)
     wanted = list(TRIAL_SCHEMA.names if columns is None else columns)
@@ -223,8 +256,10 @@ def read_table(
     scan = wanted + [k for k in KEY_COLUMNS if k not in wanted]
     expression = _expression(filters)
     dataset = trials_dataset(out)
+    unledgered: tuple[str, ...] = ()
     if verify:
         _check_files(out, dataset)
+        unledgered = _check_parts(out, doc, dataset)
     try:
         table = dataset.to_table(columns=scan, filter=expression)
         # With a filter the read sees part of the rows; the checks need all keys.
@@ -232,7 +267,7 @@ def read_table(
     except (OSError, pa.ArrowException) as exc:
         raise _read_error(out, dataset, scan, exc) from exc
     if verify:
-        _check_keys(out, doc, table.select(list(KEY_COLUMNS)) if keys is None else keys)
+        _check_keys(out, doc, table.select(list(KEY_COLUMNS)) if keys is None else keys, unledgered)
     table = table.sort_by([(k, "ascending") for k in KEY_COLUMNS])
     return table.select(wanted)
 

@@ -22,6 +22,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 
 from grasplens.database.layout import RUN_FILE, read_run_file
+from grasplens.database.lock import check_writer
 from grasplens.database.writer import write_part_file
 from grasplens.errors import DatabaseError, IncompleteDatabaseWarning
 
@@ -125,7 +126,8 @@ def write_samples(out: str | os.PathLike[str], table: pa.Table) -> Path | None:
             f"sample rows have columns {table.column_names}; expected {SWEEP_SCHEMA.names} ({exc})"
         ) from exc
     first = pc.min(table.column("sample_id")).as_py()
-    return write_part_file(Path(out, SAMPLES_DIR), table, first, "samples")
+    check_writer(out)
+    return write_part_file(out, Path(out, SAMPLES_DIR), table, first, "samples")
 
 
 def _dataset(out: str | os.PathLike[str]) -> ds.Dataset:

@@ -6,16 +6,21 @@ creation time) and ``OUT/trials/``, a hive-partitioned Parquet dataset
 Every file appears atomically (hidden temp file, fsync, ``os.replace``), so a process killed at
 any moment leaves a dataset that opens and holds only whole files; a batch spanning several
 partitions is whole per partition, and a resumed run re-simulates exactly the ids not stored.
-Every file has Parquet page checksums. One writer per folder at a time: the caller holds
-:func:`grasplens.database.lock_run` for the whole run; :func:`open_run` deletes what a killed
-writer left half-written only when no other live process holds that lock. Reading is
-:mod:`grasplens.database.reader`.
+Every file has Parquet page checksums and carries the run's identity (``run.json``'s
+``run_id``) in its metadata, and each one is recorded in ``OUT/ledger.jsonl`` (path, rows,
+bytes, sha256) once it has landed (:mod:`grasplens.database.ledger`), so that a part lost or
+replaced later is noticed. One writer per folder at a time: the caller holds
+:func:`grasplens.database.lock_run` for the whole run, and every commit first checks that the
+folder is still the one locked; :func:`open_run` deletes what a killed writer left half-written
+and settles the ledger (:mod:`grasplens.database.resume`) only when no other live process holds
+that lock. Reading is :mod:`grasplens.database.reader`.
 """
 
 from __future__ import annotations
 
 import datetime as _dt
 import functools
+import hashlib
 import json
 import os
 import uuid
@@ -41,13 +46,23 @@ from grasplens.database.layout import (
     TEMP_PREFIX,
     TRIALS_DIR,
     check_output_folder,
+    check_partition_names,
     check_plan,
     partition_dir,
     read_run_file,
     run_plan,
     trials_dataset,
 )
-from grasplens.database.lock import holds_lock, lock_run
+from grasplens.database.ledger import (
+    append_entries,
+    doc_run_id,
+    new_ledger,
+    new_run_id,
+    run_id_of,
+    with_run_id,
+)
+from grasplens.database.lock import FolderBusyError, check_writer, holds_lock, lock_run
+from grasplens.database.resume import settle
 from grasplens.database.schema import PARTITION_COLUMNS, TRIAL_SCHEMA, conform_table, rows_to_table
 from grasplens.errors import DatabaseError
 
@@ -59,7 +74,8 @@ class RunInfo:
     """What :func:`open_run` found or created.
 
     ``resumed`` is true when ``run.json`` already existed with the same configuration;
-    ``plan`` is the run's plan as stored (None for a run.json written without one).
+    ``plan`` is the run's plan as stored (None for a run.json written without one);
+    ``run_id`` the run's identity (None for a run.json written before identities).
     """
 
     out: Path
@@ -68,6 +84,7 @@ class RunInfo:
     created: str = ""
     resumed: bool = False
     plan: dict[str, Any] | None = None
+    run_id: str | None = None
 
 
 @functools.cache
@@ -120,17 +137,19 @@ def _remove_temp_files(trials: Path) -> None:
                     pass
 
 
-def _clean_temp_files(out: Path, data_dir: str = TRIALS_DIR) -> None:
-    """Remove leftover temp files, but only under the lock: those of a live writer are its own."""
-    trials = out / data_dir
+def _tidy(out: Path, doc: Mapping[str, Any], data_dir: str) -> None:
+    """Remove leftover temp files and settle the ledger, but only under the lock: the temp
+    files and unledgered parts of a live writer are its own."""
     if holds_lock(out):
-        _remove_temp_files(trials)
+        _remove_temp_files(out / data_dir)
+        settle(out, doc, data_dir)
         return
     try:
-        with lock_run(out):  # for the cleanup only; the caller did not lock the run
-            _remove_temp_files(trials)
-    except DatabaseError:
-        pass  # another live process writes this folder: its temp files are not leftovers
+        with lock_run(out):  # for the tidying only; the caller did not lock the run
+            _remove_temp_files(out / data_dir)
+            settle(out, doc, data_dir)
+    except FolderBusyError:
+        pass  # another live process writes this folder: what it left is not a leftover
 
 
 def _run_doc_bytes(doc: Mapping[str, Any]) -> bytes:
@@ -174,13 +193,23 @@ def open_run(
     ------
     DatabaseError
         ``out`` is a file, or a non-empty folder without ``run.json``; its ``run.json`` is
-        unreadable; the plan lacks a key or has a wrong type; or the folder was written with a
-        different configuration or plan (the message lists the differing keys with the stored
-        and the new value).
+        unreadable; the plan lacks a key or has a wrong type, or names an object, gripper or
+        context that cannot be a partition folder (refused before anything is written); the
+        folder was written with a different configuration or plan (the message lists the
+        differing keys with the stored and the new value); or, on resume, a part file is not
+        this run's, a committed one changed, or the ledger is damaged
+        (:func:`grasplens.database.resume.settle`).
+
+    Warns
+    -----
+    GraspLensWarning
+        On resume, committed part files are missing: their trials are simulated again.
     """
     out = Path(out)
     new_config = _normalise(config)
     new_plan = None if plan is None else check_plan(_normalise(plan, "run plan"), "open_run")
+    if new_plan is not None:
+        check_partition_names(new_plan)
     run_file = out / RUN_FILE
     check_output_folder(out, allow=(LOCK_FILE,))
     if run_file.exists():
@@ -214,7 +243,7 @@ def open_run(
             (out / data_dir).mkdir(exist_ok=True)
         except OSError as exc:
             raise DatabaseError(f"cannot update output folder {str(out)!r}: {exc}") from exc
-        _clean_temp_files(out, data_dir)
+        _tidy(out, doc, data_dir)
         return RunInfo(
             out=out,
             config=doc["config"],
@@ -222,15 +251,18 @@ def open_run(
             created=doc.get("created", ""),
             resumed=True,
             plan=stored_plan,
+            run_id=doc_run_id(doc, run_file),
         )
     try:
         out.mkdir(parents=True, exist_ok=True)
         (out / data_dir).mkdir(exist_ok=True)
         versions = dict(_versions())
         created = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
+        run_id = new_run_id()
         doc = {
             "format": RUN_FORMAT,
             "format_version": RUN_FORMAT_VERSION,
+            "run_id": run_id,
             "config": new_config,
             "versions": versions,
             "created": created,
@@ -239,6 +271,7 @@ def open_run(
             doc["plan"] = new_plan
         if backend is not None:
             doc["backends"] = [backend]
+        new_ledger(out)  # before run.json: a run with an identity always has its ledger
         # run.json last: a folder with it is a complete, resumable output.
         write_atomic(run_file, _run_doc_bytes(doc))
     except OSError as exc:
@@ -250,6 +283,7 @@ def open_run(
         created=created,
         resumed=False,
         plan=new_plan,
+        run_id=run_id,
     )
 
 
@@ -286,6 +320,7 @@ def write_batch(
     table = conform_table(batch) if isinstance(batch, pa.Table) else rows_to_table(batch)
     if table.num_rows == 0:
         return []
+    check_writer(out)
     # The rows of each (object, gripper, context), in table order. Grouped here rather than by
     # Table.group_by, which loads pyarrow.dataset and with it pandas.
     groups: dict[tuple[str, str, str], list[int]] = {}
@@ -298,27 +333,44 @@ def write_batch(
         part = table.take(arrow.numbers(np.array(rows), pa.int64())).select(data_columns)
         directory = partition_dir(out, obj, gripper, context)
         first_id = pc.min(part.column("hypothesis_id")).as_py()
-        written.append(write_part_file(directory, part, first_id, "trials"))
+        written.append(write_part_file(out, directory, part, first_id, "trials"))
     return written
 
 
-def write_part_file(directory: Path, table: pa.Table, first_id: int, what: str) -> Path:
-    """Write ``table`` as a new part file ``part-<first_id>-<uuid8>.parquet`` in ``directory``
-    (created), atomically and with page checksums; its path. ``what`` names the rows in the
-    error ("trials", "samples").
+def write_part_file(
+    out: str | os.PathLike[str], directory: Path, table: pa.Table, first_id: int, what: str
+) -> Path:
+    """Commit ``table`` as a new part file ``part-<first_id>-<uuid8>.parquet`` in ``directory``
+    (under ``out``; created): with the run's identity in its metadata and page checksums,
+    atomically, then recorded in the run's ledger; its path. ``what`` names the rows in the
+    error ("trials", "samples"). A run without identity (an older run.json) gets neither.
 
     Raises
     ------
     DatabaseError
-        The folder or the file cannot be written (the message names the file).
+        The folder, the file or the ledger cannot be written (the message names the file).
     """
+    run_id = run_id_of(out)
     final = directory / f"part-{first_id}-{uuid.uuid4().hex[:8]}.parquet"
     try:
+        sink = pa.BufferOutputStream()
+        pq.write_table(with_run_id(table, run_id), sink, **PARQUET_WRITE_OPTIONS)
+        data = sink.getvalue()
         directory.mkdir(parents=True, exist_ok=True)
         with atomic_writer(final, prefix=TEMP_PREFIX) as f:
-            pq.write_table(table, f, **PARQUET_WRITE_OPTIONS)
+            f.write(data)
     except (OSError, pa.ArrowException) as exc:
         raise DatabaseError(f"cannot write {what} to {str(final)!r}: {exc}") from exc
+    if run_id is not None:
+        # After the rename: a kill in between leaves a part the ledger lacks, which the next
+        # resume ledgers after checking it (never a ledger line without its file).
+        entry = {
+            "part": final.relative_to(Path(out)).as_posix(),
+            "rows": table.num_rows,
+            "bytes": data.size,
+            "sha256": hashlib.sha256(data).hexdigest(),
+        }
+        append_entries(out, [entry], run_id)
     return final
 
 
