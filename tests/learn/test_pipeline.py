@@ -60,3 +60,17 @@ def test_an_evaluation_that_cannot_be_written_names_the_file(tmp_path):
         train_to_folder(training_table([path], ["q1"]), ["q1"], ["threshold"], out)
     assert (out / "threshold.json").is_file() and (out / "roc.png").is_file()
     assert not [p for p in out.iterdir() if p.name.startswith(".tmp-")]
+
+
+def test_training_reports_progress_after_each_fit_save_and_plot(tmp_path):
+    import numpy as np
+
+    from grasplens.learn.pipeline import train_to_folder
+
+    rng = np.random.default_rng(0)
+    table = pd.DataFrame({"q1": rng.random(60), "q2": rng.random(60)})
+    table["label"] = (table.q1 + table.q2 + rng.normal(0, 0.3, 60) > 1).astype(int)
+    calls = []
+    train_to_folder(table, ["q1", "q2"], ["threshold", "dt"], tmp_path / "m",
+                    progress=lambda done, total: calls.append((done, total)))  # fmt: skip
+    assert calls == [(k, 6) for k in range(7)]  # 2 fits, 2 saves, 2 plots

@@ -12,6 +12,8 @@ import cv2
 import numpy as np
 import pandas as pd
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from jsonschema import Draft202012Validator
 from numpy.testing import assert_allclose
 
@@ -50,7 +52,7 @@ def triangle_mask(tmp_path):
 
 @pytest.fixture
 def mixed_file(tmp_path):
-    (tmp_path / "img_00.png").write_bytes(b"")  # only its existence is checked
+    assert cv2.imwrite(str(tmp_path / "img_00.png"), np.zeros((40, 60), dtype=np.uint8))
     entries = [
         {
             "id": "img_00",
@@ -430,3 +432,140 @@ def test_a_metrics_table_that_fails_to_write_leaves_the_old_file_whole(tmp_path)
         write_metrics_table(unwritable, path)
     assert path.read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["metrics.parquet"]  # no temp file left
+
+
+# ------------------------------------------------------------------ limits (issue 22)
+def _entries(n, **extra):
+    return [{"image": "img.png", "contacts": [[10, 10], [30, 10]], "contour": SQUARE, **extra}
+            for _ in range(n)]  # fmt: skip
+
+
+def test_a_file_of_more_entries_than_the_limit_is_refused_before_any_is_checked(tmp_path):
+    from grasplens.quality.annotation_schema import MAX_ENTRIES
+
+    assert MAX_ENTRIES == 100_000
+    entries = _entries(11)
+    entries[3] = "not even an object"  # never checked: the count is refused first
+    path = write_json(tmp_path / "a.json", {"entries": entries})
+    with pytest.raises(AnnotationError) as err:
+        load_annotations(path, max_entries=10)
+    assert f"'{path}' has 11 entries; expected at most 10" in str(err.value)
+    assert "--max-entries" in str(err.value)
+    assert len(load_annotations(path, max_entries=11)[0]) == 10
+
+
+def test_a_file_larger_than_the_size_limit_is_refused_unread(tmp_path, monkeypatch):
+    import grasplens.quality.annotation_file as annotation_file
+
+    monkeypatch.setattr(annotation_file, "MAX_ANNOTATION_FILE_BYTES", 50)
+    path = write_json(tmp_path / "a.json", {"entries": _entries(2)})
+    size = path.stat().st_size
+    with pytest.raises(AnnotationError, match=rf"is {size:,} bytes; expected at most 50 "):
+        load_annotations(path)
+
+
+def test_a_folder_given_as_the_annotation_file_says_so(tmp_path):
+    with pytest.raises(AnnotationError, match="is a folder; expected a JSON file"):
+        load_annotations(tmp_path)
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "where", "point", "beyond"),
+    [
+        ("contour", [[0, 0], [5319, 10], [0, 100]], "contour[1]", "[5319, 10]", "5,000"),
+        ("contacts", [[10, 10], [10, -200]], "contacts[1]", "[10, -200]", "200"),
+        ("com", [-170, 50], "com", "[-170, 50]", "170"),
+    ],
+)
+def test_a_point_far_outside_its_image_is_an_error_naming_the_entry_point_and_size(
+    field, value, where, point, beyond, tmp_path
+):
+    assert cv2.imwrite(str(tmp_path / "img.png"), np.zeros((240, 320), dtype=np.uint8))
+    entries = _entries(2)
+    entries[1][field] = value
+    df = annotation_metrics(write_json(tmp_path / "a.json", {"entries": entries}))
+    assert df["error"].iloc[0] is None and df["q1"].notna().iloc[0]
+    message = df["error"].iloc[1]
+    assert message.startswith(f"entry 1: field '{where}': point {point} lies {beyond} px ")
+    assert "outside the 320 x 240 px image 'img.png'" in message
+
+
+def test_points_a_little_outside_the_image_are_measured(tmp_path):
+    """An outline may leave the frame where the object does (up to half the image's size)."""
+    assert cv2.imwrite(str(tmp_path / "img.png"), np.zeros((240, 320), dtype=np.uint8))
+    entries = _entries(1, com=[-150, 100])
+    entries[0]["contour"] = [[-100, 0], [470, 0], [100, 350]]
+    df = annotation_metrics(write_json(tmp_path / "a.json", {"entries": entries}))
+    assert df["error"].iloc[0] is None and df["warning"].iloc[0] is None
+
+
+def test_an_unreadable_image_is_a_warning_and_its_points_are_not_checked(tmp_path):
+    (tmp_path / "img.png").write_bytes(b"not an image")
+    entries = _entries(1)
+    entries[0]["contour"] = [[0, 0], [9000, 0], [0, 9000]]
+    df = annotation_metrics(write_json(tmp_path / "a.json", {"entries": entries}))
+    assert df["error"].iloc[0] is None
+    assert "cannot read the size of image file" in df["warning"].iloc[0]
+
+
+def test_measuring_reports_progress_up_to_every_entry(tmp_path):
+    entries = _entries(450)
+    entries[7] = {"image": "img.png"}  # a bad entry counts as done at once
+    calls = []
+    annotation_metrics(write_json(tmp_path / "a.json", {"entries": entries}),
+                       progress=lambda done, total: calls.append((done, total)))  # fmt: skip
+    assert calls[0] == (1, 450) and calls[-1] == (450, 450)
+    assert [d for d, _ in calls] == sorted(d for d, _ in calls) and 3 <= len(calls) <= 250
+
+
+_GOOD = st.lists(st.one_of(st.integers(-100, 100), st.floats(-1e3, 1e3)), min_size=2, max_size=2)
+_ODD = st.sampled_from([
+    None, 1, "p", [], {}, [1], [1, 2, 3], [float("nan"), 1], [1e9, 0], [0, -1e9], [True, 1],
+    ["1", 2], [float("inf"), 0], "", 0, True, [[1, 2]], "success", -1,
+])  # fmt: skip
+_FIELDS = ("image", "contacts", "contour", "mask", "com", "label", "id", "x-mine", "other")
+
+
+@st.composite
+def _entries_near_valid(draw):
+    """A valid entry (contour or mask, optional com, label, id) with 0 to 2 fields changed to
+    odd values, added or removed: about half are valid."""
+    raw = {"image": "a.png", "contacts": draw(st.lists(_GOOD, min_size=1, max_size=3))}
+    if draw(st.booleans()):
+        raw["contour"] = draw(st.lists(_GOOD, min_size=3, max_size=5))
+    else:
+        raw["mask"] = "m.png"
+    optional = {
+        "com": _GOOD,
+        "label": st.sampled_from(["success", "failure", True, False]),
+        "id": st.one_of(st.integers(), st.text(max_size=2)),
+    }
+    for key, value in optional.items():
+        if draw(st.booleans()):
+            raw[key] = draw(value)
+    for _ in range(draw(st.integers(0, 2))):
+        key = draw(st.sampled_from(_FIELDS))
+        if draw(st.booleans()) and key in raw:
+            del raw[key]
+        elif key in ("contacts", "contour") and key in raw and draw(st.booleans()):
+            points = list(raw[key])
+            points[draw(st.integers(0, len(points) - 1))] = draw(_ODD)
+            raw[key] = points
+        else:
+            raw[key] = draw(_ODD)
+    return raw
+
+
+@given(raw=_entries_near_valid())
+@settings(max_examples=500, deadline=None)
+def test_the_fast_check_of_an_entry_agrees_with_the_schema(raw):
+    """An entry the plain-Python check accepts is one the schema accepts, with no NaN (the
+    others go to the schema, which names their fields)."""
+    from grasplens.quality.annotation_schema import _plainly_valid, _schema, _validators
+
+    if _plainly_valid(raw):
+        entry_schema = {"$defs": _schema()["$defs"], "$ref": "#/$defs/entry"}
+        assert list(Draft202012Validator(entry_schema).iter_errors(raw)) == []
+        _, validator = _validators()
+        assert list(validator.iter_errors(raw)) == []
+        assert not np.isnan(np.asarray(raw["contacts"], dtype=float)).any()

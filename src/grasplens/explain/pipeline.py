@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -88,13 +88,15 @@ def explain_to_folder(
     all_failures: bool = False,
     limit: int | None = None,
     databases: Sequence[str | os.PathLike[str]] = (),
+    progress: Callable[[int, int], None] | None = None,
 ) -> list[Explanation]:
     """Explain ``grasps`` (ids from ``table``'s index) or every predicted failure; write
     ``out/<n>.json`` and ``out/<n>.png`` per explanation and ``out/explanations.json``.
 
     table : the grasps' metrics (rows with non-finite features are left out: they cannot be
         explained by those metrics). databases : where simulated grasps come from, for their
-        pictures; without them (or for photos) the pictures are left empty.
+        pictures; without them (or for photos) the pictures are left empty. progress : called
+        as ``progress(done, total)`` after each explanation is drawn and written.
     """
     usable = table[np.isfinite(table[list(features)].to_numpy(dtype=float)).all(axis=1)]
     ids = [str(i) for i in usable.index]
@@ -114,6 +116,8 @@ def explain_to_folder(
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
     records = []
+    if progress is not None:
+        progress(0, len(explanations))
     for n, exp in enumerate(explanations):
         images = {}
         if databases:
@@ -126,6 +130,8 @@ def explain_to_folder(
         save_png(fig, folder / f"{n:03d}.png")
         _write_text(folder / f"{n:03d}.json", exp.to_json())
         records.append({"png": f"{n:03d}.png", **json.loads(exp.to_json())})
+        if progress is not None:
+            progress(n + 1, len(explanations))
     _write_text(folder / "explanations.json", json.dumps(records, indent=2))
     return explanations
 

@@ -9,7 +9,7 @@ models (see :mod:`grasplens.learn.persistence`).
 from __future__ import annotations
 
 import json
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -177,6 +177,7 @@ def train_and_evaluate(
     models: Sequence[str] = DEFAULT_MODELS,
     test_size: float = 0.3,
     random_state: int | None = 0,
+    progress: Callable[[int, int], None] | None = None,
 ) -> EvaluationResult:
     """Fit ``models`` on a stratified split of ``df`` and score them on the held-out part.
 
@@ -191,6 +192,8 @@ def train_and_evaluate(
         Names from :data:`grasplens.learn.models.MODELS`.
     test_size : float in (0, 1)
         Fraction of rows held out (seed 000: 25 of 82).
+    progress : callable, optional
+        Called as ``progress(done, len(models))`` after each model is fitted and scored.
 
     Raises
     ------
@@ -245,6 +248,8 @@ def train_and_evaluate(
                 f"model {name!r} failed to fit on {len(y_train)} rows of {list(features)}: {exc}"
             ) from exc
         evaluations[name] = _evaluate(name, model, X_test, y_test.to_numpy())
+        if progress is not None:
+            progress(len(evaluations), len(estimators))
     return EvaluationResult(
         features=features,
         models=estimators,

@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 import os
 import re
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -196,22 +196,42 @@ def train_to_folder(
     *,
     test_size: float = 0.3,
     random_state: int = 0,
+    progress: Callable[[int, int], None] | None = None,
 ) -> EvaluationResult:
     """Train and evaluate ``models``; write ``out/<model>.skops`` (and ``threshold.json``),
-    ``roc.png``, ``confusion.png`` and ``evaluation.json``, each replaced atomically."""
+    ``roc.png``, ``confusion.png`` and ``evaluation.json``, each replaced atomically.
+
+    progress : called as ``progress(done, total)`` after each model is fitted, each is saved and
+    each plot is drawn (``total = 2 * len(models) + 2``).
+    """
+    total = 2 * len(models) + 2
+
+    def step(done: int) -> None:
+        if progress is not None:
+            progress(done, total)
+
+    step(0)
     result = train_and_evaluate(
         table, features, label="label", models=models, test_size=test_size,
-        random_state=random_state,
+        random_state=random_state, progress=lambda done, _: step(done),
     )  # fmt: skip
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise LearnError(f"cannot make the models folder '{out}': {exc.strerror or exc}") from exc
+    done = len(result.models)
     for name, model in result.models.items():
         save_model(model, out / f"{name}.skops")
         if name == "threshold":
             save_model(model, out / "threshold.json")
+        done += 1
+        step(done)
     save_png(roc_figure(result), out / "roc.png")
+    step(done + 1)
     confusion_model = "threshold" if "threshold" in result.models else next(iter(result.models))
     save_png(confusion_figure(result, model=confusion_model), out / "confusion.png")
+    step(done + 2)
     report = {"features": list(features), **json.loads(result.to_json())}
     try:
         write_atomic(out / "evaluation.json", json.dumps(report, indent=2))

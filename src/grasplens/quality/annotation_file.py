@@ -21,7 +21,13 @@ import numpy as np
 
 from grasplens.errors import AnnotationError
 from grasplens.quality._optional import require
-from grasplens.quality.annotation_schema import MAX_NESTING, entry_problems, file_problems
+from grasplens.quality.annotation_schema import (
+    MAX_ANNOTATION_FILE_BYTES,
+    MAX_ENTRIES,
+    MAX_NESTING,
+    entry_problems,
+    file_problems,
+)
 
 __all__ = ["AnnotationEntry", "AnnotationProblem", "load_annotations"]
 
@@ -95,6 +101,18 @@ def _nesting(text: str) -> tuple[int, int]:
 
 
 def _read_json(path: Path) -> Any:
+    if path.is_dir():
+        raise AnnotationError(f"annotation file '{path}' is a folder; expected a JSON file")
+    try:
+        size = path.stat().st_size
+    except OSError:
+        size = 0  # the read below says why
+    if size > MAX_ANNOTATION_FILE_BYTES:
+        raise AnnotationError(
+            f"annotation file '{path}' is {size:,} bytes; expected at most "
+            f"{MAX_ANNOTATION_FILE_BYTES:,} (MAX_ANNOTATION_FILE_BYTES): split it into several "
+            "files"
+        )
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
@@ -120,11 +138,13 @@ def _read_json(path: Path) -> Any:
 
 
 def load_annotations(
-    path: str | Path,
+    path: str | Path, *, max_entries: int = MAX_ENTRIES
 ) -> tuple[list[AnnotationEntry], list[AnnotationProblem]]:
     """Parse and validate an annotation file, entry by entry.
 
     path : the JSON file; image and mask paths in it are relative to its folder.
+    max_entries : a file with more entries is refused before any is checked
+        (:data:`~grasplens.quality.annotation_schema.MAX_ENTRIES` by default).
 
     Returns (entries, problems): the valid entries and one problem per invalid entry, each in
     file order. Files (image, mask) are not opened here.
@@ -132,9 +152,10 @@ def load_annotations(
     Raises
     ------
     AnnotationError
-        The file cannot be read, is not JSON (message gives line and column), nests deeper than
-        :data:`MAX_NESTING`, or its top level breaks the schema (not an object, no ``entries``
-        array, bad ``units``/``version``, an unknown top-level key).
+        The file cannot be read, is larger than :data:`MAX_ANNOTATION_FILE_BYTES`, is not JSON
+        (message gives line and column), nests deeper than :data:`MAX_NESTING`, its top level
+        breaks the schema (not an object, no ``entries`` array, bad ``units``/``version``, an
+        unknown top-level key), or it has more than ``max_entries`` entries.
     """
     require("jsonschema", "jsonschema")
     path = Path(path)
@@ -144,6 +165,12 @@ def load_annotations(
         raise AnnotationError(
             f"annotation file '{path}' is invalid: {'; '.join(top)}; expected an object "
             "{'entries': [...], 'units': 'px', 'version': ...}"
+        )
+    if len(doc["entries"]) > max_entries:
+        raise AnnotationError(
+            f"annotation file '{path}' has {len(doc['entries']):,} entries; expected at most "
+            f"{max_entries:,}: split the file, or raise the limit (grasplens metrics "
+            "--max-entries N; about 15 s of work per 100,000 entries)"
         )
     entries: list[AnnotationEntry] = []
     problems: list[AnnotationProblem] = []

@@ -24,10 +24,13 @@ from typing import Any
 import numpy as np
 
 __all__ = [
+    "MAX_ANNOTATION_FILE_BYTES",
     "MAX_CONTACTS",
     "MAX_CONTOUR_VERTICES",
     "MAX_COORDINATE",
+    "MAX_ENTRIES",
     "MAX_NESTING",
+    "MAX_OUTSIDE_IMAGE",
     "SCHEMA_RESOURCE",
     "annotation_schema",
     "entry_problems",
@@ -46,6 +49,16 @@ MAX_CONTOUR_VERTICES = 100_000
 #: Pixel coordinates must satisfy ``abs(v) < MAX_COORDINATE`` and be finite.
 MAX_COORDINATE = 1e9
 _COORDINATE_TEXT = f"{MAX_COORDINATE:.0e}".replace("e+0", "e").replace("e+", "e")  # "1e9"
+#: Most entries of a file measured by default (about 15 s of work; ``grasplens metrics
+#: --max-entries N`` and ``load_annotations(path, max_entries=N)`` raise it): a larger file is
+#: refused before any entry is checked. Split a larger collection into several files.
+MAX_ENTRIES = 100_000
+#: Largest annotation file read: 256 MiB (100,000 entries of 4-vertex contours take 20 MiB).
+MAX_ANNOTATION_FILE_BYTES = 256 * 1024**2
+#: How far outside its image a point (contact, contour vertex, centre of mass) may lie, as a
+#: fraction of the image's width (for x) or height (for y): an outline may leave the frame a
+#: little where the object does, but a point half an image away belongs to another image.
+MAX_OUTSIDE_IMAGE = 0.5
 #: Deepest nesting of JSON arrays/objects in a file (the file's object is level 1; a point
 #: ``[x, y]`` of a contact is level 5). Deeper files are refused before parsing.
 MAX_NESTING = 64
@@ -256,6 +269,29 @@ def file_problems(doc: Any) -> list[str]:
     ]
 
 
+_ENTRY_FIELDS = frozenset({"id", "image", "contacts", "contour", "mask", "com", "label"})
+
+
+def _plainly_valid(raw: Any) -> bool:
+    """True when the entry ``raw`` (its sizes already checked) certainly conforms to the schema
+    and holds no NaN, checked in plain Python (a fiftieth of jsonschema's time an entry; a test
+    checks the two agree). False only means "let the schema look" (and name the fields)."""
+    if type(raw) is not dict or not all(k in _ENTRY_FIELDS or _EXTENSION.match(k) for k in raw):
+        return False
+    image, contacts, label = raw.get("image"), raw.get("contacts"), raw.get("label", True)
+    if type(image) is not str or not image or not _plain_points(contacts) or not contacts:
+        return False
+    if ("contour" in raw) == ("mask" in raw) or type(raw.get("id", "")) not in (str, int):
+        return False
+    if "contour" in raw and not (_plain_points(raw["contour"]) and len(raw["contour"]) >= 3):
+        return False
+    if "mask" in raw and (type(raw["mask"]) is not str or not raw["mask"]):
+        return False
+    if "com" in raw and not _plain_points([raw["com"]]):
+        return False
+    return type(label) is bool or (type(label) is str and label in ("success", "failure"))
+
+
 def entry_problems(raw: Any) -> list[str]:
     """Messages for one parsed entry, each naming the field (empty: the entry is valid).
 
@@ -263,6 +299,9 @@ def entry_problems(raw: Any) -> list[str]:
     pass, the schema (in path order); if that passes, NaN coordinates. Duplicate ids are the
     file's concern (:func:`grasplens.quality.annotation_file.load_annotations`).
     """
+    messages = _size_problems(raw)
+    if not messages and _plainly_valid(raw):
+        return []
     _, entry_validator = _validators()
-    messages = _size_problems(raw) or _schema_problems(entry_validator, raw)
+    messages = messages or _schema_problems(entry_validator, raw)
     return messages or _non_finite(raw)

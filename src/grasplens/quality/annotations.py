@@ -50,7 +50,9 @@ from grasplens.quality.annotation_schema import (
     MAX_CONTACTS,
     MAX_CONTOUR_VERTICES,
     MAX_COORDINATE,
+    MAX_ENTRIES,
     MAX_NESTING,
+    MAX_OUTSIDE_IMAGE,
     SCHEMA_RESOURCE,
     annotation_schema,
 )
@@ -67,7 +69,9 @@ __all__ = [
     "MAX_CONTACTS",
     "MAX_CONTOUR_VERTICES",
     "MAX_COORDINATE",
+    "MAX_ENTRIES",
     "MAX_NESTING",
+    "MAX_OUTSIDE_IMAGE",
     "SCHEMA_RESOURCE",
     "AnnotationEntry",
     "AnnotationProblem",
@@ -100,7 +104,7 @@ ANNOTATION_COLUMNS: tuple[str, ...] = (
 def _area_centroid(poly: np.ndarray) -> np.ndarray | None:
     """Area centroid of a polygon (any orientation); None when its area is 0."""
     x, y = poly[:, 0], poly[:, 1]
-    xn, yn = np.roll(x, -1), np.roll(y, -1)
+    xn, yn = np.concatenate((x[1:], x[:1])), np.concatenate((y[1:], y[:1]))  # np.roll, faster
     cross = x * yn - xn * y
     area = cross.sum() / 2.0
     scale = float(np.abs(poly - poly.mean(axis=0)).max()) ** 2
@@ -112,14 +116,64 @@ def _area_centroid(poly: np.ndarray) -> np.ndarray | None:
 # --- metrics ---------------------------------------------------------------------------------
 
 
-def _entry_row(entry: AnnotationEntry) -> dict[str, Any]:
+def _image_size(path: Path) -> tuple[tuple[int, int] | None, str | None]:
+    """((width, height) px of the image file ``path``, None) from its header only, or
+    (None, a warning) when the file is missing or its size cannot be read."""
+    if not path.is_file():
+        return None, f"image file not found: '{path}'"
+    from PIL import Image  # matplotlib's dependency; reads the header only
+
+    try:
+        with Image.open(path) as image:
+            width, height = image.size
+    except Exception as exc:  # PIL raises its own, OSError, ValueError, bomb errors
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        return None, f"cannot read the size of image file '{path}' ({reason}); not checked"
+    return (int(width), int(height)), None
+
+
+def _outside_image(entry: AnnotationEntry, size: tuple[int, int]) -> str | None:
+    """The problem of the first point of ``entry`` (contacts, contour, com) lying farther than
+    :data:`MAX_OUTSIDE_IMAGE` of the image's ``size`` (width, height) px outside it, else None."""
+    limit = np.array(size, dtype=float) * MAX_OUTSIDE_IMAGE
+    high = np.array(size, dtype=float) - 1.0
+    fields = {"contacts": entry.contacts, "contour": entry.contour}
+    fields["com"] = None if entry.com is None else entry.com.reshape(1, 2)
+    for field, points in fields.items():
+        if points is None or not len(points):
+            continue
+        beyond = np.maximum(-points, points - high).max(axis=1)  # px outside, per point
+        margin = (np.maximum(-points, points - high) - limit).max(axis=1)
+        bad = np.flatnonzero(margin > 0)
+        if len(bad):
+            i = int(bad[0])
+            where = f"{field}[{i}]" if field != "com" else "com"
+            point = "[" + ", ".join(f"{v:g}" for v in points[i]) + "]"
+            return (
+                f"field '{where}': point {point} lies {beyond[i]:,.0f} px outside the "
+                f"{size[0]} x {size[1]} px image '{entry.image}'; expected points at most "
+                f"{MAX_OUTSIDE_IMAGE:g} of the image's width/height outside it "
+                "(MAX_OUTSIDE_IMAGE): is it another image's annotation?"
+            )
+    return None
+
+
+def _entry_row(
+    entry: AnnotationEntry, sizes: dict[Path, tuple[tuple[int, int] | None, str | None]]
+) -> dict[str, Any]:
+    """The metrics row of ``entry``; ``sizes`` caches each image's :func:`_image_size`."""
     name = (
         f"entry {entry.index}"
         if entry.id == str(entry.index)
         else f"entry {entry.index} ({entry.id!r})"
     )
-    warning = None if entry.image_path.is_file() else f"image file not found: '{entry.image_path}'"
+    if entry.image_path not in sizes:
+        sizes[entry.image_path] = _image_size(entry.image_path)
+    size, warning = sizes[entry.image_path]
     row: dict[str, Any] = {"warning": warning}
+    outside = None if size is None else _outside_image(entry, size)
+    if outside is not None:
+        return {**row, "error": f"{name}: {outside}"}
     mask_com: np.ndarray | None
     source: str | None
     if entry.mask_path is not None:
@@ -153,14 +207,24 @@ def _entry_row(entry: AnnotationEntry) -> dict[str, Any]:
     }
 
 
-def annotation_metrics(path: str | Path) -> pd.DataFrame:
+def annotation_metrics(
+    path: str | Path,
+    *,
+    max_entries: int = MAX_ENTRIES,
+    progress: Callable[[int, int], None] | None = None,
+) -> pd.DataFrame:
     """Q1, Q2, Q3 (px²) of every entry of an annotation file, one row per entry in file order.
+
+    max_entries : a file with more entries is refused before any is checked (see
+    :func:`load_annotations`). progress : called as ``progress(done, total)`` while the entries
+    are measured (a few hundred times in all).
 
     Columns :data:`ANNOTATION_COLUMNS`: id (str), image (as written), label (nullable bool,
     True = success), q1, q2, q3 (px²), n_contacts, com_x, com_y (px, the centre of mass used),
     com_source ("given", "mask", "contour"), reason (why a metric is NaN or degenerate),
-    error (None, or why the entry has no metrics: it names the entry and field), warning
-    (e.g. "image file not found: ...").
+    error (None, or why the entry has no metrics: it names the entry and field; a point farther
+    than :data:`MAX_OUTSIDE_IMAGE` outside its image is one), warning (e.g. "image file not
+    found: ...": the points of such an entry are not checked against the image).
 
     Raises
     ------
@@ -169,12 +233,20 @@ def annotation_metrics(path: str | Path) -> pd.DataFrame:
     """
     import pandas as pd
 
-    entries, problems = load_annotations(path)
+    entries, problems = load_annotations(path, max_entries=max_entries)
     rows: list[tuple[int, dict[str, Any]]] = []
     for p in problems:
         rows.append((p.index, {"id": p.id, "image": p.image, "error": p.message}))
-    for e in entries:
-        rows.append((e.index, {"id": e.id, "image": e.image, "label": e.label, **_entry_row(e)}))
+    total = len(entries) + len(problems)
+    every = max(1, total // 200)  # a bar redrawn per entry would cost more than the entry
+    sizes: dict[Path, tuple[tuple[int, int] | None, str | None]] = {}
+    if progress is not None:
+        progress(len(problems), total)
+    for n, e in enumerate(entries, start=1):
+        row = _entry_row(e, sizes)
+        rows.append((e.index, {"id": e.id, "image": e.image, "label": e.label, **row}))
+        if progress is not None and (n % every == 0 or n == len(entries)):
+            progress(len(problems) + n, total)
     rows.sort(key=lambda r: r[0])
     records = [r for _, r in rows]
 
