@@ -1,4 +1,4 @@
-"""``grasplens reproduce seed001``: the paper's protocol on built-ins, end to end (real
+"""``grasplens reproduce context-transfer``: the paper's protocol on built-ins, end to end (real
 simulation, 200 hypotheses, 2 workers), its resume, its JSON and report, the pose rule and the
 one-line errors of bad options."""
 
@@ -40,14 +40,14 @@ def _grasplens(*argv: str) -> subprocess.CompletedProcess:
 
 def _reproduce(out: Path, *extra: str) -> subprocess.CompletedProcess:
     return _grasplens(
-        "reproduce", "seed001", *OBJECTS, "--hypotheses", str(N_HYP), "--workers", "2",
+        "reproduce", "context-transfer", *OBJECTS, "--hypotheses", str(N_HYP), "--workers", "2",
         "--no-progress", "--out", str(out), *extra,
     )  # fmt: skip
 
 
 @pytest.fixture(scope="module")
 def first(tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess]:
-    out = tmp_path_factory.mktemp("reproduce") / "seed001"
+    out = tmp_path_factory.mktemp("reproduce") / "context-transfer"
     done = _reproduce(out, "--json")
     assert done.returncode == 0, done.stderr
     return out, done
@@ -85,7 +85,7 @@ def test_the_json_has_every_paper_cell_with_ours_and_the_difference(first):
     # Every object was simulated, so every Table 2 and Table 3 cell has a value of ours.
     assert all(r["ours"] is not None for r in tables["table2"] if r["measure"] == "with collisions")
     assert all(isinstance(r["ours"], int) for r in tables["table3"])
-    assert json.loads((out / "seed001.json").read_text()) == data
+    assert json.loads((out / "context-transfer.json").read_text()) == data
 
 
 def test_our_table2_is_what_the_databases_hold(first):
@@ -137,7 +137,7 @@ def test_a_second_run_resumes_without_simulating(first, second):
     )
     assert "Table 2: success %" in second.stdout and "Table 4: MCC" in second.stdout
     assert f"report: {out / 'report.html'}" in second.stdout
-    again = json.loads((out / "seed001.json").read_text())
+    again = json.loads((out / "context-transfer.json").read_text())
     assert again["tables"] == json.loads(done.stdout)["tables"]
     assert again["simulated"] == 0
 
@@ -148,7 +148,7 @@ def test_the_text_lays_ours_beside_the_paper_s_numbers(second):
     table4 = text[text.index("Table 4: MCC") :]
     (row,) = [line for line in table4.splitlines() if line.startswith("cup ")]
     assert row.split()[:3] == ["cup", "side", "0.55"]
-    assert "SDH-2 cpar" in text and "PG 70 c0" in text
+    assert "SDH-2 cpar" in text and "PG 70" in text and "c0" not in text
     for pattern in paper.PATTERNS:
         assert f"- {pattern.name}: paper holds" in text
 
@@ -193,7 +193,7 @@ def test_the_report_renders_the_reproduction_sections(first):
 
 def test_a_resume_with_another_object_under_the_same_name_is_refused(first, capsys):
     out, _ = first
-    argv = ["reproduce", "seed001", "--object", "cup=box", "--hypotheses", str(N_HYP),
+    argv = ["reproduce", "context-transfer", "--object", "cup=box", "--hypotheses", str(N_HYP),
             "--workers", "1", "--no-progress", "--out", str(out)]  # fmt: skip
     code = main(argv)
     err = capsys.readouterr().err.strip().splitlines()
@@ -282,7 +282,7 @@ def test_side_and_upright_on_one_pose_share_one_context(tmp_path, monkeypatch):
     ],
 )
 def test_bad_options_are_one_line_errors(capsys, tmp_path, argv, expected):
-    full = ["reproduce", "seed001", "--no-progress", *argv]
+    full = ["reproduce", "context-transfer", "--no-progress", *argv]
     if "--out" not in argv:
         full += ["--out", str(tmp_path / "out")]
     code = main(full)
@@ -295,10 +295,12 @@ def test_bad_options_are_one_line_errors(capsys, tmp_path, argv, expected):
     assert not (tmp_path / "out").exists()  # nothing simulated or written
 
 
-def test_an_unknown_experiment_is_refused(capsys, tmp_path):
-    code = main(["reproduce", "seed002", "--object", "cup=mug", "--out", str(tmp_path)])
+def test_a_paper_without_a_reproduction_is_refused_by_its_name(capsys, tmp_path):
+    code = main(["reproduce", "power-grasp", "--object", "cup=mug", "--out", str(tmp_path)])
     assert code != 0
-    assert "'seed002' is not 'seed001'" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "'power-grasp' (Power grasp on incomplete point clouds) has no reproduction" in err
+    assert "expected one of context-transfer" in err
 
 
 def test_parse_functions_make_paths_absolute_and_read_masses(tmp_path, monkeypatch):
@@ -315,7 +317,8 @@ def test_parse_functions_make_paths_absolute_and_read_masses(tmp_path, monkeypat
 def test_help_has_examples(capsys):
     assert main(["reproduce", "--help"]) == 0
     out = capsys.readouterr().out
-    assert "Examples:" in out and "grasplens reproduce seed001 --object cup=mug" in out
+    assert "Examples:" in out and "grasplens reproduce context-transfer --object cup=mug" in out
+    assert "seed" not in out.replace("--seed", "").replace("Random seed", "")
 
 
 # ---------------------------------------------------------------------------- the report section

@@ -1,14 +1,17 @@
-"""Seed 001's experiment rerun here, its Tables 2-4 laid out beside the paper's own numbers.
+"""The context-transfer paper's experiment rerun here, its Tables 2-4 laid out beside the
+paper's own numbers (``grasplens reproduce context-transfer``).
 
-:func:`reproduce_seed001` runs the paper's protocol (§5-6) on the objects a user names as the
+:func:`reproduce_seed001` (the paper's internal key is ``seed001``) runs the paper's protocol
+(§5-6) on the objects a user names as the
 paper's ``corny``, ``cup`` and ``tomato``: every object with the parallel jaw (the PG 70, preshape
 ``c0``) and with the SDH-2-like hand in its four preshapes (``cpar``, ``cparsmall``, ``cball``,
-``ccyl``), the same hypotheses (seed 001 eq. 2, object frame) free-floating and on a table in
+``ccyl``), the same hypotheses (the paper's eq. 2, object frame) free-floating and on a table in
 two stable poses, ``side`` and ``upright``. It simulates through :func:`grasplens.runner.simulate`
 (one database per object and gripper, ``OUT/<object>-<gripper>``, so a rerun resumes and skips
 what is stored), builds our Tables 2-4 with :func:`grasplens.analysis.transfer_tables` and joins
 them cell by cell with the paper's (:mod:`grasplens.analysis.paper_seed001`), and writes
-``OUT/seed001.json`` and ``OUT/report.html``. Not for new analyses (see :mod:`grasplens.analysis`).
+``OUT/context-transfer.json`` (:data:`JSON_NAME`) and ``OUT/report.html``. Not for new analyses
+(see :mod:`grasplens.analysis`).
 
 How the two table poses are chosen is :mod:`grasplens.table_poses`'s rule (the choice is
 printed); the ``--object`` / ``--mass`` parsing is :mod:`grasplens.paper_objects`; the text and
@@ -40,6 +43,7 @@ from grasplens.table_poses import AXIS_TOLERANCE, PoseChoice, choose_poses
 __all__ = [
     "AXIS_TOLERANCE",
     "GRIPPER_RUNS",
+    "JSON_NAME",
     "MASS_SOURCE_TEXT",
     "ObjectSpec",
     "PoseChoice",
@@ -51,6 +55,9 @@ __all__ = [
     "reproduce_seed001",
 ]
 
+#: The file of the results in OUT: the paper's slug (grasplens.report.papers.PAPERS), which a
+#: user reads, not its internal key.
+JSON_NAME = "context-transfer.json"
 #: (our gripper, its preshapes) of the protocol: the PG 70's one preshape, the SDH-2's four.
 GRIPPER_RUNS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("parallel_jaw", ()),
@@ -163,7 +170,7 @@ class Reproduction:
 
     def text(self) -> str:
         """The poses, Tables 2-4 beside the paper's and the findings, for a terminal."""
-        lines = ["Seed 001 reproduction: " + paper.PAPER, ""]
+        lines = [f"Reproduction of {paper.PAPER}", ""]
         for o in self.objects:
             mass = self.masses.get(o.name)
             source = MASS_SOURCE_TEXT.get(self.mass_sources.get(o.name, ""), "?")
@@ -266,7 +273,8 @@ def reproduce_seed001(
     progress_factory: Callable[[str], Any] | None = None,
     on_poses: Callable[[PoseChoice], None] | None = None,
 ) -> Reproduction:
-    """Run seed 001's protocol on ``objects`` into ``out`` and compare with the paper.
+    """Run the context-transfer paper's protocol on ``objects`` into ``out`` and compare with
+    the paper.
 
     objects : the paper's objects as :func:`parse_object` gives them (at least one, each once).
     hypotheses : hypotheses per object, context and preshape (the paper: 100,000 free-floating).
@@ -275,8 +283,8 @@ def reproduce_seed001(
         ``progress(done, total)`` callback (e.g. the CLI's progress bar).
     on_poses : called with each pose choice before any simulation starts.
 
-    Writes ``out/<object>-<gripper>`` (databases; rerunning resumes), ``out/seed001.json`` and
-    ``out/report.html``.
+    Writes ``out/<object>-<gripper>`` (databases; rerunning resumes), ``out/``
+    :data:`JSON_NAME` and ``out/report.html``.
 
     Raises
     ------
@@ -320,15 +328,15 @@ def reproduce_seed001(
         notes=notes,
     )
     result.json_path = write_atomic(
-        out / "seed001.json", json.dumps(result.to_json_dict(), indent=2) + "\n"
+        out / JSON_NAME, json.dumps(result.to_json_dict(), indent=2) + "\n"
     )
     sections = reproduction_sections(
         comparison, result.patterns, _setup_table(result), notes=notes, hypotheses=hypotheses
     )
     folders = [r.folder for r in runs]
-    result.report_path = write_report(
-        out / "report.html", "grasplens: seed 001 reproduced", sections, simulation_meta(folders)
-    )
+    title = f"grasplens: {paper.SHORT}, reproduced"
+    meta = simulation_meta(folders)
+    result.report_path = write_report(out / "report.html", title, sections, meta)
     return result
 
 

@@ -188,8 +188,9 @@ def test_side_by_side_lays_a_comparison_out_like_the_paper():
     wide = paper.side_by_side(comparison["table4"])
     assert list(wide.index) == list(paper.TABLE4)
     groups = list(dict.fromkeys(c[0] for c in wide.columns))
-    assert groups == [f"{g} {p}" for g, p in paper.COLUMNS]
-    assert wide.loc[("cup", "side"), ("PG 70 c0", "paper")] == 0.86
+    # The PG 70's one preshape (the paper's c0) is not named: "PG 70", not "PG 70 c0".
+    assert groups == [f"{g} {p}" for g, p in paper.COLUMNS[:4]] + ["PG 70"]
+    assert wide.loc[("cup", "side"), ("PG 70", "paper")] == 0.86
     wide3 = paper.side_by_side(comparison["table3"])
     assert wide3.index.names == ["object", "context", "cell"]
     assert wide3.loc[("corny", "side", "FP"), ("SDH-2 cpar", "paper")] == 933

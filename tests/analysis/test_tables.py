@@ -10,6 +10,7 @@ import pandas as pd
 import pytest
 from numpy.testing import assert_allclose
 
+from grasplens._numbers import UNDEFINED
 from grasplens.analysis import (
     AnalysisError,
     confusion_table,
@@ -42,7 +43,8 @@ def test_mcc_table_reproduces_table4(mcc4):
             assert ("-" if math.isnan(value) else f"{value:.2f}") == printed[column]
 
 
-def test_text_and_markdown_print_table4_values_and_dashes(mcc4):
+def test_text_and_markdown_print_table4_values_and_undefined_as_n_a(mcc4):
+    """The paper prints an undefined MCC as "-"; we print the project's one spelling, n/a."""
     text = to_text(mcc4)
     md = to_markdown(mcc4)
     order = list(mcc4.columns)
@@ -52,7 +54,7 @@ def test_text_and_markdown_print_table4_values_and_dashes(mcc4):
         for line, ((obj, target), _) in zip(lines, mcc4.iterrows(), strict=True):
             printed = dict(zip(COLUMNS, TABLE4[(obj, PAPER_TARGET[target])].split(), strict=True))
             cells_ = [c.strip() for c in split(line)][-len(order) :]
-            assert cells_ == [printed[c] for c in order]
+            assert cells_ == [UNDEFINED if printed[c] == "-" else printed[c] for c in order]
 
 
 def test_markdown_rows_have_one_cell_per_header_column(mcc4):

@@ -304,7 +304,10 @@ def test_trend_sentences_split_the_data_where_it_lies() -> None:
     force = partial_dependence(data.model, table, "force", np.arange(1, 11))
     angle = partial_dependence(data.model, table, "angle", np.linspace(0, 3, 4))
     sweep = " ".join(trend_sentences(table, force, angle))
-    assert "at forces up to 5.5, n = " in sweep and "below 1.0 rad" in sweep
+    # Whole force levels 1-10: the halves are named by level (no "force 5.5" exists).
+    assert "at force levels 1-5, n = " in sweep and "at levels 6-10, n = " in sweep
+    assert "5.5" not in sweep and "at force level 1 to" in sweep
+    assert "below 1.0 rad" in sweep
     # a table in newtons and over half the angles: the halves and thirds follow it
     own = table.assign(force=table["force"] * 4.0, angle=table["angle"] / 2)
     text = " ".join(trend_sentences(own, force, angle))

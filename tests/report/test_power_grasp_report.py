@@ -8,6 +8,7 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from grasplens.planning.session import SessionConfig, run_session  # noqa: E402
@@ -62,10 +63,29 @@ def test_a_peak_session_that_does_not_win_says_so(session):
     assert "data:image/png;base64" in section.html  # the curve is still there
 
 
-def test_the_grasp_picture_is_a_small_png(session):
+def test_the_grasp_picture_is_a_lit_picture_of_the_hand_on_the_object(session):
+    """Seen in the report: a 240 x 180 thumbnail, mostly dark grey. Now large enough to read,
+    lit (not dark), and aimed at the hand and the object: the object's colour and the hand's
+    grey both fill a real part of the middle of the picture, not a corner of it."""
+    import io
+
+    from PIL import Image
+
     png = grasp_picture(session)
-    assert png is not None and png[:8] == PNG_SIGNATURE
-    assert len(png) < 200_000
+    if png is None:
+        pytest.skip("no OpenGL context (set MUJOCO_GL=egl)")
+    assert png[:8] == PNG_SIGNATURE and len(png) < 600_000
+    image = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=float)
+    height, width, _ = image.shape
+    assert (width, height) == (640, 480)
+    assert image.mean() > 100  # lit: the old 240 x 180 thumbnail was mostly dark grey
+    middle = image[height // 4 : 3 * height // 4, width // 4 : 3 * width // 4]
+    r, g, b = middle[..., 0], middle[..., 1], middle[..., 2]
+    orange = (r > g + 40) & (g > b + 20)  # the object (rgba 0.8, 0.55, 0.3)
+    assert orange.mean() > 0.05, orange.mean()
+    # The hand: its links' blue-grey (the table behind is a neutral grey).
+    hand = (b > r + 8) & (abs(r - g) < 6)
+    assert hand.mean() > 0.1, hand.mean()
 
 
 def test_no_executed_grasp_gives_no_picture(session):

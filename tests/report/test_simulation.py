@@ -74,8 +74,8 @@ def test_several_databases_go_into_one_report(tmp_path: Path) -> None:
     a = make_database(tmp_path / "a")
     b = make_database(tmp_path / "b", obj="cylinder", spec="cylinder")
     text = write_simulation_report([a, b], tmp_path / "r.html").read_text(encoding="utf-8")
-    assert "box · parallel_jaw · default" in text
-    assert "cylinder · parallel_jaw · default" in text
+    assert "box · parallel jaw, default" in text
+    assert "cylinder · parallel jaw, default" in text
     assert "run a" in text and "run b" in text
     assert len(re.findall(r'src="data:image/png;base64,', text)) == 4  # + MCC heat-map
 
@@ -87,7 +87,7 @@ def test_same_object_in_two_databases_is_told_apart(tmp_path: Path) -> None:
     )
     assert table.index.names == ["database", "object", "context"]
     sections = simulation_sections([a, b], load_object_meshes=False)
-    assert "box · parallel_jaw · default (b)" in sections[1].html
+    assert "box · parallel jaw, default (b)" in sections[1].html
 
 
 def test_empty_database_still_renders(tmp_path: Path) -> None:

@@ -6,6 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from grasplens._numbers import UNDEFINED
 from grasplens.analysis import mcc_table
 from grasplens.database import open_run, write_batch
 from grasplens.errors import ReportError
@@ -57,14 +58,17 @@ def test_section_without_a_second_context_says_why(tmp_path):
     assert "data:image/png" not in section.html
 
 
-def test_heatmap_draws_undefined_mcc_as_a_dash(database):
+def test_heatmap_draws_undefined_mcc_as_the_one_spelling_of_undefined(database):
     from grasplens.database import read
 
     table = mcc_table(read(database), "free_float")
     table.iloc[0, 0] = np.nan
     fig = mcc_heatmap_figure(table)
     texts = [t.get_text() for t in fig.axes[0].texts]
-    assert texts == ["-"]
+    assert texts == [UNDEFINED]
+    # The column is the hand as a person reads it, not the stored names "parallel_jaw / c0".
+    (tick,) = [t.get_text() for t in fig.axes[0].get_xticklabels()]
+    assert tick == "parallel jaw, jaw fully open"
 
 
 def test_heatmap_of_an_empty_table_is_refused():

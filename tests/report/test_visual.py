@@ -1,6 +1,8 @@
-"""The seed 000 section of the report: metric AUCs next to the paper, classifiers, explanations."""
+"""The soft-gripper section of the report: metric AUCs next to the paper, classifiers, explanations."""
 
 from __future__ import annotations
+
+import re
 
 import pytest
 
@@ -24,10 +26,20 @@ def test_section_has_aucs_roc_confusion_and_two_explanations(soft):
     (section,) = visual_sections(soft, explanations=2)
     html = section.html
     for metric, finding in PAPER_FINDING.items():
-        assert f"<td>{metric}</td>" in html and finding in html
+        assert re.search(f"<td[^>]*>{metric.upper()}: ", html) and finding in html
     assert "ROC curves" in html and "Confusion matrix" in html
     assert html.count("this implies the query grasp") == 2
     assert html.count("data:image/png;base64,") == 2 + 2
+    # Headers and names a person reads: no stored column names or model keys.
+    for raw in ("<th>n_success</th>", "<td>svc</td>", "<td>threshold</td>"):
+        assert raw not in html, raw
+    assert "<th>successes</th>" in html and "<td>Linear SVC</td>" in html
+    # The explanations are named by what a person reads, not by grasp keys (obj/gripper/...).
+    alts = re.findall(r'alt="explanation of ([^"]*)"', html)
+    assert len(alts) == 2
+    for alt in alts:
+        assert "/" not in alt and re.fullmatch(r"grasp \d+ of \w+, soft hand \(open\), on a "
+                                               r"table, stable pose 0", alt), alt  # fmt: skip
 
 
 def test_too_few_grasps_of_a_class_is_a_note_not_a_crash(tmp_path):

@@ -1,7 +1,9 @@
-"""Seed 001's printed results, typed in as reference data, and how our tables line up with them.
+"""The context-transfer paper's printed results, typed in as reference data, and how our tables
+line up with them.
 
-The numbers are those of the paper of seed 001 ("transfer of grasp affordances from a
-free-floating context to objects on a table", ``shared/seeds/001_2fd0b248b3d1d9e3.txt``):
+The numbers are those of "Context transferability of simulated grasp databases" (:data:`SHORT`:
+"Context transfer of grasp databases"; the transfer of grasp affordances from a free-floating
+context to objects on a table; the project's notes call it seed 001):
 Table 2 (success percentages, §6), Table 3 (confusion matrices, §6-7; each cell laid out as in
 Table 1, ``[[TP, FN], [FP, TN]]``: rows the table context's success / failure, columns the
 floating context's success / failure) and Table 4 (the MCC of each Table 3 matrix, eq. 1), every
@@ -25,6 +27,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from grasplens.analysis.transfer import PAPER_SHORT, PAPER_TITLE
 from grasplens.errors import AnalysisError
 
 if TYPE_CHECKING:
@@ -44,7 +47,10 @@ __all__ = [
     "TABLE3",
     "TABLE4",
     "TABLE_CONTEXTS",
+    "SHORT",
+    "TITLE",
     "Pattern",
+    "column_label",
     "compare",
     "our_cells",
     "paper_cells",
@@ -73,11 +79,13 @@ DISPLAY: dict[str, tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...]]] = {
     ),
 }
 
+#: The paper's short name and title, as users read them (:mod:`grasplens.analysis.transfer`'s).
+SHORT, TITLE = PAPER_SHORT, PAPER_TITLE
+
 #: Where the numbers come from.
 PAPER = (
-    "seed 001 (shared/seeds/001_2fd0b248b3d1d9e3.txt): grasp affordances of the KIT objects "
-    "corny, cup and tomato with the Schunk PG 70 and SDH-2, simulated free-floating and on a "
-    "table; Tables 2, 3 and 4"
+    f'"{TITLE}" ({SHORT}): grasp affordances of the KIT objects corny, cup and tomato with the '
+    "Schunk PG 70 and SDH-2, simulated free-floating and on a table; Tables 2, 3 and 4"
 )
 
 #: The paper's objects, contexts (Table 2's rows) and table contexts (Tables 3 and 4's rows).
@@ -95,6 +103,13 @@ COLUMNS: tuple[tuple[str, str], ...] = (
 )
 #: Our gripper names -> the paper's labels (our preshape names are the paper's).
 GRIPPER_LABELS: dict[str, str] = {"sdh": "SDH-2", "parallel_jaw": "PG 70"}
+
+
+def column_label(gripper: str, preshape: str) -> str:
+    """How a column of the paper's tables is headed: ``"SDH-2 cpar"``, and ``"PG 70"`` for the
+    PG 70, whose one preshape (the paper's ``c0``, the jaw fully open) needs no name."""
+    return gripper if (gripper, preshape) == ("PG 70", "c0") else f"{gripper} {preshape}"
+
 
 #: Table 2's two sub-columns, the names :func:`grasplens.analysis.success_table` uses.
 MEASURES: tuple[str, ...] = ("without collisions", "with collisions")
@@ -292,17 +307,22 @@ def side_by_side(
     comparison: pd.DataFrame, values: tuple[str, ...] = ("paper", "ours", "difference")
 ) -> pd.DataFrame:
     """A comparison frame laid out like the paper's table: rows (object, context[, measure or
-    cell]) in the paper's order, columns (``"SDH-2 cpar"`` ..., one of ``values``)."""
+    cell]) in the paper's order, columns (:func:`column_label`: ``"SDH-2 cpar"`` ...,
+    ``"PG 70"``; one of ``values``)."""
     import pandas as pd
 
     keys = [c for c in ("object", "context", "measure", "cell") if c in comparison.columns]
-    labelled = comparison.assign(column=comparison["gripper"] + " " + comparison["preshape"])
+    columns = [
+        column_label(g, p)
+        for g, p in zip(comparison["gripper"], comparison["preshape"], strict=True)
+    ]
+    labelled = comparison.assign(column=columns)
     wide = labelled.pivot_table(
         index=keys, columns="column", values=list(values), aggfunc="first", dropna=False,
         sort=False,
     )  # fmt: skip
     wide = wide.swaplevel(0, 1, axis=1)
-    order = [f"{g} {p}" for g, p in COLUMNS]
+    order = [column_label(g, p) for g, p in COLUMNS]
     wide = wide.reindex(columns=pd.MultiIndex.from_product([order, list(values)]))
     rows = list(dict.fromkeys(map(tuple, comparison[keys].itertuples(index=False, name=None))))
     return wide.reindex(pd.MultiIndex.from_tuples(rows, names=keys))

@@ -1,10 +1,11 @@
-"""Seed 001's result tables (2: success rates, 3: confusion matrices, 4: MCC) and their renderers.
+"""The context-transfer paper's result tables (2: success rates, 3: confusion matrices, 4: MCC)
+and their renderers.
 
 The builders turn a trials DataFrame into pandas DataFrames laid out like the paper: rows are
 object x context, columns are gripper x preshape. Each frame carries its kind in
 ``frame.attrs["table"]`` so that one set of renderers (:func:`to_markdown`, :func:`to_text`,
 :func:`to_csv`, :func:`to_json_dict`) formats it: percentages with one decimal, MCC and
-TP/(TP+FP) with two, undefined values as ``-`` (null in JSON, empty in CSV). The numbers come from
+TP/(TP+FP) with two, undefined values as ``n/a`` (null in JSON, empty in CSV). The numbers come from
 :mod:`grasplens.analysis.transfer`; this module only arranges and prints them.
 """
 
@@ -20,6 +21,7 @@ from grasplens._files import write_atomic
 from grasplens._numbers import UNDEFINED
 from grasplens.analysis.transfer import (
     GROUP_COLUMNS,
+    PAPER_SHORT,
     _check_columns,
     _check_trials,
     transfer_table,
@@ -73,16 +75,16 @@ def _fmt(spec: str, suffix: str = "") -> Callable[[Any], str]:
 #: kind -> (title, cell formatter). The kind is read from ``frame.attrs["table"]``.
 TABLE_KINDS: dict[str, tuple[str, Callable[[Any], str]]] = {
     "success": (
-        "Success percentages of the simulated outcomes (seed 001, Table 2)",
+        f"Success percentages of the simulated outcomes ({PAPER_SHORT}, Table 2)",
         _fmt(".1f", "%"),
     ),
     "confusion": (
         "Confusion matrices, rows target success/failure, columns source success/failure "
-        "(seed 001, Table 3)",
+        f"({PAPER_SHORT}, Table 3)",
         _fmt("d"),
     ),
     "mcc": (
-        "Matthews correlation coefficient of each confusion matrix (seed 001, Table 4)",
+        f"Matthews correlation coefficient of each confusion matrix ({PAPER_SHORT}, Table 4)",
         _fmt(".2f"),
     ),
     "precision": ("TP/(TP+FP): chance a source success also succeeds in the target", _fmt(".2f")),

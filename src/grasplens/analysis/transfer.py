@@ -1,8 +1,9 @@
-"""How well grasp outcomes in one simulation context predict those in another (seed 001, §2).
+"""How well grasp outcomes in one simulation context predict those in another (the
+context-transfer paper, :data:`PAPER_SHORT`, §2).
 
 The same grasp hypotheses, tried in a *source* context (e.g. ``free_float``) and a *target*
 context (e.g. ``table:0``), give one 2 x 2 confusion matrix per (object, gripper, preshape)
-(seed 001, Table 1): TP = success in both, FN = failed in the source but succeeded in the target,
+(the paper's Table 1): TP = success in both, FN = failed in the source but succeeded in the target,
 FP = succeeded in the source but failed in the target, TN = failed in both. Transferability is the
 Matthews correlation coefficient of that matrix (eq. 1) and TP / (TP + FP), the chance that a
 success in the source is also a success in the target. Undefined values are ``None`` (NaN in
@@ -28,6 +29,8 @@ if TYPE_CHECKING:
 
 __all__ = [
     "GROUP_COLUMNS",
+    "PAPER_SHORT",
+    "PAPER_TITLE",
     "SIM_FAILURE_POLICIES",
     "Confusion",
     "confusion",
@@ -35,6 +38,11 @@ __all__ = [
     "precision",
     "transfer_table",
 ]
+
+#: The paper this analysis comes from, by the short name and title users read (the same as
+#: ``grasplens.report.papers.PAPERS["seed001"]``, which this layer cannot import; a test checks).
+PAPER_SHORT = "Context transfer of grasp databases"
+PAPER_TITLE = "Context transferability of simulated grasp databases"
 
 #: One confusion matrix per combination of these.
 GROUP_COLUMNS: tuple[str, ...] = ("object", "gripper", "preshape")

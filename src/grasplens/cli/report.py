@@ -2,8 +2,8 @@
 the four papers' experiments on built-in objects run into one such report.
 
 The help texts name the papers by the short names of :data:`grasplens.report.papers.PAPERS`
-(repeated here, since importing the report package would load matplotlib for ``--help``; a test
-checks they match)."""
+(repeated here, as help text is written before any module is imported; a test checks they
+match)."""
 
 from __future__ import annotations
 
@@ -11,21 +11,27 @@ from pathlib import Path
 
 import click
 
-from grasplens.cli.common import Progress, cli, shows_database_warnings
+from grasplens.cli.common import Progress, cli, progress_option, shows_database_warnings
 
-__all__ = ["demo", "report"]
+__all__ = ["REPORT_FILE", "demo", "report"]
+
+#: The file ``report --out DIR`` writes in DIR (and ``demo`` in its OUT).
+REPORT_FILE = "report.html"
 
 
 @cli.command()
-@click.argument("outs", nargs=-1, required=True, metavar="OUT...")
+@click.argument("outs", nargs=-1, required=True, metavar="DATABASE...")
 @click.option(
-    "--html",
-    "html_path",
-    type=click.Path(dir_okay=False, path_type=Path),
-    default=Path("report.html"),
+    "--out",
+    "out",
+    type=click.Path(file_okay=False, path_type=Path),
+    default=Path("."),
     show_default=True,
-    help="Where to write the report.",
+    help=f"Output folder: the report is OUT/{REPORT_FILE} (the folder is made if needed).",
 )
+# The old spelling (a file, not a folder): still written where asked, with a note.
+@click.option("--html", "html_path", type=click.Path(dir_okay=False, path_type=Path),
+              default=None, hidden=True)  # fmt: skip
 @click.option(
     "--source",
     default="free_float",
@@ -33,28 +39,45 @@ __all__ = ["demo", "report"]
     help="Source context of the transfer section.",
 )
 @click.option("--title", default="grasplens report", show_default=True)
+@progress_option
 @shows_database_warnings
-def report(outs: tuple[str, ...], html_path: Path, source: str, title: str) -> None:
+def report(outs: tuple[str, ...], out: Path, html_path: Path | None, source: str, title: str,
+           progress: bool) -> None:  # fmt: skip
     """Write a self-contained HTML report (opens offline) of one or several databases.
 
     Success rates per context, the successful grasp positions around each object per context
     (Fig. 7 of the paper "Context transfer of grasp databases"), and the transfer from --source
-    to the other contexts (its Tables 2-4, MCC heat-map).
+    to the other contexts (its Tables 2-4, MCC heat-map). Writes OUT/report.html.
 
     \b
     Examples:
-      grasplens report mug-db --html mug.html
-      grasplens report demo-out/mug demo-out/can --source free_float --html both.html
+      grasplens report mug-db --out mug-report
+      grasplens report demo-out/mug demo-out/can --source free_float --out both
     """
     from grasplens.report import write_simulation_report
 
-    path = write_simulation_report(list(outs), html_path, title=title, source=source)
-    click.echo(f"report: {path}")
+    if html_path is not None:
+        given = click.get_current_context().get_parameter_source("out")
+        if given is not click.core.ParameterSource.DEFAULT:
+            raise click.UsageError(
+                f"--html {html_path} and --out {out} both given; give --out DIR only (the "
+                f"report is DIR/{REPORT_FILE})"
+            )
+        click.echo(
+            f"note: --html FILE is now --out DIR (the report is DIR/{REPORT_FILE}); "
+            f"writing {html_path} as asked",
+            err=True,
+        )
+    path = html_path if html_path is not None else out / REPORT_FILE
+    with Progress("report", enabled=progress, unit="steps") as bar:
+        written = write_simulation_report(list(outs), path, title=title, source=source,
+                                          progress=bar)  # fmt: skip
+    click.echo(f"report: {written}")
 
 
 @cli.command()
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=Path("demo-out"),
-              show_default=True, help="Output folder: databases and report.html.")  # fmt: skip
+              show_default=True, help=f"Output folder: databases and {REPORT_FILE}.")  # fmt: skip
 @click.option("--hypotheses", type=click.IntRange(min=1), default=2000, show_default=True)
 @click.option(
     "--soft-hypotheses",
@@ -76,7 +99,7 @@ def report(outs: tuple[str, ...], html_path: Path, source: str, title: str) -> N
               help="Random seed of the runs and the models (scikit-learn's range).")  # fmt: skip
 @click.option("--workers", type=click.IntRange(min=1), default=None,
               help="Worker processes (default: number of cores).")  # fmt: skip
-@click.option("--progress/--no-progress", default=True, show_default=True)
+@progress_option
 def demo(out: Path, hypotheses: int, soft_hypotheses: int, sweep_samples: int, epochs: int,
          session_trials: int, seed: int, workers: int | None,
          progress: bool) -> None:  # fmt: skip

@@ -1,9 +1,9 @@
 """``grasplens reproduce``: rerun a paper's experiment and print its tables beside the paper's.
 
 The protocol and the comparison are :mod:`grasplens.reproduce`'s; this module parses the options,
-shows a progress bar per database and prints the result as text or JSON. The experiment names
-(``seed001``) are the keys of :data:`grasplens.report.papers.PAPERS`; the help text names the
-paper by its short name there.
+shows a progress bar per database and prints the result as text or JSON. A paper is named by its
+slug or short name (:data:`grasplens.report.papers.PAPERS`, e.g. ``context-transfer``); the old
+internal key (``seed001``) is still accepted, with a note on stderr that says the new name.
 """
 
 from __future__ import annotations
@@ -12,23 +12,46 @@ from pathlib import Path
 
 import click
 
-from grasplens.cli.common import Progress, cli, echo_json, shows_database_warnings
+from grasplens.cli.common import Progress, cli, echo_json, progress_option, shows_database_warnings
+from grasplens.report.papers import PAPERS, find_paper
 
-__all__ = ["reproduce"]
+__all__ = ["EXPERIMENTS", "reproduce"]
 
-#: The experiments ``reproduce`` knows (keys of grasplens.report.papers.PAPERS).
+#: The papers whose experiment ``reproduce`` reruns (keys of grasplens.report.papers.PAPERS).
 EXPERIMENTS = ("seed001",)
+_SLUGS = ", ".join(PAPERS[key].slug for key in EXPERIMENTS)
+
+
+def _paper(ctx: click.Context, param: click.Parameter, value: str) -> str:
+    """The key of the paper the argument names; refused (a usage error naming it) when no
+    paper has that name or its experiment is not one ``reproduce`` reruns."""
+    found = find_paper(value)
+    if found is None:
+        raise click.BadParameter(
+            f"{value!r} is not a paper's name; expected one of {_SLUGS}", ctx, param
+        )
+    key, old = found
+    if key not in EXPERIMENTS:
+        raise click.BadParameter(
+            f"{value!r} ({PAPERS[key].short}) has no reproduction to rerun (grasplens demo runs "
+            f"its experiment on built-in objects); expected one of {_SLUGS}",
+            ctx,
+            param,
+        )
+    if old:
+        click.echo(f"note: {value!r} is now called {PAPERS[key].slug!r}", err=True)
+    return key
 
 
 @cli.command()
-@click.argument("experiment", type=click.Choice(EXPERIMENTS))
+@click.argument("paper", metavar="PAPER", callback=_paper)
 @click.option("--object", "objects", multiple=True, required=True, metavar="NAME=SPEC",
               help="One of the paper's objects (corny, cup, tomato) = a built-in or mesh path. "
                    "Repeatable.")  # fmt: skip
 @click.option("--mass", "masses", multiple=True, metavar="NAME=KG",
               help="Mass of an object in kg (default: density x volume). Repeatable.")  # fmt: skip
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), required=True,
-              help="Output folder: one database per object and gripper, seed001.json, "
+              help="Output folder: one database per object and gripper, context-transfer.json, "
                    "report.html (rerunning resumes).")  # fmt: skip
 @click.option("--hypotheses", type=click.IntRange(min=1, max=10**9), default=2000,
               show_default=True, help="Hypotheses per object, context and preshape.")  # fmt: skip
@@ -41,33 +64,36 @@ EXPERIMENTS = ("seed001",)
     help="Worker processes (default: number of cores). Results do not depend on it.",
 )
 @click.option(
-    "--json", "as_json", is_flag=True, help="Print JSON (also written to OUT/seed001.json)."
+    "--json",
+    "as_json",
+    is_flag=True,
+    help="Print JSON (also written to OUT/context-transfer.json).",
 )
-@click.option("--progress/--no-progress", default=True, show_default=True)
+@progress_option
 @shows_database_warnings
-def reproduce(experiment: str, objects: tuple[str, ...], masses: tuple[str, ...], out: Path,
+def reproduce(paper: str, objects: tuple[str, ...], masses: tuple[str, ...], out: Path,
               hypotheses: int, seed: int, workers: int | None, as_json: bool,
               progress: bool) -> None:  # fmt: skip
     """Run a paper's experiment and lay its tables beside the paper's own numbers.
 
-    seed001: the paper "Context transfer of grasp databases" (Context transferability of
-    simulated grasp databases): each object with the parallel jaw (PG 70, c0) and the SDH-2-like
-    hand (cpar, cparsmall, cball, ccyl), the same hypotheses free-floating and on a table in two
-    stable poses: upright (object +z within 30 deg of up) and side (object z within 30 deg of
-    horizontal), the most probable of each; the chosen poses are printed. Prints Tables 2, 3 and
-    4 with the paper's value, ours and the difference in every cell, and tests the paper's
-    findings on both. Writes OUT/<object>-<gripper> databases, OUT/seed001.json and
-    OUT/report.html.
+    PAPER: context-transfer, the paper "Context transfer of grasp databases" (Context
+    transferability of simulated grasp databases): each object with the parallel jaw (PG 70,
+    jaw fully open) and the SDH-2-like hand (cpar, cparsmall, cball, ccyl), the same hypotheses
+    free-floating and on a table in two stable poses: upright (object +z within 30 deg of up)
+    and side (object z within 30 deg of horizontal), the most probable of each; the chosen poses
+    are printed. Prints Tables 2, 3 and 4 with the paper's value, ours and the difference in
+    every cell, and tests the paper's findings on both. Writes OUT/<object>-<gripper>
+    databases, OUT/context-transfer.json and OUT/report.html.
 
     \b
     Examples:
-      grasplens reproduce seed001 --object cup=mug --object tomato=sphere:0.033 \\
-          --object corny=box:0.07x0.19x0.28 --hypotheses 500 --out seed001-out
-      grasplens reproduce seed001 --out ycb-out --hypotheses 2000 --workers 2 \\
+      grasplens reproduce context-transfer --object cup=mug --object tomato=sphere:0.033 \\
+          --object corny=box:0.07x0.19x0.28 --hypotheses 500 --out transfer-out
+      grasplens reproduce context-transfer --out ycb-out --hypotheses 2000 --workers 2 \\
           --object corny=ycb/YcbCrackerBox/textured_simple_reoriented.obj --mass corny=0.411 \\
           --object tomato=ycb/YcbTomatoSoupCan/textured_simple_reoriented.obj \\
           --mass tomato=0.349 --object cup=mug
-      grasplens reproduce seed001 --object cup=mug --out cup-out --json > cup.json
+      grasplens reproduce context-transfer --object cup=mug --out cup-out --json > cup.json
     """
     from grasplens.reproduce import parse_mass, parse_object, reproduce_seed001
 

@@ -1,5 +1,6 @@
-"""``grasplens transfer``: how well outcomes in one context predict those in the others (seed
-001's Tables 2-4 and TP/(TP+FP)), or the AUC of analytic metrics, as text, Markdown, CSV or JSON.
+"""``grasplens transfer``: how well outcomes in one context predict those in the others (the
+context-transfer paper's Tables 2-4 and TP/(TP+FP)), or the AUC of analytic metrics, as text,
+Markdown, CSV or JSON.
 The CSV is one long-format table (a row per source, target, gripper, preshape and object) that
 ``pandas.read_csv`` loads as it is.
 
@@ -55,7 +56,7 @@ def transfer(outs: tuple[str, ...], source: str, targets: tuple[str, ...], fmt: 
 
     Prints Table 2 (success % without / with colliding hypotheses), Table 3 (confusion
     matrices: rows target success / failure, columns source success / failure), Table 4 (the
-    Matthews correlation coefficient; "-" where undefined) and TP/(TP+FP), the chance that a
+    Matthews correlation coefficient; n/a where undefined) and TP/(TP+FP), the chance that a
     source success also succeeds in the target. Hypotheses colliding in either context are
     left out. Several OUT folders (e.g. one per object) are analysed together. --csv prints
     the same numbers as one table: source, target, gripper, preshape, object, tp, fn, fp, tn,
@@ -71,6 +72,7 @@ def transfer(outs: tuple[str, ...], source: str, targets: tuple[str, ...], fmt: 
       grasplens transfer mug-db --csv > transfer.csv
       grasplens transfer mug-db --metrics
     """
+    from grasplens._numbers import UNDEFINED
     from grasplens.analysis import TRANSFER_TABLES, to_json_dict, to_markdown, to_text
     from grasplens.analysis.pipeline import load_trials, source_metric_auc
 
@@ -82,7 +84,7 @@ def transfer(outs: tuple[str, ...], source: str, targets: tuple[str, ...], fmt: 
             click.echo(table.to_csv(index=False, na_rep="", lineterminator="\n"), nl=False)
         else:
             shown = table.copy()
-            shown["auc"] = shown["auc"].map(lambda v: "-" if v != v else f"{v:.3f}")
+            shown["auc"] = shown["auc"].map(lambda v: UNDEFINED if v != v else f"{v:.3f}")
             if shown["reason"].isna().all():  # every AUC defined: no blank column to read
                 shown = shown.drop(columns="reason")
             shown = shown.fillna("")

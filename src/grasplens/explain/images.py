@@ -4,9 +4,10 @@ caption and each grasp's metric values under its panel (seed 000, Figs. 4-5).
 A panel shows an image, ``(H, W, 3) uint8`` from a renderer or a photo, or, failing that, a
 drawing from annotations: the object contour, the grasp polygon through the contacts, the
 contacts as dots and the centre of mass as a cross. A legend under the panels says what the
-dots and the cross are. Each panel's title names the grasp (long ids wrapped) and its
-prediction; the query's also gives the model's P(success) and on which side of 0.5 it lies, so
-the number never reads as contradicting the label. Figures are Agg-backed
+dots and the cross are. Each panel's title names the grasp as a person reads it ("grasp 14 of
+blob, soft hand (open), on a table, stable pose 0": :func:`grasplens.explain.labels.
+grasp_label`) and its prediction; the query's also gives the model's P(success) and on which
+side of 0.5 it lies, so the number never reads as contradicting the label. Figures are Agg-backed
 :class:`matplotlib.figure.Figure` objects made without pyplot, laid out by matplotlib's
 constrained layout (no blank bands). Not for choosing what to explain (see
 :mod:`grasplens.explain.explanation`).
@@ -26,6 +27,7 @@ from matplotlib.patches import Polygon
 
 from grasplens.errors import ExplainError
 from grasplens.explain.explanation import Explanation
+from grasplens.explain.labels import grasp_label
 from grasplens.explain.templates import feature_phrase
 from grasplens.figures import new_figure
 
@@ -120,6 +122,15 @@ def _wrap_id(text: str, width: int = _TITLE_WIDTH) -> list[str]:
     return [*lines, line] if line else lines
 
 
+def _title_lines(which: str, grasp_id: str) -> list[str]:
+    """The panel title's lines naming the grasp: its label wrapped at words, or, for an id that
+    is not a simulated grasp's (a row of a user's table), the id wrapped after ``/``."""
+    label = grasp_label(grasp_id)
+    if label == grasp_id:
+        return _wrap_id(f"{which.capitalize()} grasp {grasp_id}")
+    return textwrap.wrap(f"{which.capitalize()}: {label}", _TITLE_WIDTH)
+
+
 def probability_text(probability: float, prediction: int) -> str:
     """``"P(success) = 0.43 < 0.5"``: the probability and its side of 0.5, with as many digits
     as needed (up to 4) for the rounded number to stay on its side. A probability on the other
@@ -212,7 +223,7 @@ def explanation_figure(
     )
     shown = {"images": False, "drawings": False}
     for ax, (which, grasp_id, prediction, image, drawing, values) in zip(axes, panels, strict=True):
-        lines = _wrap_id(f"{which.capitalize()} grasp {grasp_id}")
+        lines = _title_lines(which, grasp_id)
         status = _PREDICTION_WORDS[prediction]
         if which == "query" and explanation.probability is not None:
             status += ", " + probability_text(explanation.probability, prediction)

@@ -160,6 +160,34 @@ def _rate(rows: pd.DataFrame, mask: pd.Series) -> tuple[float, int]:
     return (float(rows.loc[mask, "success"].mean()) if n else float("nan")), n
 
 
+def _are_levels(force: np.ndarray) -> bool:
+    """The sweep's force: whole levels 1 to 10 (the paper's), not a user's forces in N."""
+    return bool(force.size) and bool(
+        np.all(force == np.round(force)) and force.min() >= 1 and force.max() <= 10
+    )
+
+
+def _force_halves(force: np.ndarray, middle: float) -> tuple[str, str]:
+    """How the lower and upper half of the forces are named: ``"at force levels 1-5"`` and
+    ``"at levels 6-10"`` for whole levels (a level 5.5 does not exist), else ``"at forces up
+    to 22"`` and ``"above"``."""
+    if not _are_levels(force):
+        return f"at forces up to {middle:g}", "above"
+    low, high = force[force <= middle], force[force > middle]
+
+    def span(values: np.ndarray) -> str:
+        a, b = int(values.min()), int(values.max())
+        return f"{a}" if a == b else f"{a}-{b}"
+
+    low_text = f"at force levels {span(low)}" if low.size else "at no force level"
+    return low_text, (f"at levels {span(high)}" if high.size else "at no higher level")
+
+
+def _level(value: float, force: np.ndarray) -> str:
+    """A point of the FNN's force grid: ``"level 3"`` for whole levels, else the number."""
+    return f"level {value:g}" if _are_levels(force) else f"{value:g}"
+
+
 def trend_sentences(
     rows: pd.DataFrame, force_grid: pd.DataFrame, angle_grid: pd.DataFrame
 ) -> list[str]:
@@ -181,12 +209,13 @@ def trend_sentences(
     )  # fmt: skip
     weak, strong = _rate(rows, rows["force"] <= f_mid), _rate(rows, rows["force"] > f_mid)
     pd_force = force_grid.mean(axis=0)
+    low_words, high_words = _force_halves(force, f_mid)
     sentences.append(
         f"Force: the measured success rate {_trend(weak[0], strong[0], _RISES)} "
-        f"with force ({weak[0]:.2f} at forces up to {f_mid:g}, n = {weak[1]}; "
-        f"{strong[0]:.2f} above, n = {strong[1]}); the FNN's mean probability goes from "
-        f"{pd_force.iloc[0]:.2f} at force {pd_force.index[0]:g} to {pd_force.iloc[-1]:.2f} at "
-        f"{pd_force.index[-1]:g}."
+        f"with force ({weak[0]:.2f} {low_words}, n = {weak[1]}; "
+        f"{strong[0]:.2f} {high_words}, n = {strong[1]}); the FNN's mean probability goes "
+        f"from {pd_force.iloc[0]:.2f} at force {_level(pd_force.index[0], force)} to "
+        f"{pd_force.iloc[-1]:.2f} at {_level(pd_force.index[-1], force)}."
     )
     flat, steep = _rate(rows, rows["angle"] < a_low), _rate(rows, rows["angle"] > a_high)
     pd_angle = angle_grid.mean(axis=0)

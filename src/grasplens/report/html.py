@@ -24,6 +24,7 @@ import numpy as np
 import pandas as pd
 
 from grasplens._files import write_atomic
+from grasplens._numbers import UNDEFINED
 from grasplens.errors import ReportError
 from grasplens.figures import PNG_SIGNATURE
 
@@ -136,7 +137,7 @@ def table_html(
     float_format: Formatter = "{:.3g}",
     index: bool = False,
     caption: str | None = None,
-    na_rep: str = "–",
+    na_rep: str = UNDEFINED,
 ) -> str:
     """The frame as an HTML table; every label and cell is escaped.
 
@@ -148,7 +149,7 @@ def table_html(
     float_format : a ``str.format`` pattern (``"{:.1%}"``) or a function of a float.
     index : also render the index (its levels as leading header cells of each row).
     caption : plain text above the table.
-    na_rep : shown for None / NaN.
+    na_rep : shown for None / NaN (the project's one spelling of undefined, ``n/a``).
     """
     index_names = list(df.index.names) if index else None
     head = _header_rows(df.columns, index_names)

@@ -22,7 +22,9 @@ from matplotlib.ticker import MaxNLocator
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 from numpy.typing import ArrayLike
 
+from grasplens._numbers import UNDEFINED
 from grasplens.errors import ReportError
+from grasplens.explain.labels import gripper_label, hand_label, preshape_label
 from grasplens.figures import PNG_SIGNATURE, figure_to_png, new_figure, save_png
 from grasplens.outcomes import COLLISION_OUTCOMES
 
@@ -221,7 +223,8 @@ def grasp_positions_figure(
     centre, half = _cube_limits(np.concatenate(drawn))
 
     fig = new_figure(panel_size * len(panels), panel_size + 0.9)
-    heading = f"{object_name} · {gripper}" + (f" · {preshape}" if preshape is not None else "")
+    hand = gripper_label(gripper) if preshape is None else hand_label(gripper, preshape)
+    heading = f"{object_name} · {hand}"
     if cutoff is not None:
         heading += f"\nhypotheses with id ≤ {cutoff} shown (at most {max_points} points per panel)"
     fig.suptitle(f"Successful grasps (TCP positions): {heading}", fontsize=11)
@@ -281,7 +284,12 @@ def grasp_positions_figure(
 
 
 def _group_label(row: pd.Series, columns: Sequence[str]) -> str:
-    return "\n".join(str(row[c]) for c in columns)
+    """A bar group's tick label, one line per varying key, grippers and preshapes by label."""
+    shown = {
+        "gripper": lambda: gripper_label(str(row["gripper"])),
+        "preshape": lambda: preshape_label(str(row["gripper"]), str(row["preshape"])),
+    }
+    return "\n".join(shown[c]() if c in shown else str(row[c]) for c in columns)
 
 
 #: Tops a success-rate axis may have, percent: the smallest above the highest bar is used.
@@ -376,21 +384,24 @@ def mcc_heatmap_figure(mcc_df: pd.DataFrame) -> Figure:
     (gripper, preshape).
 
     mcc_df : as from :func:`grasplens.analysis.mcc_table` (rows (object, target), columns
-        (gripper, preshape)); NaN (undefined MCC) is drawn grey and labelled "-".
+        (gripper, preshape)); NaN (undefined MCC) is drawn grey and labelled ``n/a``.
     The colour scale is fixed to [-1, 1] so that figures of different runs compare.
     """
     if mcc_df.empty:
         raise ReportError("the MCC table is empty; there are no pairs of contexts to show")
     values = mcc_df.to_numpy(dtype=float)
     rows = [" / ".join(map(str, r if isinstance(r, tuple) else (r,))) for r in mcc_df.index]
-    cols = [" / ".join(map(str, c if isinstance(c, tuple) else (c,))) for c in mcc_df.columns]
+    cols = [
+        hand_label(*map(str, c)) if isinstance(c, tuple) and len(c) == 2 else str(c)
+        for c in mcc_df.columns
+    ]
     fig = new_figure(3.5 + 1.3 * len(cols), 1.5 + 0.45 * len(rows))
     ax = fig.add_subplot(1, 1, 1)
     shown = np.ma.masked_invalid(values)
     cmap = matplotlib.colormaps["RdBu"].with_extremes(bad="#dddddd")
     image = ax.imshow(shown, cmap=cmap, vmin=-1.0, vmax=1.0, aspect="auto")
     for (i, j), v in np.ndenumerate(values):
-        text = "-" if np.isnan(v) else f"{v:.2f}"
+        text = UNDEFINED if np.isnan(v) else f"{v:.2f}"
         colour = "white" if not np.isnan(v) and abs(v) > 0.6 else "black"
         ax.text(j, i, text, ha="center", va="center", color=colour, fontsize=9)
     ax.set_xticks(range(len(cols)), cols, rotation=30, ha="right", fontsize=8)

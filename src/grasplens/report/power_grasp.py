@@ -3,7 +3,7 @@
 :func:`power_grasp_sections` lays out a :class:`~grasplens.planning.session.SessionResult`: the
 learned v(curvature) with the exploratory grasps (the layout of the paper's Fig. 4) and its
 5-fold MSE beside the paper's, the low- and peak-curvature sessions' success rates beside the
-paper's 60 % and 85 %, the overall success per object beside 84 %, and a small MuJoCo picture
+paper's 60 % and 85 %, the overall success per object beside 84 %, and a lit MuJoCo picture
 of one executed grasp (the hand closed on the object, :func:`grasp_picture`). The sentences are
 worded from the numbers: when the peak session does not beat the low one, the section says so.
 Not for running the session (:mod:`grasplens.planning.session`).
@@ -11,12 +11,13 @@ Not for running the session (:mod:`grasplens.planning.session`).
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
+from grasplens._numbers import UNDEFINED
 from grasplens.figures import figure_to_png
 from grasplens.report.html import Section, image_html, paragraph_html, table_html
 from grasplens.report.papers import PAPERS
@@ -31,7 +32,7 @@ __all__ = [
     "rates_table",
 ]
 
-_PICTURE_SIZE = (240, 180)  # pixels: small, the report embeds it
+_PICTURE_SIZE = (640, 480)  # pixels: the hand's fingers and the object's edges are readable
 
 
 def curve_figure(session: SessionResult) -> Figure:
@@ -97,7 +98,7 @@ def _objects_table(session: SessionResult) -> pd.DataFrame:
 
 
 def _percent(value: float) -> str:
-    return "–" if not np.isfinite(value) else f"{100 * value:.0f} %"
+    return UNDEFINED if not np.isfinite(value) else f"{100 * value:.0f} %"
 
 
 def _sentences(session: SessionResult) -> str:
@@ -128,14 +129,14 @@ def _sentences(session: SessionResult) -> str:
 
 def grasp_picture(session: SessionResult, record: GraspRecord | None = None) -> bytes | None:
     """PNG of the hand closed on the object at one executed grasp (the first lifted overall
-    grasp by default), rendered small by MuJoCo; None when no grasp was executed or no OpenGL
-    context can be made."""
-    from grasplens.errors import SimulationError
+    grasp by default), rendered by MuJoCo offscreen at :data:`_PICTURE_SIZE`: a brighter
+    headlight than MuJoCo's default, the camera aimed at the middle of the hand and the object
+    from the side, far enough back that both fill the frame. None when no grasp was executed or
+    no OpenGL context can be made (set ``MUJOCO_GL=egl`` on a machine without a display)."""
     from grasplens.geometry.se3 import SE3
     from grasplens.grippers import SDH2
     from grasplens.planning.execution import POWER_PRESHAPE
     from grasplens.planning.session import standing_context
-    from grasplens.sim.camera import CameraIntrinsics, look_at, render_rgb
     from grasplens.sim.scene import build_scene
     from grasplens.sim.trial import close_grasp
 
@@ -151,21 +152,62 @@ def grasp_picture(session: SessionResult, record: GraspRecord | None = None) -> 
     w, i, j, k = record.tcp_quat
     pose_world_tcp = SE3(pos=(x, y, z), quat=(w, i, j, k))
     close_grasp(scene, scene.pose_world_obj.inverse() @ pose_world_tcp, POWER_PRESHAPE)
-    point = np.asarray(record.point)
-    normal = np.asarray(record.normal)
-    side = np.cross(normal, (0.0, 0.0, 1.0))  # look across the approach, not along it
-    side = side / np.linalg.norm(side) if np.linalg.norm(side) > 1e-6 else np.array([1.0, 0, 0])
-    eye = point + 0.45 * side + 0.15 * normal + np.array([0.0, 0.0, 0.2])
-    camera = CameraIntrinsics.from_fovy(*_PICTURE_SIZE, 50.0)
-    try:
-        rgb = render_rgb(scene.model, scene.data, camera, look_at(eye, point), groups=(0, 1, 2))
-    except SimulationError:
+    rgb = _render_grasp(scene, np.asarray(record.normal, dtype=float))
+    if rgb is None:
         return None
     fig = Figure(figsize=(_PICTURE_SIZE[0] / 100, _PICTURE_SIZE[1] / 100))
     ax = fig.add_axes((0, 0, 1, 1))
     ax.imshow(rgb)
     ax.set_axis_off()
     return figure_to_png(fig)
+
+
+def _render_grasp(scene: Any, normal: np.ndarray) -> np.ndarray | None:
+    """(h, w, 3) uint8 of ``scene`` in its current state, the hand and the object in the middle
+    (see :func:`grasp_picture`); None without OpenGL."""
+    import mujoco
+
+    from grasplens.sim import render
+    from grasplens.sim.scene import GeomRole
+
+    if render.gl_unavailable_reason() is not None:  # a GLFW context would end the process
+        return None
+    model, data = scene.model, scene.data
+    mujoco.mj_forward(model, data)
+    shown = np.isin(scene.geom_role, (GeomRole.OBJECT, GeomRole.GRIPPER))
+    centres, radii = data.geom_xpos[shown], model.geom_rbound[shown]
+    low = (centres - radii[:, None]).min(axis=0)
+    high = (centres + radii[:, None]).max(axis=0)
+    middle = (low + high) / 2
+    reach = float(np.max(np.linalg.norm(centres - middle, axis=1) + radii))
+    # Look across the approach direction (the palm's normal), not along it, a little from above.
+    side = np.cross(normal, (0.0, 0.0, 1.0))
+    side = side / np.linalg.norm(side) if np.linalg.norm(side) > 1e-6 else np.array([1.0, 0, 0])
+    camera = mujoco.MjvCamera()
+    camera.type = mujoco.mjtCamera.mjCAMERA_FREE
+    camera.lookat[:] = middle
+    camera.distance = 1.1 * reach / np.tan(np.radians(float(model.vis.global_.fovy)) / 2)
+    camera.azimuth = float(np.degrees(np.arctan2(-side[1], -side[0])))
+    camera.elevation = -30.0
+    option = mujoco.MjvOption()
+    option.geomgroup[:] = [1 if g in (0, 1, 2) else 0 for g in range(len(option.geomgroup))]
+    width, height = _PICTURE_SIZE
+    vis = model.vis
+    vis.global_.offwidth = max(int(vis.global_.offwidth), width)
+    vis.global_.offheight = max(int(vis.global_.offheight), height)
+    # MuJoCo's default headlight (ambient 0.1, diffuse 0.4) leaves a scene without lights dark.
+    vis.headlight.ambient[:] = (0.45, 0.45, 0.45)
+    vis.headlight.diffuse[:] = (0.7, 0.7, 0.7)
+    vis.headlight.specular[:] = (0.2, 0.2, 0.2)
+    try:
+        renderer = mujoco.Renderer(model, height, width)
+    except Exception:  # no OpenGL (EGL/OSMesa missing, no display): the report goes without
+        return None
+    try:
+        renderer.update_scene(data, camera, option)
+        return np.asarray(renderer.render()).copy()
+    finally:
+        renderer.close()
 
 
 def power_grasp_sections(session: SessionResult, *, picture: bool = True) -> list[Section]:
@@ -187,7 +229,14 @@ def power_grasp_sections(session: SessionResult, *, picture: bool = True) -> lis
     ]
     png = grasp_picture(session) if picture else None
     if png is not None:
-        body.append(image_html(png, "executed grasp", "One executed power grasp (ccyl), closed."))
+        body.append(
+            image_html(
+                png,
+                "executed grasp",
+                "One executed power grasp: the three-finger hand in its cylindrical preshape "
+                "(ccyl), closed on the object on the table, seen from the side.",
+            )
+        )
     config = session.config
     body.append(
         paragraph_html(

@@ -15,6 +15,7 @@ from typing import Any
 
 import pandas as pd
 
+from grasplens._numbers import UNDEFINED
 from grasplens.analysis.paper_seed001 import DISPLAY, side_by_side
 from grasplens.figures import figure_to_png, new_figure
 from grasplens.report.html import Section, image_html, paragraph_html, table_html
@@ -32,7 +33,7 @@ _TITLES = {
     "table3": "Table 3: confusion matrices, TP FN / FP TN (rows: table success / failure; columns: "
     "float success / failure), counts; diff = ours - paper as a share of the matrix "
     "(points), since the runs differ in size",
-    "table4": "Table 4: MCC of float -> table; diff = ours - paper; '-': undefined",
+    "table4": f"Table 4: MCC of float -> table; diff = ours - paper; {UNDEFINED}: undefined",
 }
 
 
@@ -119,8 +120,9 @@ def reproduction_sections(
             "of the KIT objects corny, cup and tomato with the Schunk PG 70 and SDH-2, "
             "simulated free-floating and on a table. Every table below shows, in each cell, the "
             f"paper's number, ours and the difference (ours - paper). Ours: {count}; the paper "
-            "used 100,000 free-floating simulations per object and strategy. Our gripper "
-            "'parallel_jaw' stands for the PG 70 (preshape c0) and 'sdh' for the SDH-2; float "
+            "used 100,000 free-floating simulations per object and strategy. Our parallel "
+            "jaw, fully open at 6.8 cm, stands for the PG 70 (the paper's one preshape of it) "
+            "and our three-finger hand for the SDH-2, in the paper's four preshapes; float "
             "is our free_float, side and upright are table:K contexts chosen from the object's "
             "stable poses (upright: the object's +z within 30 degrees of up; side: its z axis "
             "within 30 degrees of horizontal; the most probable of each)."

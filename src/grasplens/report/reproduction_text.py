@@ -16,6 +16,7 @@ from typing import Any
 
 import pandas as pd
 
+from grasplens._numbers import UNDEFINED
 from grasplens.analysis import paper_seed001 as paper
 
 __all__ = ["cell_text", "comparison_text", "findings_lines", "verdict"]
@@ -49,21 +50,22 @@ def findings_lines(patterns: Any) -> list[str]:
 
 
 def cell_text(value: Any, spec: str, scale: float = 1.0) -> str:
-    """``value * scale`` formatted by ``spec``; ``-`` where it is undefined (None, NA, NaN)."""
+    """``value * scale`` formatted by ``spec``; ``n/a`` (:data:`grasplens._numbers.UNDEFINED`)
+    where it is undefined (None, NA, NaN)."""
     if value is None or value is pd.NA or (isinstance(value, float) and math.isnan(value)):
-        return "-"
+        return UNDEFINED
     return spec.format(float(value) * scale)
 
 
 def comparison_text(comparison: Mapping[str, Any]) -> str:
     """Tables 2-4 of :func:`grasplens.analysis.paper_seed001.compare` as fixed-width text, one
-    column group per gripper and preshape as in the paper; ``-`` where a value is undefined."""
+    column group per gripper and preshape as in the paper; ``n/a`` where a value is undefined."""
     blocks = []
     for name, title in _TITLES.items():
         values, headers, formats = paper.DISPLAY[name]
         wide = paper.side_by_side(comparison[name], values)
         keys = list(wide.index.names)
-        groups = [f"{g} {p}" for g, p in paper.COLUMNS]
+        groups = [paper.column_label(g, p) for g, p in paper.COLUMNS]
         body = []
         previous: tuple[Any, ...] = ()
         for key, row in zip(wide.index, wide.itertuples(index=False), strict=True):

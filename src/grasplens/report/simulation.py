@@ -13,7 +13,7 @@ from __future__ import annotations
 import datetime as _dt
 import os
 import warnings
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TypeAlias
@@ -21,9 +21,11 @@ from typing import Any, TypeAlias
 import pandas as pd
 
 import grasplens
+from grasplens._numbers import UNDEFINED
 from grasplens.database import read, read_run_config, summary
 from grasplens.database.layout import RUN_FILE, read_run_file
 from grasplens.errors import MassGuessWarning
+from grasplens.explain.labels import gripper_label, hand_label, preshape_label
 from grasplens.report.html import (
     Section,
     escape,
@@ -44,6 +46,8 @@ from grasplens.report.plots import (
 __all__ = [
     "context_table",
     "load_meshes",
+    "OUTCOME_HEADERS",
+    "outcome_counts_table",
     "simulation_meta",
     "simulation_sections",
     "success_table",
@@ -135,7 +139,64 @@ def context_table(databases: Sequence[tuple[str, Mapping[str, Any]]]) -> pd.Data
 
 
 def _percent(rate: float) -> str:
-    return "n/a" if pd.isna(rate) else f"{100.0 * rate:.1f} %"
+    return UNDEFINED if pd.isna(rate) else f"{100.0 * rate:.1f} %"
+
+
+#: Outcome -> the header of its count in the "Outcome counts" table (words that wrap, not the
+#: stored names, so the table fits a 1400 px page), in the order of ``grasplens.outcomes``.
+OUTCOME_HEADERS: dict[str, str] = {
+    "success": "success",
+    "caged": "caged (held, no grip)",
+    "failure_missed": "missed",
+    "failure_dropped": "dropped",
+    "collision": "collided with the world",
+    "object_collision": "collided with the object",
+    "sim_failure": "simulation failure",
+}
+#: What each outcome of :data:`OUTCOME_HEADERS` means, under the table.
+_OUTCOME_NOTE = (
+    "success: gripped and still held after the lift; caged: held through the lift without a "
+    "grip (hooked, wedged); missed: no finger touches the object after closing; dropped: held, "
+    "then lost in the lift; collided: the open gripper overlaps the world (table, box) or the "
+    "object, so the grasp is not simulated; simulation failure: the physics diverged."
+)
+
+
+def _relabel_hands(table: pd.DataFrame) -> pd.DataFrame:
+    """``table`` with the gripper and preshape levels of its columns by label
+    (:func:`grasplens.explain.labels.gripper_label`, ``preshape_label``)."""
+    shown = table.copy()
+    shown.columns = pd.MultiIndex.from_tuples(
+        [(gripper_label(g), preshape_label(g, p), *rest) for g, p, *rest in table.columns],
+        names=table.columns.names,
+    )
+    return shown
+
+
+def outcome_counts_table(summary_df: pd.DataFrame) -> pd.DataFrame:
+    """The "Outcome counts" table of a summary (:func:`grasplens.database.summary`): one row
+    per object, gripper, preshape and context, grippers and preshapes by label, then the trials
+    and one count per outcome under a header of words (:data:`OUTCOME_HEADERS`). The success
+    rates are left out: the success table above shows them."""
+    frame = pd.DataFrame(
+        {
+            **({"database": summary_df["database"]} if "database" in summary_df else {}),
+            "object": summary_df["object"],
+            "gripper": [gripper_label(g) for g in summary_df["gripper"]],
+            "preshape": [
+                preshape_label(g, p)
+                for g, p in zip(summary_df["gripper"], summary_df["preshape"], strict=True)
+            ],
+            "context": summary_df["context"],
+            "trials": summary_df["n"],
+            "simulated": summary_df["n_simulated"],
+        }
+    )
+    for outcome, header in OUTCOME_HEADERS.items():
+        column = f"n_outcome_{outcome}"
+        if column in summary_df:
+            frame[header] = summary_df[column]
+    return frame.reset_index(drop=True)
 
 
 def success_table(
@@ -146,8 +207,8 @@ def success_table(
 
     Two fields per gripper and preshape: ``"success %"`` is ``"<without collisions> /
     <with collisions>"`` (``success_rate`` / ``success_rate_all`` of
-    :func:`grasplens.database.summary`), ``"successes / simulated / all"`` the counts behind
-    them. A ``database`` column in ``summary_df`` becomes the first row level.
+    :func:`grasplens.database.summary`), ``"counts"`` the counts behind them (successes /
+    simulated / all). A ``database`` column in ``summary_df`` becomes the first row level.
     """
     rows = ["database", "object", "context"] if "database" in summary_df else ["object", "context"]
     frame = summary_df.copy()
@@ -155,13 +216,13 @@ def success_table(
         f"{_percent(a)} / {_percent(b)}"
         for a, b in zip(frame["success_rate"], frame["success_rate_all"], strict=True)
     ]
-    frame["successes / simulated / all"] = [
+    frame["counts"] = [
         f"{s} / {m} / {n}"
         for s, m, n in zip(frame["n_success"], frame["n_simulated"], frame["n"], strict=True)
     ]
-    table = frame.set_index([*rows, "gripper", "preshape"])[
-        ["success %", "successes / simulated / all"]
-    ].unstack(["gripper", "preshape"])
+    table = frame.set_index([*rows, "gripper", "preshape"])[["success %", "counts"]].unstack(
+        ["gripper", "preshape"]
+    )
     table.columns = table.columns.reorder_levels([1, 2, 0])
     table = table.sort_index(axis=1, level=[0, 1], sort_remaining=False)
     if contexts is not None:
@@ -169,7 +230,7 @@ def success_table(
         keys = [(*k[:-1], rank.get(k[-1], len(rank)), k[-1]) for k in table.index]
         table = table.iloc[sorted(range(len(keys)), key=lambda i: keys[i])]
     table.columns.names = ["gripper", "preshape", ""]
-    return table.fillna("–")
+    return table.fillna(UNDEFINED)
 
 
 def load_meshes(
@@ -205,12 +266,40 @@ def load_meshes(
     return meshes, notes
 
 
-def _summary(databases: Sequence[_Database]) -> pd.DataFrame:
+def _summary(databases: Sequence[_Database]) -> tuple[pd.DataFrame, int]:
+    """The summary of every database (a ``database`` column where two hold the same keys) and
+    how many grasp position figures they make (one per database, object, gripper, preshape)."""
     frames = [summary(db.out).assign(database=db.name) for db in databases]
     frame = pd.concat(frames, ignore_index=True)
+    figures = len(frame.drop_duplicates(["database", *_KEYS[:3]]))
     if not frame.duplicated(_KEYS).any():
         frame = frame.drop(columns="database")
-    return frame
+    return frame, figures
+
+
+#: ``progress(done, total)``: called as a report's steps are done (the CLI's progress bar).
+ProgressCallback: TypeAlias = Callable[[int, int], None]
+
+
+class _Steps:
+    """The steps of one report, told to a progress callback; steps found on the way (one
+    figure per gripper and preshape, known once the summary is read) are added to the total."""
+
+    def __init__(self, progress: ProgressCallback | None, total: int) -> None:
+        self._progress, self.total, self.done = progress, total, 0
+        self._tell()
+
+    def _tell(self) -> None:
+        if self._progress is not None:
+            self._progress(self.done, self.total)
+
+    def add(self, steps: int) -> None:
+        self.total += steps
+        self._tell()
+
+    def step(self) -> None:
+        self.done = min(self.done + 1, self.total)
+        self._tell()
 
 
 def simulation_sections(
@@ -219,6 +308,7 @@ def simulation_sections(
     meshes: Mapping[str, MeshLike] | None = None,
     load_object_meshes: bool = True,
     max_points: int = 2000,
+    progress: ProgressCallback | None = None,
 ) -> list[Section]:
     """The "Success rates" and "Successful grasp positions" sections of one or several
     database folders.
@@ -231,16 +321,31 @@ def simulation_sections(
     load_object_meshes : rebuild the other meshes with :func:`grasplens.objects.load_object`;
         objects it cannot rebuild are drawn without a mesh and listed in a note.
     max_points : the most points per panel of a grasp positions figure.
+    progress : ``progress(done, total)`` as the steps (the summary, the meshes, each figure)
+        are done.
 
     Raises
     ------
     DatabaseError
         A folder is not a readable grasplens database.
     """
+    return _sections(outs, meshes, load_object_meshes, max_points, _Steps(progress, 2))
+
+
+def _sections(
+    outs: Outs,
+    meshes: Mapping[str, MeshLike] | None,
+    load_object_meshes: bool,
+    max_points: int,
+    steps: _Steps,
+) -> list[Section]:
     databases = _open(outs)
-    table = _summary(databases)
+    table, figures = _summary(databases)
+    steps.add(figures)
+    steps.step()
     if table.empty:
         empty = paragraph_html("The database holds no trials.", note=True)
+        steps.step()
         return [Section("Success rates", empty), Section("Successful grasp positions", empty)]
     contexts = _context_order(databases, table["context"].unique())
 
@@ -254,7 +359,11 @@ def simulation_sections(
             "simulated) / with colliding grasps (successes / all trials), as in "
             f"{_TRANSFER.ref('Table 2')}; counts are successes / simulated / all trials."
         ),
-        table_html(success_table(table, contexts=contexts), index=True, caption="Success rates"),
+        table_html(
+            _relabel_hands(success_table(table, contexts=contexts)),
+            index=True,
+            caption="Success rates",
+        ),
         image_html(
             figure_to_png(success_rate_figure(table, contexts=contexts)),
             alt="Success rate per context",
@@ -262,17 +371,15 @@ def simulation_sections(
             "grasps; each panel has its own axis.",
         ),
     ]
-    counts = table.copy()
-    counts["success_rate"] = counts["success_rate"].map(_percent)
-    counts["success_rate_all"] = counts["success_rate_all"].map(_percent)
-    counts.columns = [c.removeprefix("n_outcome_") for c in counts.columns]
-    rates.append(table_html(counts, caption="Outcome counts"))
+    rates.append(table_html(outcome_counts_table(table), caption="Outcome counts"))
+    rates.append(paragraph_html(_OUTCOME_NOTE))
 
     all_meshes: dict[str, MeshLike] = {}
     notes: list[str] = []
     if load_object_meshes:
         all_meshes, notes = load_meshes([(db.name, db.config) for db in databases])
     all_meshes.update(meshes or {})
+    steps.step()
     positions: list[str] = [
         paragraph_html(
             "TCP positions (object frame) of the successful grasps; the same hypotheses in "
@@ -298,7 +405,7 @@ def simulation_sections(
                 mesh=mesh,
                 max_points=max_points,
             )
-            label = f"{obj} · {gripper} · {preshape}" + (f" ({db.name})" if many else "")
+            label = f"{obj} · {hand_label(gripper, preshape)}" + (f" ({db.name})" if many else "")
             positions.append(f"<h3>{escape(label)}</h3>")
             positions.append(
                 image_html(
@@ -309,6 +416,7 @@ def simulation_sections(
                     else "Green: TCP positions of successful grasps (object mesh unavailable).",
                 )
             )
+            steps.step()
     if missing_mesh and load_object_meshes:
         names = ", ".join(sorted(missing_mesh))
         positions.insert(1, paragraph_html(f"drawn without a mesh: {names}", note=True))
@@ -348,12 +456,14 @@ def write_simulation_report(
     load_object_meshes: bool = True,
     max_points: int = 2000,
     source: str = "free_float",
+    progress: ProgressCallback | None = None,
 ) -> Path:
     """Write the HTML report of one or several database folders to ``path``; its path.
 
     Sections: success rates and grasp positions (see :func:`simulation_sections` for the
     arguments), then the transfer from the ``source`` context to the others
-    (:func:`grasplens.report.transfer.transfer_sections`).
+    (:func:`grasplens.report.transfer.transfer_sections`). ``progress(done, total)`` is called
+    as each step is done (the summary, the meshes, each figure, the transfer, the file).
 
     Raises
     ------
@@ -364,8 +474,10 @@ def write_simulation_report(
     """
     from grasplens.report.transfer import transfer_sections
 
-    sections = simulation_sections(
-        outs, meshes=meshes, load_object_meshes=load_object_meshes, max_points=max_points
-    )
+    steps = _Steps(progress, 4)
+    sections = _sections(outs, meshes, load_object_meshes, max_points, steps)
     sections += transfer_sections(outs, source)
-    return write_report(path, title, sections, simulation_meta(outs))
+    steps.step()
+    written = write_report(path, title, sections, simulation_meta(outs))
+    steps.step()
+    return written

@@ -13,6 +13,8 @@ from typing import TypeAlias
 import numpy as np
 import pandas as pd
 
+from grasplens._numbers import UNDEFINED
+from grasplens.explain.labels import hand_label
 from grasplens.report.html import Section, image_html, paragraph_html, table_html
 from grasplens.report.papers import PAPERS
 from grasplens.report.plots import figure_to_png, mcc_heatmap_figure
@@ -24,14 +26,23 @@ _TRANSFER = PAPERS["seed001"]
 Outs: TypeAlias = str | os.PathLike[str] | Sequence[str | os.PathLike[str]]
 
 
+def _column_label(column: object) -> str:
+    """A (gripper, preshape[, field]) column as a person reads it: ``"parallel jaw, jaw fully
+    open / source success"``."""
+    if not isinstance(column, tuple):
+        return str(column)
+    gripper, preshape, *rest = map(str, column)
+    return " / ".join([hand_label(gripper, preshape), *rest])
+
+
 def _flat_columns(frame: pd.DataFrame) -> pd.DataFrame:
     shown = frame.copy()
-    shown.columns = [" / ".join(map(str, c)) if isinstance(c, tuple) else c for c in frame.columns]
+    shown.columns = [_column_label(c) for c in frame.columns]
     return shown.reset_index()
 
 
 def _format_mcc(value: float) -> str:
-    return "-" if value is None or np.isnan(value) else f"{value:.2f}"
+    return UNDEFINED if value is None or np.isnan(value) else f"{value:.2f}"
 
 
 def transfer_sections(outs: Outs, source: str = "free_float") -> list[Section]:
@@ -59,7 +70,7 @@ def transfer_sections(outs: Outs, source: str = "free_float") -> list[Section]:
             paragraph_html(
                 f"Outcomes of the same hypotheses in {source} (source) and in each other "
                 "context (target). Hypotheses colliding in either are left out. MCC 1: the "
-                "source predicts the target perfectly, 0: no better than chance, '-': "
+                f"source predicts the target perfectly, 0: no better than chance, {UNDEFINED}: "
                 "undefined (a row or column of the confusion matrix is empty)."
             ),
             image_html(

@@ -31,10 +31,15 @@ Outs: TypeAlias = str | os.PathLike[str] | Sequence[str | os.PathLike[str]]
 
 def _auc_table(table: pd.DataFrame) -> pd.DataFrame:
     from grasplens.analysis import metric_auc
+    from grasplens.explain.templates import feature_phrase
 
     auc = metric_auc(table, ["q1", "q2", "q3"], by=None)
     auc["the paper"] = auc["metric"].map(PAPER_FINDING)
-    return auc[["metric", "n", "n_success", "n_failure", "auc", "the paper"]]
+    auc["metric"] = [f"{m.upper()}: {feature_phrase(m)}" for m in auc["metric"]]
+    shown = auc[["metric", "n", "n_success", "n_failure", "auc", "the paper"]]
+    return shown.rename(
+        columns={"n": "grasps", "n_success": "successes", "n_failure": "failures", "auc": "AUC"}
+    )
 
 
 def _explanations(
@@ -46,6 +51,7 @@ def _explanations(
 ) -> list[str]:
     """HTML of up to ``n`` explanations: predicted failures first, then predicted successes."""
     from grasplens.explain import explain, explanation_figure
+    from grasplens.explain.labels import grasp_label
     from grasplens.explain.pipeline import grasp_picture
 
     X = table[list(features)]
@@ -62,7 +68,8 @@ def _explanations(
             alternative_image=grasp_picture(outs, exp.alternative_id),
             sentence=False,  # the caption below prints it, as selectable text
         )
-        parts.append(image_html(figure_to_png(fig), f"explanation of {query}", exp.sentence))
+        alt = f"explanation of {grasp_label(query)}"
+        parts.append(image_html(figure_to_png(fig), alt, exp.sentence))
     return parts
 
 
@@ -98,14 +105,19 @@ def visual_sections(
     except Exception as exc:  # too few grasps of a class: say so instead of failing the report
         html.append(paragraph_html(f"No classifiers: {exc}", note=True))
         return [Section(title, "".join(html))]
+    from grasplens.learn.models import MODEL_LABELS
+
     scores = pd.DataFrame(
-        [(name, ev.auc, ev.accuracy) for name, ev in result.evaluations.items()],
+        [
+            (MODEL_LABELS.get(name, name), ev.auc, ev.accuracy)
+            for name, ev in result.evaluations.items()
+        ],
         columns=["model", "AUC", "accuracy"],
     )
     html += [
         paragraph_html(
-            f"Classifiers on {', '.join(features)}, tested on {len(result.test_index)} held-out "
-            f"grasps ({_PAPER.ref('Fig. 3 and Table I')})."
+            f"Classifiers on {', '.join(f.upper() for f in features)}, tested on "
+            f"{len(result.test_index)} held-out grasps ({_PAPER.ref('Fig. 3 and Table I')})."
         ),
         table_html(scores, float_format="{:.3f}", caption="Held-out AUC and accuracy"),
         image_html(figure_to_png(roc_figure(result)), "ROC curves", "ROC curves"),
