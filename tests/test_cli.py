@@ -360,11 +360,10 @@ def test_robustness_needs_ids_or_successes(capsys, two_contexts, tmp_path):
 def test_robustness_in_a_context_without_successes_names_the_run_contexts(
     capsys, simulated, tmp_path
 ):
-    argv = ["robustness", str(simulated), "--successes", "2", "--in", "table:0",
+    argv = ["robustness", str(simulated), "--successes", "2", "--context", "table:0",
             "--out", str(tmp_path / "nb")]  # fmt: skip
     line = run_error(capsys, argv)
-    assert f"no successful hypothesis in context 'table:0' of {simulated}" in line
-    assert "context of the run with successes (free_float), or give --ids" in line
+    assert f"'table:0' is not a context of '{simulated}'; expected one of free_float" in line
     assert not (tmp_path / "nb").exists()
 
 

@@ -343,21 +343,28 @@ def _check_stored(db: Path, parents: tuple[int, ...], text: str) -> None:
     )
 
 
-def _renamed(old: str, new: str, old_value: Any, new_value: Any, default: Any = None) -> Any:
+def _renamed(
+    old: str, new: str, old_value: Any, new_value: Any, notes: list[str], default: Any = None
+) -> Any:
     """The value of an option given under its old spelling ``old`` (hidden, kept working) or
-    its new one; a note on stderr says the new name."""
+    its new one; ``notes`` gets the line that tells the new name (printed once the command's
+    checks passed, so that a refused command prints its error alone)."""
     if old_value is None:
         return new_value
     if new_value != default:
         raise click.UsageError(f"{old} and {new} are one option; give {new} only")
-    click.echo(f"note: {old} is now {new}", err=True)
+    notes.append(f"note: {old} is now {new}")
     return old_value
 
 
-def _print_table(frame: Any) -> None:
-    """A table as text, numbers with three decimals, undefined values as UNDEFINED."""
+def _print_table(frame: Any, empty: str) -> None:
+    """A table as text, numbers with three decimals, undefined values as UNDEFINED; ``empty``
+    says why there are no rows."""
     from grasplens._numbers import UNDEFINED
 
+    if frame.empty:
+        click.echo(f"  none: {empty}")
+        return
     click.echo(frame.to_string(index=False, float_format=lambda v: f"{v:.3f}", na_rep=UNDEFINED))
 
 
@@ -443,8 +450,9 @@ def robustness(db: Path, ids: str | None, successes: int | None, in_context: str
     from grasplens.runner import simulate as run_simulation
     from grasplens.runner.config import load_run_config
 
-    in_context = _renamed("--in", "--context", old_in, in_context)
-    k = _renamed("--k", "--neighbours", old_k, neighbours, default=10)
+    notes: list[str] = []
+    in_context = _renamed("--in", "--context", old_in, in_context, notes)
+    k = _renamed("--k", "--neighbours", old_k, neighbours, notes, default=10)
     if nb_out.resolve() == db.resolve():
         raise click.BadParameter(
             f"{str(nb_out)!r} is OUT itself; expected a folder of its own for the neighbours",
@@ -459,6 +467,8 @@ def robustness(db: Path, ids: str | None, successes: int | None, in_context: str
         )
     parents = parent_ids(db, ids, successes, in_context, tuple(contexts))
     config = base.with_neighbourhood(Neighbourhood(parents, k, translation, rotation))
+    for note in notes:
+        click.echo(note, err=True)
     with Progress("neighbourhood", enabled=progress) as bar:
         stats = run_simulation(config, nb_out, workers=workers, progress=bar)
     print_stats(stats, nb_out)
@@ -477,7 +487,11 @@ def robustness(db: Path, ids: str | None, successes: int | None, in_context: str
         )
         return
     click.echo("Mean neighbourhood robustness per context (successes / non-colliding neighbours)")
-    _print_table(per_context)
+    _print_table(per_context, "no neighbour was stored")
     click.echo()
     click.echo(f"Robustness transfer from {source}")
-    _print_table(change)
+    _print_table(
+        change,
+        f"no parent has a defined robustness in {source} and another context (every neighbour "
+        "of a parent collided somewhere)",
+    )
