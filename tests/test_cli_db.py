@@ -191,3 +191,20 @@ def test_a_seed_beyond_scikit_learns_range_is_a_usage_error_before_any_work(
         "error: Invalid value for '--seed': 4294967296 is not in the range 0<=x<=4294967295."
     ]
     assert not Path(f"{out}-m").exists() and not Path(f"{out}-demo").exists()
+
+
+def test_db_summary_prints_an_undefined_rate_as_n_a(capsys, tmp_path: Path) -> None:
+    from grasplens._numbers import UNDEFINED
+
+    out = tmp_path / "db"
+    config = RunConfig(objects=("mug",), contexts=("table:0",), hypotheses=8).to_dict()
+    open_run(out, config, plan=PLAN)
+    rows = [{"hypothesis_id": i, "object": "mug", "gripper": "parallel_jaw", "preshape": "c0",
+             "context": "table:0", "outcome": "collision"} for i in range(8)]  # fmt: skip
+    write_batch(out, rows)  # nothing was simulated: a success rate of no trials
+    code, text, err = run(capsys, ["db", "summary", str(out)])
+    assert (code, err) == (0, "")
+    [row] = [line.split() for line in text.splitlines() if "table:0" in line]
+    assert row[-2:] == [UNDEFINED, "0.0%"] and "-" not in row
+    code, text, _ = run(capsys, ["db", "summary", str(out), "--json"])
+    assert json.loads(text)[0]["success_rate"] is None

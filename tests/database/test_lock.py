@@ -5,12 +5,14 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 import re
+import shutil
 import signal
 import socket
 import subprocess
 import sys
 import textwrap
 import threading
+import time
 from pathlib import Path
 
 import pytest
@@ -241,3 +243,182 @@ def test_verify_names_the_process_writing_the_database_now(tmp_path: Path) -> No
     finally:
         _kill(child)
     assert verify(out).writer is None
+
+
+# ------------------------------------------------------------ a lock file deleted during a run
+# Writes ids 0..4 of one context under the lock, says so, waits for argv[2] to appear, writes
+# ids 5..9 and ends: a run whose lock file a user deletes in between.
+_RUN = textwrap.dedent(
+    """
+    import sys, time
+    from pathlib import Path
+    from grasplens.database import lock_run, open_run, write_batch
+
+    out, go = sys.argv[1], Path(sys.argv[2])
+    plan = {"objects": ["mug"], "gripper": "pg70", "preshapes": ["default"],
+            "contexts": ["table:0"], "hypotheses": 10, "hypothesis_ids": None}
+
+    def rows(ids):
+        return [{"hypothesis_id": i, "object": "mug", "gripper": "pg70", "preshape": "default",
+                 "context": "table:0", "outcome": "success"} for i in ids]
+
+    with lock_run(out):
+        open_run(out, {"seed": 7}, plan=plan)
+        write_batch(out, rows(range(5)))
+        print("half", flush=True)
+        while not go.exists():
+            time.sleep(0.02)
+        write_batch(out, rows(range(5, 10)))
+    print("done", flush=True)
+    """
+)
+
+# A second writer of the same run: takes the lock, opens the run and writes all ten ids.
+_SECOND = textwrap.dedent(
+    """
+    import sys
+    from grasplens.database import lock_run, open_run, write_batch
+    from grasplens.errors import DatabaseError
+
+    out = sys.argv[1]
+    plan = {"objects": ["mug"], "gripper": "pg70", "preshapes": ["default"],
+            "contexts": ["table:0"], "hypotheses": 10, "hypothesis_ids": None}
+    try:
+        with lock_run(out):
+            open_run(out, {"seed": 7}, plan=plan)
+            write_batch(out, [{"hypothesis_id": i, "object": "mug", "gripper": "pg70",
+                               "preshape": "default", "context": "table:0",
+                               "outcome": "failure_missed"} for i in range(10)])
+            print("wrote")
+    except DatabaseError as exc:
+        print("refused:", exc)
+    """
+)
+
+
+def _files_of(out: Path) -> list[tuple[str, int]]:
+    return sorted(
+        (str(p.relative_to(out)), p.stat().st_size) for p in out.rglob("*") if p.is_file()
+    )
+
+
+def test_deleting_the_lock_file_during_a_run_lets_no_second_writer_in(tmp_path: Path) -> None:
+    out, go = tmp_path / "db", tmp_path / "go"
+    first = subprocess.Popen(
+        [sys.executable, "-c", _RUN, str(out), str(go)], stdout=subprocess.PIPE, text=True
+    )
+    try:
+        assert first.stdout is not None and first.stdout.readline().strip() == "half"
+        (out / LOCK_FILE).unlink()  # what `rm OUT/.lock` does during a run
+        before = _files_of(out)
+        second = subprocess.run(
+            [sys.executable, "-c", _SECOND, str(out)], capture_output=True, text=True, timeout=60
+        )
+        assert second.returncode == 0, second.stderr
+        assert second.stdout.strip() == (
+            f"refused: {str(out)!r} is being written by another process (its lock file .lock "
+            "was deleted, so it is not named); wait for it to finish or choose another --out"
+        )
+        assert _files_of(out) == before  # the refused writer stored nothing, made no lock file
+        info = writer_of(out)
+        assert info is not None and info.deleted
+        go.touch()
+        assert first.stdout.readline().strip() == "done"
+    finally:
+        first.kill()
+        first.wait(timeout=10)
+    report = verify(out)
+    assert report.duplicate_rows == 0 and report.status == "complete"
+    assert report.stored_rows == 10 and set(read(out)["outcome"]) == {"success"}
+    # The holder wrote its name again at its next commit, before the lock went with it.
+    assert (out / LOCK_FILE).is_file() and writer_of(out) is None
+
+
+def test_the_holder_names_itself_again_after_its_lock_file_is_deleted(tmp_path, config) -> None:
+    with lock_run(tmp_path):
+        open_run(tmp_path, config)
+        (tmp_path / LOCK_FILE).unlink()
+        assert _try_in_another_process(tmp_path).endswith(
+            "(its lock file .lock was deleted, so it is not named); wait for it to finish or "
+            "choose another --out"
+        )
+        write_batch(tmp_path, [{"hypothesis_id": 0, "object": "mug", "gripper": "pg70",
+                                "preshape": "default", "context": "table:0",
+                                "outcome": "success"}])  # fmt: skip
+        assert re.search(
+            rf"^refused: .* is being written by process {os.getpid()} \(started ",
+            _try_in_another_process(tmp_path),
+        )
+
+
+def test_a_folder_replaced_during_a_run_is_not_written_into(tmp_path: Path, config, make_row):
+    out = tmp_path / "db"
+    with lock_run(out):
+        open_run(out, config)
+        write_batch(out, [make_row(0)])
+        out.rename(tmp_path / "moved")
+        out.mkdir()
+        shutil.copy(tmp_path / "moved" / "run.json", out / "run.json")  # a look-alike folder
+        expected = re.escape(f"{str(out)!r} is no longer the folder this run locked (it was ")
+        with pytest.raises(DatabaseError, match=expected + ".*nothing more is written there"):
+            write_batch(out, [make_row(1)])
+    assert not (out / "trials").exists()
+    assert list(read(tmp_path / "moved")["hypothesis_id"]) == [0]
+
+
+def test_a_run_refused_before_it_writes_leaves_no_folder_behind(tmp_path: Path, config) -> None:
+    out = tmp_path / "a" / "b" / "db"
+    plan = {"objects": ["__HIVE_DEFAULT_PARTITION__"], "gripper": "pg70", "preshapes": ["c0"],
+            "contexts": ["table:0"], "hypotheses": 1, "hypothesis_ids": None}  # fmt: skip
+    expected = re.escape(
+        "object name '__HIVE_DEFAULT_PARTITION__' cannot be a partition value (hive's marker of "
+        "a missing value: it would read back as null); expected a non-empty name, not "
+        "__HIVE_DEFAULT_PARTITION__"
+    )
+    with pytest.raises(DatabaseError, match=expected):
+        with lock_run(out):
+            open_run(out, config, plan=plan)
+    assert not (tmp_path / "a").exists()
+    # Nor does open_run alone write anything before it refuses.
+    with pytest.raises(DatabaseError, match="context name '' cannot be a partition value"):
+        open_run(out, config, plan={**plan, "objects": ["mug"], "contexts": [""]})
+    assert not (tmp_path / "a").exists()
+    # A folder that was there already stays.
+    out.mkdir(parents=True)
+    with pytest.raises(DatabaseError, match="__HIVE_DEFAULT_PARTITION__"):
+        with lock_run(out):
+            open_run(out, config, plan=plan)
+    assert out.is_dir() and list(out.iterdir()) == [out / LOCK_FILE]
+
+
+def test_a_second_simulate_after_rm_lock_is_refused_and_stores_nothing(tmp_path, capsys) -> None:
+    # The issue's case, with the real command: `rm OUT/.lock` during a run, then a second run.
+    from grasplens.cli import main
+
+    out = tmp_path / "db"
+    argv = ["simulate", "box:0.05x0.05x0.05", "--context", "free_float", "--hypotheses",
+            "400000", "--workers", "1", "--no-progress", "--out", str(out)]  # fmt: skip
+    env = {**os.environ, "MUJOCO_GL": "egl"}
+    quiet = subprocess.DEVNULL
+    first = subprocess.Popen(
+        [sys.executable, "-m", "grasplens.cli", *argv], env=env, stdout=quiet, stderr=quiet
+    )
+    try:
+        deadline = time.monotonic() + 60
+        while not list((out / "trials").rglob("part-*.parquet")):  # it has committed rows
+            assert first.poll() is None and time.monotonic() < deadline, "the run did not start"
+            time.sleep(0.05)
+        (out / LOCK_FILE).unlink()
+        capsys.readouterr()
+        assert main(argv) == 1
+        err = capsys.readouterr().err
+        assert err.splitlines() == [
+            f"error: {str(out)!r} is being written by another process (its lock file .lock was "
+            "deleted, so it is not named); wait for it to finish or choose another --out"
+        ]
+    finally:
+        first.send_signal(signal.SIGTERM)  # ends as Ctrl-C does: what it finished is written
+        first.wait(timeout=60)
+    report = verify(out)
+    assert report.duplicate_rows == 0 and report.stored_rows > 0
+    assert report.status == "unfinished" and report.lost_files == report.foreign_files == ()

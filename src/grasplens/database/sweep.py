@@ -22,6 +22,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 
 from grasplens.database.layout import RUN_FILE, read_run_file
+from grasplens.database.ledger import compare, run_id_of
 from grasplens.database.lock import check_writer
 from grasplens.database.writer import write_part_file
 from grasplens.errors import DatabaseError, IncompleteDatabaseWarning
@@ -155,6 +156,18 @@ def _read(out: str | os.PathLike[str], columns: list[str] | None = None) -> pa.T
         ) from exc
 
 
+def _check_committed(out: str | os.PathLike[str]) -> None:
+    """Refuse samples lost since they were committed, of another run, or unreadable (see
+    :func:`grasplens.database.ledger.compare`)."""
+    files = {
+        Path(os.path.relpath(f, out)).as_posix(): f for f in getattr(_dataset(out), "files", [])
+    }
+    found = compare(out, run_id_of(out), files, SAMPLES_DIR)
+    refusal = found.refusal(out, "grasplens sweep", SAMPLES_DIR)
+    if refusal is not None:
+        raise DatabaseError(f"{str(out)!r} fails verification: {refusal}")
+
+
 def stored_sample_ids(out: str | os.PathLike[str]) -> np.ndarray:
     """The distinct sample ids stored in ``out``, ascending ((n,) int64)."""
     ids = _read(out, ["sample_id"]).column("sample_id").to_numpy()
@@ -168,8 +181,9 @@ def read_sweep(out: str | os.PathLike[str]) -> pd.DataFrame:
     Raises
     ------
     DatabaseError
-        ``out`` is not a sweep folder, a part file cannot be read, a sample id is stored twice
-        or lies outside the plan (0 .. samples-1); the message names the ids.
+        ``out`` is not a sweep folder, a part file cannot be read, a committed part file is
+        missing or changed, a part file is another run's, a sample id is stored twice or lies
+        outside the plan (0 .. samples-1); the message names the files or the ids.
 
     Warns
     -----
@@ -182,6 +196,7 @@ def read_sweep(out: str | os.PathLike[str]) -> pd.DataFrame:
         raise DatabaseError(
             f"{str(Path(out, RUN_FILE))!r}: samples={samples!r}; expected a non-negative integer"
         )
+    _check_committed(out)
     table = _read(out)
     ids = table.column("sample_id").to_numpy().astype(np.int64)
     unique, counts = np.unique(ids, return_counts=True)
