@@ -133,8 +133,9 @@ def test_predict_a_csv_batch(capsys, model_dir, data_csv, tmp_path) -> None:
 
 
 def test_best_lists_the_top_settings(capsys, model_dir) -> None:
-    code, stdout, _ = run(capsys, ["best", str(model_dir), "--type", "no_handle_rough", "--n", "3"])
-    assert code == 0
+    argv = ["best", str(model_dir), "--type", "no_handle_rough", "--n-settings", "3"]
+    code, stdout, err = run(capsys, argv)
+    assert code == 0 and err == ""
     lines = stdout.strip().splitlines()
     assert len(lines) == 4 and "probability" in lines[0]
     assert all("no_handle_rough" in line for line in lines[1:])
@@ -184,3 +185,96 @@ def test_the_cli_and_its_help_do_not_import_torch() -> None:
             "sys.exit(3 if 'torch' in sys.modules else 0)")  # fmt: skip
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
+
+
+def test_best_takes_its_old_spelling_n_with_a_note(capsys, model_dir) -> None:
+    code, old, err = run(capsys, ["best", str(model_dir), "--n", "2"])
+    assert code == 0 and err == "note: --n is now --n-settings\n"
+    assert old == run(capsys, ["best", str(model_dir), "--n-settings", "2"])[1]
+    line = run_error(capsys, ["best", str(model_dir), "--n", "2", "--n-settings", "3"])
+    assert "--n and --n-settings are one option" in line
+
+
+@pytest.mark.parametrize(
+    ("value", "expected"),
+    [
+        ("nan", "Invalid value for '--x': 'nan' is not a finite number"),
+        ("-inf", "Invalid value for '--x': '-inf' is not a finite number"),
+        ("1e400", "Invalid value for '--x': '1e400' is not a finite number"),
+        ("one", "Invalid value for '--x': 'one' is not a number"),
+        ("1e308", "the setting: x = 1e+308 is too large for the network"),
+    ],
+)
+def test_predict_refuses_a_value_the_network_cannot_take(capsys, model_dir, value, expected):
+    argv = ["predict", str(model_dir), "--x", value, "--y", "-0.9", "--force", "8", "--angle",
+            "0.5", "--type", "0"]  # fmt: skip
+    line = run_error(capsys, argv)
+    assert expected in line, line
+
+
+def test_predict_a_csv_row_too_large_for_the_network_names_the_row(capsys, model_dir, tmp_path):
+    table = synthetic_fnn_table(4, seed=1).drop(columns=["success", "truth"])
+    table["force"] = table["force"].astype(float)
+    table.loc[2, "force"] = 1e300
+    table.to_csv(tmp_path / "s.csv", index=False)
+    line = run_error(capsys, ["predict", str(model_dir), "--csv", str(tmp_path / "s.csv")])
+    assert "'" + str(tmp_path / "s.csv") + "': row 2: force = 1e+300 is too large" in line
+
+
+def test_both_predict_forms_warn_in_the_same_words(capsys, model_dir, tmp_path) -> None:
+    model = load_fnn(model_dir)
+    low, high = model.feature_low_[0], model.feature_high_[0]
+    argv = ["predict", str(model_dir), "--x", "0.3", "--y", "-0.9", "--force", "8", "--angle",
+            "0.5", "--type", "0"]  # fmt: skip
+    code, _, single = run(capsys, argv)
+    assert code == 0
+    table = pd.DataFrame({"x": [-1.0, 0.3, 0.4], "y": -0.9, "force": 8, "angle": 0.5,
+                          "object_type": 0})  # fmt: skip
+    table.to_csv(tmp_path / "s.csv", index=False)
+    code, _, batch = run(capsys, ["predict", str(model_dir), "--csv", str(tmp_path / "s.csv")])
+    assert code == 0
+    for err, where in ((single, ""), (batch, " in row 1 and 1 more")):
+        lines = err.splitlines()
+        assert lines == [
+            "warning: outside the training data, the prediction extrapolates: "
+            f"x = 0.3{where} (trained on {low:g} .. {high:g})",
+            f"warning: outside the paper's ranges: x = 0.3{where} (the paper: -1.5 .. -0.8); "
+            "fine for a model trained in your own units, else check the units (an angle in "
+            "degrees, say)",
+        ]
+
+
+def test_predict_json_gives_the_probability_setting_and_warnings(capsys, model_dir, tmp_path):
+    code, out, _ = run(capsys, ["predict", str(model_dir), *SETTING, "--type", "1", "--json"])
+    assert code == 0
+    document = json.loads(out)
+    _, plain, _ = run(capsys, ["predict", str(model_dir), *SETTING, "--type", "1"])
+    assert f"{document['probability']:.4f}" == plain.strip()
+    assert document["setting"]["type_name"] == "handle_rough" and document["warnings"] == []
+    table = synthetic_fnn_table(3, seed=2).drop(columns=["success", "truth"])
+    table.to_csv(tmp_path / "s.csv", index=False)
+    code, out, err = run(capsys, ["predict", str(model_dir), "--csv", str(tmp_path / "s.csv"),
+                                  "--out", str(tmp_path / "o"), "--json"])  # fmt: skip
+    rows = json.loads(out)
+    assert code == 0 and len(rows) == 3 and all(0 <= r["probability"] <= 1 for r in rows)
+    written = pd.read_csv(tmp_path / "o" / "predictions.csv")
+    np.testing.assert_allclose(written["probability"], [r["probability"] for r in rows])
+    assert "3 predictions -> " in err
+
+
+def test_train_fnn_shows_its_progress_by_epoch(capsys, data_csv, tmp_path, monkeypatch) -> None:
+    import grasplens.cli.fnn as fnn_cli
+
+    seen = []
+
+    class Recorder(fnn_cli.Progress):
+        def __call__(self, done, total):
+            seen.append((done, total, self._progress is not None))
+
+    monkeypatch.setattr(fnn_cli, "Progress", Recorder)
+    argv = ["train-fnn", str(data_csv), "--out", str(tmp_path / "m"), "--epochs", "3"]
+    assert run(capsys, argv)[0] == 0
+    assert seen == [(1, 3, True), (2, 3, True), (3, 3, True)]
+    seen.clear()
+    assert run(capsys, [*argv, "--no-progress"])[0] == 0
+    assert [s[2] for s in seen] == [False] * 3

@@ -15,7 +15,13 @@ from typing import Any
 import click
 
 from grasplens._files import write_atomic
-from grasplens.cli.common import Progress, cli, echo_json, shows_database_warnings
+from grasplens.cli.common import (
+    Progress,
+    cli,
+    echo_json,
+    progress_option,
+    shows_database_warnings,
+)
 
 __all__ = ["best", "predict", "train_fnn"]
 
@@ -24,6 +30,8 @@ SCORES_JSON = "scores.json"
 SCORES_CSV = "scores.csv"
 REPORT_HTML = "report.html"
 FIGURES_DIR = "figures"  # the report's pictures as PNG files
+#: What ``predict --csv --out FOLDER`` writes.
+PREDICTIONS_CSV = "predictions.csv"
 
 _seed_option = click.option(
     "--seed", type=click.IntRange(min=0, max=2**32 - 1), default=0, show_default=True,
@@ -50,11 +58,11 @@ def _format_table(frame: Any) -> str:
 @click.option("--batch-size", type=click.IntRange(min=1), default=64, show_default=True,
               help="Rows per Adam step.")  # fmt: skip
 @_seed_option
-@click.option("--no-progress", is_flag=True, help="No progress bar.")
+@progress_option
 @click.option("--json", "as_json", is_flag=True, help="Print the scores as JSON.")
 @shows_database_warnings
 def train_fnn(data: Path, model_dir: Path, epochs: int, batch_size: int, seed: int,
-              no_progress: bool, as_json: bool) -> None:  # fmt: skip
+              progress: bool, as_json: bool) -> None:  # fmt: skip
     """Train the feed-forward network of the paper "Neural-network success prediction" (x, y,
     force, angle, object type -> success) on a
     7:3 split, beside logistic regression and gradient boosting, and save it.
@@ -78,7 +86,7 @@ def train_fnn(data: Path, model_dir: Path, epochs: int, batch_size: int, seed: i
 
     import_torch()  # say how to install it before reading anything
     table = load_fnn_table(data)
-    with Progress("training", enabled=not no_progress, unit="epochs") as bar:
+    with Progress("training", enabled=progress, unit="epochs") as bar:
         study = run_study(table, seed=seed, epochs=epochs, batch_size=batch_size, progress=bar)
     save_fnn(study.fnn, model_dir)
     document = study.to_dict()
@@ -110,38 +118,71 @@ def train_fnn(data: Path, model_dir: Path, epochs: int, batch_size: int, seed: i
 TYPE_HELP = "0 handle_smooth, 1 handle_rough, 2 no_handle_smooth, 3 no_handle_rough"
 
 
+#: Most settings ``best --n-settings`` lists (its grid holds 15 x 21 x 10 x 31 x 4 = 390,600).
+MAX_SETTINGS = 10_000
+
+
 def _type_option(help_text: str) -> Any:
     return click.option("--type", "object_type", default=None, help=f"{help_text} ({TYPE_HELP}).")
 
 
+class _FiniteFloat(click.ParamType):
+    """A float that is finite: ``nan``, ``inf`` and ``1e400`` are refused where they are typed."""
+
+    name = "number"
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        if isinstance(value, float):
+            return value
+        try:
+            number = float(value)
+        except (TypeError, ValueError):
+            self.fail(f"{value!r} is not a number", param, ctx)
+        if number != number or number in (float("inf"), float("-inf")):
+            self.fail(f"{value!r} is not a finite number", param, ctx)
+        return number
+
+
+FINITE = _FiniteFloat()
+
+
 @cli.command()
 @click.argument("model_dir", type=click.Path(file_okay=False, path_type=Path))
-@click.option("--x", type=float, default=None, help="Grasp position X, paper units.")
-@click.option("--y", type=float, default=None, help="Grasp position Y, paper units.")
-@click.option("--force", type=float, default=None, help="Gripping-force level 1-10.")
-@click.option("--angle", type=float, default=None, help="Grasp angle, rad from horizontal.")
+@click.option("--x", type=FINITE, default=None, help="Grasp position X, paper units.")
+@click.option("--y", type=FINITE, default=None, help="Grasp position Y, paper units.")
+@click.option("--force", type=FINITE, default=None, help="Gripping-force level 1-10.")
+@click.option("--angle", type=FINITE, default=None, help="Grasp angle, rad from horizontal.")
 @_type_option("Object type, code or name")
 @click.option("--csv", "csv_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Predict every row of this CSV/Parquet (columns x, y, force, angle, "
               "object_type).")  # fmt: skip
-@click.option("--out", "out_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
-              help="With --csv: write the rows with a probability column here (.csv) instead "
-              "of printing them.")  # fmt: skip
+@click.option("--out", "out_path", type=click.Path(path_type=Path), default=None,
+              help="With --csv: write the rows with a probability column here, a .csv file or "
+              f"a folder (created) that gets {PREDICTIONS_CSV}, instead of printing "
+              "them.")  # fmt: skip
+@click.option("--json", "as_json", is_flag=True,
+              help="Print the probability (with the setting and any warnings), or the rows, as "
+              "JSON.")  # fmt: skip
 def predict(model_dir: Path, x: float | None, y: float | None, force: float | None,
             angle: float | None, object_type: str | None, csv_path: Path | None,
-            out_path: Path | None) -> None:  # fmt: skip
+            out_path: Path | None, as_json: bool) -> None:  # fmt: skip
     """Probability of success of one setting, or of every row of a table, from a network
     written by `grasplens train-fnn`.
+
+    Both forms warn (one line each) when a value lies outside the data the network was trained
+    on (the prediction extrapolates) or outside the paper's ranges.
 
     \b
     Examples:
       grasplens predict fnn-model --x -1.0 --y -0.9 --force 8 --angle 0.5 --type handle_smooth
+      grasplens predict fnn-model --x -1.0 --y -0.9 --force 8 --angle 0.5 --type 0 --json
       grasplens predict fnn-model --csv settings.csv --out predicted.csv
     """
     import pandas as pd
 
     from grasplens.learn.fnn_data import (
         FNN_FEATURES,
+        OBJECT_TYPES,
         check_fnn_features,
         load_fnn_table,
         object_type_code,
@@ -153,19 +194,24 @@ def predict(model_dir: Path, x: float | None, y: float | None, force: float | No
     if csv_path is not None:
         if given:
             raise click.UsageError(f"give --csv or the single setting, not both (got --{given[0]})")
+        target = _predictions_path(out_path)
         model = load_fnn(model_dir)
-        table = load_fnn_table(csv_path, label=False)
-        table["probability"] = model.predict_proba(table[list(FNN_FEATURES)])[:, 1]
-        if out_path is None:
-            click.echo(table.to_csv(index=False), nl=False)
-            return
-        try:
-            table.to_csv(out_path, index=False)
-        except OSError as exc:
+        table = load_fnn_table(csv_path, label=False, warn_ranges=False)
+        if table.empty:
             from grasplens.errors import LearnError
 
-            raise LearnError(f"cannot write '{out_path}': {exc.strerror or exc}") from exc
-        click.echo(f"{len(table)} predictions -> {out_path}", err=True)
+            raise LearnError(f"'{csv_path}' has no rows; expected one setting per row")
+        probability = model.predict_proba(table[list(FNN_FEATURES)], origin=f"'{csv_path}'")
+        table["probability"] = probability[:, 1]
+        _warn(model.range_warnings(table[list(FNN_FEATURES)]))
+        if target is not None:
+            _write_predictions(table, target)
+        if as_json:
+            echo_json(json.loads(table.to_json(orient="records")))
+        elif target is None:
+            click.echo(table.to_csv(index=False), nl=False)
+        if target is not None:
+            click.echo(f"{len(table)} predictions -> {target}", err=True)
         return
     if out_path is not None:
         raise click.UsageError("--out goes with --csv FILE")
@@ -179,21 +225,60 @@ def predict(model_dir: Path, x: float | None, y: float | None, force: float | No
                         for code in [object_type_code(object_type)]])  # fmt: skip
     row = check_fnn_features(row, origin="the setting", ranges=False)
     model = load_fnn(model_dir)
-    outside = model.outside_training_range(row)
-    if outside:
-        click.echo("warning: outside the training data, the prediction extrapolates: "
-                   + "; ".join(outside), err=True)  # fmt: skip
-    click.echo(f"{model.predict_proba(row)[0, 1]:.4f}")
+    probability = float(model.predict_proba(row, origin="the setting")[0, 1])
+    warnings = model.range_warnings(row)
+    _warn(warnings)
+    if as_json:
+        setting = {k: float(row[k].iloc[0]) for k in ("x", "y", "force", "angle")}
+        code = int(row["object_type"].iloc[0])
+        echo_json({"probability": probability,
+                   "setting": {**setting, "object_type": code, "type_name": OBJECT_TYPES[code]},
+                   "warnings": warnings})  # fmt: skip
+    else:
+        click.echo(f"{probability:.4f}")
+
+
+def _warn(lines: list[str]) -> None:
+    for line in lines:
+        click.echo(f"warning: {line}", err=True)
+
+
+def _predictions_path(out: Path | None) -> Path | None:
+    """Where ``predict --csv --out`` writes: a .csv file as given, else OUT/predictions.csv."""
+    if out is None or out.suffix.lower() == ".csv":
+        return out
+    if out.exists() and not out.is_dir():
+        raise click.BadParameter(
+            f"'{out}' is a file that is not .csv; expected a .csv file or a folder (created; it "
+            f"gets {PREDICTIONS_CSV})",
+            param_hint="--out",
+        )
+    return out / PREDICTIONS_CSV
+
+
+def _write_predictions(table: Any, path: Path) -> None:
+    from grasplens._files import atomic_writer
+    from grasplens.errors import LearnError
+
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with atomic_writer(path) as handle:
+            table.to_csv(handle, index=False)
+    except OSError as exc:
+        raise LearnError(f"cannot write '{path}': {exc.strerror or exc}") from exc
 
 
 # ------------------------------------------------------------------------------------------ best
 @cli.command()
 @click.argument("model_dir", type=click.Path(file_okay=False, path_type=Path))
 @_type_option("Only this object type, code or name; all four when left out")
-@click.option("--n", "n", type=click.IntRange(min=1), default=10, show_default=True,
-              help="How many settings.")  # fmt: skip
+@click.option("--n-settings", "n_settings", type=click.IntRange(min=1, max=MAX_SETTINGS),
+              default=10, show_default=True, help="How many settings.")  # fmt: skip
+@click.option("--n", "old_n", type=click.IntRange(min=1, max=MAX_SETTINGS), default=None,
+              hidden=True)  # the old spelling of --n-settings  # fmt: skip
 @click.option("--json", "as_json", is_flag=True, help="Print the rows as JSON.")
-def best(model_dir: Path, object_type: str | None, n: int, as_json: bool) -> None:
+def best(model_dir: Path, object_type: str | None, n_settings: int, old_n: int | None,
+         as_json: bool) -> None:  # fmt: skip
     """The settings with the highest predicted success (the paper's Table 2), one per object type
     and force level, ranked over a grid of the range the model was trained on: 15 x values, 21
     y values, every whole force level (else 10 forces) and 31 angles (for a sweep: x in [-1.5,
@@ -202,15 +287,27 @@ def best(model_dir: Path, object_type: str | None, n: int, as_json: bool) -> Non
     \b
     Examples:
       grasplens best fnn-model
-      grasplens best fnn-model --type no_handle_rough --n 5
+      grasplens best fnn-model --type no_handle_rough --n-settings 5
     """
     from grasplens.learn.fnn_data import object_type_code
     from grasplens.learn.fnn_files import load_fnn
     from grasplens.learn.fnn_study import best_settings
 
+    n = _renamed("--n", "--n-settings", old_n, n_settings, default=10)
     code = None if object_type is None else object_type_code(object_type)
     table = best_settings(load_fnn(model_dir), code, n=n)
     if as_json:
         echo_json(table.to_dict(orient="records"))
     else:
         click.echo(table.to_string(index=False, float_format=lambda v: f"{v:.4f}"))
+
+
+def _renamed(old: str, new: str, old_value: Any, new_value: Any, default: Any = None) -> Any:
+    """The value of an option given under its old spelling ``old`` (hidden, kept working) or
+    its new one; a note on stderr says the new name."""
+    if old_value is None:
+        return new_value
+    if new_value != default:
+        raise click.UsageError(f"{old} and {new} are one option; give {new} only")
+    click.echo(f"note: {old} is now {new}", err=True)
+    return old_value

@@ -26,6 +26,7 @@ from sklearn.base import BaseEstimator, ClassifierMixin
 from grasplens.errors import LearnError
 from grasplens.learn.fnn_data import (
     FNN_FEATURES,
+    FNN_RANGES,
     NUMERIC_FEATURES,
     OBJECT_TYPES,
     check_fnn_features,
@@ -97,6 +98,27 @@ def _features(X: Any) -> pd.DataFrame:
     return check_fnn_features(X, origin="X", ranges=False)
 
 
+def _outside(
+    frame: pd.DataFrame, low: np.ndarray, high: np.ndarray, label: str, *, rows: bool = True
+) -> list[str]:
+    """``"x = 0.3 (trained on -1.5 .. -0.8)"`` per input of ``frame`` with a value outside
+    [low, high] (its first such value; with ``rows``, the row and the count when ``frame`` has
+    several rows)."""
+    numbers = frame[list(NUMERIC_FEATURES)].to_numpy(dtype=float)
+    lines = []
+    for j, name in enumerate(NUMERIC_FEATURES):
+        outside = np.flatnonzero((numbers[:, j] < low[j]) | (numbers[:, j] > high[j]))
+        if len(outside) == 0:
+            continue
+        where = ""
+        if rows and len(frame) > 1:
+            more = f" and {len(outside) - 1} more" if len(outside) > 1 else ""
+            where = f" in row {frame.index[outside[0]]!r}{more}"
+        lines.append(f"{name} = {numbers[outside[0], j]:g}{where} ({label} {low[j]:g} .. "
+                     f"{high[j]:g})")  # fmt: skip
+    return lines
+
+
 def _binary_labels(y: Any) -> tuple[np.ndarray, np.ndarray]:
     """(classes_, (n,) float 0/1) of labels given as bools or 0/1."""
     values = np.asarray(y)
@@ -155,13 +177,31 @@ class FNNClassifier(ClassifierMixin, BaseEstimator):
         self.random_state = random_state
 
     # ------------------------------------------------------------------------------- inputs
-    def _inputs(self, X: Any) -> np.ndarray:
-        """(n, 8) float32: standardised x, y, force, angle then the one-hot object type."""
+    def _inputs(self, X: Any, origin: str = "X") -> np.ndarray:
+        """(n, 8) float32: standardised x, y, force, angle then the one-hot object type.
+
+        Raises LearnError (naming ``origin``, the row, the input and its value) for a value so
+        far from the training data that it does not fit the network's float32 once scaled
+        (``x = 1e308`` would otherwise give a probability of NaN).
+        """
         frame = _features(X)
         numbers = frame[list(NUMERIC_FEATURES)].to_numpy(dtype=float)
-        scaled = (numbers - self.scaler_mean_) / self.scaler_scale_
+        with np.errstate(over="ignore", invalid="ignore"):
+            scaled = ((numbers - self.scaler_mean_) / self.scaler_scale_).astype(np.float32)
+        bad = np.argwhere(~np.isfinite(scaled))
+        if len(bad):
+            row, column = (int(v) for v in bad[0])
+            name = NUMERIC_FEATURES[column]
+            where = f"row {frame.index[row]!r}: " if len(frame) > 1 else ""
+            more = f" (and {len(bad) - 1} more values)" if len(bad) > 1 else ""
+            raise LearnError(
+                f"{origin}: {where}{name} = {numbers[row, column]:g} is too large for the "
+                f"network{more}: scaled by its training data it leaves float32's range (about "
+                f"3.4e38); expected values near the training range "
+                f"{self.feature_low_[column]:g} .. {self.feature_high_[column]:g}"
+            )
         one_hot = np.eye(len(OBJECT_TYPES))[frame["object_type"].to_numpy(dtype=int)]
-        return np.hstack([scaled, one_hot]).astype(np.float32)
+        return np.hstack([scaled, one_hot.astype(np.float32)])
 
     def _check_settings(self) -> None:
         for name in ("epochs", "batch_size", "hidden_units"):
@@ -271,12 +311,16 @@ class FNNClassifier(ClassifierMixin, BaseEstimator):
         if not hasattr(self, "module_"):
             raise LearnError("this FNNClassifier is not fitted; call fit(X, y) or load_fnn(DIR)")
 
-    def predict_proba(self, X: Any) -> np.ndarray:
-        """(n, 2) float64: probability of ``classes_[0]`` (failure), ``classes_[1]`` (success)."""
+    def predict_proba(self, X: Any, *, origin: str = "X") -> np.ndarray:
+        """(n, 2) float64: probability of ``classes_[0]`` (failure), ``classes_[1]`` (success).
+
+        ``origin`` names ``X`` in the LearnError of a value too large for the network.
+        """
         self._check_fitted()
         torch = import_torch()
+        inputs = self._inputs(X, origin)
         with torch.no_grad():
-            logits = self.module_(torch.from_numpy(self._inputs(X)))
+            logits = self.module_(torch.from_numpy(inputs))
             p = torch.sigmoid(logits).numpy().astype(np.float64).reshape(-1)
         return np.column_stack([1.0 - p, p])
 
@@ -284,13 +328,29 @@ class FNNClassifier(ClassifierMixin, BaseEstimator):
         """The inputs of ``X`` with values outside the training rows' range, as lines such as
         ``"x = 0.3 (trained on -1.5 .. -0.8)"`` (empty when every value is inside)."""
         self._check_fitted()
-        numbers = _features(X)[list(NUMERIC_FEATURES)].to_numpy(dtype=float)
+        frame = _features(X)
+        return _outside(frame, self.feature_low_, self.feature_high_, "trained on", rows=False)
+
+    def range_warnings(self, X: Any) -> list[str]:
+        """One warning line when rows of ``X`` leave the training rows' range (the prediction
+        extrapolates) and one when they leave the paper's ranges
+        (:data:`~grasplens.learn.fnn_data.FNN_RANGES`: fine for your own units, a surprise
+        otherwise); each names every input concerned, its first value outside, the row when
+        ``X`` has several and the range. Empty when every value is inside both."""
+        self._check_fitted()
+        frame = _features(X)
         lines = []
-        for j, name in enumerate(NUMERIC_FEATURES):
-            low, high = self.feature_low_[j], self.feature_high_[j]
-            out = numbers[(numbers[:, j] < low) | (numbers[:, j] > high), j]
-            if len(out):
-                lines.append(f"{name} = {out[0]:g} (trained on {low:g} .. {high:g})")
+        trained = _outside(frame, self.feature_low_, self.feature_high_, "trained on")
+        if trained:
+            lines.append("outside the training data, the prediction extrapolates: "
+                         + "; ".join(trained))  # fmt: skip
+        low = np.array([FNN_RANGES[c][0] for c in NUMERIC_FEATURES])
+        high = np.array([FNN_RANGES[c][1] for c in NUMERIC_FEATURES])
+        paper = _outside(frame, low, high, "the paper:")
+        if paper:
+            lines.append("outside the paper's ranges: " + "; ".join(paper) + "; fine for a model "
+                         "trained in your own units, else check the units (an angle in "
+                         "degrees, say)")  # fmt: skip
         return lines
 
     def predict(self, X: Any) -> np.ndarray:

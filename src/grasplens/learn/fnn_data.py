@@ -233,7 +233,11 @@ def _warn_outside_paper_ranges(clean: pd.DataFrame, origin: str) -> None:
 
 
 def load_fnn_table(
-    source: str | Path | pd.DataFrame, *, label: bool = True, ranges: bool = False
+    source: str | Path | pd.DataFrame,
+    *,
+    label: bool = True,
+    ranges: bool = False,
+    warn_ranges: bool = True,
 ) -> pd.DataFrame:
     """A checked table of grasp trials for the success predictor.
 
@@ -245,6 +249,8 @@ def load_fnn_table(
     ranges : require the inputs inside :data:`FNN_RANGES` (an error naming the row); by default
         values outside them only give one :class:`~grasplens.errors.GraspLensWarning` naming
         the inputs and their spans, so a table in the user's own units is accepted.
+    warn_ranges : give that warning (False: the caller warns in its own words, as ``grasplens
+        predict`` does with :meth:`~grasplens.learn.fnn.FNNClassifier.range_warnings`).
 
     Returns
     -------
@@ -275,7 +281,8 @@ def load_fnn_table(
             )
             frame = frame.loc[~failed]
     clean = check_fnn_features(frame, origin=origin, ranges=ranges)
-    _warn_outside_paper_ranges(clean, origin)
+    if warn_ranges:
+        _warn_outside_paper_ranges(clean, origin)
     if label:
         clean[FNN_LABEL] = _labels(frame, origin)
     clean["type_name"] = np.asarray(OBJECT_TYPES, dtype=object)[clean["object_type"].to_numpy()]
