@@ -4,6 +4,7 @@ malformed file is one DatabaseError naming the file and the key; written files r
 from __future__ import annotations
 
 from pathlib import Path
+from urllib.parse import unquote
 
 import h5py
 import numpy as np
@@ -16,6 +17,7 @@ from grasplens.database.acronym import (
     TRANSFORMS,
     GrasplensExtra,
     export_acronym,
+    export_file_name,
     read_acronym,
     write_acronym,
 )
@@ -292,3 +294,56 @@ def test_export_into_an_uncreatable_folder_is_named(database, tmp_path):
     blocker.write_text("")
     with pytest.raises(DatabaseError, match="cannot create export folder"):
         export_acronym(database, "table:0", blocker / "sub")
+
+
+@pytest.mark.parametrize(
+    ("name", "file"),
+    [("mug", "mug_table-0.h5"), ("YcbTomatoSoupCan", "YcbTomatoSoupCan_table-0.h5"),
+     ("a-b", "a-b_table-0.h5"), ("a b", "a%20b_table-0.h5"), ("a:b", "a%3Ab_table-0.h5"),
+     ("a%3Ab", "a%253Ab_table-0.h5"), ("a/b", "a%2Fb_table-0.h5"),
+     ("tête", "t%C3%AAte_table-0.h5")],
+)  # fmt: skip
+def test_export_file_names_keep_safe_names_and_encode_the_rest(name, file):
+    assert export_file_name(name, "table:0") == file
+    assert unquote(file.rsplit("_table-0.h5", 1)[0]) == name  # the name comes back
+
+
+def test_export_file_names_are_distinct_for_distinct_objects():
+    names = ["a b", "a-b", "a:b", "a_b", "a.b", "a%20b", "a~b", "a+b", "a/b", "a\\b"]
+    assert len({export_file_name(n, "free_float") for n in names}) == len(names)
+
+
+def _database_of(tmp_path: Path, config: dict, make_row, objects: list[str]) -> Path:
+    out = tmp_path / "db"
+    open_run(out, config)
+    write_batch(out, [make_row(i, object=o) for o in objects for i in range(4)])
+    return out
+
+
+def test_objects_whose_files_differ_only_in_case_are_refused_before_writing(
+    tmp_path, config, make_row
+):
+    db = _database_of(tmp_path, config, make_row, ["Mug", "mug"])
+    with pytest.raises(DatabaseError) as info:
+        export_acronym(db, "table:0", tmp_path / "x")
+    assert str(info.value) == (
+        "objects 'Mug' and 'mug' would be exported to one file 'mug_table-0.h5' on a file "
+        "system that ignores case; export them to separate --out folders (pass one object at "
+        "a time)"
+    )
+    assert not (tmp_path / "x").exists()
+
+
+def test_an_object_name_too_long_for_a_file_is_refused_before_writing(tmp_path, config, make_row):
+    # 245 bytes fit a database folder name (object=...), not a file name with _table-0.h5.
+    db = _database_of(tmp_path, config, make_row, ["mug", "n" * 245])
+    with pytest.raises(DatabaseError, match=r"would be exported to a file name of 256 bytes"):
+        export_acronym(db, "table:0", tmp_path / "x")
+    assert not (tmp_path / "x").exists()
+
+
+def test_export_into_a_file_says_it_is_a_file(database, tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    with pytest.raises(DatabaseError, match=r"export folder '.*file' is a file; expected a folder"):
+        export_acronym(database, "table:0", blocker)

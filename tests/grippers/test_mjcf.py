@@ -326,6 +326,15 @@ def test_missing_adapter_says_where_it_looked_and_shows_an_example(tmp_path):
     message = _error(path)
     assert str(path.with_suffix(".toml")) in message
     assert "tcp_site" in message and "[preshapes.default]" in message
+    assert "\n" not in message  # an error is one line
+
+
+def test_a_model_path_that_is_a_directory_says_so(tmp_path):
+    folder = tmp_path / "hand.xml"
+    folder.mkdir()
+    assert _error(folder) == (
+        f"gripper model {str(folder)!r} is a directory, not a file; expected an MJCF or URDF file"
+    )
 
 
 def test_toml_syntax_error_names_the_file_and_line(tmp_path):
@@ -405,10 +414,51 @@ _CLOSE = "close = { left_act = 0.03, right_act = 0.03 }"
 _BODIES = "left_finger, palm, right_finger"
 
 # (adapter, the message after "gripper adapter '<adapter>': "; <model> is the model's path)
+_TCP = _NO_SITE + '\n[tcp]\nbody = "palm"\npos = POS\nquat = QUAT\n'
+_ADDED = ADAPTER + '\n[actuators.extra]\njoint = "left_slide"\n'
 ADAPTER_ERRORS = {
     "opening_offset_not_finite": (
         ADAPTER.replace("opening_offset = 0.07", "opening_offset = nan"),
         "opening_offset = nan; expected a finite number",
+    ),
+    "opening_offset_negative": (
+        ADAPTER.replace("opening_offset = 0.07", "opening_offset = -1"),
+        "opening_offset = -1; expected an opening from 0 to 1 m (the opening when every "
+        "opening joint is 0)",
+    ),
+    "opening_weight_huge": (
+        ADAPTER.replace("left_slide = -1.0", "left_slide = -50.0"),
+        "opening_joints left_slide = -50.0; expected a weight from -10 to 10 (m per joint unit)",
+    ),
+    "tcp_quat_zero": (
+        _TCP.replace("POS", "[0.0, 0.0, 0.0]").replace("QUAT", "[0, 0, 0, 0]"),
+        "[tcp] quat = [0, 0, 0, 0]; expected a rotation w, x, y, z, not all 0 (e.g. "
+        "[1.0, 0.0, 0.0, 0.0], no rotation)",
+    ),
+    "tcp_quat_not_finite": (
+        _TCP.replace("POS", "[0.0, 0.0, 0.0]").replace("QUAT", "[inf, 0, 0, 0]"),
+        "[tcp] quat = [inf, 0, 0, 0]; expected a list of 4 finite numbers",
+    ),
+    "tcp_pos_far_away": (
+        _TCP.replace("POS", "[0.0, 2.0, 0.0]").replace("QUAT", "[1, 0, 0, 0]"),
+        "[tcp] pos = [0.0, 2.0, 0.0]; expected a point within 1 m of body 'palm' (metres, in "
+        "the body's frame)",
+    ),
+    "added_kp_zero": (
+        _ADDED + "kp = 0.0\n",
+        "[actuators.extra] kp = 0.0; expected a gain > 0 (N/m or N m/rad)",
+    ),
+    "added_kv_negative": (
+        _ADDED + "kp = 10.0\nkv = -2.0\n",
+        "[actuators.extra] kv = -2.0; expected a damping >= 0 (N s/m or N m s/rad)",
+    ),
+    "added_forcerange_reversed": (
+        _ADDED + "kp = 10.0\nforcerange = [5.0, -5.0]\n",
+        "[actuators.extra] forcerange = [5.0, -5.0]; expected [low, high] with low < high",
+    ),
+    "added_ctrlrange_empty": (
+        _ADDED + "kp = 10.0\nctrlrange = [0.01, 0.01]\n",
+        "[actuators.extra] ctrlrange = [0.01, 0.01]; expected [low, high] with low < high",
     ),
     "tcp_pos_of_two_numbers": (
         _NO_SITE + '\n[tcp]\nbody = "palm"\npos = [0.0, 0.0]\n',
@@ -542,8 +592,9 @@ def test_an_adapter_that_does_not_fit_the_model_is_refused(tmp_path, case):
 def test_a_model_that_does_not_compile_names_the_file_and_the_compiler_error(tmp_path):
     path = _write(tmp_path, MODEL.replace('joint="right_slide" kp', 'joint="rght" kp'))
     expected = re.escape(f"cannot compile gripper model {str(path.resolve())!r}: ") + ".*'rght'"
-    with pytest.raises(GripperError, match=expected):
+    with pytest.raises(GripperError, match=expected) as info:
         load_mjcf_gripper(path)
+    assert "\n" not in str(info.value)  # MuJoCo's lines joined: an error is one line
 
 
 def test_an_adapter_that_is_not_utf8_names_the_file(tmp_path):

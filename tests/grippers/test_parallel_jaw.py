@@ -107,3 +107,22 @@ def test_unknown_preshape_lists_the_known_ones():
 def test_non_positive_parameters_are_refused(field, value):
     with pytest.raises(GripperError, match=f"{field}="):
         dataclasses.replace(PG70, **{field: value})
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "bound"),
+    [("grip_force", 1e300, "10000 N"), ("grip_force", 20_000.0, "10000 N"),
+     ("max_opening", 5.0, "1 m"), ("close_speed", 50.0, "10 m/s")],
+)  # fmt: skip
+def test_parameters_beyond_any_real_jaw_are_refused_with_the_bound(field, value, bound):
+    expected = f"parallel jaw {field}={value!r}; expected a positive number up to {bound}"
+    with pytest.raises(GripperError, match=re.escape(expected)):
+        dataclasses.replace(PG70, **{field: value})
+
+
+def test_other_grippers_parameters_are_bounded_too():
+    from grasplens.grippers import get_gripper
+
+    with pytest.raises(GripperError, match=re.escape("proximal_torque=1e+300; expected a posi")):
+        get_gripper("sdh", proximal_torque=1e300)
+    assert get_gripper("sdh", proximal_torque=20.0).config()["proximal_torque"] == 20.0

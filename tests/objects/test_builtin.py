@@ -199,3 +199,26 @@ def test_planar_shapes_weigh_what_their_descriptions_say_and_less_than_solid_pla
     assert_allclose(obj.mass * 1000, grams, atol=0.5)
     # A 3D-printed shape cannot be heavier than printed solid.
     assert obj.mass < PLA_DENSITY * obj.mesh.volume
+
+
+@pytest.mark.parametrize(
+    ("spec", "shown"),
+    [("box:1e-9x0.1x0.1", "1e-09"), ("box:1e300x0.1x0.1", "1e+300"), ("sphere:50", "50"),
+     ("cylinder:0.03x0.0001", "0.0001")],
+)  # fmt: skip
+def test_a_builtin_size_outside_half_a_millimetre_to_2_m_is_refused_naming_it(spec, shown):
+    with pytest.raises(ConfigError) as info:
+        builtin_geometry(spec)
+    assert str(info.value).startswith(f"object spec {spec!r} has size {shown} m; expected")
+    assert "sizes from 0.0005 to 2 m" in str(info.value)
+
+
+def test_a_builtin_wider_than_2_m_is_refused_with_its_extent():
+    # Each size is allowed, but a sphere of radius 1.5 m is 3 m across.
+    with pytest.raises(ConfigError, match=r"'sphere:1\.5' is 3 m across; expected at most 2 m"):
+        builtin_geometry("sphere:1.5")
+
+
+def test_the_smallest_and_largest_builtin_sizes_build():
+    assert builtin_geometry("box:0.0005x0.1x0.1").spec == "box:0.0005x0.1x0.1"
+    assert builtin_geometry("sphere:1").spec == "sphere:1"

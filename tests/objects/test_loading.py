@@ -273,3 +273,23 @@ def test_a_face_limit_that_is_not_a_positive_integer_is_refused(tmp_path, bad):
 def test_a_numpy_integer_face_limit_is_accepted(tmp_path):
     path, n_faces = _icosphere_file(tmp_path)
     assert len(load_mesh(path, max_faces=np.int64(n_faces)).faces) == n_faces
+
+
+def test_a_directory_given_as_a_mesh_says_it_is_a_directory(tmp_path):
+    folder = tmp_path / "meshes.obj"
+    folder.mkdir()
+    with pytest.raises(MeshError, match=r"meshes\.obj' is a directory, not a file; expected"):
+        load_mesh(folder)
+
+
+def test_a_directory_given_as_an_object_lists_the_files_it_holds(tmp_path):
+    folder = tmp_path / "YcbThing"
+    folder.mkdir()
+    (folder / "textured.obj").write_text("v 0 0 0\n")
+    (folder / "model.urdf").write_text("<robot/>")
+    (folder / "notes.txt").write_text("")
+    with pytest.raises(MeshError) as info:
+        load_object(folder)
+    message = str(info.value)
+    assert message.startswith(f"object {str(folder)!r} is a directory, not a file; expected")
+    assert message.endswith("; it holds model.urdf, textured.obj")

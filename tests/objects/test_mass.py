@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 import trimesh
@@ -11,6 +13,7 @@ from numpy.testing import assert_allclose
 
 from grasplens.errors import ConfigError, MeshError
 from grasplens.objects import DEFAULT_DENSITY, load_object, mass_properties
+from grasplens.objects.mass import DENSITY_RANGE
 
 
 def _box_inertia(mass, a, b, c):
@@ -77,3 +80,37 @@ def test_inside_out_mesh_is_refused():
     box.invert()
     with pytest.raises(MeshError, match=r"mesh volume -1 m\^3 is not positive"):
         mass_properties(box)
+
+
+@pytest.mark.parametrize(
+    ("density", "shown"), [(1e-300, "1e-300"), (0.5, "0.5"), (5e4, "50000.0"), (1e300, "1e+300")]
+)
+def test_a_density_outside_aerogel_to_osmium_is_refused_naming_it_and_the_bounds(density, shown):
+    with pytest.raises(ConfigError) as info:
+        load_object("box", density=density)
+    message = str(info.value)
+    assert message.startswith(f"object 'box': density {shown} kg/m^3 is outside 1 .. 22,600")
+    assert "aerogels" in message and "osmium" in message
+
+
+def test_the_density_bounds_themselves_are_accepted():
+    low, high = DENSITY_RANGE
+    assert load_object("box:0.1x0.1x0.1", density=low).mass == pytest.approx(low * 1e-3)
+    assert load_object("box:0.1x0.1x0.1", density=high).mass == pytest.approx(high * 1e-3)
+
+
+@pytest.mark.parametrize("mass", [1e-300, 5e-7, 2e4, 1e300])
+def test_a_mass_outside_1_mg_to_10_t_is_refused_naming_it(mass):
+    with pytest.raises(
+        ConfigError, match=re.escape(f"mass {mass!r} kg is outside 1e-06 .. 10,000")
+    ):
+        mass_properties(trimesh.creation.box(extents=(0.1, 0.1, 0.1)), mass=mass)
+
+
+def test_a_mass_from_density_outside_the_range_names_density_and_volume():
+    # A 1 mm cube of a light foam weighs 5 ug: no mass MuJoCo's inertia checks accept.
+    with pytest.raises(ConfigError) as info:
+        load_object("box:0.001x0.001x0.001", density=5.0)
+    message = str(info.value)
+    assert message.startswith("object 'box:0.001x0.001x0.001': mass density 5 kg/m^3 x volume")
+    assert "1e-09 m^3 = 5e-09 kg is outside 1e-06 .. 10,000 kg" in message

@@ -57,6 +57,17 @@ def test_neighbourhood_configuration_errors():
         Neighbourhood((1,), k=0)
     with pytest.raises(ConfigError, match="translation noise -1"):
         Neighbourhood((1,), translation=-1.0)
+    with pytest.raises(
+        ConfigError, match=r"k=10001 neighbours; expected an integer from 1 to 10,000"
+    ):
+        Neighbourhood((1,), k=10_001)
+    with pytest.raises(
+        ConfigError,
+        match=r"translation noise 0\.5 m; expected a standard deviation from 0 to 0\.1 m",
+    ):
+        Neighbourhood((1,), translation=0.5)
+    with pytest.raises(ConfigError, match=r"rotation noise nan rad; expected a standard devia"):
+        Neighbourhood((1,), rotation=float("nan"))
     with pytest.raises(ConfigError, match="build it with RunConfig.with_neighbourhood"):
         RunConfig(objects=("mug",), hypotheses=5, neighbourhood=Neighbourhood((1,), k=2))
 

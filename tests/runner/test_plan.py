@@ -14,7 +14,13 @@ import pytest
 import trimesh
 
 from grasplens.database import read
-from grasplens.errors import ConfigError, GraspLensWarning
+from grasplens.errors import (
+    ConfigError,
+    GraspLensError,
+    GraspLensWarning,
+    MassGuessWarning,
+    SimulationError,
+)
 from grasplens.runner import RunConfig, plan_batches, simulate
 from grasplens.runner import config as config_module
 from grasplens.runner.local import default_workers
@@ -213,3 +219,58 @@ def test_an_edited_urdf_or_the_mesh_it_names_does_not_resume(tmp_path, edit):
     with pytest.raises(ConfigError, match=re.escape(f"{edit} {str(changed)!r} changed since")):
         simulate(config, out, workers=1)
     assert len(read(out)) == len(before)
+
+
+# --- every check before OUT is touched -----------------------------------------------------
+def test_a_stable_pose_the_object_lacks_is_refused_before_out_is_created(tmp_path):
+    config = RunConfig(objects=("box",), contexts=("free_float", "table:999"), hypotheses=2)
+    message = "context 'table:999': object 'box' has 6 stable poses; expected an index from 0 to 5"
+    with pytest.raises(ConfigError, match=re.escape(message)):
+        simulate(config, tmp_path / "db", workers=1)
+    assert not (tmp_path / "db").exists()
+
+
+def test_a_context_files_stable_pose_is_refused_naming_the_file_and_key(tmp_path):
+    path = tmp_path / "far.toml"
+    path.write_text('name = "far"\nplacement = { stable_pose = 999 }\n')
+    config = RunConfig(objects=("box",), contexts=(str(path),), hypotheses=2)
+    message = (
+        f"context file {str(path)!r}: placement.stable_pose = 999: object 'box' has 6 stable "
+        "poses; expected an index from 0 to 5"
+    )
+    with pytest.raises(ConfigError, match=re.escape(message)):
+        simulate(config, tmp_path / "db", workers=1)
+    assert not (tmp_path / "db").exists()
+
+
+def test_a_name_the_database_cannot_store_is_refused_before_out_is_created(tmp_path):
+    mesh = _box_stl(tmp_path / "__HIVE_DEFAULT_PARTITION__.stl")
+    config = RunConfig(objects=(str(mesh),), hypotheses=2, mass=0.1, decomposition="hull")
+    with pytest.raises(GraspLensError, match="'__HIVE_DEFAULT_PARTITION__' cannot be a partition"):
+        simulate(config, tmp_path / "db", workers=1)
+    assert not (tmp_path / "db").exists()
+
+
+def test_a_scene_that_cannot_be_built_is_refused_before_out_is_created(tmp_path):
+    # An element named like a gripper geom: MuJoCo refuses the scene, not a worker mid-run.
+    path = tmp_path / "palm.toml"
+    path.write_text('name = "palmy"\n[[elements]]\ntype = "box"\nname = "palm"\n'
+                    "size = [0.01, 0.01, 0.01]\npose = { position = [2, 2, 2] }\n")  # fmt: skip
+    config = RunConfig(objects=("box",), contexts=(str(path),), hypotheses=2)
+    with pytest.raises(SimulationError, match="context 'palmy': .*repeated name 'palm'"):
+        simulate(config, tmp_path / "db", workers=1)
+    assert not (tmp_path / "db").exists()
+
+
+def test_a_refused_plan_shows_its_error_without_the_warnings_of_loading_it(tmp_path):
+    mesh = _box_stl(tmp_path / "part.stl")  # no mass in the file: a MassGuessWarning
+    bad = RunConfig(objects=(str(mesh),), contexts=("table:999",), hypotheses=2,
+                    decomposition="hull")  # fmt: skip
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        with pytest.raises(ConfigError, match="table:999"):
+            simulate(bad, tmp_path / "db", workers=1)
+    assert [str(w.message) for w in caught] == []
+    good = RunConfig(objects=(str(mesh),), hypotheses=2, decomposition="hull")
+    with pytest.warns(MassGuessWarning, match="object 'part' has no mass in its file"):
+        simulate(good, tmp_path / "db", workers=1)

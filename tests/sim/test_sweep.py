@@ -3,6 +3,8 @@ physical trends a small sweep shows."""
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
@@ -92,6 +94,21 @@ def test_objects_fit_the_jaw_and_weigh_the_same():
 def test_invalid_space_is_refused(kwargs, message):
     with pytest.raises(ConfigError, match=message):
         SweepSpace(**kwargs)
+
+
+def test_a_friction_beyond_any_real_surface_is_refused_naming_it():
+    with pytest.raises(ConfigError, match=r"friction_smooth=50\.0; expected a sliding friction "
+                                          r"coefficient from 0 to 10"):  # fmt: skip
+        SweepSpace(friction_smooth=50.0)
+
+
+def test_a_force_range_the_gripper_refuses_at_its_top_level_names_the_range():
+    expected = (
+        "force range 1 .. 1e+06 (grip_force at levels 1 and 10): parallel jaw grip_force="
+        "1000000.0; expected a positive number up to 10000 N"
+    )
+    with pytest.raises(GripperError, match=re.escape(expected)):
+        SweepSpace(force_range=(1.0, 1e6))
 
 
 def test_a_gripper_without_the_force_parameter_names_its_numeric_ones():

@@ -284,7 +284,7 @@ def _checked_plan(config: RunConfig, out: Path) -> RunPlan:
         if not (out / "run.json").is_file():
             _check_scenes(plan)  # a new run: nothing is written for a plan that cannot run
     for w in caught:
-        warnings.warn_explicit(w.message, w.category, w.filename, w.lineno, source=w.source)
+        warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     return plan
 
 
