@@ -6,9 +6,10 @@ from __future__ import annotations
 
 import pytest
 
-from tests.bad_inputs.catalogue import Case, assert_refused
+from tests.bad_inputs.catalogue import SHARED, Case, assert_refused
 
 OUT = "{tmp}/o"
+YCB = "{shared}/data/ycb"  # three YCB objects, outside the repository
 
 # A closed 4 cm cube, the smallest valid mesh file.
 CUBE_OBJ = """\
@@ -293,6 +294,14 @@ CASES = [
     sim("tcp-offset-without-file", "box", "--tcp-offset", "0,0,0.1", names=("--tcp-offset",)),
     Case("out-is-a-file", ("simulate", "box", "--hypotheses", "2", "--out", "{tmp}/file"),
          names=("file",), files={"file": "x"}),
+    # --------------------------------------------------- the shared YCB meshes (skipped if absent)
+    sim("ycb-folder", YCB + "/YcbCrackerBox",
+        names=("YcbCrackerBox", "is a directory", "model.urdf, textured_simple_reoriented.obj")),
+    sim("ycb-table-999", YCB + "/YcbTomatoSoupCan/model.urdf", "--context", "table:999",
+        "--decomposition", "hull", names=("table:999", "YcbTomatoSoupCan", "stable poses")),
+    sim("ycb-density", YCB + "/YcbTomatoSoupCan/textured_simple_reoriented.obj", "--density",
+        "1e-300", names=("1e-300", "kg/m^3")),
+    sim("ycb-mass", YCB + "/YcbCrackerBox/model.urdf", "--mass", "1e300", names=("1e+300",)),
     # ----------------------------------------------------------------------------- sweep
     sweep("sweep-samples-zero", "--samples", "0", names=("0",)),
     sweep("sweep-samples-text", "--samples", "lots", names=("lots",)),
@@ -320,4 +329,6 @@ CASES = [
 
 @pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])
 def test_refused(case, tmp_path):
+    if any(YCB in a for a in case.argv) and not (SHARED / "data" / "ycb").is_dir():
+        pytest.skip(f"the YCB test meshes are not at {SHARED / 'data' / 'ycb'} (outside the repo)")
     assert_refused(case, tmp_path)
