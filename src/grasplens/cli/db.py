@@ -6,7 +6,6 @@ from __future__ import annotations
 import json
 import time
 from contextlib import ExitStack
-from pathlib import Path
 
 import click
 
@@ -30,7 +29,7 @@ def db() -> None:
 
 
 @db.command("summary")
-@click.argument("out", type=click.Path(path_type=Path))
+@click.argument("out", type=click.Path())  # a str: an empty name stays empty, not "."
 @click.option("--json", "fmt", flag_value="json", help="Print JSON records.")
 @click.option(
     "--csv",
@@ -41,7 +40,7 @@ def db() -> None:
     "fractions (success_rate of simulated trials, success_rate_all of all).",
 )
 @shows_database_warnings
-def db_summary(out: Path, fmt: str | None) -> None:
+def db_summary(out: str, fmt: str | None) -> None:
     """Trials, collisions and success rates per object, gripper, preshape and context.
 
     Success rates are given without and with colliding hypotheses, as Table 2 of the paper
@@ -75,11 +74,11 @@ def db_summary(out: Path, fmt: str | None) -> None:
 
 
 @db.command("verify")
-@click.argument("out", type=click.Path(path_type=Path))
+@click.argument("out", type=click.Path())  # a str: an empty name stays empty, not "."
 @click.option("--json", "as_json", is_flag=True, help="Print the report as JSON.")
 @progress_option
 @click.pass_context
-def db_verify(ctx: click.Context, out: Path, as_json: bool, progress: bool) -> None:
+def db_verify(ctx: click.Context, out: str, as_json: bool, progress: bool) -> None:
     """Check a database: every part file against what the run committed (its ledger: each
     file's sha256) and the run it belongs to, every file read whole (Parquet page checksums,
     schema), trials stored twice or outside the run's plan, and how many planned trials are

@@ -42,6 +42,7 @@ __all__ = [
     "check_output_folder",
     "check_partition_names",
     "check_plan",
+    "data_folder",
     "is_hidden",
     "part_file_partition",
     "partition_dir",
@@ -236,7 +237,34 @@ def read_run_file(path: Path) -> dict[str, Any]:
             f"{str(path)!r} is not a grasplens run.json (expected an object with "
             f"format={RUN_FORMAT!r} and a 'config' entry)"
         )
+    if not isinstance(doc["config"], dict):
+        raise DatabaseError(
+            f"{str(path)!r}: 'config' is {_short(doc['config'])}; expected an object (the run's "
+            "configuration)"
+        )
     return doc
+
+
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def data_folder(out: str | os.PathLike[str], data_dir: str = TRIALS_DIR) -> Path:
+    """``out/data_dir`` (missing in a run that has written nothing yet).
+
+    Raises
+    ------
+    DatabaseError
+        It exists but is not a folder.
+    """
+    folder = Path(out, data_dir)
+    if folder.exists() and not folder.is_dir():
+        raise DatabaseError(
+            f"{str(folder)!r} is not a folder; expected the folder of the run's part files "
+            f"(move the file away; a resume then simulates the run's trials)"
+        )
+    return folder
 
 
 def trials_dataset(out: str | os.PathLike[str], schema: pa.Schema = TRIAL_SCHEMA) -> ds.Dataset:
@@ -246,7 +274,7 @@ def trials_dataset(out: str | os.PathLike[str], schema: pa.Schema = TRIAL_SCHEMA
     partitioning = ds.partitioning(
         pa.schema([TRIAL_SCHEMA.field(c) for c in PARTITION_COLUMNS]), flavor="hive"
     )
-    trials = Path(out, TRIALS_DIR)
+    trials = data_folder(out, TRIALS_DIR)
     if not trials.is_dir():
         return ds.dataset(pa.Table.from_batches([], schema=schema))
     # Page checksums are verified on every scan of this dataset.

@@ -59,6 +59,8 @@ Filters: TypeAlias = "ds.Expression | Sequence[Any] | None"
 
 
 def _check_database(out: str | os.PathLike[str]) -> tuple[Path, dict[str, Any]]:
+    if not os.fspath(out):
+        raise DatabaseError("no grasp database at '': the folder name is empty")
     out = Path(out)
     if not out.exists():
         raise DatabaseError(f"no grasp database at {str(out)!r}: the folder does not exist")

@@ -31,6 +31,7 @@ from grasplens.database.key_checks import KeyFindings, check_keys
 from grasplens.database.layout import (
     RUN_FILE,
     TRIALS_DIR,
+    data_folder,
     is_hidden,
     part_file_partition,
     read_run_file,
@@ -265,6 +266,7 @@ def verify_folder(
     progress : called as progress(files checked, files) after each file.
     """
     plan = run_plan(doc, out / RUN_FILE)
+    data_folder(out, TRIALS_DIR)
     run_id = doc_run_id(doc, out / RUN_FILE)
     ledger = read_ledger(out, run_id)
     scan = _scan(out, full, run_id, ledger, progress)
@@ -325,6 +327,8 @@ def verify(
     DatabaseError
         ``out`` is missing, has no readable ``run.json``, or its plan is malformed.
     """
+    if not os.fspath(out):
+        raise DatabaseError("no grasp database at '': the folder name is empty")
     out = Path(out)
     run_file = out / RUN_FILE
     if not out.is_dir() or not run_file.is_file():
