@@ -77,7 +77,8 @@ ACTUATOR_ADAPTER = ADAPTER + '\n[actuators.extra]\njoint = "left_slide"\nSETTING
 
 def sim(id: str, *args: str, names: tuple[str, ...] = (), files: dict | None = None) -> Case:
     """A ``simulate`` case on OUT = {tmp}/o, which must not be created."""
-    count = () if "--hypotheses" in args else ("--hypotheses", "2")
+    given = {"--hypotheses", "--hypotheses-from"} & set(args)
+    count = () if given else ("--hypotheses", "2")
     argv = ("simulate", *args, *count, "--no-progress", "--out", OUT)
     return Case(id, argv, names=names, untouched=(OUT,), files=files or {})
 
@@ -104,6 +105,13 @@ def context_file(id: str, text: str, *names: str) -> Case:
 def mesh(id: str, name: str, content: str | bytes, *names: str) -> Case:
     """``simulate {tmp}/NAME`` with this file."""
     return sim(id, "{tmp}/" + name, names=(name, *names), files={name: content})
+
+
+def given(id: str, name: str, content: str | bytes, *names: str) -> Case:
+    """``simulate box --hypotheses-from {tmp}/NAME`` with this file."""
+    argv = ("simulate", "box", "--hypotheses-from", "{tmp}/" + name, "--no-progress",
+            "--out", OUT)  # fmt: skip
+    return Case(id, argv, names=names, untouched=(OUT,), files={name: content})
 
 
 def sweep(id: str, *args: str, names: tuple[str, ...] = ()) -> Case:
@@ -290,6 +298,41 @@ CASES = [
         names=("none.csv",)),
     sim("hypotheses-from-directory", "box", "--hypotheses-from", "{tmp}/p.csv",
         names=("p.csv",), files={"p.csv/x": ""}),
+    given("hypotheses-from-empty-csv", "p.csv", "", "p.csv"),
+    given("hypotheses-from-header-only", "p.csv", "x,y,z,qw,qx,qy,qz\n", "p.csv"),
+    given("hypotheses-from-garbage-csv", "p.csv", b"\x00\xff\xfe garbage\n\x01,\x02", "p.csv"),
+    given("hypotheses-from-missing-column", "p.csv", "x,y,z,qw,qx,qy\n0,0,0,1,0,0\n", "qz"),
+    given("hypotheses-from-nan", "p.csv", "x,y,z,qw,qx,qy,qz\nnan,0,0,1,0,0,0\n", "p.csv"),
+    given("hypotheses-from-zero-quaternion", "p.csv", "x,y,z,qw,qx,qy,qz\n0,0,0,0,0,0,0\n",
+          "p.csv"),
+    given("hypotheses-from-text-number", "p.csv", "x,y,z,qw,qx,qy,qz\na,0,0,1,0,0,0\n", "p.csv"),
+    given("hypotheses-from-repeated-id", "p.csv",
+          "id,x,y,z,qw,qx,qy,qz\n1,0,0,0,1,0,0,0\n1,0,0,0,1,0,0,0\n", "id"),
+    given("hypotheses-from-negative-id", "p.csv", "id,x,y,z,qw,qx,qy,qz\n-4,0,0,0,1,0,0,0\n",
+          "-4"),
+    given("hypotheses-from-far-pose", "p.csv", "x,y,z,qw,qx,qy,qz\n1e300,0,0,1,0,0,0\n",
+          "p.csv", "1e+300"),
+    given("hypotheses-from-millimetres", "p.csv", "x,y,z,qw,qx,qy,qz\n0,0,120,1,0,0,0\n",
+          "p.csv", "120", "millimetres"),
+    given("hypotheses-from-garbage-npy", "p.npy", b"\x93NUMPY garbage", "p.npy"),
+    given("hypotheses-from-empty-npy", "p.npy", b"", "p.npy"),
+    given("hypotheses-from-garbage-h5", "p.h5", b"not hdf5 at all", "p.h5"),
+    given("hypotheses-from-garbage-parquet", "p.parquet", b"PAR1 not parquet", "p.parquet"),
+    given("hypotheses-from-unknown-suffix", "p.txt", "0 0 0 1 0 0 0\n", "p.txt"),
+    sim("hypotheses-from-with-hypotheses", "box", "--hypotheses-from", "{tmp}/p.csv",
+        "--hypotheses", "5", names=("--hypotheses",),
+        files={"p.csv": "x,y,z,qw,qx,qy,qz\n0,0,0,1,0,0,0\n"}),
+    sim("hypotheses-from-with-sampler", "box", "--hypotheses-from", "{tmp}/p.csv",
+        "--sampler", "top_down", names=("--sampler",),
+        files={"p.csv": "x,y,z,qw,qx,qy,qz\n0,0,0,1,0,0,0\n"}),
+    sim("tcp-offset-zero-quaternion", "box", "--hypotheses-from", "{tmp}/p.csv",
+        "--tcp-offset", "0,0,0.1,0,0,0,0", names=("[0.0, 0.0, 0.0, 0.0]",),
+        files={"p.csv": "x,y,z,qw,qx,qy,qz\n0,0,0,1,0,0,0\n"}),
+    sim("tcp-offset-nan", "box", "--hypotheses-from", "{tmp}/p.csv", "--tcp-offset",
+        "nan,0,0.1", names=("nan",), files={"p.csv": "x,y,z,qw,qx,qy,qz\n0,0,0,1,0,0,0\n"}),
+    sim("tcp-offset-far", "box", "--hypotheses-from", "{tmp}/p.csv", "--tcp-offset",
+        "0,0,1e6", names=("1000000.0",), files={"p.csv": "x,y,z,qw,qx,qy,qz\n0,0,0,1,0,0,0\n"}),
+    sim("tcp-offset-text", "box", "--tcp-offset", "a,b,c", names=("a,b,c",)),
     sim("tcp-offset-two-numbers", "box", "--tcp-offset", "1,2", names=("1,2",)),
     sim("tcp-offset-without-file", "box", "--tcp-offset", "0,0,0.1", names=("--tcp-offset",)),
     Case("out-is-a-file", ("simulate", "box", "--hypotheses", "2", "--out", "{tmp}/file"),

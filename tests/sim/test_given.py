@@ -146,6 +146,23 @@ def test_a_zero_quaternion_is_refused(tmp_path):
         read_given_poses(path)
 
 
+def test_a_pose_far_from_the_object_is_refused_naming_it(tmp_path):
+    path = tmp_path / "mm.csv"
+    frame = pd.DataFrame(np.column_stack([POS, QUAT]), columns=list(POSE_COLUMNS))
+    frame.loc[3, "z"] = 120.0  # millimetres in a file of metres
+    frame.to_csv(path, index=False)
+    message = r"mm\.csv': pose 3 \(id 3\) puts the TCP at \(.*, 120\) m in the object frame; "
+    with pytest.raises(ConfigError, match=message + "expected within ±10 m"):
+        read_given_poses(path)
+
+
+def test_a_tcp_offset_that_moves_a_pose_far_away_is_refused(tmp_path):
+    path = tmp_path / "ok.csv"
+    pd.DataFrame(np.column_stack([POS, QUAT]), columns=list(POSE_COLUMNS)).to_csv(path, index=False)
+    with pytest.raises(ConfigError, match=r"pose 0 \(id 0\) puts the TCP at"):
+        read_given_poses(path, SE3((0.0, 0.0, 20.0)))  # >= 11.5 m on some axis, any rotation
+
+
 def test_a_non_unit_quaternion_is_refused(tmp_path):
     path = tmp_path / "bad.csv"
     frame = pd.DataFrame(np.column_stack([POS, QUAT * 1.01]), columns=list(POSE_COLUMNS))
@@ -296,6 +313,7 @@ def test_a_file_that_is_not_hdf5_is_refused(tmp_path):
         ((0.0, 0.1), r"tcp offset \[0\.0, 0\.1\]; expected x,y,z or x,y,z,qw,qx,qy,qz"),
         ((0, 0, 0.1, 2, 0, 0, 0), r"tcp offset quaternion \[2\.0, 0\.0, 0\.0, 0\.0\] has norm 2"),
         ((0, 0, np.nan), r"tcp offset \[0, 0, nan\]; expected"),
+        ((0, 0, 1e6), r"tcp offset \[0, 0, 1000000\.0\]; expected a position within ±10 m"),
     ],
 )
 def test_a_bad_tcp_offset_is_refused(values, message):

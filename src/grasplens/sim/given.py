@@ -52,6 +52,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "GIVEN_FORMATS",
+    "MAX_POSE_DISTANCE",
     "POSE_COLUMNS",
     "GivenPoses",
     "GivenSampler",
@@ -63,6 +64,10 @@ __all__ = [
 POSE_COLUMNS = ("x", "y", "z", "qw", "qx", "qy", "qz")
 #: How far a quaternion's norm or a rotation's orthonormality may be off before a row is refused.
 TOLERANCE = 1e-6
+#: m: the farthest a given TCP may be from the object's origin, on each axis. Objects are at
+#: most 2 m across (grasplens.objects.loading.MAX_EXTENT_M), so a TCP 10 m away grasps
+#: nothing; a larger value is a slip of units (mm for m) and overflows the simulation.
+MAX_POSE_DISTANCE = 10.0
 _MAX_ID = 2**63 - 1
 
 
@@ -164,6 +169,15 @@ def read_given_poses(path: str | os.PathLike[str], tcp_offset: SE3 | None = None
     if tcp_offset is not None:
         pos = rotate_rows(quat, tcp_offset.translation) + pos
         quat = quat_canonical(quat_multiply(quat, np.array(tcp_offset.quat)))
+    far = np.flatnonzero(np.abs(pos).max(axis=1) > MAX_POSE_DISTANCE)
+    if len(far):
+        i = int(far[0])
+        shown = ", ".join(f"{v:g}" for v in pos[i])
+        raise ConfigError(
+            f"hypotheses file {name!r}: pose {i} (id {int(ids[i])}) puts the TCP at ({shown}) m "
+            f"in the object frame; expected within ±{MAX_POSE_DISTANCE:g} m of the object's "
+            "origin on each axis (are the positions in millimetres?)"
+        )
     return GivenPoses(
         ids=ids, pos=pos, quat=quat, path=name, sha256=hashlib.sha256(data).hexdigest()
     )
@@ -189,6 +203,11 @@ def tcp_offset_pose(values: tuple[float, ...] | list[float]) -> SE3:
         raise ConfigError(
             f"tcp offset {list(values)!r}; expected x,y,z or x,y,z,qw,qx,qy,qz (finite numbers, "
             "metres and a unit quaternion)"
+        )
+    if np.abs(v[:3]).max() > MAX_POSE_DISTANCE:
+        raise ConfigError(
+            f"tcp offset {list(values)!r}; expected a position within ±{MAX_POSE_DISTANCE:g} m "
+            "on each axis (metres, in the file's gripper frame)"
         )
     quat = v[3:] if len(v) == 7 else np.array([1.0, 0.0, 0.0, 0.0])
     if abs(np.linalg.norm(quat) - 1.0) > 1e-6:
