@@ -37,8 +37,8 @@ def test_plan_of_a_cloud_file_prints_json_and_writes_the_folder(sim, tmp_path, c
     np.save(path, sim.points)
     vp = ",".join(str(v) for v in sim.viewpoint)
     out = tmp_path / "out"
-    args = ["plan", str(path), "--task", "explore", f"--viewpoint={vp}", "--n", "3", "--m", "4",
-            "--json", "--out", str(out)]  # fmt: skip
+    args = ["plan", str(path), "--task", "explore", f"--viewpoint={vp}", "--n-candidates", "3",
+            "--n-orientations", "4", "--json", "--out", str(out)]  # fmt: skip
     assert main(args) == 0
     data = json.loads(capsys.readouterr().out)
     np.testing.assert_allclose(data["bbox"]["size"], (0.10, 0.08, 0.06), atol=0.01)
@@ -57,7 +57,7 @@ def test_plan_of_a_depth_image_with_the_camera_pose_prints_a_summary(sim, tmp_pa
     (tmp_path / "K.json").write_text(json.dumps({"fx": k.fx, "fy": k.fy, "cx": k.cx, "cy": k.cy}))
     args = ["plan", "--depth", str(tmp_path / "depth.png"), "--intrinsics",
             str(tmp_path / "K.json"), f"--camera-pose={_pose_text(sim.pose_world_cam)}",
-            "--n", "3", "--m", "4"]  # fmt: skip
+            "--n-candidates", "3", "--n-orientations", "4"]  # fmt: skip
     assert main(args) == 0
     out = capsys.readouterr().out
     assert out.startswith("object: 0.10") and "chosen: candidate" in out and "joints" in out
@@ -79,7 +79,8 @@ def test_plan_of_a_stereo_pair(tmp_path, capsys):
     (tmp_path / "calib.json").write_text(json.dumps(calib))
     args = ["plan", "--stereo", str(tmp_path / "left.png"), str(tmp_path / "right.png"),
             "--calib", str(tmp_path / "calib.json"), f"--camera-pose={_pose_text(pose)}",
-            "--task", "explore", "--n", "3", "--m", "4", "--json"]  # fmt: skip
+            "--task", "explore", "--n-candidates", "3", "--n-orientations", "4",
+            "--json"]  # fmt: skip
     assert main(args) == 0
     data = json.loads(capsys.readouterr().out)
     np.testing.assert_allclose(data["bbox"]["size"], (0.10, 0.08, 0.06), atol=0.015)
@@ -106,8 +107,8 @@ def test_help_has_examples(capsys):
         (["c.npy", "--camera-pose", "0,0,1"], "'0,0,1' is not 7 finite numbers"),
         (["c.npy", "--camera-pose", "0,0,1,0,0,0,0"], "has a zero quaternion"),
         (["c.npy", "--viewpoint", "a,b,c"], "'a,b,c' is not 3 finite numbers"),
-        (["c.npy", "--m", "73"], "73 is not in the range 1<=x<=72"),
-        (["c.npy", "--n", "101"], "101 is not in the range 1<=x<=100"),
+        (["c.npy", "--n-orientations", "73"], "73 is not in the range 1<=x<=72"),
+        (["c.npy", "--n-candidates", "101"], "101 is not in the range 1<=x<=100"),
         (["c.npy", "--n", "0"], "0 is not in the range 1<=x<=100"),
     ],
 )
@@ -160,7 +161,34 @@ def test_an_object_of_too_few_points_is_a_one_line_error_naming_the_count(tmp_pa
     speck = np.array([0.0, 0.0, 0.05]) + rng.uniform(-0.005, 0.005, (6, 3))
     path = tmp_path / "speck.npy"
     np.save(path, np.vstack([table, speck]))
-    assert main(["plan", str(path)]) == 1
+    assert main(["plan", str(path), "--no-progress"]) == 1
     err = capsys.readouterr().err
     assert err.startswith("error: the object has 6 points, fewer than the k = 16 neighbours")
     assert "plan_grasp(k=...)" in err and err.count("\n") == 1
+
+
+@needs_gl
+def test_the_old_spellings_n_and_m_still_work_with_a_note(sim, tmp_path, capsys):
+    path = tmp_path / "c.npy"
+    np.save(path, sim.points)
+    vp = ",".join(str(v) for v in sim.viewpoint)
+    new = ["plan", str(path), f"--viewpoint={vp}", "--json", "--no-progress"]
+    assert main([*new, "--n-candidates", "2", "--n-orientations", "3"]) == 0
+    expected = json.loads(capsys.readouterr().out)
+    assert main([*new, "--n", "2", "--m", "3"]) == 0
+    captured = capsys.readouterr()
+    assert captured.err == "note: --n is now --n-candidates\nnote: --m is now --n-orientations\n"
+    assert json.loads(captured.out)["chosen"] == expected["chosen"]
+    assert main([*new, "--m", "3", "--n-orientations", "4"]) == 2
+    assert "--m and --n-orientations are one option" in capsys.readouterr().err
+
+
+def test_an_object_too_big_for_the_hand_says_not_planned_once(tmp_path, capsys):
+    rng = np.random.default_rng(1)
+    table = np.column_stack([rng.uniform(-0.4, 0.4, (4000, 2)), np.zeros(4000)])
+    top = np.column_stack([rng.uniform(-0.15, 0.15, (3000, 2)), np.full(3000, 0.1)])
+    path = tmp_path / "big.npy"
+    np.save(path, np.vstack([table, top]))
+    assert main(["plan", str(path), "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    assert out.count("not planned") == 1 and "not planned: too big for the hand" in out

@@ -9,12 +9,12 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import click
 
 from grasplens._files import write_atomic
-from grasplens.cli.common import cli, echo_json
+from grasplens.cli.common import Progress, cli, echo_json, progress_option
 
 if TYPE_CHECKING:  # imported where used: `grasplens --help` stays light
     import numpy as np
@@ -26,8 +26,9 @@ __all__ = ["plan"]
 
 PLAN_JSON = "plan.json"
 REPORT_HTML = "report.html"
-#: Upper bounds of --n and --m: the IK stage solves n x m problems of up to ~0.15 s each, so
-#: the bounds keep a plan within minutes (the defaults, 10 x 8, take about a second).
+#: Upper bounds of --n-candidates and --n-orientations: the IK stage solves n x m problems of
+#: up to ~0.15 s each, so the bounds keep a plan within minutes (the defaults, 10 x 8, take
+#: about a second).
 MAX_CANDIDATES = 100
 MAX_ORIENTATIONS = 72
 
@@ -44,6 +45,17 @@ def _floats(text: str | None, count: int, option: str) -> list[float] | None:
             f"{text!r} is not {count} finite numbers separated by commas", param_hint=option
         )
     return values
+
+
+def _renamed(old: str, new: str, old_value: Any, new_value: Any, default: Any = None) -> Any:
+    """The value of an option given under its old spelling ``old`` (hidden, kept working) or
+    its new one; a note on stderr says the new name."""
+    if old_value is None:
+        return new_value
+    if new_value != default:
+        raise click.UsageError(f"{old} and {new} are one option; give {new} only")
+    click.echo(f"note: {old} is now {new}", err=True)
+    return old_value
 
 
 def _camera_pose(text: str | None) -> SE3 | None:
@@ -153,12 +165,17 @@ def _input_cloud(
 @click.option("--viewpoint", default=None, metavar="X,Y,Z",
               help="Camera position in the table's frame, m, to orient normals (default: the "
                    "camera pose's; none: away from the object's centre).")  # fmt: skip
-@click.option("--n", "n", type=click.IntRange(min=1, max=MAX_CANDIDATES), default=10,
-              show_default=True,
-              help="Best candidates tried on the arm (each costs --m IK problems).")  # fmt: skip
-@click.option("--m", "m", type=click.IntRange(min=1, max=MAX_ORIENTATIONS), default=8,
-              show_default=True,
+@click.option("--n-candidates", "n_candidates", type=click.IntRange(min=1, max=MAX_CANDIDATES),
+              default=10, show_default=True,
+              help="Best candidate points tried on the arm (each costs --n-orientations IK "
+                   "problems).")  # fmt: skip
+@click.option("--n-orientations", "n_orientations",
+              type=click.IntRange(min=1, max=MAX_ORIENTATIONS), default=8, show_default=True,
               help="Hand orientations about each normal (72: every 5 degrees).")  # fmt: skip
+@click.option("--n", "old_n", type=click.IntRange(min=1, max=MAX_CANDIDATES), default=None,
+              hidden=True)  # the old spelling of --n-candidates  # fmt: skip
+@click.option("--m", "old_m", type=click.IntRange(min=1, max=MAX_ORIENTATIONS), default=None,
+              hidden=True)  # the old spelling of --n-orientations  # fmt: skip
 @click.option("--seed", type=click.IntRange(min=0, max=2**32 - 1), default=0, show_default=True,
               help="Seed of RANSAC and of the IK restarts.")  # fmt: skip
 @click.option(
@@ -174,11 +191,13 @@ def _input_cloud(
 @click.option("--json", "as_json", is_flag=True, help="Print the plan as JSON.")
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Folder for plan.json, plan_views.png and report.html.")  # fmt: skip
+@progress_option
 def plan(cloud: Path | None, task: str, depth: Path | None, intrinsics: Path | None,
          stereo: tuple[Path, Path] | None, calib: Path | None, camera_pose: str | None,
-         viewpoint: str | None, n: int, m: int, seed: int, max_span: float | None,
-         lssvm_path: Path | None, as_json: bool, out: Path | None,
-         simulate: str | None) -> None:  # fmt: skip
+         viewpoint: str | None, n_candidates: int, n_orientations: int, old_n: int | None,
+         old_m: int | None, seed: int, max_span: float | None, lssvm_path: Path | None,
+         as_json: bool, out: Path | None, simulate: str | None,
+         progress: bool) -> None:  # fmt: skip
     """Plan a power grasp of the object on the table: its size, smooth regions, ranked
     candidate points, and the hand pose and arm joints of highest manipulability.
 
@@ -204,8 +223,11 @@ def plan(cloud: Path | None, task: str, depth: Path | None, intrinsics: Path | N
     """
     from grasplens.planning import plan_grasp
 
+    n = _renamed("--n", "--n-candidates", old_n, n_candidates, default=10)
+    m = _renamed("--m", "--n-orientations", old_m, n_orientations, default=8)
     pose = _camera_pose(camera_pose)
     vp = _floats(viewpoint, 3, "--viewpoint")
+    lssvm = _read_lssvm(lssvm_path)  # a bad model file is refused before the cloud is read
     points, source, camera = _input_cloud(cloud, depth, intrinsics, stereo, calib, pose,
                                           simulate, seed)  # fmt: skip
     if vp is None and pose is not None:
@@ -213,8 +235,9 @@ def plan(cloud: Path | None, task: str, depth: Path | None, intrinsics: Path | N
     if vp is None and camera is not None:
         vp = [float(v) for v in camera]
     eye = None if vp is None else (vp[0], vp[1], vp[2])
-    result = plan_grasp(points, task, viewpoint=eye, n=n, m=m, seed=seed, max_span=max_span,
-                        lssvm=_read_lssvm(lssvm_path))  # fmt: skip
+    with Progress("planning", enabled=progress, unit="candidates") as bar:
+        result = plan_grasp(points, task, viewpoint=eye, n=n, m=m, seed=seed, max_span=max_span,
+                            lssvm=lssvm, progress=bar)  # fmt: skip
     document = {"source": source, **result.to_dict()}
     if out is not None:
         from grasplens.errors import PlanningError
@@ -227,7 +250,7 @@ def plan(cloud: Path | None, task: str, depth: Path | None, intrinsics: Path | N
         except OSError as exc:
             raise PlanningError(f"cannot write the plan to '{out}': {exc}") from exc
         sections = planning_sections(result, out)
-        meta = {"input": source, "task": task, "n": n, "m": m, "seed": seed}
+        meta = {"input": source, "task": task, "candidates": n, "orientations": m, "seed": seed}
         write_report(out / REPORT_HTML, "grasplens: power grasp plan", sections, meta)
     if as_json:
         echo_json(document)

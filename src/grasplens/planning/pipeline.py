@@ -24,6 +24,7 @@ in radians; quaternions wxyz. Not the execution of the grasp nor the learning lo
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
@@ -255,6 +256,7 @@ def plan_grasp(
     edge_scale: float = EDGE_SCALE,
     standoff: float = 0.0,
     ik_options: IKOptions | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> GraspPlan:
     """Plan a power grasp of the object on the table in ``cloud``.
 
@@ -270,7 +272,9 @@ def plan_grasp(
         must hold. weights, edge_scale : the score (:mod:`.candidates`). k : neighbours of the
         normals and region growing. ik_options : the IK's settings (None: the defaults).
         standoff : m, TCP distance from the surface along the normal (0: where the fingers
-        meet on the surface, the hand's convention).
+        meet on the surface, the hand's convention). progress : called as ``progress(done,
+        total)`` as the arm's configurations are sought, once per candidate (the plan's
+        longest stage: each candidate costs ``m`` IK problems).
 
     Returns a :class:`GraspPlan`; when the object is too big, no region holds the palm patch or
     no configuration is reachable, ``chosen`` is None and ``reason`` says which. Raises
@@ -306,7 +310,7 @@ def plan_grasp(
     if box.too_big:
         reason = (
             f"too big for the hand: the object is {box.size[1]:.3f} m wide, more than the "
-            f"hand's span of {span:.3f} m; not planned"
+            f"hand's span of {span:.3f} m"
         )
         return replace(base, reason=reason)
     if obj.shape[0] < k:
@@ -338,21 +342,21 @@ def plan_grasp(
     if len(candidates) == 0:
         reason = (
             f"no smooth region holds the palm patch of {palm_patch[0]} x {palm_patch[1]} m "
-            f"({len(regions)} regions grown); not planned"
+            f"({len(regions)} regions grown)"
         )
         return replace(surfaces, reason=reason)
-    choices = tuple(
-        best_configuration(
-            arm,
-            candidates.points[i],
-            candidates.normals[i],
-            m,
-            rng,
-            IKOptions() if ik_options is None else ik_options,
-            standoff,
+    choices_list = []
+    if progress is not None:
+        progress(0, len(candidates))
+    for i in range(len(candidates)):
+        options = IKOptions() if ik_options is None else ik_options
+        choice = best_configuration(
+            arm, candidates.points[i], candidates.normals[i], m, rng, options, standoff
         )
-        for i in range(len(candidates))
-    )
+        choices_list.append(choice)
+        if progress is not None:
+            progress(i + 1, len(candidates))
+    choices = tuple(choices_list)
     lap("ik")
     best: ChosenGrasp | None = None
     for i, choice in enumerate(choices):
