@@ -114,6 +114,22 @@ def given(id: str, name: str, content: str | bytes, *names: str) -> Case:
     return Case(id, argv, names=names, untouched=(OUT,), files={name: content})
 
 
+URDF = """<robot name="part">
+  <link name="base_link">
+    <inertial><mass value="0.2"/><origin xyz="0.02 0.02 0.02"/>
+      <inertia ixx="1e-4" iyy="1e-4" izz="1e-4" ixy="0" ixz="0" iyz="0"/></inertial>
+    <visual><geometry><mesh filename="cube.obj" scale="1 1 1"/></geometry></visual>
+  </link>
+</robot>
+"""
+
+
+def urdf(id: str, text: str, *names: str) -> Case:
+    """``simulate {tmp}/part.urdf`` with this object file beside a valid cube.obj."""
+    return sim(id, "{tmp}/part.urdf", "--decomposition", "hull", names=names,
+               files={"part.urdf": text, "cube.obj": CUBE_OBJ})  # fmt: skip
+
+
 def sweep(id: str, *args: str, names: tuple[str, ...] = ()) -> Case:
     count = () if "--samples" in args else ("--samples", "2")
     argv = ("sweep", *args, *count, "--no-progress", "--out", OUT)
@@ -161,6 +177,15 @@ CASES = [
     mesh("unsupported-extension", "cube.xyz", CUBE_OBJ, ".xyz"),
     sim("max-faces-exceeded", "{tmp}/cube.obj", "--max-faces", "3", names=("cube.obj", "12"),
         files={"cube.obj": CUBE_OBJ}),
+    # ----------------------------------------------------------------------- object files
+    urdf("urdf-garbage", "<robot name='x'><link", "part.urdf"),
+    urdf("urdf-empty", "", "part.urdf"),
+    urdf("urdf-mass-negative", URDF.replace('value="0.2"', 'value="-1"'), "part.urdf", "-1"),
+    urdf("urdf-mass-tiny", URDF.replace('value="0.2"', 'value="1e-300"'), "1e-300"),
+    urdf("urdf-mass-nan", URDF.replace('value="0.2"', 'value="nan"'), "part.urdf", "nan"),
+    urdf("urdf-missing-mesh", URDF.replace("cube.obj", "gone.obj"), "gone.obj"),
+    urdf("urdf-mesh-scale-zero", URDF.replace('scale="1 1 1"', 'scale="0 1 1"'), "part.urdf"),
+    urdf("urdf-no-link", "<robot name='x'/>", "part.urdf"),
     # ------------------------------------------------------------------------ physical values
     option("--density", "1e-300", "kg/m^3"),
     option("--density", "1e300", "kg/m^3", shown="1e+300"),
