@@ -73,3 +73,28 @@ def test_a_bad_object_size_is_one_line_before_the_session_starts(capsys):
         "'box:<x>x<y>x<z> (full extents, m)', e.g. 'box:0.05x0.15x0.2'\n"
     )
     assert time.perf_counter() - start < 2.0  # nothing rendered or simulated
+
+
+def test_a_session_too_large_for_the_online_model_is_refused_at_once(capsys):
+    assert main(["plan-session", "--trials", "2000", "--no-progress"]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("error: session of 24,000 grasps (10000 exploratory")
+    assert "expected at most 20,000" in err and err.count("\n") == 1
+
+
+def test_the_progress_bar_follows_every_grasp(capsys, monkeypatch):
+    import grasplens.cli.plan_session as cli_session
+
+    seen = []
+
+    class Recorder(cli_session.Progress):
+        def __call__(self, done, total):
+            seen.append((done, total, self._progress is not None))
+
+    monkeypatch.setattr(cli_session, "Progress", Recorder)
+    assert main(["plan-session", "--object", "mug", "--trials", "1", "--json"]) == 0
+    assert [s[:2] for s in seen] == [(k, 8) for k in range(1, 9)] and all(s[2] for s in seen)
+    seen.clear()
+    assert main(["plan-session", "--object", "mug", "--trials", "1", "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    assert seen and not any(s[2] for s in seen) and "(random seed 0)" in out

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 
 import click
 
-from grasplens.cli.common import Progress, cli, echo_json
+from grasplens.cli.common import Progress, cli, echo_json, progress_option
 
 if TYPE_CHECKING:
     from grasplens.planning.session import SessionResult
@@ -60,6 +60,7 @@ LSSVM_JSON = "lssvm.json"
     help="Folder for session.json, report.html and the PNGs (created).",
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
+@progress_option
 def plan_session(
     objects: tuple[str, ...],
     test_object: str | None,
@@ -67,6 +68,7 @@ def plan_session(
     seed: int,
     out: Path | None,
     as_json: bool,
+    progress: bool,
 ) -> None:
     """Learn v(curvature) from simulated grasps, then test it (the experiments of the paper
     "Power grasp on incomplete point clouds").
@@ -82,6 +84,7 @@ def plan_session(
       grasplens plan-session --trials 2 --json
       grasplens plan-session --object mug --object sphere:0.05 --trials 5 --seed 3 --out s3
     """
+    from grasplens._numbers import UNDEFINED
     from grasplens.planning.session import SessionConfig, run_session
 
     overrides: dict = {"seed": seed}
@@ -90,7 +93,7 @@ def plan_session(
     if test_object is not None:
         overrides["test_object"] = test_object
     config = SessionConfig.scaled(trials, **overrides)
-    with Progress("plan-session", enabled=not as_json, unit="grasps") as bar:
+    with Progress("plan-session", enabled=progress, unit="grasps") as bar:
         session = run_session(config, progress=bar)
     summary = session.summary()
     if out is not None:
@@ -101,12 +104,16 @@ def plan_session(
     paper = summary["paper"]
 
     def pct(value: float) -> str:
-        return "   –" if value != value else f"{100 * value:3.0f} %"
+        return f"{UNDEFINED:>5}" if value != value else f"{100 * value:3.0f} %"
 
-    click.echo(f"{len(session.grasps)} grasps in {session.seconds:.1f} s (seed {seed})")
+    def number(value: float, spec: str) -> str:
+        return UNDEFINED if value != value else f"{value:{spec}}"
+
+    click.echo(f"{len(session.grasps)} grasps in {session.seconds:.1f} s (random seed {seed})")
     click.echo(
-        f"5-fold MSE of v (lift 0/1)   {summary['kfold_mse']:.4f}   paper {paper['kfold_mse']}"
-        f" (its target: finger deviation; ours of that measure: {summary['kfold_mse_measure']:.2g})"
+        f"5-fold MSE of v (lift 0/1)   {number(summary['kfold_mse'], '.4f')}   paper "
+        f"{paper['kfold_mse']} (its target: finger deviation; ours of that measure: "
+        f"{number(summary['kfold_mse_measure'], '.2g')})"
     )
     for label, key in (
         ("low-v session", "low_success"),
@@ -119,7 +126,10 @@ def plan_session(
     if not summary["peaks_beat_lows"]:
         click.echo("note: the peak session did not succeed more often than the low session")
     if out is not None:
-        click.echo(f"wrote session.json, {LSSVM_JSON} (for plan --lssvm) and report.html -> {out}")
+        click.echo(
+            f"wrote session.json, {LSSVM_JSON} (for plan --lssvm) and report.html -> {out}",
+            err=True,
+        )
 
 
 def _write(session: SessionResult, out: Path) -> None:

@@ -37,7 +37,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from grasplens.errors import ConfigError, PlanningError
-from grasplens.learn.lssvm import LSSVMRegressor
+from grasplens.learn.lssvm import MAX_SAMPLES, LSSVMRegressor
 from grasplens.planning.arm import ArmModel, build_arm
 from grasplens.planning.execution import POWER_PRESHAPE, execute_grasp, plan_power_grasp
 
@@ -132,6 +132,15 @@ class SessionConfig:
                     f"session {name}={value!r}; expected a finite number > 0 (the LS-SVM's "
                     f"{name}; the default is {getattr(SessionConfig, name)})"
                 )
+        grasps = self.exploratory + 2 * self.session + self.overall * len(self.objects)
+        if grasps > MAX_SAMPLES:  # the online LS-SVM keeps an n x n inverse, one row a grasp
+            raise ConfigError(
+                f"session of {grasps:,} grasps ({self.exploratory} exploratory, 2 x "
+                f"{self.session} in the sessions, {self.overall} on each of {len(self.objects)} "
+                f"objects); expected at most {MAX_SAMPLES:,} (the LS-SVM's MAX_SAMPLES: it "
+                "keeps two n x n matrices, and a grasp takes about a second): fewer trials or "
+                "objects"
+            )
         if len(self.palm) != 2 or not all(np.isfinite(v) and v > 0 for v in self.palm):
             raise ConfigError(
                 f"session palm={self.palm!r}; expected (length, width) in metres, both > 0"
