@@ -16,7 +16,14 @@ from pathlib import Path
 import pyarrow.dataset as ds
 import pytest
 
-from grasplens.database import open_run, read, rows_to_table, stored_ids, write_batch
+from grasplens.database import (
+    open_run,
+    read,
+    rows_to_table,
+    stored_ids,
+    verify,
+    write_batch,
+)
 from grasplens.database.layout import TEMP_PREFIX, partition_dir
 from grasplens.errors import DatabaseError
 
@@ -251,3 +258,9 @@ def test_sigkill_leaves_only_complete_batches(tmp_path: Path, seed: int) -> None
     assert all(len(c) == 3 for c in contacts["contact_pos"])
     open_run(tmp_path, {"seed": 0})  # resumes and clears what the kill left half-written
     assert not list((tmp_path / "trials").rglob(f"{TEMP_PREFIX}*"))
+    # ...and settles the ledger: a part renamed but not yet recorded (or a torn last line) is
+    # ledgered now; every part is committed once, none lost, none duplicated.
+    report = verify(tmp_path)
+    assert report.status == "complete" and report.duplicate_rows == 0
+    assert report.lost_files == report.foreign_files == report.unledgered_files == ()
+    assert report.committed_files == len(list((tmp_path / "trials").rglob("part-*.parquet")))

@@ -1,10 +1,12 @@
 """The on-disk grasp database of a run: ``run.json`` plus a hive-partitioned Parquet dataset.
 
 Write inside :func:`lock_run` (one writer per folder) with :func:`open_run` then
-:func:`write_batch` as trials finish (each file appears atomically, so a killed run loses only
-the trials in flight); resume with :func:`stored_ids`; read back with :func:`read`,
-:func:`read_table`, :func:`read_run_config`, :func:`read_run_plan` and :func:`summary`, which
-verify the database first; check everything with :func:`verify` (``grasplens db verify``).
+:func:`write_batch` as trials finish (each file appears atomically, carries the run's identity
+and is recorded in the run's ledger, so a killed run loses only the trials in flight and a part
+lost or replaced later is noticed); resume with :func:`stored_ids`; read back with
+:func:`read`, :func:`read_table`, :func:`read_run_config`, :func:`read_run_plan` and
+:func:`summary`, which verify the database first; check everything with :func:`verify`
+(``grasplens db verify``: complete, unfinished, lost, foreign or damaged).
 Also here, imported on use: :mod:`grasplens.database.sweep` (seed 003's parameter-sweep
 folders) and :mod:`grasplens.database.acronym` (ACRONYM HDF5 grasp files, in and out; h5py).
 
