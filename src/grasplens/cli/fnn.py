@@ -1,5 +1,6 @@
-"""``grasplens train-fnn``, ``predict`` and ``best``: seed 003's success predictor from how the
-gripper is used (position, force, angle, object type).
+"""``grasplens train-fnn``, ``predict`` and ``best``: the success predictor of the paper
+"Neural-network success prediction" from how the gripper is used (position, force, angle,
+object type).
 
 The work is done by :mod:`grasplens.learn.fnn_study`, :mod:`grasplens.learn.fnn` and
 :mod:`grasplens.learn.fnn_data`; this module parses options and prints results. torch is
@@ -201,8 +202,8 @@ def predict(model_dir: Path, x: float | None, y: float | None, force: float | No
             from grasplens.errors import LearnError
 
             raise LearnError(f"'{csv_path}' has no rows; expected one setting per row")
-        probability = model.predict_proba(table[list(FNN_FEATURES)], origin=f"'{csv_path}'")
-        table["probability"] = probability[:, 1]
+        probabilities = model.predict_proba(table[list(FNN_FEATURES)], origin=f"'{csv_path}'")
+        table["probability"] = probabilities[:, 1]
         _warn(model.range_warnings(table[list(FNN_FEATURES)]))
         if target is not None:
             _write_predictions(table, target)

@@ -1,6 +1,6 @@
-"""``grasplens metrics``, ``train`` and ``explain``: seed 000's visual metrics of annotated
-photos, classifiers that predict success from metrics, and contrastive explanations of their
-predictions.
+"""``grasplens metrics``, ``train`` and ``explain``: the visual metrics of the paper
+"Soft-gripper visual metrics" of annotated photos, classifiers that predict success from
+metrics, and contrastive explanations of their predictions.
 
 The work is done by :mod:`grasplens.quality`, :mod:`grasplens.learn` and
 :mod:`grasplens.explain`; this module parses options and prints results.

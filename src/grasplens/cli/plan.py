@@ -1,4 +1,5 @@
-"""``grasplens plan``: seed 002's power-grasp plan of an object on a table from one view.
+"""``grasplens plan``: the power-grasp plan of the paper "Power grasp on incomplete point
+clouds" for an object on a table seen from one view.
 
 The work is done by :func:`grasplens.planning.plan_grasp`; this module reads the input (a cloud
 file, a depth image with intrinsics, or a rectified stereo pair with its calibration), moves it

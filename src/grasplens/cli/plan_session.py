@@ -1,4 +1,5 @@
-"""``grasplens plan-session``: seed 002's learning protocol in simulation, with its report.
+"""``grasplens plan-session``: the learning protocol of the paper "Power grasp on incomplete
+point clouds" in simulation, with its report.
 
 The protocol is :func:`grasplens.planning.session.run_session`; the pictures and the report
 section :mod:`grasplens.report.power_grasp`. This module parses the options, shows progress,

@@ -120,7 +120,8 @@ class EvaluationResult:
             "confusion_layout": {
                 "confusion_actual_rows": "rows actual, columns predicted; "
                 "order (unsuccessful, successful)",
-                "confusion_predicted_rows": "rows predicted, columns actual (seed 000 Table I)",
+                "confusion_predicted_rows": "rows predicted, columns actual (the paper "
+                '"Soft-gripper visual metrics", Table I)',
             },
             "models": {name: ev.to_dict() for name, ev in self.evaluations.items()},
         }

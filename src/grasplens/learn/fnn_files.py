@@ -127,12 +127,12 @@ def _numbers_field(document: Mapping[str, Any], path: Path, key: str, n: int) ->
 
 
 def _read_document(path: Path) -> dict[str, Any]:
-    expected = "expected a model folder written by `grasplens train-fnn`"
+    hint = "expected a model folder written by `grasplens train-fnn`"
     check_file_size(path, MAX_FNN_JSON_BYTES, "MAX_FNN_JSON_BYTES", "model document")
     try:
         data = path.read_bytes()
     except OSError as exc:
-        raise LearnError(f"cannot read '{path}': {exc.strerror or exc}; {expected}") from exc
+        raise LearnError(f"cannot read '{path}': {exc.strerror or exc}; {hint}") from exc
     document = parse_json_limited(data, f"'{path}'")
     if not isinstance(document, dict) or document.get("format") != FNN_FORMAT:
         found = document.get("format") if isinstance(document, dict) else type(document).__name__
