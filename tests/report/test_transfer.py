@@ -68,7 +68,7 @@ def test_heatmap_draws_undefined_mcc_as_the_one_spelling_of_undefined(database):
     assert texts == [UNDEFINED]
     # The column is the hand as a person reads it, not the stored names "parallel_jaw / c0".
     (tick,) = [t.get_text() for t in fig.axes[0].get_xticklabels()]
-    assert tick == "parallel jaw, jaw fully open"
+    assert tick == "parallel jaw, fully open"
 
 
 def test_heatmap_of_an_empty_table_is_refused():

@@ -1,4 +1,4 @@
-"""The soft-gripper section of the report: metric AUCs next to the paper, classifiers, explanations."""
+"""The soft-gripper section of the report: metric AUCs beside the paper, classifiers, why."""
 
 from __future__ import annotations
 

@@ -19,6 +19,12 @@ __all__ = ["REPORT_FILE", "demo", "report"]
 REPORT_FILE = "report.html"
 
 
+def _given(name: str) -> bool:
+    """Whether the option ``name`` of the running command was given (not its default)."""
+    source = click.get_current_context().get_parameter_source(name)
+    return source is not click.core.ParameterSource.DEFAULT
+
+
 @cli.command()
 @click.argument("outs", nargs=-1, required=True, metavar="DATABASE...")
 @click.option(
@@ -36,7 +42,8 @@ REPORT_FILE = "report.html"
     "--source",
     default="free_float",
     show_default=True,
-    help="Source context of the transfer section.",
+    help="Source context of the transfer section (databases without the default one get a "
+    "note instead of the section).",
 )
 @click.option("--title", default="grasplens report", show_default=True)
 @progress_option
@@ -55,10 +62,16 @@ def report(outs: tuple[str, ...], out: Path, html_path: Path | None, source: str
       grasplens report demo-out/mug demo-out/can --source free_float --out both
     """
     from grasplens.report import write_simulation_report
+    from grasplens.report.simulation import database_contexts
 
+    contexts = database_contexts(list(outs))  # every folder checked before any work
+    if source not in contexts and _given("source"):
+        raise click.BadParameter(
+            f"{source!r} is not a context of the databases; expected one of {contexts}",
+            param_hint="'--source'",
+        )
     if html_path is not None:
-        given = click.get_current_context().get_parameter_source("out")
-        if given is not click.core.ParameterSource.DEFAULT:
+        if _given("out"):
             raise click.UsageError(
                 f"--html {html_path} and --out {out} both given; give --out DIR only (the "
                 f"report is DIR/{REPORT_FILE})"

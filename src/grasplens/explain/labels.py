@@ -35,7 +35,7 @@ GRIPPER_LABELS: dict[str, str] = {
 #: (6.8 cm on the PG 70). The three-finger hand's are the paper's Fig. 5, whose names follow
 #: the label; the soft hand has one, open.
 PRESHAPE_LABELS: dict[tuple[str, str], str] = {
-    ("parallel_jaw", "c0"): "jaw fully open",
+    ("parallel_jaw", "c0"): "fully open",
     ("sdh", "cpar"): "parallel (cpar)",
     ("sdh", "cparsmall"): "small parallel (cparsmall)",
     ("sdh", "cball"): "spherical (cball)",
@@ -65,7 +65,7 @@ def gripper_label(gripper: str) -> str:
 
 
 def preshape_label(gripper: str, preshape: str) -> str:
-    """``"jaw fully open"`` for the parallel jaw's ``c0``; another preshape's name as it is."""
+    """``"fully open"`` for the parallel jaw's ``c0``; another preshape's name as it is."""
     return PRESHAPE_LABELS.get((gripper, preshape), _plain(preshape))
 
 
@@ -83,7 +83,7 @@ def context_label(context: str) -> str:
 
 
 def hand_label(gripper: str, preshape: str) -> str:
-    """The gripper and its preshape in one phrase: ``"parallel jaw, jaw fully open"``."""
+    """The gripper and its preshape in one phrase: ``"parallel jaw, fully open"``."""
     return f"{gripper_label(gripper)}, {preshape_label(gripper, preshape)}"
 
 

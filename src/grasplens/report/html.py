@@ -48,8 +48,9 @@ div.table-scroll { overflow-x: auto; max-width: 100%; margin: 0.8em 0; }
 table { border-collapse: collapse; margin: 0; font-size: 0.9em; }
 th, td { border: 1px solid #ccc; padding: 0.25em 0.6em; text-align: right; }
 th { background: #f2f2f2; text-align: center; }
-tbody th { text-align: left; }
-td.prose { text-align: left; }
+tbody th { text-align: left; white-space: nowrap; }
+td { white-space: nowrap; }
+td.prose { text-align: left; white-space: normal; }
 caption { caption-side: top; text-align: left; font-weight: 600; padding-bottom: 0.3em; }
 figure { margin: 1em 0; } figure img { max-width: 100%; height: auto; border: 1px solid #eee; }
 figcaption { font-size: 0.9em; color: #555; }

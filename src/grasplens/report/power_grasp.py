@@ -97,6 +97,11 @@ def _objects_table(session: SessionResult) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=["object", "context", "grasps", "lifted", "success"])
 
 
+def _held(record: GraspRecord) -> str:
+    """``"overall session, lifted"``: where a pictured grasp comes from and how it ended."""
+    return f"{record.phase} session, {'lifted' if record.lifted else 'not lifted'}"
+
+
 def _percent(value: float) -> str:
     return UNDEFINED if not np.isfinite(value) else f"{100 * value:.0f} %"
 
@@ -140,12 +145,9 @@ def grasp_picture(session: SessionResult, record: GraspRecord | None = None) -> 
     from grasplens.sim.scene import build_scene
     from grasplens.sim.trial import close_grasp
 
+    record = record or _pictured(session)
     if record is None:
-        executed = [g for g in session.grasps if g.tcp_pos]
-        lifted = [g for g in executed if g.lifted and g.phase == "overall"]
-        if not executed:
-            return None
-        record = (lifted or executed)[0]
+        return None
     obj, context, _ = standing_context(record.obj)
     scene = build_scene(obj, SDH2, context)
     x, y, z = record.tcp_pos
@@ -160,6 +162,15 @@ def grasp_picture(session: SessionResult, record: GraspRecord | None = None) -> 
     ax.imshow(rgb)
     ax.set_axis_off()
     return figure_to_png(fig)
+
+
+def _pictured(session: SessionResult) -> GraspRecord | None:
+    """The grasp :func:`grasp_picture` shows by default: the first lifted overall grasp, else
+    the first executed one; None when none was executed."""
+    executed = [g for g in session.grasps if g.tcp_pos]
+    lifted = [g for g in executed if g.lifted and g.phase == "overall"]
+    chosen = lifted or executed
+    return chosen[0] if chosen else None
 
 
 def _render_grasp(scene: Any, normal: np.ndarray) -> np.ndarray | None:
@@ -227,14 +238,16 @@ def power_grasp_sections(session: SessionResult, *, picture: bool = True) -> lis
             caption="Overall session: grasps at the highest-v candidates of each object",
         ),
     ]
-    png = grasp_picture(session) if picture else None
-    if png is not None:
+    shown = _pictured(session)
+    png = grasp_picture(session, shown) if picture and shown is not None else None
+    if png is not None and shown is not None:
         body.append(
             image_html(
                 png,
                 "executed grasp",
                 "One executed power grasp: the three-finger hand in its cylindrical preshape "
-                "(ccyl), closed on the object on the table, seen from the side.",
+                f"(ccyl), closed on {shown.obj} on the table ({_held(shown)}), seen from the "
+                "side.",
             )
         )
     config = session.config

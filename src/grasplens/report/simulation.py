@@ -25,7 +25,7 @@ from grasplens._numbers import UNDEFINED
 from grasplens.database import read, read_run_config, summary
 from grasplens.database.layout import RUN_FILE, read_run_file
 from grasplens.errors import MassGuessWarning
-from grasplens.explain.labels import gripper_label, hand_label, preshape_label
+from grasplens.explain.labels import hand_label
 from grasplens.report.html import (
     Section,
     escape,
@@ -34,6 +34,7 @@ from grasplens.report.html import (
     table_html,
     write_report,
 )
+from grasplens.report.outcomes import OUTCOME_NOTE, outcome_counts_table, relabel_hands
 from grasplens.report.papers import PAPERS
 from grasplens.report.plots import (
     POSITION_COLUMNS,
@@ -45,9 +46,8 @@ from grasplens.report.plots import (
 
 __all__ = [
     "context_table",
+    "database_contexts",
     "load_meshes",
-    "OUTCOME_HEADERS",
-    "outcome_counts_table",
     "simulation_meta",
     "simulation_sections",
     "success_table",
@@ -97,6 +97,17 @@ def _stored_contexts(db: _Database) -> list[str]:
     return [str(c) for c in (names if isinstance(names, list) else db.config.get("contexts", []))]
 
 
+def database_contexts(outs: Outs) -> list[str]:
+    """The contexts the databases' runs store trials under, in run order (no trials read).
+
+    Raises
+    ------
+    DatabaseError
+        A folder is not a readable grasplens database.
+    """
+    return list(dict.fromkeys(c for db in _open(outs) for c in _stored_contexts(db)))
+
+
 def _context_order(databases: Sequence[_Database], present: Sequence[str]) -> list[str]:
     """Contexts in run-configuration order, then any others found in the data, sorted."""
     order: list[str] = []
@@ -140,63 +151,6 @@ def context_table(databases: Sequence[tuple[str, Mapping[str, Any]]]) -> pd.Data
 
 def _percent(rate: float) -> str:
     return UNDEFINED if pd.isna(rate) else f"{100.0 * rate:.1f} %"
-
-
-#: Outcome -> the header of its count in the "Outcome counts" table (words that wrap, not the
-#: stored names, so the table fits a 1400 px page), in the order of ``grasplens.outcomes``.
-OUTCOME_HEADERS: dict[str, str] = {
-    "success": "success",
-    "caged": "caged (held, no grip)",
-    "failure_missed": "missed",
-    "failure_dropped": "dropped",
-    "collision": "collided with the world",
-    "object_collision": "collided with the object",
-    "sim_failure": "simulation failure",
-}
-#: What each outcome of :data:`OUTCOME_HEADERS` means, under the table.
-_OUTCOME_NOTE = (
-    "success: gripped and still held after the lift; caged: held through the lift without a "
-    "grip (hooked, wedged); missed: no finger touches the object after closing; dropped: held, "
-    "then lost in the lift; collided: the open gripper overlaps the world (table, box) or the "
-    "object, so the grasp is not simulated; simulation failure: the physics diverged."
-)
-
-
-def _relabel_hands(table: pd.DataFrame) -> pd.DataFrame:
-    """``table`` with the gripper and preshape levels of its columns by label
-    (:func:`grasplens.explain.labels.gripper_label`, ``preshape_label``)."""
-    shown = table.copy()
-    shown.columns = pd.MultiIndex.from_tuples(
-        [(gripper_label(g), preshape_label(g, p), *rest) for g, p, *rest in table.columns],
-        names=table.columns.names,
-    )
-    return shown
-
-
-def outcome_counts_table(summary_df: pd.DataFrame) -> pd.DataFrame:
-    """The "Outcome counts" table of a summary (:func:`grasplens.database.summary`): one row
-    per object, gripper, preshape and context, grippers and preshapes by label, then the trials
-    and one count per outcome under a header of words (:data:`OUTCOME_HEADERS`). The success
-    rates are left out: the success table above shows them."""
-    frame = pd.DataFrame(
-        {
-            **({"database": summary_df["database"]} if "database" in summary_df else {}),
-            "object": summary_df["object"],
-            "gripper": [gripper_label(g) for g in summary_df["gripper"]],
-            "preshape": [
-                preshape_label(g, p)
-                for g, p in zip(summary_df["gripper"], summary_df["preshape"], strict=True)
-            ],
-            "context": summary_df["context"],
-            "trials": summary_df["n"],
-            "simulated": summary_df["n_simulated"],
-        }
-    )
-    for outcome, header in OUTCOME_HEADERS.items():
-        column = f"n_outcome_{outcome}"
-        if column in summary_df:
-            frame[header] = summary_df[column]
-    return frame.reset_index(drop=True)
 
 
 def success_table(
@@ -360,7 +314,7 @@ def _sections(
             f"{_TRANSFER.ref('Table 2')}; counts are successes / simulated / all trials."
         ),
         table_html(
-            _relabel_hands(success_table(table, contexts=contexts)),
+            relabel_hands(success_table(table, contexts=contexts)),
             index=True,
             caption="Success rates",
         ),
@@ -372,7 +326,7 @@ def _sections(
         ),
     ]
     rates.append(table_html(outcome_counts_table(table), caption="Outcome counts"))
-    rates.append(paragraph_html(_OUTCOME_NOTE))
+    rates.append(paragraph_html(OUTCOME_NOTE))
 
     all_meshes: dict[str, MeshLike] = {}
     notes: list[str] = []

@@ -11,11 +11,10 @@ from collections.abc import Sequence
 from typing import TypeAlias
 
 import numpy as np
-import pandas as pd
 
 from grasplens._numbers import UNDEFINED
-from grasplens.explain.labels import hand_label
 from grasplens.report.html import Section, image_html, paragraph_html, table_html
+from grasplens.report.outcomes import relabel_hands
 from grasplens.report.papers import PAPERS
 from grasplens.report.plots import figure_to_png, mcc_heatmap_figure
 
@@ -24,21 +23,6 @@ __all__ = ["transfer_sections"]
 _TRANSFER = PAPERS["seed001"]
 
 Outs: TypeAlias = str | os.PathLike[str] | Sequence[str | os.PathLike[str]]
-
-
-def _column_label(column: object) -> str:
-    """A (gripper, preshape[, field]) column as a person reads it: ``"parallel jaw, jaw fully
-    open / source success"``."""
-    if not isinstance(column, tuple):
-        return str(column)
-    gripper, preshape, *rest = map(str, column)
-    return " / ".join([hand_label(gripper, preshape), *rest])
-
-
-def _flat_columns(frame: pd.DataFrame) -> pd.DataFrame:
-    shown = frame.copy()
-    shown.columns = [_column_label(c) for c in frame.columns]
-    return shown.reset_index()
 
 
 def _format_mcc(value: float) -> str:
@@ -77,18 +61,21 @@ def transfer_sections(outs: Outs, source: str = "free_float") -> list[Section]:
                 figure_to_png(heatmap), "MCC heat-map", f"{_TRANSFER.ref('Table 4')} as a heat-map"
             ),
             table_html(
-                _flat_columns(tables["mcc"]),
+                relabel_hands(tables["mcc"]),
                 float_format=_format_mcc,
+                index=True,
                 caption=f"Matthews correlation coefficient {_TRANSFER.ref('Table 4')}",
             ),
             table_html(
-                _flat_columns(tables["precision"]),
+                relabel_hands(tables["precision"]),
                 float_format=_format_mcc,
+                index=True,
                 caption="TP/(TP+FP): the chance that a source success also succeeds in the target",
             ),
             table_html(
-                _flat_columns(tables["confusion"]),
+                relabel_hands(tables["confusion"]),
                 float_format="{:.0f}",
+                index=True,
                 caption=f"Confusion matrices {_TRANSFER.ref('Table 3')}: rows target success / "
                 "failure, columns source success / failure",
             ),
