@@ -133,7 +133,8 @@ def test_predict_a_csv_batch(capsys, model_dir, data_csv, tmp_path) -> None:
 
 
 def test_best_lists_the_top_settings(capsys, model_dir) -> None:
-    argv = ["best", str(model_dir), "--type", "no_handle_rough", "--n-settings", "3"]
+    argv = ["best", str(model_dir), "--type", "no_handle_rough", "--n-settings", "3",
+            "--no-progress"]  # fmt: skip
     code, stdout, err = run(capsys, argv)
     assert code == 0 and err == ""
     lines = stdout.strip().splitlines()
@@ -188,7 +189,7 @@ def test_the_cli_and_its_help_do_not_import_torch() -> None:
 
 
 def test_best_takes_its_old_spelling_n_with_a_note(capsys, model_dir) -> None:
-    code, old, err = run(capsys, ["best", str(model_dir), "--n", "2"])
+    code, old, err = run(capsys, ["best", str(model_dir), "--n", "2", "--no-progress"])
     assert code == 0 and err == "note: --n is now --n-settings\n"
     assert old == run(capsys, ["best", str(model_dir), "--n-settings", "2"])[1]
     line = run_error(capsys, ["best", str(model_dir), "--n", "2", "--n-settings", "3"])

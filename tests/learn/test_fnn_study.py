@@ -154,3 +154,12 @@ def test_best_settings_names_a_wrong_type(study) -> None:
 def test_a_table_too_small_to_split_is_refused(table) -> None:
     with pytest.raises(LearnError, match="need at least 2 successes and 2 failures"):
         run_study(table.head(3), epochs=1)
+
+
+def test_best_settings_reports_progress_over_the_whole_grid(study) -> None:
+    calls = []
+    top = best_settings(study.fnn, 0, n=3, progress=lambda d, t: calls.append((d, t)))
+    total = 15 * 21 * 10 * 31  # one object type
+    assert calls[-1] == (total, total) and len(calls) == -(-total // 25_000)
+    assert [d for d, _ in calls] == sorted(d for d, _ in calls)
+    assert top.equals(best_settings(study.fnn, 0, n=3))  # chunks predict as one batch

@@ -278,8 +278,9 @@ def _write_predictions(table: Any, path: Path) -> None:
 @click.option("--n", "old_n", type=click.IntRange(min=1, max=MAX_SETTINGS), default=None,
               hidden=True)  # the old spelling of --n-settings  # fmt: skip
 @click.option("--json", "as_json", is_flag=True, help="Print the rows as JSON.")
+@progress_option
 def best(model_dir: Path, object_type: str | None, n_settings: int, old_n: int | None,
-         as_json: bool) -> None:  # fmt: skip
+         as_json: bool, progress: bool) -> None:  # fmt: skip
     """The settings with the highest predicted success (the paper's Table 2), one per object type
     and force level, ranked over a grid of the range the model was trained on: 15 x values, 21
     y values, every whole force level (else 10 forces) and 31 angles (for a sweep: x in [-1.5,
@@ -296,7 +297,9 @@ def best(model_dir: Path, object_type: str | None, n_settings: int, old_n: int |
 
     n = _renamed("--n", "--n-settings", old_n, n_settings, default=10)
     code = None if object_type is None else object_type_code(object_type)
-    table = best_settings(load_fnn(model_dir), code, n=n)
+    model = load_fnn(model_dir)
+    with Progress("ranking", enabled=progress, unit="settings") as bar:
+        table = best_settings(model, code, n=n, progress=bar)
     if as_json:
         echo_json(table.to_dict(orient="records"))
     else:

@@ -147,6 +147,10 @@ DEFAULT_GRID = SettingsGrid()
 DISTINCT_SETTINGS: tuple[str, ...] = ("object_type", "force")
 
 
+#: Rows of the settings grid predicted at a time by :func:`best_settings`.
+_CHUNK = 25_000
+
+
 def best_settings(
     model: Any,
     object_type: int | str | None = None,
@@ -154,6 +158,7 @@ def best_settings(
     grid: SettingsGrid | None = None,
     *,
     distinct: tuple[str, ...] = DISTINCT_SETTINGS,
+    progress: Callable[[int, int], None] | None = None,
 ) -> pd.DataFrame:
     """The ``n`` settings of ``grid`` with the highest predicted success, like the paper's Table 2.
 
@@ -169,6 +174,8 @@ def best_settings(
         is listed (default: one per object type and force level). Neighbouring grid points
         predict alike, so without it (``distinct=()``) the top rows are often one corner of
         the grid seen at nearby settings.
+    progress : called as ``progress(done, total)`` as the grid's rows are predicted (in chunks
+        of :data:`_CHUNK` rows).
 
     Returns
     -------
@@ -179,13 +186,19 @@ def best_settings(
         raise LearnError(f"n = {n!r}; expected an integer >= 1 (how many settings to list)")
     types = tuple(range(len(OBJECT_TYPES))) if object_type is None else (
         object_type_code(object_type),)  # fmt: skip
-    frame = (SettingsGrid.for_model(model) if grid is None else grid).frame(types)
-    frame["probability"] = model.predict_proba(frame)[:, 1]
     unknown = sorted(set(distinct) - set(FNN_FEATURES))
     if unknown:
         raise LearnError(
             f"distinct = {distinct!r} names {unknown}; expected columns of {FNN_FEATURES}"
         )
+    frame = (SettingsGrid.for_model(model) if grid is None else grid).frame(types)
+    probability = np.empty(len(frame))
+    for start in range(0, len(frame), _CHUNK):
+        rows = frame.iloc[start : start + _CHUNK]
+        probability[start : start + len(rows)] = model.predict_proba(rows)[:, 1]
+        if progress is not None:
+            progress(start + len(rows), len(frame))
+    frame["probability"] = probability
     ranked = frame.sort_values("probability", ascending=False, kind="stable")
     if distinct:
         ranked = ranked.drop_duplicates(subset=list(distinct), keep="first")
