@@ -74,3 +74,16 @@ def test_training_reports_progress_after_each_fit_save_and_plot(tmp_path):
     train_to_folder(table, ["q1", "q2"], ["threshold", "dt"], tmp_path / "m",
                     progress=lambda done, total: calls.append((done, total)))  # fmt: skip
     assert calls == [(k, 6) for k in range(7)]  # 2 fits, 2 saves, 2 plots
+
+
+def test_a_label_that_is_no_outcome_names_the_row_and_value(tmp_path):
+    path = tmp_path / "t.csv"
+    pd.DataFrame({"q1": [0.1, 0.2, 0.3], "label": ["success", "yes", "failure"]}).to_csv(
+        path, index=False
+    )
+    with pytest.raises(LearnError, match=r"row 1 has label 'yes'; expected 1/true/success or"):
+        training_table([path], ["q1"])
+    pd.DataFrame({"q1": [0.1, 0.2, 0.3], "label": [" Success", None, "0"]}).to_csv(
+        path, index=False
+    )
+    assert training_table([path], ["q1"])["label"].tolist()[::2] == [1.0, 0.0]

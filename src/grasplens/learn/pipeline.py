@@ -128,6 +128,32 @@ def _read_table(path: Path) -> pd.DataFrame:
         raise LearnError(f"cannot read table '{path}': {exc}") from exc
 
 
+#: How a table's ``label`` may spell an outcome (case and surrounding spaces ignored).
+_LABEL_WORDS = {"1": 1, "true": 1, "success": 1, "1.0": 1, "0": 0, "false": 0, "failure": 0,
+                "0.0": 0}  # fmt: skip
+
+
+def _labels(values: pd.Series, source: Path) -> pd.Series:
+    """``values`` as 1 (success), 0 (failure) or NaN (missing: an entry `metrics` could not
+    measure); LearnError naming the row and the value for anything else."""
+
+    def code(value: Any) -> float:
+        if value is None or (isinstance(value, float) and np.isnan(value)) or value is pd.NA:
+            return np.nan
+        return float(_LABEL_WORDS.get(str(value).strip().lower(), -1))
+
+    coded = values.astype(object).map(code).astype(float)
+    bad = coded.to_numpy() == -1
+    if bad.any():
+        row = int(np.flatnonzero(bad)[0])
+        raise LearnError(
+            f"table '{source}': row {row} has label {values.iloc[row]!r}"
+            + (f" (and {int(bad.sum()) - 1} more rows)" if bad.sum() > 1 else "")
+            + "; expected 1/true/success or 0/false/failure (or empty for an unmeasured grasp)"
+        )
+    return coded
+
+
 def training_table(
     sources: Sequence[str | os.PathLike[str]], features: Sequence[str], context: str | None = None
 ) -> pd.DataFrame:
@@ -149,9 +175,7 @@ def training_table(
                 )
             if "label" not in table:
                 table["label"] = (table["outcome"] == "success").astype(int)
-            table["label"] = table["label"].map(
-                lambda v: np.nan if pd.isna(v) else int(v in (1, True, "1", "true", "success"))
-            )
+            table["label"] = _labels(table["label"], source)
             ids = table["id"].astype(str) if "id" in table else table.index.astype(str)
             frames.append(table.set_index(pd.Index(f"{source.name}/{i}" for i in ids)))
         else:
@@ -162,6 +186,13 @@ def training_table(
         trials = load_trials(db_folders)
         trials = trials[~trials["outcome"].isin(COLLISION_OUTCOMES)]
         if context is not None:
+            held = sorted(str(c) for c in trials["context"].unique())
+            if context not in held:
+                raise LearnError(
+                    f"--context {context!r}: no simulated trials of that context in "
+                    f"{', '.join(repr(str(d)) for d in db_folders)}; expected one of "
+                    f"{', '.join(held) or 'none (no simulated trials)'}"
+                )
             trials = trials[trials["context"] == context]
         trials = trials.assign(label=(trials["outcome"] == "success").astype(int))
         frames.append(trials.set_index(pd.Index([grasp_key(r) for r in trials.itertuples()])))
@@ -170,7 +201,7 @@ def training_table(
     if missing:
         raise LearnError(
             f"feature column(s) {missing} not in the training data; available: "
-            f"{sorted(c for c in table.columns if table[c].dtype.kind == 'f')}"
+            f"{sorted(c for c in table.columns if table[c].dtype.kind == 'f' and c != 'label')}"
         )
     return table
 
