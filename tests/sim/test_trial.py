@@ -133,8 +133,18 @@ def test_gripper_under_the_table_is_collision(box):
     assert result.outcome == "collision"
 
 
+def _unchecked_jaw(**values):
+    """PG70 with values its checks refuse (a user model may hold any): the engine's own
+    refusals are what is tested."""
+    jaw = dataclasses.replace(PG70)
+    for name, value in values.items():
+        object.__setattr__(jaw, name, value)
+    return jaw
+
+
 def test_physics_blow_up_is_a_recorded_outcome_not_an_exception(box, top_grasp):
-    scene = _scene(box, STANDING, grip_force=1e6)
+    jaw = _unchecked_jaw(grip_force=1e6)
+    scene = build_scene(box, jaw, parse_context(STANDING), SimOptions(friction=0.8))
     result = run_trial(scene, top_grasp(scene, box), "c0")
     assert result.outcome == "sim_failure"
     assert result.reason
@@ -146,7 +156,8 @@ def test_an_acceleration_mujoco_rejects_is_a_sim_failure_naming_its_warning(
     box, top_grasp, tmp_path, monkeypatch
 ):
     monkeypatch.chdir(tmp_path)  # MuJoCo logs its warnings to MUJOCO_LOG.TXT here
-    scene = _scene(box, STANDING, grip_force=1e12)  # qacc beyond MuJoCo's limit at once
+    jaw = _unchecked_jaw(grip_force=1e12)  # qacc beyond MuJoCo's limit at once
+    scene = build_scene(box, jaw, parse_context(STANDING), SimOptions(friction=0.8))
     result = run_trial(scene, top_grasp(scene, box), "c0")
     assert result.outcome == "sim_failure"
     assert result.reason == "MuJoCo warning: mjWARN_BADQACC (unstable simulation, state reset)"
