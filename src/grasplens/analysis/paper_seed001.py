@@ -37,7 +37,6 @@ __all__ = [
     "CELLS",
     "COLUMNS",
     "CONTEXTS",
-    "DISPLAY",
     "GRIPPER_LABELS",
     "MEASURES",
     "OBJECTS",
@@ -57,27 +56,6 @@ __all__ = [
     "pattern_table",
     "side_by_side",
 ]
-
-#: How each table is shown beside the paper's: the value columns of :func:`side_by_side`, their
-#: headers and number formats (Table 3's difference is a share of the matrix, in points, since
-#: the runs differ in size).
-DISPLAY: dict[str, tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...]]] = {
-    "table2": (
-        ("paper", "ours", "difference"),
-        ("paper", "ours", "diff"),
-        ("{:.1f}", "{:.1f}", "{:+.1f}"),
-    ),
-    "table3": (
-        ("paper", "ours", "share_difference"),
-        ("paper", "ours", "diff %"),
-        ("{:.0f}", "{:.0f}", "{:+.1f}"),
-    ),
-    "table4": (
-        ("paper", "ours", "difference"),
-        ("paper", "ours", "diff"),
-        ("{:.2f}", "{:.2f}", "{:+.2f}"),
-    ),
-}
 
 #: The paper's short name and title, as users read them (:mod:`grasplens.analysis.transfer`'s).
 SHORT, TITLE = PAPER_SHORT, PAPER_TITLE

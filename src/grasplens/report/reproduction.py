@@ -16,11 +16,11 @@ from typing import Any
 import pandas as pd
 
 from grasplens._numbers import UNDEFINED
-from grasplens.analysis.paper_seed001 import DISPLAY, side_by_side
+from grasplens.analysis.paper_seed001 import side_by_side
 from grasplens.figures import figure_to_png, new_figure
 from grasplens.report.html import Section, image_html, paragraph_html, table_html
 from grasplens.report.papers import PAPERS
-from grasplens.report.reproduction_text import cell_text, verdict
+from grasplens.report.reproduction_text import DISPLAY, cell_text, verdict
 
 __all__ = ["comparison_figure", "reproduction_sections"]
 

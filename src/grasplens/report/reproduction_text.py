@@ -19,7 +19,28 @@ import pandas as pd
 from grasplens._numbers import UNDEFINED
 from grasplens.analysis import paper_seed001 as paper
 
-__all__ = ["cell_text", "comparison_text", "findings_lines", "verdict"]
+__all__ = ["DISPLAY", "cell_text", "comparison_text", "findings_lines", "verdict"]
+
+#: How each table is shown beside the paper's: the value columns of
+#: :func:`grasplens.analysis.paper_seed001.side_by_side`, their headers and number formats
+#: (Table 3's difference is a share of the matrix, in points, since the runs differ in size).
+DISPLAY: dict[str, tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...]]] = {
+    "table2": (
+        ("paper", "ours", "difference"),
+        ("paper", "ours", "diff"),
+        ("{:.1f}", "{:.1f}", "{:+.1f}"),
+    ),
+    "table3": (
+        ("paper", "ours", "share_difference"),
+        ("paper", "ours", "diff %"),
+        ("{:.0f}", "{:.0f}", "{:+.1f}"),
+    ),
+    "table4": (
+        ("paper", "ours", "difference"),
+        ("paper", "ours", "diff"),
+        ("{:.2f}", "{:.2f}", "{:+.2f}"),
+    ),
+}
 
 _TITLES = {
     "table2": "Table 2: success %, ours beside the paper's (diff = ours - paper, percentage "
@@ -62,7 +83,7 @@ def comparison_text(comparison: Mapping[str, Any]) -> str:
     column group per gripper and preshape as in the paper; ``n/a`` where a value is undefined."""
     blocks = []
     for name, title in _TITLES.items():
-        values, headers, formats = paper.DISPLAY[name]
+        values, headers, formats = DISPLAY[name]
         wide = paper.side_by_side(comparison[name], values)
         keys = list(wide.index.names)
         groups = [paper.column_label(g, p) for g, p in paper.COLUMNS]
