@@ -195,6 +195,10 @@ def train(sources: tuple[str, ...], features: str, model_names: str, context: st
     """
     from grasplens.learn.pipeline import drop_unlabelled, train_to_folder, training_table
 
+    if not 0 < test_size < 1:  # NaN passes click's FloatRange
+        raise click.BadParameter(
+            f"{test_size!r} is not a fraction in (0, 1)", param_hint="--test-size"
+        )
     names = _model_names(model_names)
     feature_list = _features_given(features)
     with Progress("training", enabled=progress, unit="steps") as bar:
