@@ -11,6 +11,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from grasplens.database.ledger import LEDGER_FILE
 from grasplens.database.sweep import SAMPLES_DIR, SWEEP_SCHEMA, read_sweep
 from grasplens.errors import ConfigError, DatabaseError
 from grasplens.runner.sweep import BATCH, SweepConfig, run_sweep
@@ -83,12 +84,15 @@ def test_the_rows_do_not_depend_on_the_number_of_workers(small, tmp_path):
 
 def test_a_stopped_sweep_resumes_without_losing_or_duplicating(small, tmp_path):
     config, out, whole = small
-    # What a run killed after its first batch leaves: run.json and one part file.
+    # What a run killed after its first batch leaves: run.json, one part file and its line in
+    # the ledger of committed parts.
     partial = tmp_path / "partial"
     (partial / SAMPLES_DIR).mkdir(parents=True)
     shutil.copy(out / "run.json", partial / "run.json")
     first = sorted((out / SAMPLES_DIR).glob("part-0-*.parquet"))[0]
     shutil.copy(first, partial / SAMPLES_DIR / first.name)
+    lines = (out / LEDGER_FILE).read_text().splitlines(keepends=True)
+    (partial / LEDGER_FILE).write_text("".join(x for x in lines if f"/{first.name}" in x))
     (partial / SAMPLES_DIR / ".tmp-0123abcd-part-64-x.parquet").write_bytes(b"half")
     with pytest.warns(Warning, match="holds 64 of 150 planned samples"):
         read_sweep(partial)
