@@ -31,6 +31,8 @@ SCORES_JSON = "scores.json"
 SCORES_CSV = "scores.csv"
 REPORT_HTML = "report.html"
 FIGURES_DIR = "figures"  # the report's pictures as PNG files
+#: Most epochs ``train-fnn`` runs (100 times the paper's; its loss history stays a few MiB).
+MAX_EPOCHS = 100_000
 #: What ``predict --csv --out FOLDER`` writes.
 PREDICTIONS_CSV = "predictions.csv"
 
@@ -54,7 +56,8 @@ def _format_table(frame: Any) -> str:
     required=True,
     help="Folder for the network (model.pt, model.json) and the scores.",
 )
-@click.option("--epochs", type=click.IntRange(min=1), default=1000, show_default=True,
+@click.option("--epochs", type=click.IntRange(min=1, max=MAX_EPOCHS), default=1000,
+              show_default=True,
               help="Passes over the training rows (the paper: 1000).")  # fmt: skip
 @click.option("--batch-size", type=click.IntRange(min=1), default=64, show_default=True,
               help="Rows per Adam step.")  # fmt: skip
