@@ -45,7 +45,7 @@ def test_train_skips_unlabelled_rows_with_one_line_naming_them(capsys, tmp_path)
     assert len(warnings) == 1, captured.err
     assert "2 row(s) without a label" in warnings[0]
     assert "metrics.csv/photo03" in warnings[0] and "metrics.csv/photo17" in warnings[0]
-    assert "training on the other 38" in warnings[0]
+    assert "trained on the other 38" in warnings[0]
     evaluation = json.loads(captured.out)
     assert sum(evaluation["class_counts"].values()) == 38
 

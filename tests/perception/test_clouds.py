@@ -124,10 +124,12 @@ def test_errors_are_grasplens_errors_and_value_errors() -> None:
     assert issubclass(PerceptionError, ValueError)
 
 
-def test_all_non_finite_is_an_error(tmp_path: Path) -> None:
+def test_all_non_finite_is_an_error_and_no_warning(tmp_path: Path) -> None:
+    """One error line: no warning that all the points were dropped before it."""
     np.save(tmp_path / "c.npy", np.full((2, 3), np.nan))
-    with pytest.warns(DroppedPointsWarning):
-        with pytest.raises(PerceptionError, match=r"c\.npy' has no points with finite"):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(PerceptionError, match=r"c\.npy' has no points with finite .*all 2"):
             read_cloud(tmp_path / "c.npy")
 
 

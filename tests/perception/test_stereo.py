@@ -207,3 +207,11 @@ def test_disparity_to_depth_refuses_a_non_positive_focal_length_or_baseline(fx, 
 def test_non_integer_matcher_settings_are_refused(settings, match):
     with pytest.raises(PerceptionError, match=match):
         SGBMParams(**settings)
+
+
+def test_a_missing_stereo_image_is_one_error_without_opencvs_own_warning(tmp_path, capfd):
+    from grasplens.perception.stereo import read_stereo_pair
+
+    with pytest.raises(PerceptionError, match=r"nosuch\.png' does not exist"):
+        read_stereo_pair(tmp_path / "nosuch.png", tmp_path / "nosuch.png")
+    assert capfd.readouterr().err == ""  # OpenCV prints "[ WARN:0@...] ... can't open/read file"

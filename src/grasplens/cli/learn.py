@@ -203,15 +203,15 @@ def train(sources: tuple[str, ...], features: str, model_names: str, context: st
     feature_list = _features_given(features)
     with Progress("training", enabled=progress, unit="steps") as bar:
         table, skipped = drop_unlabelled(training_table(list(sources), feature_list, context))
-        if skipped:
-            click.echo(
-                f"warning: skipping {len(skipped)} row(s) without a label ({_shown(skipped)}), "
-                "e.g. annotation entries `grasplens metrics` could not measure; training on the "
-                f"other {len(table)}",
-                err=True,
-            )
         result = train_to_folder(table, feature_list, names, models_out, test_size=test_size,
                                  random_state=seed, progress=bar)  # fmt: skip
+    if skipped:  # said once it worked: a failure is its one error line
+        click.echo(
+            f"warning: skipped {len(skipped)} row(s) without a label ({_shown(skipped)}), "
+            "e.g. annotation entries `grasplens metrics` could not measure; trained on the "
+            f"other {len(table)}",
+            err=True,
+        )
     if as_json:
         click.echo(result.to_json())
         return

@@ -224,6 +224,9 @@ def plan(cloud: Path | None, task: str, depth: Path | None, intrinsics: Path | N
     """
     from grasplens.planning import plan_grasp
 
+    if max_span is not None and not max_span < float("inf"):  # NaN passes FloatRange
+        raise click.BadParameter(f"{max_span!r} is not a finite span in metres",
+                                 param_hint="--max-span")  # fmt: skip
     n = _renamed("--n", "--n-candidates", old_n, n_candidates, default=10)
     m = _renamed("--m", "--n-orientations", old_m, n_orientations, default=8)
     pose = _camera_pose(camera_pose)

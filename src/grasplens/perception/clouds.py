@@ -66,6 +66,11 @@ def as_points(points: object, name: str = "points", *, min_points: int = 1) -> n
 def _drop_non_finite(points: np.ndarray, path: Path) -> np.ndarray:
     keep = np.isfinite(points).all(axis=1)
     n_bad = int(points.shape[0] - keep.sum())
+    if n_bad and not keep.any():  # one error line, not a warning about dropping them all too
+        raise PerceptionError(
+            f"cloud '{path}' has no points with finite coordinates (all {n_bad} are NaN or "
+            "inf); expected at least one"
+        )
     if n_bad:
         warnings.warn(
             f"cloud '{path}': dropped {n_bad} of {points.shape[0]} points with NaN or inf "

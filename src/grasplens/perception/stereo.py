@@ -171,7 +171,8 @@ def read_stereo_pair(
     """Two images of one size: ((h, w, 3) uint8, (h, w, 3) uint8), BGR as OpenCV reads them."""
     images = []
     for path in (left_path, right_path):
-        image = cv2.imread(str(path), cv2.IMREAD_COLOR)
+        # Checked first: OpenCV prints its own warning for a missing file.
+        image = cv2.imread(str(path), cv2.IMREAD_COLOR) if Path(path).is_file() else None
         if image is None:
             raise PerceptionError(
                 f"stereo image {str(path)!r} does not exist or is not an image; expected a PNG "
