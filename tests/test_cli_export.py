@@ -135,7 +135,7 @@ def test_objects_whose_names_differ_in_punctuation_get_one_file_each(capsys, tmp
 
 
 def database_name(name: str) -> str:
-    from grasplens.database.acronym import export_file_name
+    from grasplens.database.acronym_export import export_file_name
 
     return export_file_name(name, "free_float")
 

@@ -16,11 +16,10 @@ from grasplens.database.acronym import (
     OBJECT_IN_GRIPPER,
     TRANSFORMS,
     GrasplensExtra,
-    export_acronym,
-    export_file_name,
     read_acronym,
     write_acronym,
 )
+from grasplens.database.acronym_export import export_acronym, export_file_name
 from grasplens.errors import DatabaseError
 from grasplens.geometry.se3 import (
     matrix_to_quat,
@@ -347,3 +346,63 @@ def test_export_into_a_file_says_it_is_a_file(database, tmp_path):
     blocker.write_text("")
     with pytest.raises(DatabaseError, match=r"export folder '.*file' is a file; expected a folder"):
         export_acronym(database, "table:0", blocker)
+
+
+@pytest.mark.parametrize(
+    ("context", "part"),
+    [("free_float", "free_float"), ("table:0", "table-0"), ("bin:12", "bin-12"),
+     ("shelf:1", "shelf-1"), ("beside_box", "beside_box"), ("table-0", "table%2D0"),
+     ("a b", "a%20b"), ("a%2Db", "a%252Db"), ("tête", "t%C3%AAte")],
+)  # fmt: skip
+def test_export_file_names_keep_built_in_contexts_readable_and_encode_the_rest(context, part):
+    name = export_file_name("mug", context)
+    assert name == f"mug_{part}.h5"
+    assert unquote(name.removeprefix("mug_").removesuffix(".h5").replace("-", ":")) == context
+
+
+def test_export_file_names_are_distinct_for_distinct_contexts():
+    contexts = ["table:0", "table-0", "table%2D0", "table%3A0", "table_0", "table 0", "table.0"]
+    assert len({export_file_name("mug", c) for c in contexts}) == len(contexts)
+
+
+def test_a_built_in_context_and_a_context_file_of_its_spelling_export_side_by_side(
+    tmp_path, config, make_row
+):
+    out = tmp_path / "db"
+    open_run(out, {**config, "contexts": ["table:0", "table-0"]})
+    write_batch(out, [make_row(i, context="table:0") for i in range(4)])
+    write_batch(out, [make_row(i, context="table-0") for i in range(4, 7)])
+    (built_in,) = export_acronym(out, "table:0", tmp_path / "acronym")
+    (from_file,) = export_acronym(out, "table-0", tmp_path / "acronym")
+    assert (built_in.name, from_file.name) == ("mug_table-0.h5", "mug_table%2D0.h5")
+    for path, context, ids in ((built_in, "table:0", [0, 1, 2, 3]),
+                               (from_file, "table-0", [4, 5, 6])):  # fmt: skip
+        extra = read_acronym(path).grasplens
+        assert extra is not None and extra.context == context
+        assert extra.hypothesis_id.tolist() == ids
+
+
+def test_an_export_that_would_replace_another_context_s_file_is_refused(tmp_path, config, make_row):
+    # '_' joins object and context and may be in either: both files are x_free_float.h5.
+    out = tmp_path / "db"
+    open_run(out, {**config, "contexts": ["free_float", "float"]})
+    write_batch(out, [make_row(i, context="free_float", object="x") for i in range(3)])
+    write_batch(out, [make_row(i, context="float", object="x_free") for i in range(3, 5)])
+    (path,) = export_acronym(out, "free_float", tmp_path / "acronym")
+    before = path.read_bytes()
+    with pytest.raises(DatabaseError) as info:
+        export_acronym(out, "float", tmp_path / "acronym")
+    assert str(info.value) == (
+        f"cannot export object 'x_free' of context 'float' to {str(path)!r}: that file holds an "
+        "export of context 'free_float', which it would replace; export to another --out folder"
+    )
+    assert path.read_bytes() == before
+    assert [p.name for p in (tmp_path / "acronym").iterdir()] == ["x_free_float.h5"]
+    (again,) = export_acronym(out, "free_float", tmp_path / "acronym")  # its own file: replaced
+    assert again == path
+
+
+def test_an_export_file_name_taken_by_a_folder_is_refused_before_writing(database, tmp_path):
+    (tmp_path / "acronym" / "mug_table-0.h5").mkdir(parents=True)
+    with pytest.raises(DatabaseError, match=r"mug_table-0.h5': it is a folder; expected a file"):
+        export_acronym(database, "table:0", tmp_path / "acronym")

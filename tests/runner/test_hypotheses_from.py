@@ -17,7 +17,8 @@ from numpy.testing import assert_allclose
 from grasplens.analysis import transfer_tables
 from grasplens.cli import main
 from grasplens.database import read
-from grasplens.database.acronym import export_acronym, read_acronym
+from grasplens.database.acronym import read_acronym
+from grasplens.database.acronym_export import export_acronym
 from grasplens.errors import ConfigError
 from grasplens.geometry.se3 import SE3, quat_to_matrix
 from grasplens.report.simulation import write_simulation_report

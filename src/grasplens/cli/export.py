@@ -1,7 +1,7 @@
 """``grasplens export``: a grasp database's trials of one context in another tool's file format.
 
 Today the one format is ACRONYM's HDF5 grasp files (one per object), written by
-:func:`grasplens.database.acronym.export_acronym`; this module only parses the options and
+:func:`grasplens.database.acronym_export.export_acronym`; this module only parses the options and
 prints the files written.
 """
 
@@ -67,7 +67,7 @@ def export(out: Path, fmt: str, context: str, directory: Path, collisions: str,
       grasplens export mug-db --format acronym --context table:0 --out acronym/
       grasplens export mug-db --context free_float --out acronym/ --collisions exclude
     """
-    from grasplens.database.acronym import export_acronym
+    from grasplens.database.acronym_export import export_acronym
 
     with Progress("export", enabled=progress, unit="files") as bar:
         paths = export_acronym(out, context, directory, collisions=collisions,  # type: ignore[arg-type]
