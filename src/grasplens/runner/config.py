@@ -2,7 +2,10 @@
 
 Only what changes results belongs here (objects, gripper and its parameters, preshapes,
 contexts, number of hypotheses, seed, physics settings); how the run is executed (workers,
-backend, progress bar) does not, so a run may resume with a different number of workers.
+backend, progress bar) does not, so a run may resume with a different number of workers. A
+neighbourhood run's parents and noise are a :class:`~grasplens.runner.neighbourhood.Neighbourhood`
+(imported here too); the checks of a stored configuration's keys and types are in
+:mod:`grasplens.runner.stored_config`.
 """
 
 from __future__ import annotations
@@ -22,6 +25,13 @@ from grasplens.geometry.se3 import SE3
 from grasplens.grippers import Gripper, get_gripper
 from grasplens.objects.loading import MAX_FACES
 from grasplens.objects.mass import check_density, check_mass
+from grasplens.runner.neighbourhood import (
+    MAX_NEIGHBOURS,
+    MAX_ROTATION,
+    MAX_TRANSLATION,
+    Neighbourhood,
+)
+from grasplens.runner.stored_config import check_config_dict
 from grasplens.sim.context_files import resolve_context
 from grasplens.sim.contexts import (
     CONTEXT_KINDS,
@@ -31,13 +41,13 @@ from grasplens.sim.contexts import (
     is_context_file,
 )
 from grasplens.sim.given import GivenPoses, GivenSampler, read_given_poses, tcp_offset_pose
+from grasplens.sim.sampler import SAMPLER_VERSION, Sampler, SurfaceSampler
+from grasplens.sim.scene import SimOptions
+from grasplens.sim.trial import TRIAL_VERSION
 
 if TYPE_CHECKING:
     from grasplens.objects.model import ObjectModel
     from grasplens.runner.plan import RunPlan
-from grasplens.sim.sampler import SAMPLER_VERSION, NeighbourhoodSampler, Sampler, SurfaceSampler
-from grasplens.sim.scene import SimOptions
-from grasplens.sim.trial import TRIAL_VERSION
 
 __all__ = [
     "MAX_HYPOTHESES",
@@ -51,12 +61,6 @@ __all__ = [
     "load_run_objects",
 ]
 
-#: The most neighbours per parent of a neighbourhood run, and the largest noise of a neighbour's
-#: pose (standard deviation per axis): 10 cm and pi rad, beyond which a "neighbour" is another
-#: grasp altogether.
-MAX_NEIGHBOURS = 10_000
-MAX_TRANSLATION = 0.1  # m
-MAX_ROTATION = float(np.pi)  # rad
 #: The largest seed: seeds are stored as int64 and key NumPy's Philox generator.
 MAX_SEED = 2**63 - 1
 #: The most hypotheses per object, context and preshape in one run (ids are stored as int64;
@@ -77,42 +81,6 @@ SAMPLERS: dict[str, Callable[[SE3], Sampler]] = {
     "surface": lambda pose_world_obj: SurfaceSampler(),
     "top_down": _top_down,
 }
-
-
-@dataclass(frozen=True)
-class Neighbourhood:
-    """Which hypotheses to perturb, how many times and how much (SI units: m, rad).
-
-    See :class:`grasplens.sim.sampler.NeighbourhoodSampler`.
-    """
-
-    parents: tuple[int, ...]
-    k: int = 10
-    translation: float = 0.005
-    rotation: float = 0.05
-
-    def __post_init__(self) -> None:
-        if not self.parents:
-            raise ConfigError("a neighbourhood run needs at least one parent hypothesis id")
-        if any(int(p) != p or p < 0 for p in self.parents):
-            raise ConfigError(f"parent ids {list(self.parents)}; expected non-negative integers")
-        if len(set(self.parents)) != len(self.parents):
-            raise ConfigError(f"parent ids {list(self.parents)} repeat an id; give each once")
-        if int(self.k) != self.k or not 1 <= self.k <= MAX_NEIGHBOURS:
-            raise ConfigError(
-                f"k={self.k!r} neighbours; expected an integer from 1 to {MAX_NEIGHBOURS:,}"
-            )
-        for name, high, unit in (("translation", MAX_TRANSLATION, "m"),
-                                 ("rotation", MAX_ROTATION, "rad")):  # fmt: skip
-            value = getattr(self, name)
-            if not (is_finite_number(value) and 0 <= value <= high):
-                raise ConfigError(
-                    f"{name} noise {value!r} {unit}; expected a standard deviation from 0 to "
-                    f"{high:.4g} {unit} (a neighbour further away is another grasp)"
-                )
-
-    def sampler(self) -> NeighbourhoodSampler:
-        return NeighbourhoodSampler(k=self.k, translation=self.translation, rotation=self.rotation)
 
 
 @dataclass(frozen=True)
@@ -361,7 +329,7 @@ class RunConfig:
         ConfigError
             A key is missing or holds a value of the wrong type (the message names the key).
         """
-        _check_config_dict(d)
+        check_config_dict(d)
         d = dict(d)
         d.pop("sampler_version", None)  # checked by the resume comparison, not fields
         d.pop("trial_version", None)
@@ -439,73 +407,6 @@ def _check_count(name: str, value: Any, low: int, high: int) -> None:
         raise ConfigError(f"{name}={value!r}; expected an integer from {low} to {high:,}")
     if not low <= value <= high:
         raise ConfigError(f"{name}={value:,} is outside {low} .. {high:,}; expected a value in it")
-
-
-def _kind(value: Any) -> str:
-    return "a list" if isinstance(value, list) else type(value).__name__
-
-
-_NUMBER = (int, float)
-# The type of every key a run.json configuration holds (a tuple: any of them; None: may be null).
-_CONFIG_TYPES: dict[str, tuple] = {
-    "objects": (list,),
-    "contexts": (list,),
-    "hypotheses": (int,),
-    "seed": (int,),
-    "gripper": (str,),
-    "preshapes": (list,),
-    "gripper_params": (dict,),
-    "friction": _NUMBER,
-    "table_friction": _NUMBER,
-    "mass": (*_NUMBER, type(None)),
-    "density": _NUMBER,
-    "decomposition": (str,),
-    "sim": (dict,),
-    "neighbourhood": (dict, type(None)),
-    "sampler": (str,),
-}
-_OPTIONAL_TYPES: dict[str, tuple] = {"max_faces": (int,), "hypotheses_from": (str,),
-                                     "tcp_offset": (list,)}  # fmt: skip
-_ITEM_TYPES = {"objects": str, "contexts": str, "preshapes": str}
-
-
-def _check_config_dict(d: Any) -> None:
-    """Refuse a stored configuration whose keys or value types are not what to_dict writes."""
-    if not isinstance(d, dict):
-        raise ConfigError(f"run configuration is {_kind(d)}; expected an object of settings")
-    for key, types in _CONFIG_TYPES.items():
-        if key not in d:
-            raise ConfigError(f"run configuration has no {key!r}; expected every RunConfig key")
-        value = d[key]
-        if isinstance(value, bool) or not isinstance(value, types):
-            expected = " or ".join("null" if t is type(None) else t.__name__ for t in types)
-            raise ConfigError(
-                f"run configuration key {key!r} is {value!r} ({_kind(value)}); expected {expected}"
-            )
-        item = _ITEM_TYPES.get(key)
-        if item is not None and not all(isinstance(v, item) for v in value):
-            raise ConfigError(
-                f"run configuration key {key!r} is {value!r}; expected a list of names"
-            )
-    known = {f.name for f in dataclasses.fields(SimOptions)}
-    for key, value in d["sim"].items():
-        if key not in known:
-            raise ConfigError(
-                f"run configuration key 'sim.{key}' is unknown; expected {', '.join(sorted(known))}"
-            )
-        if isinstance(value, bool) or not isinstance(value, _NUMBER):
-            raise ConfigError(f"run configuration key 'sim.{key}' is {value!r}; expected a number")
-    for key, types in _OPTIONAL_TYPES.items():  # keys to_dict writes only when not default
-        if key in d and (isinstance(d[key], bool) or not isinstance(d[key], types)):
-            raise ConfigError(
-                f"run configuration key {key!r} is {d[key]!r}; expected {types[0].__name__}"
-            )
-    unknown = set(d) - set(_CONFIG_TYPES) - set(_OPTIONAL_TYPES)
-    unknown -= {"sampler_version", "trial_version", "physics"}
-    if unknown:
-        raise ConfigError(
-            f"run configuration has unknown keys {sorted(unknown)}; expected only RunConfig keys"
-        )
 
 
 def load_run_config(out: str | os.PathLike[str]) -> RunConfig:
