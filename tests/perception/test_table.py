@@ -108,3 +108,20 @@ def test_cluster_errors() -> None:
         object_cluster(flat, plane, radius=-1)
     with pytest.raises(PerceptionError, match=r"min_height is 0; expected a positive"):
         object_cluster(flat, plane, min_height=0)
+
+
+def test_a_dense_cloud_is_clustered_in_linear_memory_like_the_exact_graph(monkeypatch) -> None:
+    """Above EXACT_CLUSTER_POINTS each point links to its nearest few within the radius (a
+    million-point object has too many pairs): the object found is the same."""
+    import grasplens.perception.table as table_module
+
+    rng = np.random.default_rng(3)
+    obj, _ = box_points(rng, size=(0.1, 0.06, 0.08), center_xy=(0.0, 0.0), spacing=0.004)
+    second, _ = box_points(rng, size=(0.04, 0.04, 0.04), center_xy=(0.15, 0.1), spacing=0.004)
+    pts = np.vstack([table_points(rng, noise=0.0005), obj, second])
+    fit = find_table_plane(pts, rng=0, viewpoint=VIEWPOINT)
+    exact = object_cluster(pts, fit.plane, min_height=0.005, radius=0.01)
+    monkeypatch.setattr(table_module, "EXACT_CLUSTER_POINTS", 10)
+    near = object_cluster(pts, fit.plane, min_height=0.005, radius=0.01)
+    np.testing.assert_array_equal(near, exact)
+    assert len(exact) > 1000

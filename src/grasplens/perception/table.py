@@ -141,6 +141,23 @@ def find_table_plane(
     return TableFit(plane=Plane(normal=normal, offset=offset), inliers=inliers)
 
 
+#: Above this many points over the table, :func:`object_cluster` links each point to its
+#: :data:`CLUSTER_NEIGHBOURS` nearest within the radius instead of to every point within it
+#: (a 500,000-point object has billions of such pairs: the clusters of a cloud are the same,
+#: bar a bridge of single points, and memory stays linear).
+EXACT_CLUSTER_POINTS = 100_000
+CLUSTER_NEIGHBOURS = 32
+
+
+def _near_pairs(tree: cKDTree, radius: float) -> np.ndarray:
+    """(p, 2) int: each point of ``tree`` paired with its :data:`CLUSTER_NEIGHBOURS` nearest
+    others within ``radius``."""
+    distance, index = tree.query(tree.data, k=CLUSTER_NEIGHBOURS + 1, distance_upper_bound=radius)
+    rows = np.repeat(np.arange(tree.n), CLUSTER_NEIGHBOURS + 1).reshape(distance.shape)
+    keep = np.isfinite(distance) & (index != rows)
+    return np.column_stack([rows[keep], index[keep]])
+
+
 def object_cluster(
     points: np.ndarray,
     plane: Plane,
@@ -154,7 +171,9 @@ def object_cluster(
     points : (n, 3) float, metres, the cloud's frame.
     plane : the table (normal pointing up).
     min_height : metres; points at most this high above the plane count as table.
-    radius : metres; points closer than this are connected (about twice the point spacing).
+    radius : metres; points closer than this are connected (about twice the point spacing;
+        above :data:`EXACT_CLUSTER_POINTS` points, each to its :data:`CLUSTER_NEIGHBOURS`
+        nearest within it).
     max_height : metres; points higher than this are dropped first (None keeps all).
 
     Returns (m,) int indices into ``points``, ascending. Raises :class:`PerceptionError` when
@@ -174,8 +193,12 @@ def object_cluster(
             f"no point of the cloud ({pts.shape[0]} points) is more than {min_height} m above "
             f"the table (highest: {float(height.max()):.4f} m); expected an object on the table"
         )
-    pairs = cKDTree(pts[candidates]).query_pairs(radius, output_type="ndarray")
     m = candidates.size
+    tree = cKDTree(pts[candidates])
+    if m <= EXACT_CLUSTER_POINTS:
+        pairs = tree.query_pairs(radius, output_type="ndarray")
+    else:  # every pair within radius of a dense cloud would not fit in memory
+        pairs = _near_pairs(tree, radius)
     graph = coo_matrix((np.ones(len(pairs), dtype=np.int8), (pairs[:, 0], pairs[:, 1])), (m, m))
     _, labels = connected_components(graph, directed=False)
     largest = np.argmax(np.bincount(labels))
