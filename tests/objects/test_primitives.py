@@ -63,15 +63,15 @@ def test_mass_properties_without_trimesh_are_trimesh_s(spec, tmp_path, monkeypat
 
 
 def test_the_cached_mug_is_the_mug_trimesh_builds(tmp_path, monkeypatch):
-    from grasplens.objects import builtin
     from grasplens.objects.library import load_object
+    from grasplens.objects.mug import mug_arrays, mug_mesh
 
     monkeypatch.setenv("GRASPLENS_CACHE_DIR", str(tmp_path))
-    builtin._mug_arrays.cache_clear()
+    mug_arrays.cache_clear()
     built = load_object("mug")  # built by trimesh and stored
-    builtin._mug_arrays.cache_clear()
+    mug_arrays.cache_clear()
     cached = load_object("mug")  # read back from the cache
-    mesh = builtin.mug_mesh()
+    mesh = mug_mesh()
     mesh.apply_translation(-mesh.bounds.mean(axis=0))
     for obj in (built, cached):
         assert _same_bits(obj.surface.vertices, mesh.vertices)
