@@ -112,9 +112,7 @@ class SessionConfig:
             raise ConfigError("session objects=(); expected at least one built-in object spec")
         for name in ("exploratory", "session", "overall", "views", "m", "max_tries"):
             value = getattr(self, name)
-            low = 0 if name in ("session", "overall") else 1
-            if name == "exploratory":
-                low = 2
+            low = {"session": 0, "overall": 0, "exploratory": 2}.get(name, 1)
             if isinstance(value, bool) or not isinstance(value, int) or value < low:
                 raise ConfigError(
                     f"session {name}={value!r}; expected an integer >= {low}"
@@ -135,10 +133,9 @@ class SessionConfig:
         grasps = self.exploratory + 2 * self.session + self.overall * len(self.objects)
         if grasps > MAX_SAMPLES:  # the online LS-SVM keeps an n x n inverse, one row a grasp
             raise ConfigError(
-                f"session of {grasps:,} grasps ({self.exploratory} exploratory, 2 x "
-                f"{self.session} in the sessions, {self.overall} on each of {len(self.objects)} "
-                f"objects); expected at most {MAX_SAMPLES:,} (the LS-SVM's MAX_SAMPLES: it "
-                "keeps two n x n matrices, and a grasp takes about a second): fewer trials or "
+                f"session of {grasps:,} grasps ({self.exploratory} exploratory, 2 x {self.session}"
+                f" in the sessions, {self.overall} on each of {len(self.objects)} objects); "
+                f"expected at most {MAX_SAMPLES:,} (the LS-SVM's MAX_SAMPLES): fewer trials or "
                 "objects"
             )
         if len(self.palm) != 2 or not all(np.isfinite(v) and v > 0 for v in self.palm):
