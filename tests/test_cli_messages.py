@@ -4,6 +4,7 @@ printed (no progress bar before it), and errors are spelled ``error: `` througho
 
 from __future__ import annotations
 
+import click
 import pytest
 
 from grasplens.cli import main
@@ -70,3 +71,25 @@ def test_a_configuration_error_prints_only_the_error_line(capsys, tmp_path, cont
 )
 def test_every_error_is_spelled_lower_case(capsys, argv):
     only_error_line(capsys, argv)
+
+
+def test_a_bar_left_by_an_error_before_its_first_update_prints_nothing(capsys):
+    from grasplens.cli.common import Progress
+
+    with pytest.raises(ValueError), Progress("work"):
+        raise ValueError("refused before any work")
+    assert capsys.readouterr().err == ""  # the error line will be all the user sees
+
+
+def test_an_old_option_spelling_gives_its_value_and_a_note(capsys):
+    from grasplens.cli.common import renamed
+
+    assert renamed("--k", "--neighbours", 5, 10, default=10) == 5
+    assert capsys.readouterr().err == "note: --k is now --neighbours\n"
+    notes: list[str] = []
+    assert renamed("--k", "--neighbours", None, 7, default=10, notes=notes) == 7
+    assert notes == []
+    assert renamed("--k", "--neighbours", 5, 10, default=10, notes=notes) == 5
+    assert notes == ["note: --k is now --neighbours"]
+    with pytest.raises(click.UsageError, match="--k and --neighbours are one option"):
+        renamed("--k", "--neighbours", 5, 7, default=10)

@@ -5,7 +5,11 @@ from __future__ import annotations
 import io
 import os
 import shlex
-from contextlib import redirect_stderr, redirect_stdout
+import sys
+import tempfile
+import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager, redirect_stderr, redirect_stdout
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -71,14 +75,51 @@ def run_case(case: Case, tmp: Path, db: Path | None = None) -> Outcome:
             path.write_text(expand(content, tmp, db))
     argv = [expand(a, tmp, db) for a in case.argv]
     out, err = io.StringIO(), io.StringIO()
-    with redirect_stdout(out), redirect_stderr(err):
+    # What a user's terminal would show: warnings printed as a fresh interpreter prints them
+    # (pytest would record them instead), and what C libraries write to file descriptor 2.
+    with _as_in_a_shell(err) as c_stderr, redirect_stdout(out), redirect_stderr(err):
         try:
             code = main(argv)
         except SystemExit as exc:  # a command must return, but count it as an exit
             code = exc.code if isinstance(exc.code, int) else 1
         except BaseException as exc:  # a traceback reaching the user
             return Outcome(-1, out.getvalue(), f"{type(exc).__name__}: {exc}")
-    return Outcome(code, out.getvalue(), err.getvalue())
+    return Outcome(code, out.getvalue(), err.getvalue() + c_stderr.read())
+
+
+class _Captured:
+    def __init__(self) -> None:
+        self.text = ""
+
+    def read(self) -> str:
+        return self.text
+
+
+@contextmanager
+def _as_in_a_shell(err: io.StringIO) -> Iterator[_Captured]:
+    """Python's default warning filters, warnings shown on (the redirected) ``sys.stderr``, and
+    file descriptor 2 captured into the returned object's text when the block ends."""
+    captured = _Captured()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile() as c_err, warnings.catch_warnings():
+        warnings.resetwarnings()
+        for category in (DeprecationWarning, PendingDeprecationWarning, ImportWarning,
+                         ResourceWarning):  # fmt: skip
+            warnings.simplefilter("ignore", category)
+
+        def show(message, category, filename, lineno, file=None, line=None):  # noqa: ANN001
+            sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
+
+        warnings.showwarning = show
+        sys.stderr.flush()
+        os.dup2(c_err.fileno(), 2)
+        try:
+            yield captured
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            c_err.seek(0)
+            captured.text = c_err.read().decode(errors="replace")
 
 
 def problems(case: Case, outcome: Outcome, tmp: Path, db: Path | None = None) -> list[str]:

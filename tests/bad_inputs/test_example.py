@@ -26,3 +26,21 @@ def test_a_database_case_is_refused_with_the_database_untouched(tmp_path, databa
     case = Case("db-unknown-source", ("transfer", "{db}", "--source", "nosuch"),
                 names=("nosuch",))  # fmt: skip
     assert_refused(case, tmp_path, database)
+
+
+def test_the_harness_sees_warnings_and_what_c_code_writes_to_stderr():
+    """A case is judged on what a terminal would show: a warning pytest would otherwise record,
+    and bytes written to file descriptor 2 (as OpenCV's own messages are), count as lines."""
+    import io
+    import os
+    import warnings
+    from contextlib import redirect_stderr
+
+    from tests.bad_inputs.catalogue import _as_in_a_shell
+
+    err = io.StringIO()
+    with _as_in_a_shell(err) as c_stderr, redirect_stderr(err):
+        warnings.warn("a warning line", UserWarning, stacklevel=1)
+        os.write(2, b"from C\n")
+    assert "a warning line" in err.getvalue()
+    assert c_stderr.read() == "from C\n"

@@ -42,6 +42,7 @@ __all__ = [
     "main",
     "one_line_warning",
     "progress_option",
+    "renamed",
     "shows_database_warnings",
 ]
 
@@ -169,7 +170,8 @@ def _json_default(value: Any) -> Any:
 
 class Progress:
     """A rich progress bar with a rate (``unit``/s) and ETA, on stderr; called as
-    ``bar(done, total)``. Leaving it with an error erases it, so only the error line remains.
+    ``bar(done, total)``; it is drawn from the first call on. Leaving it with an error erases
+    it, so only the error line remains.
     Not ``enabled`` (``--no-progress``), it does nothing and rich is not imported."""
 
     def __init__(self, description: str, enabled: bool = True, *, unit: str = "trials") -> None:
@@ -180,12 +182,10 @@ class Progress:
         self._progress: RichProgress | None = _rich_progress() if enabled else None
 
     def __enter__(self) -> Progress:
-        if self._progress is not None:
-            self._progress.__enter__()
-        return self
+        return self  # the bar starts at its first update: an error before it prints nothing
 
     def __exit__(self, *exc: Any) -> None:
-        if self._progress is None:
+        if self._progress is None or self._task is None:
             return
         if exc[0] is not None and not issubclass(exc[0], KeyboardInterrupt | click.Abort):
             # An error (e.g. a context the object has no pose for, found after the first
@@ -198,6 +198,7 @@ class Progress:
         if self._progress is None:
             return
         if self._task is None:
+            self._progress.__enter__()
             self._task = self._progress.add_task(self._description, total=total, rate="")
             self._start = time.perf_counter()
         elapsed = time.perf_counter() - self._start
@@ -233,6 +234,29 @@ def _rich_progress() -> RichProgress:
         # threads can fork its workers (see grasplens.runner.local.start_method).
         auto_refresh=False,
     )
+
+
+def renamed(
+    old: str,
+    new: str,
+    old_value: Any,
+    new_value: Any,
+    default: Any = None,
+    notes: list[str] | None = None,
+) -> Any:
+    """The value of an option given under its old spelling ``old`` (hidden, kept working) or
+    its new one ``new``; both at once is a usage error. The line that tells the new name goes
+    to ``notes`` when given (for the command to print once its checks passed, so a refused
+    command prints its error alone), else to stderr at once."""
+    if old_value is None:
+        return new_value
+    if new_value != default:
+        raise click.UsageError(f"{old} and {new} are one option; give {new} only")
+    if notes is None:
+        click.echo(f"note: {old} is now {new}", err=True)
+    else:
+        notes.append(f"note: {old} is now {new}")
+    return old_value
 
 
 def shows_database_warnings(func: F) -> F:

@@ -21,6 +21,7 @@ from grasplens.cli.common import (
     cli,
     echo_json,
     progress_option,
+    renamed,
     shows_database_warnings,
 )
 
@@ -298,7 +299,7 @@ def best(model_dir: Path, object_type: str | None, n_settings: int, old_n: int |
     from grasplens.learn.fnn_files import load_fnn
     from grasplens.learn.fnn_study import best_settings
 
-    n = _renamed("--n", "--n-settings", old_n, n_settings, default=10)
+    n = renamed("--n", "--n-settings", old_n, n_settings, default=10)
     code = None if object_type is None else object_type_code(object_type)
     model = load_fnn(model_dir)
     with Progress("ranking", enabled=progress, unit="settings") as bar:
@@ -307,14 +308,3 @@ def best(model_dir: Path, object_type: str | None, n_settings: int, old_n: int |
         echo_json(table.to_dict(orient="records"))
     else:
         click.echo(table.to_string(index=False, float_format=lambda v: f"{v:.4f}"))
-
-
-def _renamed(old: str, new: str, old_value: Any, new_value: Any, default: Any = None) -> Any:
-    """The value of an option given under its old spelling ``old`` (hidden, kept working) or
-    its new one; a note on stderr says the new name."""
-    if old_value is None:
-        return new_value
-    if new_value != default:
-        raise click.UsageError(f"{old} and {new} are one option; give {new} only")
-    click.echo(f"note: {old} is now {new}", err=True)
-    return old_value

@@ -10,12 +10,12 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import click
 
 from grasplens._files import write_atomic
-from grasplens.cli.common import Progress, cli, echo_json, progress_option
+from grasplens.cli.common import Progress, cli, echo_json, progress_option, renamed
 
 if TYPE_CHECKING:  # imported where used: `grasplens --help` stays light
     import numpy as np
@@ -46,17 +46,6 @@ def _floats(text: str | None, count: int, option: str) -> list[float] | None:
             f"{text!r} is not {count} finite numbers separated by commas", param_hint=option
         )
     return values
-
-
-def _renamed(old: str, new: str, old_value: Any, new_value: Any, default: Any = None) -> Any:
-    """The value of an option given under its old spelling ``old`` (hidden, kept working) or
-    its new one; a note on stderr says the new name."""
-    if old_value is None:
-        return new_value
-    if new_value != default:
-        raise click.UsageError(f"{old} and {new} are one option; give {new} only")
-    click.echo(f"note: {old} is now {new}", err=True)
-    return old_value
 
 
 def _camera_pose(text: str | None) -> SE3 | None:
@@ -227,8 +216,8 @@ def plan(cloud: Path | None, task: str, depth: Path | None, intrinsics: Path | N
     if max_span is not None and not max_span < float("inf"):  # NaN passes FloatRange
         raise click.BadParameter(f"{max_span!r} is not a finite span in metres",
                                  param_hint="--max-span")  # fmt: skip
-    n = _renamed("--n", "--n-candidates", old_n, n_candidates, default=10)
-    m = _renamed("--m", "--n-orientations", old_m, n_orientations, default=8)
+    n = renamed("--n", "--n-candidates", old_n, n_candidates, default=10)
+    m = renamed("--m", "--n-orientations", old_m, n_orientations, default=8)
     pose = _camera_pose(camera_pose)
     vp = _floats(viewpoint, 3, "--viewpoint")
     lssvm = _read_lssvm(lssvm_path)  # a bad model file is refused before the cloud is read

@@ -20,6 +20,7 @@ from grasplens.cli.common import (
     contexts_option,
     echo_json,
     progress_option,
+    renamed,
     shows_database_warnings,
 )
 
@@ -343,20 +344,6 @@ def _check_stored(db: Path, parents: tuple[int, ...], text: str) -> None:
     )
 
 
-def _renamed(
-    old: str, new: str, old_value: Any, new_value: Any, notes: list[str], default: Any = None
-) -> Any:
-    """The value of an option given under its old spelling ``old`` (hidden, kept working) or
-    its new one; ``notes`` gets the line that tells the new name (printed once the command's
-    checks passed, so that a refused command prints its error alone)."""
-    if old_value is None:
-        return new_value
-    if new_value != default:
-        raise click.UsageError(f"{old} and {new} are one option; give {new} only")
-    notes.append(f"note: {old} is now {new}")
-    return old_value
-
-
 def _print_table(frame: Any, empty: str) -> None:
     """A table as text, numbers with three decimals, undefined values as UNDEFINED; ``empty``
     says why there are no rows."""
@@ -451,8 +438,8 @@ def robustness(db: Path, ids: str | None, successes: int | None, in_context: str
     from grasplens.runner.config import load_run_config
 
     notes: list[str] = []
-    in_context = _renamed("--in", "--context", old_in, in_context, notes)
-    k = _renamed("--k", "--neighbours", old_k, neighbours, notes, default=10)
+    in_context = renamed("--in", "--context", old_in, in_context, notes=notes)
+    k = renamed("--k", "--neighbours", old_k, neighbours, default=10, notes=notes)
     if nb_out.resolve() == db.resolve():
         raise click.BadParameter(
             f"{str(nb_out)!r} is OUT itself; expected a folder of its own for the neighbours",
