@@ -1,6 +1,7 @@
 """Suite-wide setup: fixed property-test examples, the convex-decomposition cache kept out of
-the user's home folder, and the ``needs_gl`` mark (skipped, with the reason, where MuJoCo cannot
-make an offscreen OpenGL context).
+the user's home folder, the ``needs_gl`` mark (skipped, with the reason, where MuJoCo cannot
+make an offscreen OpenGL context) and the ``torch`` fixture (skipped, saying how to install it,
+where PyTorch is not: ``make setup`` leaves the extras out, ``make setup-all`` adds them).
 
 Property tests draw the same examples on every run (CI included) and have no per-example time
 limit, so a slow or busy machine cannot fail them. ``HYPOTHESIS_PROFILE=explore`` draws new
@@ -30,6 +31,14 @@ def _private_cache(tmp_path_factory):
     mp.setenv("GRASPLENS_CACHE_DIR", str(tmp_path_factory.mktemp("convex-cache")))
     yield
     mp.undo()
+
+
+@pytest.fixture(scope="session")
+def torch():
+    """PyTorch, for the tests of the neural-network predictor; they skip without it."""
+    return pytest.importorskip(
+        "torch", reason="needs PyTorch (the nn extra): make setup-all, or pip install -e '.[nn]'"
+    )
 
 
 @functools.cache

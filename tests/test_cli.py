@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import subprocess
 import sys
@@ -258,18 +259,23 @@ def test_demo_writes_a_report_of_both_objects_and_three_contexts(capsys, tmp_pat
     assert set(soft["object"]) == {"triangle", "star", "blob", "zigzag"}
     assert "ROC curves" in html and "Confusion matrix" in html
     assert html.count("this implies the query grasp") >= 2
-    # Seed 003's experiment: the sweep, the three models' table and the paper's figures.
+    # The success predictor's experiment: the sweep, the three models' table and the paper's
+    # figures; without torch (make setup), a section that says how to install it.
     from grasplens.database.sweep import read_sweep
 
-    sweep = read_sweep(tmp_path / "sweep")
-    assert len(sweep) == 240 and set(sweep["object_type"]) == {0, 1, 2, 3}
     assert "Success from operating parameters: Neural-network success prediction" in html
-    assert "Gradient boosting" in html and "89.2" in html
+    if importlib.util.find_spec("torch") is None:
+        assert "Not run: " in html and "grasplens[nn]" in html
+    else:
+        sweep = read_sweep(tmp_path / "sweep")
+        assert len(sweep) == 240 and set(sweep["object_type"]) == {0, 1, 2, 3}
+        assert "Gradient boosting" in html and "89.2" in html
     # Seed 002's experiment: a plan on a rendered partial cloud, executed, and a short session.
     assert "Power grasp plan (explore)" in html and "The planned grasp, executed" in html
     assert "Learning session: Power grasp on incomplete point clouds" in html
     assert "5 exploratory grasps, 1 per test session" in html
-    assert html.count("data:image/png;base64,") >= 4 + 2 + 2 + 6 + 2
+    network_figures = 6 if importlib.util.find_spec("torch") else 0
+    assert html.count("data:image/png;base64,") >= 4 + 2 + 2 + network_figures + 2
 
 
 # -------------------------------------------------------------------------------------- transfer
@@ -296,7 +302,7 @@ def test_transfer_prints_tables_2_3_4_and_json_holds_the_same_mcc(capsys, two_co
     data = json.loads(js)
     (cell,) = data["mcc"]["cells"]
     if expected.mcc != expected.mcc:  # undefined
-        assert cell["value"] is None and " -" in out
+        assert cell["value"] is None and " n/a" in out
     else:
         assert cell["value"] == pytest.approx(expected.mcc)
         assert f"{expected.mcc:.2f}" in out

@@ -38,7 +38,7 @@ def run_error(capsys, argv: list[str]) -> str:
 
 
 @pytest.fixture(scope="module")
-def data_csv(tmp_path_factory) -> Path:
+def data_csv(tmp_path_factory, torch) -> Path:
     path = tmp_path_factory.mktemp("fnn") / "trials.csv"
     synthetic_fnn_table(400, seed=7).to_csv(path, index=False)
     return path

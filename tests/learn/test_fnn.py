@@ -12,7 +12,6 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-import torch
 from numpy.testing import assert_array_equal
 from sklearn.base import clone
 from sklearn.metrics import roc_auc_score
@@ -21,6 +20,10 @@ from grasplens.errors import LearnError
 from grasplens.learn.fnn import FNNClassifier
 from grasplens.learn.fnn_data import FNN_FEATURES, split_fnn_table, synthetic_fnn_table
 from grasplens.learn.fnn_files import MODEL_JSON, MODEL_PT, load_fnn, save_fnn
+
+torch = pytest.importorskip(
+    "torch", reason="needs PyTorch (the nn extra): make setup-all, or pip install -e '.[nn]'"
+)
 
 EPOCHS = 25
 

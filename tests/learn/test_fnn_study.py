@@ -32,7 +32,7 @@ def table() -> pd.DataFrame:
 
 
 @pytest.fixture(scope="module")
-def study(table) -> FnnStudy:
+def study(table, torch) -> FnnStudy:
     return run_study(table, seed=0, epochs=30)
 
 

@@ -346,7 +346,7 @@ def test_section_refuses_test_rows_without_probabilities(data: FnnReportData) ->
 
 
 @pytest.fixture(scope="module")
-def study():
+def study(torch):
     from grasplens.learn.fnn_data import synthetic_fnn_table
     from grasplens.learn.fnn_study import run_study
 
