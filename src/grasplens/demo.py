@@ -141,10 +141,10 @@ def _power_grasp_sections(
     from grasplens.planning.arm import build_arm
     from grasplens.planning.execution import execute_grasp, plan_power_grasp
     from grasplens.planning.session import SessionConfig, run_session, standing_context
-    from grasplens.report import Section, paragraph_html
+    from grasplens.report import Section, image_html, paragraph_html
     from grasplens.report.papers import PAPERS
     from grasplens.report.planning import planning_sections
-    from grasplens.report.power_grasp import power_grasp_sections
+    from grasplens.report.power_grasp import executed_grasp_picture, power_grasp_sections
     from grasplens.sim.scene import build_scene
 
     obj, context, _ = standing_context(PLAN_OBJECT)
@@ -165,16 +165,19 @@ def _power_grasp_sections(
             n_region = next(r.n_points for r in plan.regions if r.id == region)
             done = execute_grasp(scene, pose.pose_world_tcp, n_region)
             verdict = "held it through the lift" if done.lifted else f"ended in {done.outcome}"
-            sections.append(Section(
-                "The planned grasp, executed",
-                paragraph_html(
-                    f"The chosen grasp on {PLAN_OBJECT}, executed with the three-finger hand's "
-                    f"power preshape (ccyl) from a {pose.gap * 100:.0f} cm palm gap, "
-                    f"{verdict}; the fingers deviated {done.deviation:.3f} rad from their "
-                    f"commanded closing (the paper's measure: {done.measure:.2e} rad per region "
-                    "point)."
-                ),
-            ))  # fmt: skip
+            body = paragraph_html(
+                f"The chosen grasp on {PLAN_OBJECT}, executed with the three-finger hand's "
+                f"power preshape (ccyl) from a {pose.gap * 100:.0f} cm palm gap, "
+                f"{verdict}; the fingers deviated {done.deviation:.3f} rad from their "
+                f"commanded closing (the paper's measure: {done.measure:.2e} rad per region "
+                "point)."
+            )
+            png = executed_grasp_picture(PLAN_OBJECT, pose.pose_world_tcp, chosen.normal)
+            if png is not None:  # None without OpenGL: the sentence stands alone
+                body += image_html(png, "the planned grasp, executed",
+                                   f"The hand closed on {PLAN_OBJECT} at the planned pose, "
+                                   "seen from the side.")  # fmt: skip
+            sections.append(Section("The planned grasp, executed", body))
     bar = progress_factory("demo grasp session", "grasps") if progress_factory else nullcontext()
     with bar as callback:
         session = run_session(SessionConfig.scaled(trials, seed=seed), progress=callback)

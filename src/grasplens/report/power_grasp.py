@@ -23,10 +23,12 @@ from grasplens.report.html import Section, image_html, paragraph_html, table_htm
 from grasplens.report.papers import PAPERS
 
 if TYPE_CHECKING:
+    from grasplens.geometry.se3 import SE3
     from grasplens.planning.session import GraspRecord, SessionResult
 
 __all__ = [
     "curve_figure",
+    "executed_grasp_picture",
     "grasp_picture",
     "power_grasp_sections",
     "rates_table",
@@ -139,22 +141,33 @@ def grasp_picture(session: SessionResult, record: GraspRecord | None = None) -> 
     from the side, far enough back that both fill the frame. None when no grasp was executed or
     no OpenGL context can be made (set ``MUJOCO_GL=egl`` on a machine without a display)."""
     from grasplens.geometry.se3 import SE3
+
+    record = record or _pictured(session)
+    if record is None:
+        return None
+    x, y, z = record.tcp_pos
+    w, i, j, k = record.tcp_quat
+    return executed_grasp_picture(record.obj, SE3(pos=(x, y, z), quat=(w, i, j, k)),
+                                  np.asarray(record.normal, dtype=float))  # fmt: skip
+
+
+def executed_grasp_picture(
+    spec: str, pose_world_tcp: SE3, normal_world: np.ndarray
+) -> bytes | None:
+    """PNG of the three-finger hand in its power preshape closed on the built-in object ``spec``
+    standing on the table, at ``pose_world_tcp`` (world frame, metres), seen across
+    ``normal_world`` ((3,) the palm's approach normal); None without OpenGL. What
+    :func:`grasp_picture` draws, for a grasp of a plan rather than of a session."""
     from grasplens.grippers import SDH2
     from grasplens.planning.execution import POWER_PRESHAPE
     from grasplens.planning.session import standing_context
     from grasplens.sim.scene import build_scene
     from grasplens.sim.trial import close_grasp
 
-    record = record or _pictured(session)
-    if record is None:
-        return None
-    obj, context, _ = standing_context(record.obj)
+    obj, context, _ = standing_context(spec)
     scene = build_scene(obj, SDH2, context)
-    x, y, z = record.tcp_pos
-    w, i, j, k = record.tcp_quat
-    pose_world_tcp = SE3(pos=(x, y, z), quat=(w, i, j, k))
     close_grasp(scene, scene.pose_world_obj.inverse() @ pose_world_tcp, POWER_PRESHAPE)
-    rgb = _render_grasp(scene, np.asarray(record.normal, dtype=float))
+    rgb = _render_grasp(scene, np.asarray(normal_world, dtype=float))
     if rgb is None:
         return None
     fig = Figure(figsize=(_PICTURE_SIZE[0] / 100, _PICTURE_SIZE[1] / 100))
