@@ -459,3 +459,21 @@ def test_json_output_writes_numpy_values_as_numbers_and_names_a_type_it_cannot_w
     assert json.loads(capsys.readouterr().out) == {"n": 3, "q": 0.5, "xyz": [1.0, 2.0]}
     with pytest.raises(TypeError, match="not JSON serialisable: set"):
         echo_json({"ids": {1, 2}})
+
+
+def test_simulate_json_says_what_the_run_did_and_a_resume_that_nothing_was_left(capsys, tmp_path):
+    from grasplens.database import read
+
+    argv = ["simulate", "box", "--context", "table:0", "--hypotheses", "12", "--workers", "1",
+            "--no-progress", "--json", "--out", str(tmp_path / "db")]  # fmt: skip
+    code, out, err = run(capsys, argv)
+    assert code == 0, err
+    first = json.loads(out)
+    trials = read(tmp_path / "db")
+    assert first["planned"] == first["simulated"] == len(trials) == 12
+    assert first["already_stored"] == 0
+    assert first["outcomes"] == trials["outcome"].value_counts().to_dict()
+    code, out, err = run(capsys, argv)
+    assert code == 0, err
+    again = json.loads(out)
+    assert (again["planned"], again["simulated"], again["already_stored"]) == (0, 0, 12)

@@ -209,6 +209,9 @@ def print_stats(stats: Any, out: Path) -> None:
 )
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), required=True,
               help="Database folder (created; rerunning the same command resumes).")  # fmt: skip
+@click.option("--json", "as_json", is_flag=True,
+              help="Print what the run did as JSON on stdout (trials planned, simulated, "
+              "already stored, outcome counts, seconds, database).")  # fmt: skip
 @click.pass_context
 def simulate(ctx: click.Context, objects: tuple[str, ...], gripper: str,
              preshapes: tuple[str, ...], contexts: tuple[str, ...], hypotheses: int, seed: int,
@@ -217,7 +220,7 @@ def simulate(ctx: click.Context, objects: tuple[str, ...], gripper: str,
              decomposition: str, sampler: str, backend: str, address: str | None,
              nworld: int | None, device: str | None, progress: bool,
              hypotheses_from: Path | None, tcp_offset: tuple[float, ...] | None,
-             out: Path) -> None:  # fmt: skip
+             out: Path, as_json: bool) -> None:  # fmt: skip
     """Simulate grasp hypotheses around OBJECT(s) in one or more contexts into a database.
 
     Hypothesis i is the same pose in every context (drawn from seed and i, or the pose with id
@@ -240,6 +243,7 @@ def simulate(ctx: click.Context, objects: tuple[str, ...], gripper: str,
           --device cuda:0 --out mug-gpu
       grasplens simulate mug.obj --hypotheses-from grasps.h5 --tcp-offset 0,0,0.1034 \\
           --context free_float --context table:0 --out mug-given
+      grasplens simulate box --context table:0 --hypotheses 100 --out box-db --json
     """
     from click.core import ParameterSource
 
@@ -262,6 +266,10 @@ def simulate(ctx: click.Context, objects: tuple[str, ...], gripper: str,
         stats = run_simulation(config, out, workers=workers, backend=backend, address=address,
                                progress=bar, execute_tasks=engine)  # fmt: skip
     print_stats(stats, out)
+    if as_json:
+        echo_json({"out": str(out), "planned": stats.planned, "simulated": stats.done,
+                   "already_stored": stats.skipped, "outcomes": dict(stats.outcomes),
+                   "seconds": round(stats.wall_time, 3)})  # fmt: skip
 
 
 def warp_backend(backend: str, address: str | None, nworld: int | None, device: str | None) -> Any:
