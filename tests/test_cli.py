@@ -17,17 +17,11 @@ from grasplens.cli import main
 from grasplens.demo import DEMO_OBJECTS
 from grasplens.objects import load_object
 from grasplens.sim.sampler import SurfaceSampler
+from tests.cli_run import run
 
 N_HYP = 20
 SIMULATE = ["simulate", "box", "--context", "free_float", "--hypotheses", str(N_HYP), "--seed",
             "0", "--workers", "1", "--no-progress"]  # fmt: skip
-
-
-def run(capsys, argv: list[str]) -> tuple[int, str, str]:
-    capsys.readouterr()  # drop anything printed before
-    code = main(argv)
-    captured = capsys.readouterr()
-    return code, captured.out, captured.err
 
 
 def run_error(capsys, argv: list[str]) -> str:

@@ -12,13 +12,7 @@ import pytest
 from grasplens.analysis.tables import TRANSFER_LONG_COLUMNS
 from grasplens.cli import main
 from grasplens.database import read
-
-
-def run(capsys, argv: list[str]) -> tuple[int, str, str]:
-    capsys.readouterr()
-    code = main(argv)
-    captured = capsys.readouterr()
-    return code, captured.out, captured.err
+from tests.cli_run import run
 
 
 @pytest.fixture(scope="module")

@@ -9,10 +9,10 @@ from pathlib import Path
 
 import pytest
 
-from grasplens.cli import main
 from grasplens.database import open_run, write_batch
 from grasplens.database.layout import partition_dir
 from grasplens.runner import RunConfig
+from tests.cli_run import run
 
 PLAN = {
     "objects": ["mug"],
@@ -22,13 +22,6 @@ PLAN = {
     "hypotheses": 8,
     "hypothesis_ids": None,
 }
-
-
-def run(capsys, argv: list[str]) -> tuple[int, str, str]:
-    capsys.readouterr()
-    code = main(argv)
-    captured = capsys.readouterr()
-    return code, captured.out, captured.err
 
 
 def _database(out: Path, ids: range) -> Path:

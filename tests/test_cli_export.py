@@ -14,16 +14,10 @@ from grasplens import database
 from grasplens.cli import main
 from grasplens.database.acronym import read_acronym
 from grasplens.geometry.se3 import matrix_to_quat, quat_canonical
+from tests.cli_run import run
 
 SIMULATE = ["simulate", "sphere:0.02", "--context", "free_float", "--context", "table:0",
             "--hypotheses", "16", "--seed", "0", "--workers", "1", "--no-progress"]  # fmt: skip
-
-
-def run(capsys, argv: list[str]) -> tuple[int, str, str]:
-    capsys.readouterr()
-    code = main(argv)
-    captured = capsys.readouterr()
-    return code, captured.out, captured.err
 
 
 @pytest.fixture(scope="module")

@@ -18,15 +18,9 @@ from grasplens.cli.fnn import FIGURES_DIR, REPORT_HTML, SCORES_CSV, SCORES_JSON,
 from grasplens.errors import GraspLensWarning
 from grasplens.learn.fnn_data import OBJECT_TYPES, synthetic_fnn_table
 from grasplens.learn.fnn_files import MODEL_JSON, MODEL_PT, load_fnn
+from tests.cli_run import run
 
 SETTING = ["--x", "-1.0", "--y", "-0.9", "--force", "8", "--angle", "0.5"]
-
-
-def run(capsys, argv: list[str]) -> tuple[int, str, str]:
-    capsys.readouterr()
-    code = main(argv)
-    captured = capsys.readouterr()
-    return code, captured.out, captured.err
 
 
 def run_error(capsys, argv: list[str]) -> str:

@@ -7,16 +7,9 @@ from __future__ import annotations
 import click
 import pytest
 
-from grasplens.cli import main
 from grasplens.grippers import GRIPPERS
 from grasplens.objects.builtin import BUILTIN_OBJECTS, PLANAR_OBJECTS
-
-
-def run(capsys, argv: list[str]) -> tuple[int, str, str]:
-    capsys.readouterr()
-    code = main(argv)
-    captured = capsys.readouterr()
-    return code, captured.out, captured.err
+from tests.cli_run import run
 
 
 def only_error_line(capsys, argv: list[str]) -> str:

@@ -9,16 +9,9 @@ from pathlib import Path
 
 import pytest
 
-from grasplens.cli import main
 from grasplens.report import write_simulation_report
+from tests.cli_run import run
 from tests.report.conftest import make_database
-
-
-def run(capsys, argv: list[str]) -> tuple[int, str, str]:
-    capsys.readouterr()
-    code = main(argv)
-    captured = capsys.readouterr()
-    return code, captured.out, captured.err
 
 
 @pytest.fixture(scope="module")

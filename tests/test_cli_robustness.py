@@ -10,13 +10,7 @@ import pytest
 
 from grasplens._numbers import UNDEFINED
 from grasplens.cli import main
-
-
-def run(capsys, argv: list[str]) -> tuple[int, str, str]:
-    capsys.readouterr()
-    code = main(argv)
-    captured = capsys.readouterr()
-    return code, captured.out, captured.err
+from tests.cli_run import run
 
 
 @pytest.fixture(scope="module")

@@ -11,17 +11,10 @@ import pytest
 
 from grasplens._numbers import UNDEFINED
 from grasplens.analysis.transfer import PAPER_SHORT, PAPER_TITLE
-from grasplens.cli import main
 from grasplens.report.papers import PAPERS
 from tests.bad_inputs.catalogue import small_database
+from tests.cli_run import run
 from tests.report.conftest import make_database
-
-
-def run(capsys, argv: list[str]) -> tuple[int, str, str]:
-    capsys.readouterr()
-    code = main(argv)
-    captured = capsys.readouterr()
-    return code, captured.out, captured.err
 
 
 @pytest.fixture(scope="module")
