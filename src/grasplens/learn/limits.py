@@ -15,7 +15,9 @@ from __future__ import annotations
 
 import json
 import re
+import struct
 import zipfile
+import zlib
 from pathlib import Path
 from typing import Any
 
@@ -55,8 +57,22 @@ MAX_JSON_NESTING = 64
 #: a 10,000-trial plan-session's session.json: about 10^6).
 MAX_JSON_CONTAINERS = 4_000_000
 
-# A JSON string, escapes included (the unrolled form is linear, with no backtracking).
-_JSON_STRING = re.compile(rb'"[^"\\]*(?:\\.[^"\\]*)*"')
+# A JSON string, escapes included; one left open ends at the line's end (JSON strings hold no
+# raw newline) or the text's, so every quote starts a match and the scan stays linear (with a
+# closing quote required, each quote of '"\\"\\"\\"...' rescanned the rest: quadratic).
+_JSON_STRING = re.compile(rb'"[^"\\\n]*(?:\\[^\n][^"\\\n]*)*(?:"|\\?(?=\n)|\\?\Z)')
+#: Bytes of a JSON text scanned at a time by :func:`json_shape` (its arrays: ~20x this).
+_SCAN_BYTES = 4 * 1024**2
+#: Compression methods a model archive's members may use: what skops and torch.save write
+#: (zipfile inflates bzip2 and lzma members in one unbounded call).
+_METHODS = frozenset({zipfile.ZIP_STORED, zipfile.ZIP_DEFLATED})
+#: Bytes inflated at a time by :func:`_inflates_beyond`.
+_INFLATE_BYTES = 1024**2
+#: +1 for the bytes that open an array/object, -1 for those that close one, else 0.
+_BRACKET_STEP = np.zeros(256, dtype=np.int8)
+_BRACKET_STEP[[ord("["), ord("{")]] = 1
+_BRACKET_STEP[[ord("]"), ord("}")]] = -1
+_LOCAL_HEADER = struct.Struct("<4s22xHH")  # signature, ..., file name and extra field lengths
 
 
 def human_size(n: int, constant: str | None = None) -> str:
@@ -100,8 +116,11 @@ def check_zip_members(
     ``limits[name] = (limit, its constant's name)`` for a named member), or more than
     :data:`MAX_UNCOMPRESSED_BYTES` in all.
 
-    Only the archive's directory is read: the sizes it declares bound what :mod:`zipfile`
-    returns (a member that inflates beyond its declared size fails its CRC check).
+    The sizes are those the archive's directory declares; a member may lie (1.5 MB deflated
+    can declare 100 bytes and inflate to 1.5 GB, which ``archive.read`` would inflate whole
+    before cutting it to size), so each deflated member is then inflated here, a MiB at a
+    time, and refused once it outgrows its declared size. Members compressed otherwise than
+    stored or deflated, or encrypted, are refused.
     """
     limits = limits or {}
     members = archive.infolist()
@@ -119,6 +138,12 @@ def check_zip_members(
                 f"uncompressed, {info.compress_size:,} bytes in the archive; expected at "
                 f"most {human_size(limit, constant)}; not a file grasplens writes"
             )
+        if info.compress_type not in _METHODS or info.flag_bits & 0x1:
+            method = "encrypted" if info.flag_bits & 0x1 else f"method {info.compress_type}"
+            raise LearnError(
+                f"{what} '{path}': member '{info.filename}' is {method}; expected stored or "
+                "deflated members; not a file grasplens writes"
+            )
         total += info.file_size
     if total > MAX_UNCOMPRESSED_BYTES:
         raise LearnError(
@@ -127,20 +152,60 @@ def check_zip_members(
             f"{human_size(MAX_UNCOMPRESSED_BYTES, 'MAX_UNCOMPRESSED_BYTES')}; not a file grasplens "
             "writes"
         )
+    for info in members:
+        if info.compress_type == zipfile.ZIP_DEFLATED and _inflates_beyond(path, archive, info):
+            raise LearnError(
+                f"{what} '{path}': member '{info.filename}' declares {human_size(info.file_size)} "
+                f"uncompressed but inflates to more; not a file grasplens writes"
+            )
+
+
+def _inflates_beyond(path: Path, archive: zipfile.ZipFile, info: zipfile.ZipInfo) -> bool:
+    """Whether the deflated member ``info`` of ``archive`` inflates to more than its declared
+    ``file_size`` (inflated :data:`_INFLATE_BYTES` at a time, stopping there)."""
+    fp = archive.fp
+    assert fp is not None, f"the archive of '{path}' is open"
+    fp.seek(info.header_offset)
+    header = fp.read(_LOCAL_HEADER.size)
+    if len(header) != _LOCAL_HEADER.size or header[:4] != b"PK\x03\x04":
+        raise zipfile.BadZipFile(f"member '{info.filename}' has no local header")
+    name_length, extra_length = _LOCAL_HEADER.unpack(header)[1:]
+    fp.seek(info.header_offset + _LOCAL_HEADER.size + name_length + extra_length)
+    inflater = zlib.decompressobj(-zlib.MAX_WBITS)  # a zip member's raw deflate stream
+    left, inflated, pending = info.compress_size, 0, b""
+    try:
+        while not inflater.eof:
+            if not pending:
+                pending = fp.read(min(_INFLATE_BYTES, left)) if left > 0 else b""
+                left -= len(pending)
+                if not pending:
+                    break  # truncated: zipfile's read says so
+            inflated += len(inflater.decompress(pending, _INFLATE_BYTES))
+            pending = inflater.unconsumed_tail
+            if inflated > info.file_size:
+                return True
+    except zlib.error as exc:
+        raise zipfile.BadZipFile(f"member '{info.filename}' is not deflate data: {exc}") from exc
+    return False
 
 
 def json_shape(data: bytes) -> tuple[int, int]:
     """(deepest nesting, number of arrays and objects) of the JSON text ``data``, from a scan of
     its bytes (brackets inside strings do not count): what parsing it would build, known before
     parsing it."""
-    code = np.frombuffer(_JSON_STRING.sub(b'""', data), dtype=np.uint8)
-    opening = (code == ord("[")) | (code == ord("{"))
-    closing = (code == ord("]")) | (code == ord("}"))
-    where = np.flatnonzero(opening | closing)
-    if len(where) == 0:
-        return 0, 0
-    depth = np.cumsum(np.where(opening[where], 1, -1))
-    return int(depth.max()), int(np.count_nonzero(opening))
+    code = _JSON_STRING.sub(b'""', data)
+    deepest = depth = containers = 0
+    for start in range(0, len(code), _SCAN_BYTES):  # in slices: 64 MiB of "[]" took 1.7 GB whole
+        chunk = np.frombuffer(code, dtype=np.uint8, count=min(_SCAN_BYTES, len(code) - start),
+                              offset=start)  # fmt: skip
+        step = _BRACKET_STEP[chunk]
+        where = np.flatnonzero(step)
+        if len(where) == 0:
+            continue
+        levels = depth + np.cumsum(step[where], dtype=np.int64)
+        deepest, depth = max(deepest, int(levels.max())), int(levels[-1])
+        containers += int(np.count_nonzero(step[where] > 0))
+    return deepest, containers
 
 
 def parse_json_limited(
