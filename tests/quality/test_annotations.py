@@ -23,6 +23,7 @@ from grasplens.quality.annotations import (
     MAX_CONTACTS,
     MAX_CONTOUR_VERTICES,
     MAX_COORDINATE,
+    MAX_JSON_CONTAINERS,
     MAX_NESTING,
     annotation_metrics,
     annotation_schema,
@@ -381,6 +382,35 @@ def test_a_file_nested_too_deep_is_refused_in_one_line_naming_the_file(tmp_path)
         load_annotations(path)
     path.write_text('{"entries": [' + ok + ', "x-s": "\\"' + "[" * 10_000 + '"}]}')
     assert load_annotations(path)[1] == []
+
+
+def test_a_file_of_unclosed_escaped_quotes_is_refused_in_linear_time(tmp_path):
+    # Each quote of '"\\"\\"...' used to start a scan of the rest of the file: this 100 kB file
+    # took about a minute before its JSON error; the brackets after the open string still count
+    # on their own line.
+    import time
+
+    path = tmp_path / "a.json"
+    path.write_text('{"entries": ["' + '\\"' * 50_000 + "\n" + _nested(100) + "]}")
+    start = time.perf_counter()
+    with pytest.raises(
+        AnnotationError, match=r"nests arrays/objects 102 levels deep \(beyond 64 at line 2\)"
+    ):
+        load_annotations(path)
+    assert time.perf_counter() - start < 2.0
+
+
+def test_a_file_of_too_many_arrays_is_refused_before_parsing(tmp_path, monkeypatch):
+    import grasplens.quality.annotation_file as annotation_file
+
+    monkeypatch.setattr(annotation_file, "_SCAN_BYTES", 7)  # counted across slices
+    monkeypatch.setattr(annotation_file, "MAX_JSON_CONTAINERS", 1000)
+    path = tmp_path / "a.json"
+    path.write_text('{"entries": [' + ",".join(["[]"] * 999) + "]}")
+    message = f"annotation file '{path}' holds 1,001 arrays/objects; expected at most 1,000"
+    with pytest.raises(AnnotationError, match=re.escape(message)):
+        load_annotations(path)
+    assert MAX_JSON_CONTAINERS == 16_000_000
 
 
 def test_nesting_up_to_the_limit_is_validated_entry_by_entry(tmp_path):

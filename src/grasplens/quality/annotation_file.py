@@ -24,6 +24,7 @@ from grasplens.quality._optional import require
 from grasplens.quality.annotation_schema import (
     MAX_ANNOTATION_FILE_BYTES,
     MAX_ENTRIES,
+    MAX_JSON_CONTAINERS,
     MAX_NESTING,
     entry_problems,
     file_problems,
@@ -73,31 +74,44 @@ def _entry_name(index: int, raw: Any) -> tuple[str, str]:
     return str(index), f"entry {index}"
 
 
-# A JSON string, escapes included (the unrolled form is linear, with no backtracking).
-_JSON_STRING = re.compile(r'"[^"\\]*(?:\\.[^"\\]*)*"')
+# A JSON string, escapes included; one left open ends at its line's end (JSON strings hold no
+# raw newline, so line numbers are kept) or the text's, so every quote starts a match and the
+# scan stays linear (with a closing quote required, each quote of '"\\"\\"\\"...' rescanned the
+# rest of the text: 8,000 pairs took 1.3 s, a 200 kB file minutes).
+_JSON_STRING = re.compile(r'"[^"\\\n]*(?:\\[^\n][^"\\\n]*)*(?:"|\\?(?=\n)|\\?\Z)')
+#: Bytes scanned at a time by :func:`_nesting` (its arrays take about 20 times this).
+_SCAN_BYTES = 4 * 1024**2
+#: +1 for the bytes that open an array/object, -1 for those that close one, else 0.
+_BRACKET_STEP = np.zeros(256, dtype=np.int8)
+_BRACKET_STEP[[ord("["), ord("{")]] = 1
+_BRACKET_STEP[[ord("]"), ord("}")]] = -1
 
 
-def _nesting(text: str) -> tuple[int, int]:
-    """(depth, line): the deepest nesting of arrays/objects in JSON ``text`` (brackets inside
-    strings do not count) and the line where it first exceeds :data:`MAX_NESTING` (0 if not).
+def _nesting(text: str) -> tuple[int, int, int]:
+    """(depth, line, containers): the deepest nesting of arrays/objects in JSON ``text``
+    (brackets inside strings do not count), the line where it first exceeds
+    :data:`MAX_NESTING` (0 if not) and the number of arrays and objects.
 
-    A scan of the text, so that a file nested 100,000 levels deep is refused before json (and
-    later jsonschema, repr) recurse into it. JSON strings hold no raw newline, so replacing each
-    by ``""`` keeps line numbers.
+    A scan of the text, in slices of :data:`_SCAN_BYTES`, so that a file nested 100,000 levels
+    deep or holding 10^8 empty arrays is refused before json (and later jsonschema, repr)
+    recurse into it or build it.
     """
-    code = np.frombuffer(_JSON_STRING.sub('""', text).encode("utf-8"), dtype=np.uint8)
-    where = np.flatnonzero(
-        (code == ord("[")) | (code == ord("{")) | (code == ord("]")) | (code == ord("}"))
-    )
-    if len(where) == 0:
-        return 0, 0
-    step = np.where((code[where] == ord("[")) | (code[where] == ord("{")), 1, -1)
-    depth = np.cumsum(step)
-    deepest = int(depth.max())
-    if deepest <= MAX_NESTING:
-        return deepest, 0
-    first = int(where[np.argmax(depth > MAX_NESTING)])
-    return deepest, int(np.count_nonzero(code[:first] == ord("\n"))) + 1
+    code = _JSON_STRING.sub('""', text).encode("utf-8")
+    deepest = depth = containers = line = 0
+    for start in range(0, len(code), _SCAN_BYTES):
+        chunk = np.frombuffer(code, dtype=np.uint8, count=min(_SCAN_BYTES, len(code) - start),
+                              offset=start)  # fmt: skip
+        step = _BRACKET_STEP[chunk]
+        where = np.flatnonzero(step)
+        if len(where) == 0:
+            continue
+        levels = depth + np.cumsum(step[where], dtype=np.int64)
+        if not line and levels.max() > MAX_NESTING:
+            first = start + int(where[np.argmax(levels > MAX_NESTING)])
+            line = code.count(b"\n", 0, first) + 1
+        deepest, depth = max(deepest, int(levels.max())), int(levels[-1])
+        containers += int(np.count_nonzero(step[where] > 0))
+    return deepest, line, containers
 
 
 def _read_json(path: Path) -> Any:
@@ -119,12 +133,18 @@ def _read_json(path: Path) -> Any:
         raise AnnotationError(f"cannot read annotation file '{path}': {exc}") from exc
     # Refused before parsing: json, jsonschema and repr all recurse once per level. Within the
     # limit they stay far from Python's recursion limit (jsonschema's depth is the schema's).
-    depth, line = _nesting(text)
+    depth, line, containers = _nesting(text)
     if depth > MAX_NESTING:
         raise AnnotationError(
             f"annotation file '{path}' nests arrays/objects {depth} levels deep (beyond "
             f"{MAX_NESTING} at line {line}); expected at most {MAX_NESTING} (MAX_NESTING): an "
             "annotation file's contact points are at level 5"
+        )
+    if containers > MAX_JSON_CONTAINERS:
+        raise AnnotationError(
+            f"annotation file '{path}' holds {containers:,} arrays/objects; expected at most "
+            f"{MAX_JSON_CONTAINERS:,} (MAX_JSON_CONTAINERS; an entry with a 4-vertex contour "
+            "holds about 10): split it into several files"
         )
     try:
         return json.loads(text)

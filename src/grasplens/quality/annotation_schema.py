@@ -29,6 +29,7 @@ __all__ = [
     "MAX_CONTOUR_VERTICES",
     "MAX_COORDINATE",
     "MAX_ENTRIES",
+    "MAX_JSON_CONTAINERS",
     "MAX_NESTING",
     "MAX_OUTSIDE_IMAGE",
     "SCHEMA_RESOURCE",
@@ -62,6 +63,10 @@ MAX_OUTSIDE_IMAGE = 0.5
 #: Deepest nesting of JSON arrays/objects in a file (the file's object is level 1; a point
 #: ``[x, y]`` of a contact is level 5). Deeper files are refused before parsing.
 MAX_NESTING = 64
+#: Most JSON arrays and objects in a file (100,000 entries of 4-vertex contours hold about
+#: 10^6): a larger file is refused before it is parsed (10^8 empty arrays in 256 MiB would take
+#: several GB to build).
+MAX_JSON_CONTAINERS = 16_000_000
 
 _EXTENSION = re.compile(r"^x-")
 
