@@ -37,7 +37,7 @@ def _transfer(id: str, *argv: str, names: tuple[str, ...] = (), files: Files | N
 CUP = ("--object", "cup=mug")
 
 #: Cases that need no database.
-CASES = [
+NO_DATABASE_CASES = [
     # report: the databases
     _report("missing-database", "{tmp}/nosuch", *_OUT, names=("{tmp}/nosuch",)),
     _report(
@@ -84,6 +84,11 @@ CASES = [
     _reproduce("empty-paper-name", "", *CUP, names=("''", "context-transfer")),
     _reproduce("seed-number-as-paper", "001", *CUP, names=("'001'",)),
     _reproduce("no-paper", names=("PAPER",)),
+    # the old internal id: its note waits for the checks, so a refusal is one line
+    _reproduce("old-id-bad-object", "seed001", "--object", "cup=nosuch", names=("nosuch",)),
+    _reproduce(
+        "old-id-mass-of-no-object", "seed001", *CUP, "--mass", "corny=0.4", names=("corny",)
+    ),
     # reproduce: the objects
     _reproduce("no-object", "context-transfer", names=("--object",)),
     _reproduce("object-without-spec", "context-transfer", "--object", "cup", names=("'cup'",)),
@@ -241,12 +246,10 @@ DATABASE_CASES = [
     _transfer("target-equals-source", "{db}", "--target", "free_float", names=("free_float",)),
 ]
 
+#: Every case, as bench/bad_inputs.py counts them (it gives {db} to all).
+CASES = [*NO_DATABASE_CASES, *DATABASE_CASES]
+
 
 @pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])
-def test_refused(case, tmp_path):
-    assert_refused(case, tmp_path)
-
-
-@pytest.mark.parametrize("case", DATABASE_CASES, ids=[c.id for c in DATABASE_CASES])
-def test_refused_on_a_database(case, tmp_path, database):
+def test_refused(case, tmp_path, database):
     assert_refused(case, tmp_path, database)

@@ -9,6 +9,7 @@ internal key (``seed001``) is still accepted, with a note on stderr that says th
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import click
 
@@ -38,8 +39,8 @@ def _paper(ctx: click.Context, param: click.Parameter, value: str) -> str:
             ctx,
             param,
         )
-    if old:
-        click.echo(f"note: {value!r} is now called {PAPERS[key].slug!r}", err=True)
+    if old:  # said once the other options are checked, so a refusal is its error line alone
+        ctx.meta["reproduce.note"] = f"note: {value!r} is now called {PAPERS[key].slug!r}"
     return key
 
 
@@ -99,10 +100,20 @@ def reproduce(paper: str, objects: tuple[str, ...], masses: tuple[str, ...], out
 
     specs = [parse_object(text) for text in objects]
     weights = dict(parse_mass(text) for text in masses)
+    note = click.get_current_context().meta.pop("reproduce.note", None)
+
+    def on_poses(pose: Any) -> None:
+        # The first pose comes once every object, mass and plan is checked: the note then.
+        nonlocal note
+        if note is not None:
+            click.echo(note, err=True)
+            note = None
+        click.echo(f"pose: {pose.describe()}", err=True)
+
     result = reproduce_seed001(
         specs, out, hypotheses=hypotheses, seed=seed, workers=workers, masses=weights,
         progress_factory=lambda name: Progress(name, enabled=progress),
-        on_poses=lambda pose: click.echo(f"pose: {pose.describe()}", err=True),
+        on_poses=on_poses,
     )  # fmt: skip
     click.echo(
         f"{result.simulated} trials simulated, {result.stored} already stored -> {out}", err=True
