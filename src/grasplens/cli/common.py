@@ -15,6 +15,7 @@ import functools
 import importlib
 import json
 import signal
+import threading
 import time
 import warnings
 from collections.abc import Callable
@@ -309,7 +310,10 @@ def main(argv: list[str] | None = None) -> int:
     # A warning is one line for a person, not Python's file:line and source excerpt.
     warnings.formatwarning = one_line_warning
     # SIGTERM (a cluster's scheduler, `kill`) ends a run as Ctrl-C does: what was committed
-    # stays, and the user is told how to go on.
+    # stays, and the user is told how to go on. Python lets only the main thread set a handler;
+    # called from another (a program embedding the CLI), the process keeps its own.
+    if threading.current_thread() is not threading.main_thread():
+        return _run(argv)
     previous_sigterm = signal.signal(signal.SIGTERM, _interrupt)
     try:
         return _run(argv)
