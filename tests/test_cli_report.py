@@ -75,5 +75,6 @@ def test_the_progress_bar_counts_every_step_to_the_end(capsys, database, tmp_pat
 def test_an_unknown_source_is_refused_before_anything_is_written(capsys, database, tmp_path):
     code, _, err = run(capsys, ["report", str(database), "--source", "table:7",
                                 "--out", str(tmp_path / "o")])  # fmt: skip
-    assert code != 0 and "'table:7' is not a context" in err and "free_float" in err
+    assert code != 0 and "'table:7' is not a context" in err
+    assert "expected one of free_float, table:0, table:1" in err  # names, not a Python list
     assert not (tmp_path / "o").exists()

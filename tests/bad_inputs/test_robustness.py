@@ -4,11 +4,8 @@ database or the export folder is created."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
 
-from grasplens.cli import main
 from tests.bad_inputs.catalogue import Case, assert_refused
 
 NB = "{tmp}/nb"
@@ -103,16 +100,7 @@ CASES = [
 ]  # fmt: skip
 
 
-@pytest.fixture(scope="module")
-def db(tmp_path_factory) -> Path:
-    """A finished database: the box, 8 hypotheses, free-floating and on the table."""
-    out = tmp_path_factory.mktemp("robustness") / "box-db"
-    argv = ["simulate", "box", "--context", "free_float", "--context", "table:0",
-            "--hypotheses", "8", "--workers", "1", "--no-progress", "--out", str(out)]  # fmt: skip
-    assert main(argv) == 0
-    return out
-
-
+# The catalogue's {db} (tests/bad_inputs/conftest.py), as bench/bad_inputs.py runs these cases.
 @pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])
-def test_refused(case, tmp_path, db):
-    assert_refused(case, tmp_path, db)
+def test_refused(case, tmp_path, database):
+    assert_refused(case, tmp_path, database)

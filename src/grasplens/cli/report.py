@@ -67,7 +67,7 @@ def report(outs: tuple[str, ...], out: Path, html_path: Path | None, source: str
     contexts = database_contexts(list(outs))  # every folder checked before any work
     if source not in contexts and _given("source"):
         raise click.BadParameter(
-            f"{source!r} is not a context of the databases; expected one of {contexts}",
+            f"{source!r} is not a context of the databases; expected one of {', '.join(contexts)}",
             param_hint="'--source'",
         )
     if html_path is not None:
