@@ -131,3 +131,13 @@ def test_labels_of_the_stored_names():
         == "grasp 14 of blob, soft hand (open), on a table, stable pose 0"
     )
     assert grasp_label("metrics.csv/3") == "metrics.csv/3"  # a photo's row: no simulated grasp
+
+
+def test_every_outcome_has_a_column_in_the_outcome_counts_table():
+    # outcome_counts_table shows only the outcomes OUTCOME_HEADERS names: a new outcome without
+    # a header would silently vanish from every report.
+    from grasplens.outcomes import OUTCOMES
+    from grasplens.report.outcomes import OUTCOME_HEADERS
+
+    assert tuple(OUTCOME_HEADERS) == OUTCOMES
+    assert len(set(OUTCOME_HEADERS.values())) == len(OUTCOMES)
