@@ -68,6 +68,7 @@ RUN_JSONS = [
     *_run_json_case("run-json-binary", b"\xff\xfe\x00\x01garbage", "run.json"),
     *_run_json_case("run-json-a-list", "[1, 2, 3]", "run.json", "format='grasplens-run'"),
     *_run_json_case("run-json-a-number", "12", "run.json", "format='grasplens-run'"),
+    *_run_json_case("run-json-nested-deep", "[" * 100_000, "run.json", "nested too deeply"),
     *_run_json_case("run-json-other-format", _run_json(format="other"), "run.json", "format"),
     *_run_json_case("run-json-no-config", json.dumps({"format": "grasplens-run"}), "'config'"),
     *_run_json_case("run-json-config-a-list", _run_json(config=[1]), "run.json", "config"),
@@ -149,7 +150,7 @@ DAMAGED_IDS = (
     "deleted-part", "changed-part", "foreign-part", "part-without-identity", "stray-file",
     "copied-part", "backup-folder", "truncated-part", "ledger-deleted", "ledger-garbage",
     "ledger-a-folder", "ledger-of-another-run", "ledger-negative-rows", "ledger-names-a-ghost",
-    "stray-folder",
+    "stray-folder", "ledger-nested-deep",
 )  # fmt: skip
 DAMAGED_NAMES = {
     "deleted-part": ("lost", "part-0-", "restore"),
@@ -167,6 +168,7 @@ DAMAGED_NAMES = {
     "ledger-negative-rows": ("ledger.jsonl line 3",),
     "ledger-names-a-ghost": ("lost", "part-7-ghost000.parquet"),
     "stray-folder": ("trials/junk/part-0-aaaaaaaa.parquet",),
+    "ledger-nested-deep": ("ledger.jsonl line 3", "not a ledger entry of this run"),
 }
 DAMAGED = [
     Case(f"{command}-{damage}", _argv(command, DB), names=("{tmp}/db", *DAMAGED_NAMES[damage]))
@@ -265,6 +267,7 @@ DAMAGE: dict[str, Callable[[Path], None]] = {
     "ledger-negative-rows": lambda db: _ledger_entry(db, rows=-1),
     "ledger-names-a-ghost": _ledger_entry,
     "stray-folder": _stray_folder,
+    "ledger-nested-deep": lambda db: _ledger_line(db, b"[" * 100_000 + b"\n"),
     "ledger-of-another-run": _ledger_of_another_run,
 }  # fmt: skip
 

@@ -422,3 +422,13 @@ def test_a_second_simulate_after_rm_lock_is_refused_and_stores_nothing(tmp_path,
     report = verify(out)
     assert report.duplicate_rows == 0 and report.stored_rows > 0
     assert report.status == "unfinished" and report.lost_files == report.foreign_files == ()
+
+
+def test_a_lock_file_nested_thousands_deep_names_no_holder_and_no_traceback(tmp_path) -> None:
+    with lock_run(tmp_path):
+        (tmp_path / LOCK_FILE).write_text("[" * 100_000)  # not a lock file a run wrote
+        assert writer_of(tmp_path) == LockInfo(None, None, None)
+        assert _try_in_another_process(tmp_path) == (
+            f"refused: {str(tmp_path)!r} is being written by another process (it has not "
+            "recorded its id yet); wait for it to finish or choose another --out"
+        )

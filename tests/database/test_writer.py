@@ -17,6 +17,7 @@ import pyarrow.dataset as ds
 import pytest
 
 from grasplens.database import (
+    lock_run,
     open_run,
     read,
     rows_to_table,
@@ -76,6 +77,51 @@ def test_non_empty_folder_without_run_json_is_refused(tmp_path: Path, config) ->
 
 def test_empty_existing_folder_is_accepted(tmp_path: Path, config) -> None:
     assert not open_run(tmp_path, config).resumed
+
+
+def test_a_start_that_failed_before_run_json_leaves_a_folder_the_next_run_takes(
+    tmp_path: Path, config, monkeypatch
+) -> None:
+    import grasplens.database.writer as writer
+
+    real = writer.write_atomic
+
+    def disk_full(path: Path, data: bytes) -> None:
+        if path.name == "run.json":
+            raise OSError(28, "No space left on device")
+        real(path, data)
+
+    out = tmp_path / "db"
+    with monkeypatch.context() as patch:
+        patch.setattr(writer, "write_atomic", disk_full)
+        with pytest.raises(DatabaseError, match="No space left on device"):
+            with lock_run(out):
+                open_run(out, config)
+    # What the failed start left: the empty ledger and the empty trials folder, no run.json.
+    assert sorted(p.name for p in out.iterdir()) == [".lock", "ledger.jsonl", "trials"]
+    with lock_run(out):
+        assert not open_run(out, config).resumed
+    assert (out / "run.json").is_file()
+
+
+def test_a_non_empty_ledger_or_trials_folder_without_run_json_is_refused(
+    tmp_path: Path, config
+) -> None:
+    (tmp_path / "ledger.jsonl").write_text("mine\n")  # not what a start leaves: a user's file
+    with pytest.raises(DatabaseError, match="not empty and has no run.json"):
+        open_run(tmp_path, config)
+    (tmp_path / "ledger.jsonl").write_text("")
+    (tmp_path / "trials" / "x").mkdir(parents=True)
+    with pytest.raises(DatabaseError, match="not empty and has no run.json"):
+        open_run(tmp_path, config)
+
+
+def test_start_leftovers_name_the_ledger_and_both_data_folders() -> None:
+    from grasplens.database.layout import START_LEFTOVERS, TRIALS_DIR
+    from grasplens.database.ledger import LEDGER_FILE
+    from grasplens.database.sweep import SAMPLES_DIR
+
+    assert set(START_LEFTOVERS) == {LEDGER_FILE, TRIALS_DIR, SAMPLES_DIR}
 
 
 def test_out_that_is_a_file_is_refused(tmp_path: Path, config) -> None:

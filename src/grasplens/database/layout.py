@@ -37,6 +37,7 @@ __all__ = [
     "RUN_FILE",
     "RUN_FORMAT",
     "RUN_FORMAT_VERSION",
+    "START_LEFTOVERS",
     "TEMP_PREFIX",
     "TRIALS_DIR",
     "check_output_folder",
@@ -57,6 +58,11 @@ RUN_FORMAT_VERSION = 1
 TRIALS_DIR = "trials"
 #: The write lock of an output folder (see :mod:`grasplens.database.lock`); hidden from pyarrow.
 LOCK_FILE = ".lock"
+#: What a run's start writes before its run.json (:func:`grasplens.database.open_run`): the
+#: empty ledger (``ledger.LEDGER_FILE``) and the empty folder of its rows (``trials``, or a
+#: sweep's ``samples``). Found empty in a folder without run.json, they are what a start killed
+#: or failed in between left, no sign of a user's folder, and the next run may use it.
+START_LEFTOVERS = ("ledger.jsonl", TRIALS_DIR, "samples")
 #: Keyword arguments of ``pyarrow.parquet.write_table`` for every part file: a CRC per page, so a
 #: flipped bit is a read error naming the file instead of a silently changed value.
 PARQUET_WRITE_OPTIONS: dict[str, Any] = {"write_page_checksum": True}
@@ -158,8 +164,21 @@ def is_hidden(relative: str | os.PathLike[str]) -> bool:
     return any(part.startswith(HIDDEN_PREFIXES) for part in Path(relative).parts)
 
 
+def _start_leftover(path: Path) -> bool:
+    """Whether ``path`` is one of :data:`START_LEFTOVERS`, still empty."""
+    if path.name not in START_LEFTOVERS:
+        return False
+    try:
+        if path.is_dir():
+            return not any(path.iterdir())
+        return path.is_file() and path.stat().st_size == 0
+    except OSError:
+        return False
+
+
 def check_output_folder(out: Path, allow: tuple[str, ...] = (LOCK_FILE,)) -> None:
-    """Refuse an ``out`` that is a file, or a non-empty folder (names in ``allow`` aside) with no
+    """Refuse an ``out`` that is a file, or a non-empty folder (names in ``allow`` aside, and
+    what a start that never wrote run.json left: :data:`START_LEFTOVERS`, empty) with no
     ``run.json``: such a folder is not a grasplens output and must not be written into.
 
     Raises
@@ -171,7 +190,7 @@ def check_output_folder(out: Path, allow: tuple[str, ...] = (LOCK_FILE,)) -> Non
         raise DatabaseError(f"output path {str(out)!r} exists and is not a folder")
     if not out.is_dir() or (out / RUN_FILE).exists():
         return
-    if any(p.name not in allow for p in out.iterdir()):
+    if any(p.name not in allow and not _start_leftover(p) for p in out.iterdir()):
         raise DatabaseError(
             f"{str(out)!r} is not empty and has no {RUN_FILE}, so it is not a grasplens output "
             "folder; choose a new or empty --out folder"
@@ -232,6 +251,11 @@ def read_run_file(path: Path) -> dict[str, Any]:
         doc = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise DatabaseError(f"cannot read run configuration {str(path)!r}: {exc}") from exc
+    except RecursionError as exc:  # arrays or objects nested thousands deep
+        raise DatabaseError(
+            f"cannot read run configuration {str(path)!r}: it is nested too deeply; expected "
+            "the JSON object a grasplens run writes"
+        ) from exc
     if not isinstance(doc, dict) or doc.get("format") != RUN_FORMAT or "config" not in doc:
         raise DatabaseError(
             f"{str(path)!r} is not a grasplens run.json (expected an object with "

@@ -217,8 +217,8 @@ def read_ledger(out: str | os.PathLike[str], run_id: str | None) -> Ledger:
     for number, line in enumerate(lines[:-1], start=1):
         try:
             parsed = _entry(json.loads(line), run_id)
-        except (UnicodeDecodeError, json.JSONDecodeError):
-            parsed = None
+        except (UnicodeDecodeError, json.JSONDecodeError, RecursionError):
+            parsed = None  # RecursionError: nested thousands deep, not a line a run wrote
         if parsed is None:
             shown = line[:80].decode("utf-8", errors="replace")
             return Ledger(

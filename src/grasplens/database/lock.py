@@ -99,8 +99,8 @@ def _read_info(path: Path) -> LockInfo:
         doc = json.loads(path.read_text(encoding="utf-8") or "{}")
     except FileNotFoundError:
         return LockInfo(None, None, None, deleted=True)
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
-        doc = {}
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError):
+        doc = {}  # not a lock file a run wrote: its holder is not named
     if not isinstance(doc, dict):
         doc = {}
     pid = doc.get("pid")
