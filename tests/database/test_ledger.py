@@ -243,7 +243,9 @@ def test_a_stray_file_or_a_copied_part_is_damaged_exit_6(capsys, complete: Path)
         (None, f"{LEDGER_FILE} is missing"),
         (b'{"part": 3}\n', f"{LEDGER_FILE} line 1 is not a ledger entry of this run"),
         (b"\xff\xfe garbage\n", f"{LEDGER_FILE} line 1 is not a ledger entry of this run"),
+        (b"[" * 100_000 + b"\n", f"{LEDGER_FILE} line 1 is not a ledger entry of this run"),
     ],
+    ids=["missing", "not-an-entry", "not-utf8", "nested-deep"],
 )
 def test_a_missing_or_garbled_ledger_is_damaged(capsys, complete, ledger, problem) -> None:
     path = complete / LEDGER_FILE
@@ -357,6 +359,23 @@ def test_a_resume_refuses_a_committed_part_that_changed_size(complete, config) -
     message = str(info.value)
     assert message.startswith(f"cannot resume {str(complete)!r}: committed part file ")
     assert _shown(complete, part) in message and "changed since it was written" in message
+
+
+def test_a_resume_names_an_unreadable_part_beside_one_it_would_ledger(
+    monkeypatch, complete, make_row
+) -> None:
+    with monkeypatch.context() as patch:
+        _crash_before_the_ledger(patch)
+        with pytest.raises(KeyboardInterrupt):
+            write_batch(complete, [make_row(i, context="table:0") for i in range(N, N + 2)])
+    [committed] = [p for p in _parts(complete) if p.name.startswith("part-0-")]
+    data = committed.read_bytes()
+    committed.write_bytes(data[:-4] + b"XXXX")  # same size: its footer's magic overwritten
+    with pytest.raises(DatabaseError) as info:
+        open_run(complete, _config(), plan=PLAN)
+    message = str(info.value)
+    assert message.startswith(f"cannot resume {str(complete)!r}: part file ")
+    assert _shown(complete, committed) in message and "cannot be read" in message
 
 
 def test_a_resume_refuses_a_damaged_ledger(complete, config) -> None:

@@ -66,10 +66,40 @@ def _refuse(out: Path, problem: str, fix: str) -> DatabaseError:
     )
 
 
-def _keys(path: Path, data_dir: str) -> set[tuple[Any, ...]]:
+def _keys(out: Path, rel: str, path: Path, data_dir: str) -> set[tuple[Any, ...]]:
     columns = ["preshape", "hypothesis_id"] if data_dir == TRIALS_DIR else ["sample_id"]
-    table = pq.read_table(path, columns=columns)
+    try:
+        table = pq.read_table(path, columns=columns)
+    except (OSError, pa.ArrowException) as exc:
+        raise _refuse(
+            out,
+            f"part file {rel!r} cannot be read ({' '.join(str(exc).split())})",
+            "restore it from a backup, or delete it (the resume then simulates its trials again)",
+        ) from exc
     return set(zip(*(table.column(c).to_pylist() for c in columns), strict=True))
+
+
+def _check_repeats(out: Path, candidates: list[str], files: dict[str, Path], data_dir: str) -> None:
+    """Refuse a part to be ledgered that repeats a trial of another part in its folder (one
+    pass over each such folder's keys, so a missing ledger's thousands of parts stay cheap)."""
+    mine = set(candidates)
+    folders = {files[rel].parent for rel in candidates}
+    in_folder: dict[Path, list[str]] = {}
+    for rel, path in files.items():
+        if path.parent in folders:
+            in_folder.setdefault(path.parent, []).append(rel)
+    for folder in sorted(in_folder):
+        owner: dict[tuple[Any, ...], str] = {}
+        for rel in in_folder[folder]:
+            for key in _keys(out, rel, files[rel], data_dir):
+                other = owner.setdefault(key, rel)
+                if other != rel and (rel in mine or other in mine):
+                    copy, stored = (rel, other) if rel in mine else (other, rel)
+                    raise _refuse(
+                        out,
+                        f"part file {copy!r} repeats trials stored in {stored!r} (a copy?)",
+                        "delete the copy",
+                    )
 
 
 def _check_unledgered(
@@ -105,20 +135,7 @@ def _check_unledgered(
                 "delete it (its trials are stored already)",
             )
         candidates.append(rel)
-    by_folder: dict[Path, list[str]] = {}
-    for rel in candidates:
-        by_folder.setdefault(files[rel].parent, []).append(rel)
-    for folder, mine in by_folder.items():
-        others = {r: p for r, p in files.items() if p.parent == folder}
-        keys = {r: _keys(p, data_dir) for r, p in others.items()}
-        for rel in mine:
-            for other, theirs in keys.items():
-                if other != rel and keys[rel] & theirs:
-                    raise _refuse(
-                        out,
-                        f"part file {rel!r} repeats trials stored in {other!r} (a copy?)",
-                        "delete the copy",
-                    )
+    _check_repeats(out, candidates, files, data_dir)
     return candidates
 
 
@@ -170,7 +187,7 @@ def settle(out: Path, doc: Mapping[str, Any], data_dir: str) -> None:
     records: list[dict[str, Any]] = []
     for rel in _check_unledgered(out, run_id, ledger, files, data_dir):
         path = files[rel]
-        rows = pq.ParquetFile(path).metadata.num_rows
+        rows = pq.read_metadata(path).num_rows
         size = path.stat().st_size
         records.append({"part": rel, "rows": rows, "bytes": size, "sha256": file_sha256(path)})
     gone = sorted(p for p in committed if p not in files)
