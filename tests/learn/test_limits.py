@@ -3,57 +3,15 @@ check of a zip archive's members hold for crafted inputs, in time and in memory.
 
 from __future__ import annotations
 
-import json
 import struct
-import time
 import zipfile
 import zlib
 
 import pytest
 
-import grasplens.learn.limits as limits
 from grasplens.errors import LearnError
-from grasplens.learn.limits import check_zip_members, json_shape
+from grasplens.learn.limits import check_zip_members
 from grasplens.learn.persistence import load_model
-
-
-@pytest.mark.parametrize(
-    "document",
-    [
-        {"a": [1, [2, {"b": "[[[{"}]], "c": {}},
-        ["\\", '"[', '}\\"]', [[[]]]],
-        {"deep": [[[[[[["x"]]]]]]], "escaped": 'say "{[" twice \\\\ ['},
-    ],
-)
-def test_the_scan_counts_what_parsing_builds(document, monkeypatch):
-    def containers(value):
-        if isinstance(value, dict):
-            return 1 + sum(containers(v) for v in value.values())
-        if isinstance(value, list):
-            return 1 + sum(containers(v) for v in value)
-        return 0
-
-    def depth(value):
-        children = value.values() if isinstance(value, dict) else value
-        if isinstance(value, (dict, list)):
-            return 1 + max((depth(v) for v in children), default=0)
-        return 0
-
-    text = json.dumps(document).encode()
-    expected = (depth(document), containers(document))
-    assert json_shape(text) == expected
-    monkeypatch.setattr(limits, "_SCAN_BYTES", 3)  # slices that cut strings' scan results
-    assert json_shape(text) == expected
-
-
-def test_an_unclosed_string_of_escaped_quotes_is_scanned_in_linear_time():
-    # Each quote of '"\"\"\"...' used to start a scan of the rest: 8,000 pairs took 1.2 s,
-    # a 16 MiB schema.json would have taken days.
-    text = b'"' + b'\\"' * 50_000 + b"[[["
-    start = time.perf_counter()
-    assert json_shape(text) == (0, 0)  # the brackets are inside the unclosed string
-    assert time.perf_counter() - start < 2.0
-    assert json_shape(b'"abc\n[[]]') == (2, 2)  # a string ends at its line's end at the latest
 
 
 def _lying_zip(path, name, real, declared):

@@ -401,9 +401,10 @@ def test_a_file_of_unclosed_escaped_quotes_is_refused_in_linear_time(tmp_path):
 
 
 def test_a_file_of_too_many_arrays_is_refused_before_parsing(tmp_path, monkeypatch):
+    import grasplens._json_shape as json_shape_module
     import grasplens.quality.annotation_file as annotation_file
 
-    monkeypatch.setattr(annotation_file, "_SCAN_BYTES", 7)  # counted across slices
+    monkeypatch.setattr(json_shape_module, "_SCAN_BYTES", 7)  # counted across slices
     monkeypatch.setattr(annotation_file, "MAX_JSON_CONTAINERS", 1000)
     path = tmp_path / "a.json"
     path.write_text('{"entries": [' + ",".join(["[]"] * 999) + "]}")

@@ -14,15 +14,13 @@ member, its size and the limit. Not for checking what a file holds once parsed (
 from __future__ import annotations
 
 import json
-import re
 import struct
 import zipfile
 import zlib
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
+from grasplens._json_shape import json_shape
 from grasplens.errors import GraspLensError, LearnError
 
 __all__ = [
@@ -57,21 +55,11 @@ MAX_JSON_NESTING = 64
 #: a 10,000-trial plan-session's session.json: about 10^6).
 MAX_JSON_CONTAINERS = 4_000_000
 
-# A JSON string, escapes included; one left open ends at the line's end (JSON strings hold no
-# raw newline) or the text's, so every quote starts a match and the scan stays linear (with a
-# closing quote required, each quote of '"\\"\\"\\"...' rescanned the rest: quadratic).
-_JSON_STRING = re.compile(rb'"[^"\\\n]*(?:\\[^\n][^"\\\n]*)*(?:"|\\?(?=\n)|\\?\Z)')
-#: Bytes of a JSON text scanned at a time by :func:`json_shape` (its arrays: ~20x this).
-_SCAN_BYTES = 4 * 1024**2
 #: Compression methods a model archive's members may use: what skops and torch.save write
 #: (zipfile inflates bzip2 and lzma members in one unbounded call).
 _METHODS = frozenset({zipfile.ZIP_STORED, zipfile.ZIP_DEFLATED})
 #: Bytes inflated at a time by :func:`_inflates_beyond`.
 _INFLATE_BYTES = 1024**2
-#: +1 for the bytes that open an array/object, -1 for those that close one, else 0.
-_BRACKET_STEP = np.zeros(256, dtype=np.int8)
-_BRACKET_STEP[[ord("["), ord("{")]] = 1
-_BRACKET_STEP[[ord("]"), ord("}")]] = -1
 _LOCAL_HEADER = struct.Struct("<4s22xHH")  # signature, ..., file name and extra field lengths
 
 
@@ -189,25 +177,6 @@ def _inflates_beyond(path: Path, archive: zipfile.ZipFile, info: zipfile.ZipInfo
     return False
 
 
-def json_shape(data: bytes) -> tuple[int, int]:
-    """(deepest nesting, number of arrays and objects) of the JSON text ``data``, from a scan of
-    its bytes (brackets inside strings do not count): what parsing it would build, known before
-    parsing it."""
-    code = _JSON_STRING.sub(b'""', data)
-    deepest = depth = containers = 0
-    for start in range(0, len(code), _SCAN_BYTES):  # in slices: 64 MiB of "[]" took 1.7 GB whole
-        chunk = np.frombuffer(code, dtype=np.uint8, count=min(_SCAN_BYTES, len(code) - start),
-                              offset=start)  # fmt: skip
-        step = _BRACKET_STEP[chunk]
-        where = np.flatnonzero(step)
-        if len(where) == 0:
-            continue
-        levels = depth + np.cumsum(step[where], dtype=np.int64)
-        deepest, depth = max(deepest, int(levels.max())), int(levels[-1])
-        containers += int(np.count_nonzero(step[where] > 0))
-    return deepest, containers
-
-
 def parse_json_limited(
     data: bytes, name: str, *, max_nesting: int = MAX_JSON_NESTING,
     max_containers: int = MAX_JSON_CONTAINERS,
@@ -221,7 +190,8 @@ def parse_json_limited(
         Nested deeper than ``max_nesting``, more than ``max_containers`` arrays/objects, not
         UTF-8 or not valid JSON.
     """
-    depth, containers = json_shape(data)
+    shape = json_shape(data)
+    depth, containers = shape.depth, shape.containers
     if depth > max_nesting:
         raise LearnError(
             f"{name} nests arrays/objects {depth:,} levels deep; expected at most {max_nesting} "

@@ -12,13 +12,13 @@ nor for computing metrics (:mod:`grasplens.quality.annotations`).
 from __future__ import annotations
 
 import json
-import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from grasplens._json_shape import json_shape
 from grasplens.errors import AnnotationError
 from grasplens.quality._optional import require
 from grasplens.quality.annotation_schema import (
@@ -74,46 +74,6 @@ def _entry_name(index: int, raw: Any) -> tuple[str, str]:
     return str(index), f"entry {index}"
 
 
-# A JSON string, escapes included; one left open ends at its line's end (JSON strings hold no
-# raw newline, so line numbers are kept) or the text's, so every quote starts a match and the
-# scan stays linear (with a closing quote required, each quote of '"\\"\\"\\"...' rescanned the
-# rest of the text: 8,000 pairs took 1.3 s, a 200 kB file minutes).
-_JSON_STRING = re.compile(r'"[^"\\\n]*(?:\\[^\n][^"\\\n]*)*(?:"|\\?(?=\n)|\\?\Z)')
-#: Bytes scanned at a time by :func:`_nesting` (its arrays take about 20 times this).
-_SCAN_BYTES = 4 * 1024**2
-#: +1 for the bytes that open an array/object, -1 for those that close one, else 0.
-_BRACKET_STEP = np.zeros(256, dtype=np.int8)
-_BRACKET_STEP[[ord("["), ord("{")]] = 1
-_BRACKET_STEP[[ord("]"), ord("}")]] = -1
-
-
-def _nesting(text: str) -> tuple[int, int, int]:
-    """(depth, line, containers): the deepest nesting of arrays/objects in JSON ``text``
-    (brackets inside strings do not count), the line where it first exceeds
-    :data:`MAX_NESTING` (0 if not) and the number of arrays and objects.
-
-    A scan of the text, in slices of :data:`_SCAN_BYTES`, so that a file nested 100,000 levels
-    deep or holding 10^8 empty arrays is refused before json (and later jsonschema, repr)
-    recurse into it or build it.
-    """
-    code = _JSON_STRING.sub('""', text).encode("utf-8")
-    deepest = depth = containers = line = 0
-    for start in range(0, len(code), _SCAN_BYTES):
-        chunk = np.frombuffer(code, dtype=np.uint8, count=min(_SCAN_BYTES, len(code) - start),
-                              offset=start)  # fmt: skip
-        step = _BRACKET_STEP[chunk]
-        where = np.flatnonzero(step)
-        if len(where) == 0:
-            continue
-        levels = depth + np.cumsum(step[where], dtype=np.int64)
-        if not line and levels.max() > MAX_NESTING:
-            first = start + int(where[np.argmax(levels > MAX_NESTING)])
-            line = code.count(b"\n", 0, first) + 1
-        deepest, depth = max(deepest, int(levels.max())), int(levels[-1])
-        containers += int(np.count_nonzero(step[where] > 0))
-    return deepest, line, containers
-
-
 def _read_json(path: Path) -> Any:
     if path.is_dir():
         raise AnnotationError(f"annotation file '{path}' is a folder; expected a JSON file")
@@ -133,7 +93,8 @@ def _read_json(path: Path) -> Any:
         raise AnnotationError(f"cannot read annotation file '{path}': {exc}") from exc
     # Refused before parsing: json, jsonschema and repr all recurse once per level. Within the
     # limit they stay far from Python's recursion limit (jsonschema's depth is the schema's).
-    depth, line, containers = _nesting(text)
+    shape = json_shape(text, MAX_NESTING)
+    depth, line, containers = shape.depth, shape.line, shape.containers
     if depth > MAX_NESTING:
         raise AnnotationError(
             f"annotation file '{path}' nests arrays/objects {depth} levels deep (beyond "
