@@ -47,8 +47,10 @@ __all__ = [
 FORMAT = "grasplens.lssvm/1"
 #: Most samples ``from_dict`` refits on: H and its inverse are n x n (20,000: 3.2 GB each).
 MAX_SAMPLES = 20_000
-#: Largest lssvm.json or session.json :func:`load_lssvm` reads: 256 MiB.
-MAX_LSSVM_JSON_BYTES = 256 * 1024**2
+#: Largest lssvm.json or session.json :func:`load_lssvm` reads: 32 MiB. A session of the most
+#: grasps one may hold (20,000, about 1 kB each as written) is about 20 MB; the cap bounds what
+#: parsing a file of bare numbers can build (one of 256 MiB: several GB of Python floats).
+MAX_LSSVM_JSON_BYTES = 32 * 1024**2
 
 
 class LSSVMNotFittedError(LearnError, NotFittedError):
