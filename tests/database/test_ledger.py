@@ -412,3 +412,24 @@ def test_a_database_written_before_run_identities_verifies_as_before(tmp_path, c
     assert verify(out).status == "unfinished"
     assert open_run(out, config, plan=PLAN).run_id is None  # a resume starts no ledger
     assert not (out / LEDGER_FILE).exists()
+
+
+def test_a_part_committed_while_a_reader_lists_the_files_is_not_lost(
+    monkeypatch, tmp_path, config, make_row
+) -> None:
+    # A run writing while `db summary` reads: a part lands between the reader's listing of the
+    # part files and its reading of the ledger. It is not in the listing, so it must not be
+    # judged against a ledger read after it landed.
+    import grasplens.database.reader as reader
+
+    out = _write(tmp_path / "db", config, make_row, ids=range(3))
+    listed = reader.trials_dataset
+
+    def listing_then_a_commit(*args, **kwargs):
+        dataset = listed(*args, **kwargs)
+        write_batch(out, [make_row(i, context="table:0") for i in range(3, N)])
+        return dataset
+
+    monkeypatch.setattr(reader, "trials_dataset", listing_then_a_commit)
+    with pytest.warns(IncompleteDatabaseWarning, match="is incomplete: 6 of 12"):
+        assert len(read_table(out)) == 6

@@ -340,12 +340,20 @@ def compare(
     run_id: str | None,
     files: Mapping[str, str | os.PathLike[str]],
     data_dir: str,
+    ledger: Ledger | None = None,
 ) -> Comparison:
     """The part files ``files`` (path under ``out`` -> file) of the folder ``data_dir`` against
     the run's ledger, cheaply: committed files by size, the others by the identity in their
     footer (the full check, every sha256, is :func:`grasplens.database.verify`'s). A run without
-    identity compares nothing."""
-    ledger = read_ledger(out, run_id)
+    identity compares nothing.
+
+    ledger : the run's ledger, read *before* ``files`` were listed (None: read here, which is
+        right only when no run writes ``out`` now). A part lands before its ledger line, so a
+        ledger read first names only files the listing holds; one read after could name a
+        part committed since, which the listing lacks: not lost, merely new.
+    """
+    if ledger is None:
+        ledger = read_ledger(out, run_id)
     if run_id is None or ledger.state != "ok":
         return Comparison(ledger)
     prefix = f"{data_dir}/"

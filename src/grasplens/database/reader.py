@@ -34,7 +34,7 @@ from grasplens.database.layout import (
     run_plan,
     trials_dataset,
 )
-from grasplens.database.ledger import LEDGER_FILE, compare, doc_run_id
+from grasplens.database.ledger import LEDGER_FILE, Ledger, compare, doc_run_id, read_ledger
 from grasplens.database.schema import KEY_COLUMNS, OUTCOMES, TRIAL_SCHEMA
 from grasplens.database.sweep import refuse_sweep_folder
 from grasplens.database.verify import (
@@ -146,14 +146,17 @@ def _check_files(out: Path, dataset: ds.Dataset) -> None:
         )
 
 
-def _check_parts(out: Path, doc: Mapping[str, Any], dataset: ds.Dataset) -> tuple[str, ...]:
+def _check_parts(
+    out: Path, doc: Mapping[str, Any], dataset: ds.Dataset, ledger: Ledger
+) -> tuple[str, ...]:
     """Refuse lost, foreign and unreadable part files and a damaged ledger (cheap: sizes and
-    the footers of the files the ledger lacks); the part files of this run not yet ledgered."""
+    the footers of the files the ledger lacks); the part files of this run not yet ledgered.
+    ``ledger`` was read before ``dataset`` listed its files (see :func:`compare`)."""
     trials = out / TRIALS_DIR
     files = {
         Path(TRIALS_DIR, _relative(f, trials)).as_posix(): f for f in getattr(dataset, "files", [])
     }
-    found = compare(out, doc_run_id(doc, out / RUN_FILE), files, TRIALS_DIR)
+    found = compare(out, doc_run_id(doc, out / RUN_FILE), files, TRIALS_DIR, ledger)
     refusal = found.refusal(out, resume_command(doc["config"]), TRIALS_DIR)
     if refusal is not None:
         raise DatabaseError(f"{str(out)!r} fails verification: {refusal}; {_verify_advice(out)}")
@@ -257,11 +260,13 @@ def read_table(
         )
     scan = wanted + [k for k in KEY_COLUMNS if k not in wanted]
     expression = _expression(filters)
+    # The ledger before the listing: a run writing now may commit parts in between.
+    ledger = read_ledger(out, doc_run_id(doc, out / RUN_FILE)) if verify else None
     dataset = trials_dataset(out)
     unledgered: tuple[str, ...] = ()
-    if verify:
+    if ledger is not None:
         _check_files(out, dataset)
-        unledgered = _check_parts(out, doc, dataset)
+        unledgered = _check_parts(out, doc, dataset, ledger)
     try:
         table = dataset.to_table(columns=scan, filter=expression)
         # With a filter the read sees part of the rows; the checks need all keys.

@@ -22,7 +22,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 
 from grasplens.database.layout import RUN_FILE, read_run_file
-from grasplens.database.ledger import compare, run_id_of
+from grasplens.database.ledger import compare, read_ledger, run_id_of
 from grasplens.database.lock import check_writer
 from grasplens.database.writer import write_part_file
 from grasplens.errors import DatabaseError, IncompleteDatabaseWarning
@@ -159,10 +159,12 @@ def _read(out: str | os.PathLike[str], columns: list[str] | None = None) -> pa.T
 def _check_committed(out: str | os.PathLike[str]) -> None:
     """Refuse samples lost since they were committed, of another run, or unreadable (see
     :func:`grasplens.database.ledger.compare`)."""
+    run_id = run_id_of(out)
+    ledger = read_ledger(out, run_id)  # before the listing: a sweep may commit in between
     files = {
         Path(os.path.relpath(f, out)).as_posix(): f for f in getattr(_dataset(out), "files", [])
     }
-    found = compare(out, run_id_of(out), files, SAMPLES_DIR)
+    found = compare(out, run_id, files, SAMPLES_DIR, ledger)
     refusal = found.refusal(out, "grasplens sweep", SAMPLES_DIR)
     if refusal is not None:
         raise DatabaseError(f"{str(out)!r} fails verification: {refusal}")
