@@ -267,7 +267,7 @@ DAMAGE: dict[str, Callable[[Path], None]] = {
     "ledger-negative-rows": lambda db: _ledger_entry(db, rows=-1),
     "ledger-names-a-ghost": _ledger_entry,
     "stray-folder": _stray_folder,
-    "ledger-nested-deep": lambda db: _ledger_line(db, b"[" * 100_000 + b"\n"),
+    "ledger-nested-deep": lambda db: _ledger_line(db, b"[" * 50_000 + b"\n"),
     "ledger-of-another-run": _ledger_of_another_run,
 }  # fmt: skip
 

@@ -243,7 +243,7 @@ def test_a_stray_file_or_a_copied_part_is_damaged_exit_6(capsys, complete: Path)
         (None, f"{LEDGER_FILE} is missing"),
         (b'{"part": 3}\n', f"{LEDGER_FILE} line 1 is not a ledger entry of this run"),
         (b"\xff\xfe garbage\n", f"{LEDGER_FILE} line 1 is not a ledger entry of this run"),
-        (b"[" * 100_000 + b"\n", f"{LEDGER_FILE} line 1 is not a ledger entry of this run"),
+        (b"[" * 50_000 + b"\n", f"{LEDGER_FILE} line 1 is not a ledger entry of this run"),
     ],
     ids=["missing", "not-an-entry", "not-utf8", "nested-deep"],
 )
@@ -433,3 +433,26 @@ def test_a_part_committed_while_a_reader_lists_the_files_is_not_lost(
     monkeypatch.setattr(reader, "trials_dataset", listing_then_a_commit)
     with pytest.warns(IncompleteDatabaseWarning, match="is incomplete: 6 of 12"):
         assert len(read_table(out)) == 6
+
+
+def test_a_ledger_line_longer_than_any_entry_is_damage_read_no_further(complete) -> None:
+    import grasplens.database.ledger as ledger_module
+
+    run_id = json.loads((complete / "run.json").read_text())["run_id"]
+    lines = len((complete / LEDGER_FILE).read_bytes().splitlines())
+    with (complete / LEDGER_FILE).open("ab") as file:
+        file.write(b"[" * (ledger_module._MAX_LINE + 10) + b"\n")
+    ledger = read_ledger(complete, run_id)
+    assert ledger.state == "damaged"
+    assert f"line {lines + 1} is longer than {ledger_module._MAX_LINE:,} bytes" in ledger.problem
+
+
+def test_a_run_json_larger_than_any_run_writes_is_refused_unread(tmp_path, monkeypatch) -> None:
+    import grasplens.database.layout as layout
+
+    monkeypatch.setattr(layout, "MAX_RUN_FILE_BYTES", 100)
+    path = tmp_path / "run.json"
+    path.write_text(json.dumps({"format": "grasplens-run", "config": {}, "pad": "x" * 200}))
+    with pytest.raises(DatabaseError, match=r"is 2\d\d bytes; expected at most 100 "
+                       r"\(MAX_RUN_FILE_BYTES\)"):  # fmt: skip
+        layout.read_run_file(path)

@@ -34,6 +34,7 @@ __all__ = [
     "LOCK_FILE",
     "PARQUET_WRITE_OPTIONS",
     "PLAN_KEYS",
+    "MAX_RUN_FILE_BYTES",
     "RUN_FILE",
     "RUN_FORMAT",
     "RUN_FORMAT_VERSION",
@@ -55,6 +56,8 @@ __all__ = [
 RUN_FILE = "run.json"
 RUN_FORMAT = "grasplens-run"
 RUN_FORMAT_VERSION = 1
+#: The largest run.json read (one a run writes is a few kB: configuration, plan, file hashes).
+MAX_RUN_FILE_BYTES = 16 * 1024**2
 TRIALS_DIR = "trials"
 #: The write lock of an output folder (see :mod:`grasplens.database.lock`); hidden from pyarrow.
 LOCK_FILE = ".lock"
@@ -246,7 +249,17 @@ def run_plan(doc: Mapping[str, Any], path: Path) -> dict[str, Any] | None:
 
 
 def read_run_file(path: Path) -> dict[str, Any]:
-    """The parsed ``run.json`` document at ``path`` (format, config, versions, created)."""
+    """The parsed ``run.json`` document at ``path`` (format, config, versions, created); one
+    larger than :data:`MAX_RUN_FILE_BYTES` is refused unread."""
+    try:
+        size = path.stat().st_size
+    except OSError:
+        size = 0  # the read below says why
+    if size > MAX_RUN_FILE_BYTES:
+        raise DatabaseError(
+            f"run configuration {str(path)!r} is {size:,} bytes; expected at most "
+            f"{MAX_RUN_FILE_BYTES:,} (MAX_RUN_FILE_BYTES): a run.json grasplens writes is a few kB"
+        )
     try:
         doc = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:

@@ -60,6 +60,9 @@ LEDGER_FILE = "ledger.jsonl"
 #: The Parquet schema metadata key holding the identity of the run that wrote a part file.
 RUN_ID_KEY = b"grasplens.run_id"
 _READ_CHUNK = 1 << 20
+#: The longest ledger line read: an entry is about 250 bytes (its part's path up to a few
+#: hundred more).
+_MAX_LINE = 64 * 1024
 
 
 @dataclass(frozen=True)
@@ -205,16 +208,33 @@ def read_ledger(out: str | os.PathLike[str], run_id: str | None) -> Ledger:
         return Ledger("none")
     path = Path(out, LEDGER_FILE)
     try:
-        data = path.read_bytes()
+        with path.open("rb") as file:
+            return _read_entries(file, run_id)
     except FileNotFoundError:
         return Ledger("missing", problem=f"{LEDGER_FILE} is missing")
     except OSError as exc:
         return Ledger("damaged", problem=f"{LEDGER_FILE} cannot be read: {exc}")
-    lines = data.split(b"\n")
-    torn = bool(lines[-1])  # the bytes after the last newline: a line a kill cut short
+
+
+def _read_entries(file: Any, run_id: str) -> Ledger:
+    """The ledger in the open binary ``file``, read a line at a time (a line a run writes is a
+    few hundred bytes; one over :data:`_MAX_LINE` bytes is damage, never read whole)."""
     entries: dict[str, Entry] = {}
     forgotten: set[str] = set()
-    for number, line in enumerate(lines[:-1], start=1):
+    torn = False
+    number = 0
+    while line := file.readline(_MAX_LINE + 1):
+        number += 1
+        if not line.endswith(b"\n"):
+            if len(line) > _MAX_LINE:
+                return Ledger(
+                    "damaged",
+                    problem=f"{LEDGER_FILE} line {number} is longer than {_MAX_LINE:,} bytes; "
+                    "expected the few hundred bytes of a ledger entry",
+                )
+            torn = True  # the bytes after the last newline: a line a kill cut short
+            break
+        line = line[:-1]
         try:
             parsed = _entry(json.loads(line), run_id)
         except (UnicodeDecodeError, json.JSONDecodeError, RecursionError):
