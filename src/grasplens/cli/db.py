@@ -91,8 +91,8 @@ def db_verify(ctx: click.Context, out: str, as_json: bool, progress: bool) -> No
     \b
     Exit status:
       0  complete: every planned trial is stored, in the part files the run committed
-      3  unfinished: planned trials are missing (the run was stopped); rerun the
-         same command with the same --out to finish
+      3  unfinished: planned trials are missing, or a part file is not yet in the
+         ledger (the run was stopped); rerun the same command with the same --out
       4  lost: a committed part file is missing, or its bytes changed (sha256)
       5  foreign: a part file of another run (or of none), or rows outside the plan
       6  damaged: a file that does not read or is not a part file, a trial stored
