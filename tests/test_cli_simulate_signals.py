@@ -26,11 +26,14 @@ def _command(out) -> list[str]:
             "--out", str(out)]  # fmt: skip
 
 
-def test_sigterm_says_how_to_resume_and_the_same_command_finishes_the_run(tmp_path):
+@pytest.mark.parametrize("group", [False, True], ids=["main-process", "process-group"])
+def test_sigterm_says_how_to_resume_and_the_same_command_finishes_the_run(tmp_path, group):
+    """``group``: SIGTERM to every process of the run, as a scheduler or ``kill -- -PGID`` sends
+    it: the forked workers end at once, without a traceback of their own."""
     out = tmp_path / "db"
     env = {**os.environ, "MUJOCO_GL": "egl"}
     proc = subprocess.Popen(_command(out), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, env=env)  # fmt: skip
+                            text=True, env=env, start_new_session=group)  # fmt: skip
     try:
         deadline = time.monotonic() + 60
         while not (out / "run.json").is_file():  # the run has begun writing OUT
@@ -39,7 +42,10 @@ def test_sigterm_says_how_to_resume_and_the_same_command_finishes_the_run(tmp_pa
             time.sleep(0.01)
         time.sleep(0.2)  # the workers have their first batches
         assert proc.poll() is None, "the run ended before it could be stopped"
-        proc.send_signal(signal.SIGTERM)  # the main process only, as `kill PID` does
+        if group:
+            os.killpg(proc.pid, signal.SIGTERM)
+        else:
+            proc.send_signal(signal.SIGTERM)  # the main process only, as `kill PID` does
         _, err = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
@@ -50,7 +56,10 @@ def test_sigterm_says_how_to_resume_and_the_same_command_finishes_the_run(tmp_pa
     assert "Traceback" not in err
     with pytest.warns(IncompleteDatabaseWarning, match="planned trials stored"):
         partial = read(out)
-    assert 0 < len(partial) < HYPOTHESES  # the batches in flight were finished and stored
+    if group:  # the workers ended mid-batch: what they had committed stays, nothing else
+        assert len(partial) < HYPOTHESES
+    else:
+        assert 0 < len(partial) < HYPOTHESES  # the batches in flight were finished and stored
     assert not partial.duplicated(KEY).any()
 
     done = subprocess.run(_command(out), capture_output=True, text=True, env=env, timeout=300)

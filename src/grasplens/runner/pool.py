@@ -120,6 +120,9 @@ def _worker(
     """A worker's life: run tasks from ``conn`` until None, write as it goes, report each one."""
     _die_with_parent()
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the main process's to handle
+    # SIGTERM ends a worker at once (the CLI's handler, inherited by fork, would raise in the
+    # middle of a trial and print a traceback); the main process says how to resume.
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     buffer = RowBuffer(out, flush_rows, flush_seconds)
     try:
         while (task := conn.recv()) is not None:

@@ -147,6 +147,9 @@ def _start_worker(parent: int | None, lock_file: str) -> None:
     file, which the main process still holds). ``parent``: the pid to outlive, or None when the
     workers' parent is a fork server.
     """
+    # SIGTERM ends a worker at once (the CLI's handler, inherited by fork, would raise in the
+    # middle of a trial and print a traceback); the main process says how to resume.
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     if sys.platform.startswith("linux"):
         import ctypes
 
