@@ -64,3 +64,10 @@ def test_the_line_where_the_nesting_first_passes_a_limit():
     assert json_shape_module.json_shape(text, max_nesting=5) == JsonShape(6, 6, 3)
     assert json_shape_module.json_shape(text, max_nesting=6).line == 0
     assert json_shape_module.json_shape(text.encode()) == JsonShape(6, 6, 0)  # bytes or str
+
+
+def test_the_arrays_and_objects_that_open_at_one_depth_are_counted():
+    text = '{"entries": [{"a": [1, {}]}, [2], 3, "{[", {}], "units": "px"}'
+    assert json_shape_module.json_shape(text, count_depth=3).at_depth == 3  # 3 is no container
+    assert json_shape_module.json_shape(text, count_depth=2).at_depth == 1
+    assert json_shape_module.json_shape(text).at_depth == 0  # not asked for

@@ -32,19 +32,24 @@ _BRACKET_STEP[[ord("]"), ord("}")]] = -1
 @dataclass(frozen=True)
 class JsonShape:
     """depth: the deepest nesting of arrays/objects; containers: how many there are; line: the
-    line where the nesting first exceeds the ``max_nesting`` asked for (0 if it does not)."""
+    line where the nesting first exceeds the ``max_nesting`` asked for (0 if it does not);
+    at_depth: how many arrays/objects open at the ``count_depth`` asked for (the top level is
+    depth 1: the entries of ``{"entries": [{...}, ...]}`` are at depth 3)."""
 
     depth: int
     containers: int
     line: int = 0
+    at_depth: int = 0
 
 
-def json_shape(data: bytes | str, max_nesting: int | None = None) -> JsonShape:
+def json_shape(
+    data: bytes | str, max_nesting: int | None = None, count_depth: int | None = None
+) -> JsonShape:
     """The :class:`JsonShape` of the JSON text ``data`` (brackets inside strings do not count),
     from a linear scan of its bytes in slices of :data:`_SCAN_BYTES`."""
     raw = data.encode("utf-8") if isinstance(data, str) else data
     code = _JSON_STRING.sub(b'""', raw)
-    deepest = depth = containers = line = 0
+    deepest = depth = containers = line = at_depth = 0
     for start in range(0, len(code), _SCAN_BYTES):
         chunk = np.frombuffer(code, dtype=np.uint8, count=min(_SCAN_BYTES, len(code) - start),
                               offset=start)  # fmt: skip
@@ -56,6 +61,9 @@ def json_shape(data: bytes | str, max_nesting: int | None = None) -> JsonShape:
         if max_nesting is not None and not line and levels.max() > max_nesting:
             first = start + int(where[np.argmax(levels > max_nesting)])
             line = code.count(b"\n", 0, first) + 1
+        opens = step[where] > 0
+        if count_depth is not None:
+            at_depth += int(np.count_nonzero(opens & (levels == count_depth)))
         deepest, depth = max(deepest, int(levels.max())), int(levels[-1])
-        containers += int(np.count_nonzero(step[where] > 0))
-    return JsonShape(deepest, containers, line)
+        containers += int(np.count_nonzero(opens))
+    return JsonShape(deepest, containers, line, at_depth)

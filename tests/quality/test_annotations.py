@@ -600,3 +600,25 @@ def test_the_fast_check_of_an_entry_agrees_with_the_schema(raw):
         _, validator = _validators()
         assert list(validator.iter_errors(raw)) == []
         assert not np.isnan(np.asarray(raw["contacts"], dtype=float)).any()
+
+
+def test_too_many_entries_are_counted_in_the_text_and_refused_before_it_is_parsed(
+    tmp_path, monkeypatch
+):
+    import json as json_module
+    import types
+
+    import grasplens.quality.annotation_file as annotation_file
+
+    path = write_json(tmp_path / "a.json", {"entries": _entries(12), "units": "px"})
+
+    def never(*args, **kwargs):
+        raise AssertionError("the file was parsed")
+
+    parser = types.SimpleNamespace(loads=never, JSONDecodeError=json_module.JSONDecodeError)
+    monkeypatch.setattr(annotation_file, "json", parser)
+    with pytest.raises(AnnotationError, match=rf"'{re.escape(str(path))}' has 12 entries; "
+                       "expected at most 10"):  # fmt: skip
+        load_annotations(path, max_entries=10)
+    monkeypatch.setattr(annotation_file, "json", json_module)
+    assert len(load_annotations(path, max_entries=12)[0]) == 12

@@ -32,6 +32,8 @@ from grasplens.quality.annotation_schema import (
 
 __all__ = ["AnnotationEntry", "AnnotationProblem", "load_annotations"]
 
+#: Where an entry of ``{"entries": [{...}, ...]}`` opens: depth 3 (the top-level object is 1).
+_ENTRY_DEPTH = 3
 _LABELS = {"success": True, "failure": False, True: True, False: False}
 
 
@@ -74,7 +76,9 @@ def _entry_name(index: int, raw: Any) -> tuple[str, str]:
     return str(index), f"entry {index}"
 
 
-def _read_json(path: Path) -> Any:
+def _read_json(path: Path, max_entries: int) -> Any:
+    """The parsed file, after its size, nesting, arrays/objects and entries (those that are
+    objects, counted in the text) were found within their limits."""
     if path.is_dir():
         raise AnnotationError(f"annotation file '{path}' is a folder; expected a JSON file")
     try:
@@ -93,7 +97,7 @@ def _read_json(path: Path) -> Any:
         raise AnnotationError(f"cannot read annotation file '{path}': {exc}") from exc
     # Refused before parsing: json, jsonschema and repr all recurse once per level. Within the
     # limit they stay far from Python's recursion limit (jsonschema's depth is the schema's).
-    shape = json_shape(text, MAX_NESTING)
+    shape = json_shape(text, MAX_NESTING, count_depth=_ENTRY_DEPTH)
     depth, line, containers = shape.depth, shape.line, shape.containers
     if depth > MAX_NESTING:
         raise AnnotationError(
@@ -107,6 +111,8 @@ def _read_json(path: Path) -> Any:
             f"{MAX_JSON_CONTAINERS:,} (MAX_JSON_CONTAINERS; an entry with a 4-vertex contour "
             "holds about 10): split it into several files"
         )
+    if shape.at_depth > max_entries:  # the entries that are objects, counted unparsed
+        _too_many(path, shape.at_depth, max_entries)
     try:
         return json.loads(text)
     except json.JSONDecodeError as exc:
@@ -116,6 +122,14 @@ def _read_json(path: Path) -> Any:
         ) from exc
     except ValueError as exc:  # an integer of more than sys.get_int_max_str_digits() digits
         raise AnnotationError(f"annotation file '{path}' is not valid JSON: {exc}") from exc
+
+
+def _too_many(path: Path, n: int, max_entries: int) -> None:
+    raise AnnotationError(
+        f"annotation file '{path}' has {n:,} entries; expected at most {max_entries:,}: split "
+        "the file, or raise the limit (grasplens metrics --max-entries N; about 15 s of work "
+        "per 100,000 entries)"
+    )
 
 
 def load_annotations(
@@ -140,19 +154,15 @@ def load_annotations(
     """
     require("jsonschema", "jsonschema")
     path = Path(path)
-    doc = _read_json(path)
+    doc = _read_json(path, max_entries)
     top = file_problems(doc)
     if top:
         raise AnnotationError(
             f"annotation file '{path}' is invalid: {'; '.join(top)}; expected an object "
             "{'entries': [...], 'units': 'px', 'version': ...}"
         )
-    if len(doc["entries"]) > max_entries:
-        raise AnnotationError(
-            f"annotation file '{path}' has {len(doc['entries']):,} entries; expected at most "
-            f"{max_entries:,}: split the file, or raise the limit (grasplens metrics "
-            "--max-entries N; about 15 s of work per 100,000 entries)"
-        )
+    if len(doc["entries"]) > max_entries:  # entries that are not objects were not counted
+        _too_many(path, len(doc["entries"]), max_entries)
     entries: list[AnnotationEntry] = []
     problems: list[AnnotationProblem] = []
     seen: dict[str, int] = {}
