@@ -77,29 +77,20 @@ def run_case(case: Case, tmp: Path, db: Path | None = None) -> Outcome:
     out, err = io.StringIO(), io.StringIO()
     # What a user's terminal would show: warnings printed as a fresh interpreter prints them
     # (pytest would record them instead), and what C libraries write to file descriptor 2.
-    with _as_in_a_shell(err) as c_stderr, redirect_stdout(out), redirect_stderr(err):
+    with _as_in_a_shell(err), redirect_stdout(out), redirect_stderr(err):
         try:
             code = main(argv)
         except SystemExit as exc:  # a command must return, but count it as an exit
             code = exc.code if isinstance(exc.code, int) else 1
         except BaseException as exc:  # a traceback reaching the user
             return Outcome(-1, out.getvalue(), f"{type(exc).__name__}: {exc}")
-    return Outcome(code, out.getvalue(), err.getvalue() + c_stderr.read())
-
-
-class _Captured:
-    def __init__(self) -> None:
-        self.text = ""
-
-    def read(self) -> str:
-        return self.text
+    return Outcome(code, out.getvalue(), err.getvalue())
 
 
 @contextmanager
-def _as_in_a_shell(err: io.StringIO) -> Iterator[_Captured]:
+def _as_in_a_shell(err: io.StringIO) -> Iterator[None]:
     """Python's default warning filters, warnings shown on (the redirected) ``sys.stderr``, and
-    file descriptor 2 captured into the returned object's text when the block ends."""
-    captured = _Captured()
+    what is written to file descriptor 2 added to ``err`` when the block ends."""
     saved = os.dup(2)
     with tempfile.TemporaryFile() as c_err, warnings.catch_warnings():
         warnings.resetwarnings()
@@ -114,12 +105,12 @@ def _as_in_a_shell(err: io.StringIO) -> Iterator[_Captured]:
         sys.stderr.flush()
         os.dup2(c_err.fileno(), 2)
         try:
-            yield captured
+            yield
         finally:
             os.dup2(saved, 2)
             os.close(saved)
             c_err.seek(0)
-            captured.text = c_err.read().decode(errors="replace")
+            err.write(c_err.read().decode(errors="replace"))
 
 
 def problems(case: Case, outcome: Outcome, tmp: Path, db: Path | None = None) -> list[str]:

@@ -22,7 +22,7 @@ def test_refused(case, tmp_path):
     assert_refused(case, tmp_path)
 
 
-def test_a_database_case_is_refused_with_the_database_untouched(tmp_path, database):
+def test_a_case_runs_against_the_shared_small_database(tmp_path, database):
     case = Case("db-unknown-source", ("transfer", "{db}", "--source", "nosuch"),
                 names=("nosuch",))  # fmt: skip
     assert_refused(case, tmp_path, database)
@@ -39,8 +39,8 @@ def test_the_harness_sees_warnings_and_what_c_code_writes_to_stderr():
     from tests.bad_inputs.catalogue import _as_in_a_shell
 
     err = io.StringIO()
-    with _as_in_a_shell(err) as c_stderr, redirect_stderr(err):
+    with _as_in_a_shell(err), redirect_stderr(err):
         warnings.warn("a warning line", UserWarning, stacklevel=1)
         os.write(2, b"from C\n")
-    assert "a warning line" in err.getvalue()
-    assert c_stderr.read() == "from C\n"
+    text = err.getvalue()
+    assert "a warning line" in text and text.endswith("from C\n")
