@@ -1,5 +1,5 @@
 # The two quick-start commands: `make demo` and `make test` (each sets up .venv first).
-# `make setup` installs the core and the test tools (what the tests need, about 1 GB);
+# `make setup` installs the core and the test tools (what the tests need, 1.2 GB installed);
 # `make setup-all` adds the optional extras: torch (CPU build), Ray and MuJoCo Warp (2.6 GB).
 VENV ?= .venv
 PY := $(VENV)/bin/python
