@@ -25,7 +25,6 @@ import re
 from collections.abc import Callable
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -43,10 +42,7 @@ from grasplens.objects.planar import (
     planar_polygon,
 )
 from grasplens.objects.primitives import box_surface, cylinder_surface, icosphere_surface
-from grasplens.objects.surface import SurfaceMesh
-
-if TYPE_CHECKING:
-    import trimesh
+from grasplens.objects.surface import SurfaceMesh, centre_on_bounds
 
 __all__ = [
     "BUILTIN_DESCRIPTIONS",
@@ -82,14 +78,6 @@ class BuiltinGeometry:
     spec: str
     surface: SurfaceMesh
     parts: tuple[CollisionPart, ...]
-
-
-def _centring(mesh: trimesh.Trimesh) -> np.ndarray:
-    """(3,) float: the shift that moves the mesh's bounding-box centre to the origin; the mesh
-    is moved by it."""
-    shift = -mesh.bounds.mean(axis=0)
-    mesh.apply_translation(shift)
-    return np.asarray(shift, dtype=float)
 
 
 def _moved(parts: list[CollisionPart], shift: np.ndarray) -> tuple[CollisionPart, ...]:
@@ -139,7 +127,7 @@ def _mug(spec: str, size: tuple[float, ...]) -> BuiltinGeometry:
 def _planar(name: str) -> Callable[[str, tuple[float, ...]], BuiltinGeometry]:
     def build(spec: str, size: tuple[float, ...]) -> BuiltinGeometry:
         mesh, parts = planar_plate(name)
-        shift = _centring(mesh)
+        shift = centre_on_bounds(mesh)
         return BuiltinGeometry(name, spec, SurfaceMesh.of(mesh), _moved(parts, shift))
 
     return build

@@ -21,7 +21,7 @@ from grasplens.errors import MeshError
 from grasplens.geometry.se3 import matrix_to_quat
 from grasplens.objects.cache import cache_file, write_cache
 from grasplens.objects.model import CollisionPart
-from grasplens.objects.surface import SurfaceMesh
+from grasplens.objects.surface import SurfaceMesh, centre_on_bounds
 
 if TYPE_CHECKING:
     import trimesh
@@ -168,8 +168,7 @@ def mug_arrays(size: MugSize = MUG) -> dict[str, np.ndarray]:
     except (OSError, ValueError, KeyError):  # missing or damaged: build it again
         pass
     mesh = mug_mesh(size)
-    shift = np.asarray(-mesh.bounds.mean(axis=0), dtype=float)  # bounding-box centre to origin
-    mesh.apply_translation(shift)
+    shift = centre_on_bounds(mesh)
     surface = SurfaceMesh.of(mesh)
     arrays = {"vertices": surface.vertices, "faces": surface.faces,
               "hull": surface.hull_vertices, "shift": shift}  # fmt: skip

@@ -21,7 +21,7 @@ import numpy as np
 if TYPE_CHECKING:
     import trimesh
 
-__all__ = ["SurfaceMesh", "as_trimesh", "triangle_areas"]
+__all__ = ["SurfaceMesh", "as_trimesh", "centre_on_bounds", "triangle_areas"]
 
 
 def _readonly(array: np.ndarray, dtype: type) -> np.ndarray:
@@ -113,3 +113,11 @@ def as_trimesh(mesh: SurfaceMesh | trimesh.Trimesh) -> trimesh.Trimesh:
     """``mesh`` as a ``trimesh.Trimesh``: a surface's :attr:`~SurfaceMesh.trimesh`, or ``mesh``
     itself when it is one (for the functions that take either and need trimesh's queries)."""
     return mesh.trimesh if isinstance(mesh, SurfaceMesh) else mesh
+
+
+def centre_on_bounds(mesh: trimesh.Trimesh) -> np.ndarray:
+    """Move ``mesh`` so that its bounding box's centre is at the origin, as every built-in object
+    is centred; (3,) float, metres: the shift it was moved by (for its collision parts too)."""
+    shift = np.asarray(-mesh.bounds.mean(axis=0), dtype=float)
+    mesh.apply_translation(shift)
+    return shift
