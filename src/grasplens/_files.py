@@ -7,14 +7,16 @@ replaces the target with ``os.replace``; the folder is then fsynced so the renam
 power loss. A reader, or a process killed at any moment, sees the old file or the new one, never
 half of either; a write that raises removes its temp file. A process killed mid-write leaves its
 temp file (named ``.tmp-<8 hex>-<name>``) behind: hidden, and ignored by every reader.
-:func:`cache_directory` is the one place the cache folder is chosen. Not for appending to files
-nor for locking (see :mod:`grasplens.database.lock`); errors are the plain ``OSError`` of the
-operation that failed, for the caller to wrap with what it was writing.
+:func:`cache_directory` is the one place the cache folder is chosen; :func:`size_beyond` is how
+a reader refuses a file too large to read before reading it (each reader raises its own error).
+Not for appending to files nor for locking (see :mod:`grasplens.database.lock`); errors are the
+plain ``OSError`` of the operation that failed, for the caller to wrap with what it was writing.
 """
 
 from __future__ import annotations
 
 import os
+import stat
 import uuid
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -27,6 +29,7 @@ __all__ = [
     "atomic_writer",
     "cache_directory",
     "fsync_dir",
+    "size_beyond",
     "write_atomic",
 ]
 
@@ -49,6 +52,20 @@ def cache_directory(cache_dir: str | os.PathLike[str] | None = None) -> Path:
     if env:
         return Path(env).expanduser()
     return Path.home() / ".cache" / "grasplens" / "convex"
+
+
+def size_beyond(path: str | os.PathLike[str], limit: int) -> int | None:
+    """The size in bytes of the regular file ``path`` when it is larger than ``limit``, else None.
+
+    None also for a folder, a missing file or one that cannot be stat'ed: reading it then says
+    why. For refusing a file unread; the caller raises its own error naming the file, this size
+    and its limit.
+    """
+    try:
+        info = os.stat(path)
+    except OSError:
+        return None
+    return info.st_size if stat.S_ISREG(info.st_mode) and info.st_size > limit else None
 
 
 def fsync_dir(path: str | os.PathLike[str]) -> None:

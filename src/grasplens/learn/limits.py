@@ -20,8 +20,9 @@ import zlib
 from pathlib import Path
 from typing import Any
 
+from grasplens._files import size_beyond
 from grasplens._json_shape import json_shape
-from grasplens.errors import GraspLensError, LearnError
+from grasplens.errors import LearnError
 
 __all__ = [
     "MAX_JSON_CONTAINERS",
@@ -74,22 +75,16 @@ def human_size(n: int, constant: str | None = None) -> str:
     return f"{n:,} bytes" + (f" ({', '.join(notes)})" if notes else "")
 
 
-def check_file_size(
-    path: Path, limit: int, constant: str, what: str, error: type[GraspLensError] = LearnError
-) -> int:
-    """The size of ``path`` in bytes; raise ``error`` naming the file, its size and ``limit``
-    (``constant`` is the limit's name) when it is larger. Unreadable files pass (their read
-    says why)."""
-    try:
-        size = path.stat().st_size
-    except OSError:
-        return 0
-    if size > limit:
-        raise error(
+def check_file_size(path: Path, limit: int, constant: str, what: str) -> None:
+    """Raise LearnError naming the file, its size and ``limit`` (``constant`` is the limit's
+    name) when the file ``path`` is larger (:func:`grasplens._files.size_beyond`); folders and
+    unreadable files pass (their read says why)."""
+    size = size_beyond(path, limit)
+    if size is not None:
+        raise LearnError(
             f"{what} '{path}' is {human_size(size)}; expected at most "
             f"{human_size(limit, constant)}; not a file grasplens writes"
         )
-    return size
 
 
 def check_zip_members(

@@ -20,7 +20,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from grasplens._files import write_atomic
+from grasplens._files import size_beyond, write_atomic
 from grasplens._numbers import is_number
 from grasplens.geometry.se3 import SE3
 from grasplens.perception.clouds import PerceptionError
@@ -198,11 +198,8 @@ def _read_json_object(
     """The JSON object in ``file`` with every ``required`` key and no key outside ``required``
     and ``optional``; a PerceptionError names ``what`` and the file otherwise."""
     expected = ", ".join(required) + (f" and optionally {', '.join(optional)}" if optional else "")
-    try:
-        size = file.stat().st_size if file.is_file() else 0
-    except OSError:
-        size = 0  # the read below says why
-    if size > MAX_PARAMETER_JSON_BYTES:  # a handful of numbers: refused unread
+    size = size_beyond(file, MAX_PARAMETER_JSON_BYTES)
+    if size is not None:  # a handful of numbers: refused unread
         raise PerceptionError(
             f"{what} {str(file)!r} is {size:,} bytes; expected a small JSON object like "
             f"{example} (at most {MAX_PARAMETER_JSON_BYTES:,} bytes, MAX_PARAMETER_JSON_BYTES)"

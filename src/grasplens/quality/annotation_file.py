@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from grasplens._files import size_beyond
 from grasplens._json_shape import json_shape
 from grasplens.errors import AnnotationError
 from grasplens.quality._optional import require
@@ -81,11 +82,8 @@ def _read_json(path: Path, max_entries: int) -> Any:
     objects, counted in the text) were found within their limits."""
     if path.is_dir():
         raise AnnotationError(f"annotation file '{path}' is a folder; expected a JSON file")
-    try:
-        size = path.stat().st_size
-    except OSError:
-        size = 0  # the read below says why
-    if size > MAX_ANNOTATION_FILE_BYTES:
+    size = size_beyond(path, MAX_ANNOTATION_FILE_BYTES)
+    if size is not None:
         raise AnnotationError(
             f"annotation file '{path}' is {size:,} bytes; expected at most "
             f"{MAX_ANNOTATION_FILE_BYTES:,} (MAX_ANNOTATION_FILE_BYTES): split it into several "
