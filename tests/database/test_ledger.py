@@ -96,6 +96,34 @@ def test_every_part_file_carries_the_run_identity_and_is_ledgered(complete: Path
     assert len(read(complete)) == 2 * N
 
 
+def test_a_batch_ledgers_its_parts_in_one_append_also_when_a_later_part_fails(
+    monkeypatch, tmp_path, config, make_row
+) -> None:
+    import grasplens.database.writer as writer
+
+    out = tmp_path / "db"
+    open_run(out, _config(), plan=PLAN)
+    appends = []
+    real_append, real_commit = writer.append_entries, writer._commit_part
+    monkeypatch.setattr(writer, "append_entries", lambda *a: appends.append(a) or real_append(*a))
+    write_batch(out, [make_row(i, context=c) for c in CONTEXTS for i in range(2)])
+    assert [len(records) for _, records, _ in appends] == [2]  # one append, both parts
+
+    def second_fails(out, directory, *args):
+        if "free_float" in str(directory):
+            raise DatabaseError("disk full")
+        return real_commit(out, directory, *args)
+
+    monkeypatch.setattr(writer, "_commit_part", second_fails)
+    rows = [make_row(i, context=c) for c in ("table:0", "free_float") for i in range(2, 4)]
+    with pytest.raises(DatabaseError, match="disk full"):
+        write_batch(out, rows)
+    assert len(appends) == 2 and [r["part"] for r in appends[1][1]] == [
+        _shown(out, p) for p in _parts(out) if p.name.startswith("part-2-")
+    ]
+    assert verify(out).unledgered_files == ()
+
+
 def test_a_second_run_has_another_identity(tmp_path: Path, config, make_row) -> None:
     a = _write(tmp_path / "a", config, make_row)
     b = _write(tmp_path / "b", config, make_row)

@@ -1,10 +1,11 @@
 """What a run committed: its identity in every part file and the ledger of its part files.
 
 A run gets an identity when it starts (``run.json``'s ``"run_id"``, random hex), which every
-part file it writes carries in its Parquet schema metadata (:data:`RUN_ID_KEY`). As each part
+part file it writes carries in its Parquet schema metadata (:data:`RUN_ID_KEY`). Once a part
 file lands (after its atomic rename) one line is appended to ``OUT/ledger.jsonl``: the file's
-path under ``OUT``, its rows, bytes and sha256, and the run's identity. A line is appended with
-one ``write`` to a file opened ``O_APPEND``, under an ``flock`` of the ledger and then fsynced,
+path under ``OUT``, its rows, bytes and sha256, and the run's identity; a batch's lines go
+together, after its last part landed. They are appended with one ``write`` to a file opened
+``O_APPEND``, under an ``flock`` of the ledger and then fsynced,
 so the pool's workers append side by side and a kill leaves at most a torn last line, which
 readers ignore and the next resume cuts off. A kill between a part's rename and its line leaves
 a part of this run that the ledger lacks: the next resume ledgers it after checking it (this

@@ -297,7 +297,8 @@ def _check_run(out: Path) -> None:
 def write_batch(
     out: str | os.PathLike[str], batch: pa.Table | Sequence[Mapping[str, Any]]
 ) -> list[Path]:
-    """Append a batch of trials: one Parquet file per (object, gripper, context) in the batch.
+    """Append a batch of trials: one Parquet file per (object, gripper, context) in the batch,
+    then their ledger lines in one append (one fsync for the batch).
 
     Parameters
     ----------
@@ -328,12 +329,21 @@ def write_batch(
     for row, key in enumerate(zip(*columns, strict=True)):
         groups.setdefault(key, []).append(row)
     data_columns = [n for n in TRIAL_SCHEMA.names if n not in PARTITION_COLUMNS]
-    written = []
-    for (obj, gripper, context), rows in groups.items():
-        part = table.take(arrow.numbers(np.array(rows), pa.int64())).select(data_columns)
-        directory = partition_dir(out, obj, gripper, context)
-        first_id = pc.min(part.column("hypothesis_id")).as_py()
-        written.append(write_part_file(out, directory, part, first_id, "trials"))
+    run_id = run_id_of(out)  # once per batch, not per part
+    written: list[Path] = []
+    entries: list[dict[str, Any]] = []
+    try:
+        for (obj, gripper, context), rows in groups.items():
+            part = table.take(arrow.numbers(np.array(rows), pa.int64())).select(data_columns)
+            directory = partition_dir(out, obj, gripper, context)
+            first_id = pc.min(part.column("hypothesis_id")).as_py()
+            final, entry = _commit_part(out, directory, part, first_id, "trials", run_id)
+            written.append(final)
+            if entry is not None:
+                entries.append(entry)
+    finally:  # the parts that landed, also when a later one failed: one append for the batch
+        if run_id is not None:
+            append_entries(out, entries, run_id)
     return written
 
 
@@ -351,6 +361,24 @@ def write_part_file(
         The folder, the file or the ledger cannot be written (the message names the file).
     """
     run_id = run_id_of(out)
+    final, entry = _commit_part(out, directory, table, first_id, what, run_id)
+    if run_id is not None and entry is not None:
+        append_entries(out, [entry], run_id)
+    return final
+
+
+def _commit_part(
+    out: str | os.PathLike[str],
+    directory: Path,
+    table: pa.Table,
+    first_id: int,
+    what: str,
+    run_id: str | None,
+) -> tuple[Path, dict[str, Any] | None]:
+    """:func:`write_part_file` up to its ledger line: the part file landed, and its ledger
+    entry (None without a run identity), hashed from the very bytes written. The caller appends
+    the entry after the rename: a kill in between leaves a part the ledger lacks, which the next
+    resume ledgers after checking it (never a ledger line without its file)."""
     final = directory / f"part-{first_id}-{uuid.uuid4().hex[:8]}.parquet"
     try:
         sink = pa.BufferOutputStream()
@@ -361,17 +389,15 @@ def write_part_file(
             f.write(data)
     except (OSError, pa.ArrowException) as exc:
         raise DatabaseError(f"cannot write {what} to {str(final)!r}: {exc}") from exc
-    if run_id is not None:
-        # After the rename: a kill in between leaves a part the ledger lacks, which the next
-        # resume ledgers after checking it (never a ledger line without its file).
-        entry = {
-            "part": final.relative_to(Path(out)).as_posix(),
-            "rows": table.num_rows,
-            "bytes": data.size,
-            "sha256": hashlib.sha256(data).hexdigest(),
-        }
-        append_entries(out, [entry], run_id)
-    return final
+    if run_id is None:
+        return final, None
+    entry = {
+        "part": final.relative_to(Path(out)).as_posix(),
+        "rows": table.num_rows,
+        "bytes": data.size,
+        "sha256": hashlib.sha256(data).hexdigest(),
+    }
+    return final, entry
 
 
 def stored_ids(
