@@ -138,6 +138,14 @@ class _Call:
 
 _PREDICT_ROWS = "x,y,force,angle,object_type\n-1.0,-1.0,5,0.5,0\n"
 
+
+def _csv(id: str, text: str | bytes, *argv: str, names: tuple[str, ...],
+         files: Files | None = None) -> Case:  # fmt: skip
+    """A ``predict --csv {tmp}/s.csv`` case whose table is ``text``."""
+    return _predict(id, "--csv", "{tmp}/s.csv", *argv, names=names,
+                    files={"s.csv": text, **(files or {})})  # fmt: skip
+
+
 PREDICT = [
     _predict("x-nan", *_setting(x="nan"), names=("--x", "nan")),
     _predict("x-inf", *_setting(x="inf"), names=("--x", "inf")),
@@ -153,64 +161,29 @@ PREDICT = [
     _predict("type-fraction", *_setting(type="1.5"), names=("'1.5'",)),
     _predict("missing-type", *_SETTING[:-2], names=("--type",)),
     _predict("nothing-given", names=("--x", "--csv")),
-    _predict(
-        "csv-and-setting",
-        "--csv",
-        "{tmp}/s.csv",
-        "--x",
-        "-1.0",
-        names=("--csv", "--x"),
-        files={"s.csv": _PREDICT_ROWS},
-    ),  # fmt: skip
+    _csv("csv-and-setting", _PREDICT_ROWS, "--x", "-1.0", names=("--csv", "--x")),
     _predict("out-without-csv", *_SETTING, "--out", "{tmp}/o", names=("--out", "--csv")),
     _predict("csv-missing", "--csv", "{tmp}/nosuch.csv", names=("nosuch.csv",)),
     _predict("csv-is-a-folder", "--csv", "{tmp}", names=("--csv", "directory")),
-    _predict("csv-empty", "--csv", "{tmp}/s.csv", names=("s.csv",), files={"s.csv": ""}),
-    _predict("csv-garbage", "--csv", "{tmp}/s.csv", names=("s.csv",), files={"s.csv": _GARBAGE}),
-    _predict(
-        "csv-header-only",
-        "--csv",
-        "{tmp}/s.csv",
-        names=("s.csv", "no rows"),
-        files={"s.csv": "x,y,force,angle,object_type\n"},
-    ),  # fmt: skip
-    _predict(
-        "csv-missing-column",
-        "--csv",
-        "{tmp}/s.csv",
-        names=("object_type",),
-        files={"s.csv": "x,y,force,angle\n-1,-1,5,0.5\n"},
-    ),  # fmt: skip
-    _predict(
-        "csv-nan-value",
-        "--csv",
-        "{tmp}/s.csv",
-        names=("angle", "nan"),
-        files={"s.csv": _PREDICT_ROWS + "-1,-1,5,nan,0\n"},
-    ),  # fmt: skip
-    _predict(
+    _csv("csv-empty", "", names=("s.csv",)),
+    _csv("csv-garbage", _GARBAGE, names=("s.csv",)),
+    _csv("csv-header-only", "x,y,force,angle,object_type\n", names=("s.csv", "no rows")),
+    _csv("csv-missing-column", "x,y,force,angle\n-1,-1,5,0.5\n", names=("object_type",)),
+    _csv("csv-nan-value", _PREDICT_ROWS + "-1,-1,5,nan,0\n", names=("angle", "nan")),
+    _csv(
         "csv-value-too-large",
-        "--csv",
-        "{tmp}/s.csv",
+        _PREDICT_ROWS + "-1,-1,1e300,0.5,0\n",
         *_OUT,
         names=("s.csv", "row 1", "force = 1e+300"),
-        files={"s.csv": _PREDICT_ROWS + "-1,-1,1e300,0.5,0\n"},
     ),  # fmt: skip
-    _predict(
-        "csv-bad-type",
-        "--csv",
-        "{tmp}/s.csv",
-        names=("object_type", "cup"),
-        files={"s.csv": _PREDICT_ROWS + "-1,-1,5,0.5,cup\n"},
-    ),  # fmt: skip
-    _predict(
+    _csv("csv-bad-type", _PREDICT_ROWS + "-1,-1,5,0.5,cup\n", names=("object_type", "cup")),
+    _csv(
         "csv-out-a-text-file",
-        "--csv",
-        "{tmp}/s.csv",
+        _PREDICT_ROWS,
         "--out",
         "{tmp}/p.txt",
         names=("p.txt", ".csv"),
-        files={"s.csv": _PREDICT_ROWS, "p.txt": "x"},
+        files={"p.txt": "x"},
     ),  # fmt: skip
     _predict("model-missing", *_SETTING, model="{tmp}/nosuch", names=("nosuch", "model.json")),
     _predict(
