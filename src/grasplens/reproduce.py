@@ -36,6 +36,7 @@ from grasplens._files import write_atomic
 from grasplens.analysis import paper_seed001 as paper
 from grasplens.errors import ConfigError, GraspLensError
 from grasplens.paper_objects import ObjectSpec, parse_mass, parse_object
+from grasplens.report.papers import PAPERS
 from grasplens.report.reproduction_text import comparison_text, findings_lines
 from grasplens.runner import RunConfig, simulate
 from grasplens.table_poses import AXIS_TOLERANCE, PoseChoice, choose_poses
@@ -334,7 +335,7 @@ def reproduce_seed001(
         comparison, result.patterns, _setup_table(result), notes=notes, hypotheses=hypotheses
     )
     folders = [r.folder for r in runs]
-    title = f"grasplens: {paper.SHORT}, reproduced"
+    title = f"grasplens: {PAPERS['seed001'].short}, reproduced"
     meta = simulation_meta(folders)
     result.report_path = write_report(out / "report.html", title, sections, meta)
     return result

@@ -1,9 +1,10 @@
 """The context-transfer paper's printed results, typed in as reference data, and how our tables
 line up with them.
 
-The numbers are those of "Context transferability of simulated grasp databases" (:data:`SHORT`:
-"Context transfer of grasp databases"; the transfer of grasp affordances from a free-floating
-context to objects on a table; the project's notes call it seed 001):
+The numbers are those of "Context transferability of simulated grasp databases" (short name
+"Context transfer of grasp databases": :data:`grasplens.analysis.transfer.PAPER_SHORT`; the
+transfer of grasp affordances from a free-floating context to objects on a table; the project's
+notes call it seed 001):
 Table 2 (success percentages, §6), Table 3 (confusion matrices, §6-7; each cell laid out as in
 Table 1, ``[[TP, FN], [FP, TN]]``: rows the table context's success / failure, columns the
 floating context's success / failure) and Table 4 (the MCC of each Table 3 matrix, eq. 1), every
@@ -46,8 +47,6 @@ __all__ = [
     "TABLE3",
     "TABLE4",
     "TABLE_CONTEXTS",
-    "SHORT",
-    "TITLE",
     "Pattern",
     "column_label",
     "compare",
@@ -57,13 +56,11 @@ __all__ = [
     "side_by_side",
 ]
 
-#: The paper's short name and title, as users read them (:mod:`grasplens.analysis.transfer`'s).
-SHORT, TITLE = PAPER_SHORT, PAPER_TITLE
-
 #: Where the numbers come from.
 PAPER = (
-    f'"{TITLE}" ({SHORT}): grasp affordances of the KIT objects corny, cup and tomato with the '
-    "Schunk PG 70 and SDH-2, simulated free-floating and on a table; Tables 2, 3 and 4"
+    f'"{PAPER_TITLE}" ({PAPER_SHORT}): grasp affordances of the KIT objects corny, cup and '
+    "tomato with the Schunk PG 70 and SDH-2, simulated free-floating and on a table; Tables 2, 3 "
+    "and 4"
 )
 
 #: The paper's objects, contexts (Table 2's rows) and table contexts (Tables 3 and 4's rows).

@@ -87,7 +87,6 @@ MAX_MESH_VERTICES = 10_000
 MAX_LENGTH = 100.0
 _MAX_GRAVITY = 100.0  # m/s^2
 _MAX_LIFT = 10.0  # m
-_MAX_FRICTION = MAX_FRICTION
 _MAX_STABLE_POSE = 1000
 _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_-]{0,63}")
 _TOP_KEYS = ("name", "gravity", "lift_height", "placement", "elements")
@@ -239,8 +238,8 @@ def _element(r: _Reader, value: Any, i: int, names: set[str]) -> Plane | Box | M
         value.get("friction", DEFAULT_TABLE_FRICTION),
         f"{key}.friction",
         0.0,
-        _MAX_FRICTION,
-        f"a sliding friction from 0 to {_MAX_FRICTION:g}",
+        MAX_FRICTION,
+        f"a sliding friction from 0 to {MAX_FRICTION:g}",
     )
     if kind == "plane":
         return Plane(name, pose, friction)
