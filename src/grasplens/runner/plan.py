@@ -271,11 +271,15 @@ def _check_names(
 ) -> None:
     """Refuse a name the database cannot store its rows under (empty, too long for a folder
     name, or the partition null marker), before anything is written."""
-    from grasplens.database.layout import partition_dir
+    from grasplens.database.layout import check_partition_names
 
-    for obj in objects:
-        for context in contexts:
-            partition_dir("", obj.name, gripper.name, context.name)
+    check_partition_names(
+        {
+            "objects": [o.name for o in objects],
+            "gripper": gripper.name,
+            "contexts": [c.name for c in contexts],
+        }
+    )
 
 
 def _contexts(config: RunConfig) -> tuple[tuple[Context, ...], list[dict[str, Any]]]:
