@@ -10,12 +10,7 @@ import pandas as pd
 import pytest
 
 from grasplens.cli import main
-
-
-def _run(capsys, argv):
-    code = main(argv)
-    captured = capsys.readouterr()
-    return code, captured.out, captured.err
+from tests.cli_run import run
 
 
 def _annotations(path, n, far=False):
@@ -31,8 +26,8 @@ def _annotations(path, n, far=False):
 
 def test_metrics_that_measured_nothing_fails_in_one_line_and_writes_nothing(capsys, tmp_path):
     path = _annotations(tmp_path / "a.json", 3, far=True)
-    code, out, err = _run(capsys, ["metrics", str(path), "--out", str(tmp_path / "o"),
-                                   "--no-progress"])  # fmt: skip
+    code, out, err = run(capsys, ["metrics", str(path), "--out", str(tmp_path / "o"),
+                                  "--no-progress"])  # fmt: skip
     assert code == 1 and out == ""
     assert err.count("\n") == 1 and err.startswith(f"error: 0 of 3 entries of '{path}' measured")
     assert "entry 0 ('e0'): field 'contour[2]': point [5320, 190] lies 5,001 px outside" in err
@@ -43,7 +38,7 @@ def test_metrics_that_measured_nothing_fails_in_one_line_and_writes_nothing(caps
 def test_metrics_of_an_empty_file_fails(capsys, tmp_path):
     path = tmp_path / "a.json"
     path.write_text('{"entries": []}')
-    code, _, err = _run(capsys, ["metrics", str(path), "--no-progress"])
+    code, _, err = run(capsys, ["metrics", str(path), "--no-progress"])
     assert code == 1 and "has no entries" in err
 
 
@@ -52,8 +47,8 @@ def test_metrics_out_folder_gets_metrics_csv_and_the_table_says_n_a(capsys, tmp_
     doc = json.loads(path.read_text())
     doc["entries"].append({"id": "bad", "image": "img.png", "contacts": [], "contour": []})
     path.write_text(json.dumps(doc))
-    code, out, err = _run(capsys, ["metrics", str(path), "--out", str(tmp_path / "o"),
-                                   "--no-progress"])  # fmt: skip
+    code, out, err = run(capsys, ["metrics", str(path), "--out", str(tmp_path / "o"),
+                                  "--no-progress"])  # fmt: skip
     assert code == 0, err
     rows = pd.read_csv(tmp_path / "o" / "metrics.csv")
     assert rows["q1"].notna().tolist() == [True, True, False]
@@ -64,9 +59,9 @@ def test_metrics_out_folder_gets_metrics_csv_and_the_table_says_n_a(capsys, tmp_
 
 def test_metrics_refuses_more_entries_than_max_entries(capsys, tmp_path):
     path = _annotations(tmp_path / "a.json", 5)
-    code, _, err = _run(capsys, ["metrics", str(path), "--max-entries", "4", "--no-progress"])
+    code, _, err = run(capsys, ["metrics", str(path), "--max-entries", "4", "--no-progress"])
     assert code == 1 and "has 5 entries; expected at most 4" in err
-    assert _run(capsys, ["metrics", str(path), "--max-entries", "5", "--no-progress"])[0] == 0
+    assert run(capsys, ["metrics", str(path), "--max-entries", "5", "--no-progress"])[0] == 0
 
 
 def test_the_cli_limit_of_entries_is_the_librarys() -> None:
@@ -87,8 +82,8 @@ def table(tmp_path_factory):
 
 
 def test_train_refuses_an_unknown_model_before_reading_any_source(capsys, tmp_path):
-    code, _, err = _run(capsys, ["train", str(tmp_path / "absent.csv"), "--model", "svc,knn",
-                                 "--out", str(tmp_path / "m")])  # fmt: skip
+    code, _, err = run(capsys, ["train", str(tmp_path / "absent.csv"), "--model", "svc,knn",
+                                "--out", str(tmp_path / "m")])  # fmt: skip
     assert code == 2 and "unknown model 'knn'" in err and "absent" not in err
     assert not (tmp_path / "m").exists()
 
@@ -97,9 +92,8 @@ def test_explain_refuses_features_the_model_was_not_trained_on(capsys, table, tm
     models = tmp_path / "m"
     assert main(["train", str(table), "--model", "threshold", "--out", str(models),
                  "--no-progress"]) == 0  # fmt: skip
-    capsys.readouterr()
-    code, _, err = _run(capsys, ["explain", str(table), "--model", str(models / "threshold.json"),
-                                 "--features", "q2,q1", "--all-failures",
-                                 "--out", str(tmp_path / "why")])  # fmt: skip
+    code, _, err = run(capsys, ["explain", str(table), "--model", str(models / "threshold.json"),
+                                "--features", "q2,q1", "--all-failures",
+                                "--out", str(tmp_path / "why")])  # fmt: skip
     assert code == 2 and "'q2,q1' differs from the columns" in err and "(q1,q2)" in err
     assert not (tmp_path / "why").exists()
