@@ -66,16 +66,19 @@ def _refuse(out: Path, problem: str, fix: str) -> DatabaseError:
     )
 
 
+_DELETE = "delete it (the resume then simulates its trials again)"
+
+
+def _unreadable(out: Path, rel: str, exc: Exception, fix: str) -> DatabaseError:
+    return _refuse(out, f"part file {rel!r} cannot be read ({' '.join(str(exc).split())})", fix)
+
+
 def _keys(out: Path, rel: str, path: Path, data_dir: str) -> set[tuple[Any, ...]]:
     columns = ["preshape", "hypothesis_id"] if data_dir == TRIALS_DIR else ["sample_id"]
     try:
         table = pq.read_table(path, columns=columns)
     except (OSError, pa.ArrowException) as exc:
-        raise _refuse(
-            out,
-            f"part file {rel!r} cannot be read ({' '.join(str(exc).split())})",
-            "restore it from a backup, or delete it (the resume then simulates its trials again)",
-        ) from exc
+        raise _unreadable(out, rel, exc, f"restore it from a backup, or {_DELETE}") from exc
     return set(zip(*(table.column(c).to_pylist() for c in columns), strict=True))
 
 
@@ -114,11 +117,7 @@ def _check_unledgered(
         try:
             owner = part_run_id(pq.read_schema(path))
         except (OSError, pa.ArrowException) as exc:
-            raise _refuse(
-                out,
-                f"part file {rel!r} cannot be read ({' '.join(str(exc).split())})",
-                "delete it (the resume then simulates its trials again)",
-            ) from exc
+            raise _unreadable(out, rel, exc, _DELETE) from exc
         if owner != run_id:
             whose = f"run {owner}" if owner else "no run: it carries no run identity"
             raise _refuse(
@@ -182,7 +181,7 @@ def settle(out: Path, doc: Mapping[str, Any], data_dir: str) -> None:
             out,
             f"committed part file {changed[0]} changed since it was written"
             + (f" ({len(changed)} changed in all)" if len(changed) > 1 else ""),
-            "restore it from a backup, or delete it (the resume then simulates its trials again)",
+            f"restore it from a backup, or {_DELETE}",
         )
     records: list[dict[str, Any]] = []
     for rel in _check_unledgered(out, run_id, ledger, files, data_dir):
