@@ -262,7 +262,6 @@ def simulation_sections(
     meshes: Mapping[str, MeshLike] | None = None,
     load_object_meshes: bool = True,
     max_points: int = 2000,
-    progress: ProgressCallback | None = None,
 ) -> list[Section]:
     """The "Success rates" and "Successful grasp positions" sections of one or several
     database folders.
@@ -275,15 +274,13 @@ def simulation_sections(
     load_object_meshes : rebuild the other meshes with :func:`grasplens.objects.load_object`;
         objects it cannot rebuild are drawn without a mesh and listed in a note.
     max_points : the most points per panel of a grasp positions figure.
-    progress : ``progress(done, total)`` as the steps (the summary, the meshes, each figure)
-        are done.
 
     Raises
     ------
     DatabaseError
         A folder is not a readable grasplens database.
     """
-    return _sections(outs, meshes, load_object_meshes, max_points, _Steps(progress, 2))
+    return _sections(outs, meshes, load_object_meshes, max_points, _Steps(None, 2))
 
 
 def _sections(
