@@ -3,6 +3,8 @@ bad value, and no output folder is made (see tests/bad_inputs/conftest.py)."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import pytest
 
 from tests.bad_inputs.catalogue import Case, assert_refused
@@ -34,26 +36,27 @@ def _transfer(id: str, *argv: str, names: tuple[str, ...] = (), files: Files | N
     return Case(f"transfer-{id}", ("transfer", *argv), names=names, files=files or {})
 
 
+def _database_cases(make: Callable[..., Case], *argv: str) -> list[Case]:
+    """The bad database arguments ``report`` and ``transfer`` both refuse (``make``: one of
+    the case makers above; ``argv`` after the database)."""
+    return [
+        make("missing-database", "{tmp}/nosuch", *argv, names=("{tmp}/nosuch",)),
+        make("file-as-database", "{tmp}/afile", *argv, names=("afile",),
+             files={"afile": "not a folder"}),
+        make("folder-not-a-database", "{tmp}/empty", *argv, names=("empty",),
+             files={"empty/readme": "no run.json here"}),
+        make("garbage-run-json", "{tmp}/db1", *argv, names=(_RUN,),
+             files={"db1/run.json": _GARBAGE}),
+    ]  # fmt: skip
+
+
 CUP = ("--object", "cup=mug")
 
 #: Cases that need no database.
 NO_DATABASE_CASES = [
     # report: the databases
-    _report("missing-database", "{tmp}/nosuch", *_OUT, names=("{tmp}/nosuch",)),
-    _report(
-        "file-as-database", "{tmp}/afile", *_OUT, names=("afile",), files={"afile": "not a folder"}
-    ),
-    _report(
-        "folder-not-a-database",
-        "{tmp}/empty",
-        *_OUT,
-        names=("empty",),
-        files={"empty/readme": "no run.json here"},
-    ),  # fmt: skip
+    *_database_cases(_report, *_OUT),
     _report("empty-run-json", "{tmp}/db0", *_OUT, names=(_RUN,), files={"db0/run.json": ""}),
-    _report(
-        "garbage-run-json", "{tmp}/db1", *_OUT, names=(_RUN,), files={"db1/run.json": _GARBAGE}
-    ),
     _report(
         "run-json-not-an-object",
         "{tmp}/db2",
@@ -213,15 +216,7 @@ NO_DATABASE_CASES = [
         "unknown-option", "context-transfer", *CUP, "--preshape", "c0", names=("--preshape",)
     ),  # fmt: skip
     # transfer: the databases
-    _transfer("missing-database", "{tmp}/nosuch", names=("{tmp}/nosuch",)),
-    _transfer("file-as-database", "{tmp}/afile", names=("afile",), files={"afile": "not a folder"}),
-    _transfer(
-        "folder-not-a-database",
-        "{tmp}/empty",
-        names=("empty",),
-        files={"empty/readme": "no run.json here"},
-    ),  # fmt: skip
-    _transfer("garbage-run-json", "{tmp}/db1", names=(_RUN,), files={"db1/run.json": _GARBAGE}),
+    *_database_cases(_transfer),
     _transfer("no-database", names=("OUT",)),
     _transfer("unknown-option", "{tmp}/nosuch", "--html", names=("--html",)),
 ]
