@@ -345,18 +345,18 @@ def plan_grasp(
             f"({len(regions)} regions grown)"
         )
         return replace(surfaces, reason=reason)
-    choices_list = []
+    options = IKOptions() if ik_options is None else ik_options
+    choices: list[ConfigurationChoice] = []
     if progress is not None:
         progress(0, len(candidates))
     for i in range(len(candidates)):
-        options = IKOptions() if ik_options is None else ik_options
-        choice = best_configuration(
-            arm, candidates.points[i], candidates.normals[i], m, rng, options, standoff
+        choices.append(
+            best_configuration(
+                arm, candidates.points[i], candidates.normals[i], m, rng, options, standoff
+            )
         )
-        choices_list.append(choice)
         if progress is not None:
             progress(i + 1, len(candidates))
-    choices = tuple(choices_list)
     lap("ik")
     best: ChosenGrasp | None = None
     for i, choice in enumerate(choices):
@@ -369,7 +369,7 @@ def plan_grasp(
             f"none of the {len(candidates)} candidates x {m} orientations is reachable without "
             f"touching the table (first candidate: {'; '.join(choices[0].reasons[:2])})"
         )
-    return replace(surfaces, choices=choices, chosen=best, reason=unreachable)
+    return replace(surfaces, choices=tuple(choices), chosen=best, reason=unreachable)
 
 
 @dataclass(frozen=True, eq=False)
