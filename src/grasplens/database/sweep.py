@@ -146,9 +146,14 @@ def _dataset(out: str | os.PathLike[str]) -> ds.Dataset:
         raise DatabaseError(f"cannot open the samples of {str(out)!r}: {exc}") from exc
 
 
-def _read(out: str | os.PathLike[str], columns: list[str] | None = None) -> pa.Table:
+def _read(
+    out: str | os.PathLike[str],
+    columns: list[str] | None = None,
+    dataset: ds.Dataset | None = None,
+) -> pa.Table:
+    """The samples of ``out`` (of ``dataset``, its files as already listed, when given)."""
     try:
-        return _dataset(out).to_table(columns=columns)
+        return (_dataset(out) if dataset is None else dataset).to_table(columns=columns)
     except (OSError, pa.ArrowException) as exc:
         raise DatabaseError(
             f"cannot read the samples of {str(out)!r}: {exc}; a damaged part file is named "
@@ -156,18 +161,18 @@ def _read(out: str | os.PathLike[str], columns: list[str] | None = None) -> pa.T
         ) from exc
 
 
-def _check_committed(out: str | os.PathLike[str]) -> None:
-    """Refuse samples lost since they were committed, of another run, or unreadable (see
-    :func:`grasplens.database.ledger.compare`)."""
+def _check_committed(out: str | os.PathLike[str]) -> ds.Dataset:
+    """The samples dataset of ``out``, its files checked: refuses samples lost since they were
+    committed, of another run, or unreadable (see :func:`grasplens.database.ledger.compare`)."""
     run_id = run_id_of(out)
     ledger = read_ledger(out, run_id)  # before the listing: a sweep may commit in between
-    files = {
-        Path(os.path.relpath(f, out)).as_posix(): f for f in getattr(_dataset(out), "files", [])
-    }
+    dataset = _dataset(out)
+    files = {Path(os.path.relpath(f, out)).as_posix(): f for f in getattr(dataset, "files", [])}
     found = compare(out, run_id, files, SAMPLES_DIR, ledger)
     refusal = found.refusal(out, "grasplens sweep", SAMPLES_DIR)
     if refusal is not None:
         raise DatabaseError(f"{str(out)!r} fails verification: {refusal}")
+    return dataset
 
 
 def stored_sample_ids(out: str | os.PathLike[str]) -> np.ndarray:
@@ -198,8 +203,7 @@ def read_sweep(out: str | os.PathLike[str]) -> pd.DataFrame:
         raise DatabaseError(
             f"{str(Path(out, RUN_FILE))!r}: samples={samples!r}; expected a non-negative integer"
         )
-    _check_committed(out)
-    table = _read(out)
+    table = _read(out, dataset=_check_committed(out))  # the files checked are those read
     ids = table.column("sample_id").to_numpy().astype(np.int64)
     unique, counts = np.unique(ids, return_counts=True)
     twice = unique[counts > 1]
