@@ -25,6 +25,11 @@ RUN = "db/run.json"  # a run.json the case writes, relative to {tmp}
 READERS = ("summary", "verify")
 
 
+# A sound plan, which a case spoils in one key.
+PLAN = {"objects": ["box"], "gripper": "g", "preshapes": ["c0"], "contexts": ["free_float"],
+        "hypotheses": 2, "hypothesis_ids": None}  # fmt: skip
+
+
 def _run_json(**changes: object) -> str:
     doc: dict[str, object] = {"format": "grasplens-run", "format_version": 1, "config": {}}
     doc.update(changes)
@@ -81,60 +86,25 @@ RUN_JSONS = [
     *_run_json_case("run-json-plan-a-string", _run_json(plan="all"), "run.json", "plan"),
     *_run_json_case(
         "run-json-plan-without-contexts",
-        _run_json(
-            plan={
-                "objects": ["box"],
-                "gripper": "g",
-                "preshapes": ["c0"],
-                "hypotheses": 2,
-                "hypothesis_ids": None,
-            }
-        ),  # fmt: skip
+        _run_json(plan={k: v for k, v in PLAN.items() if k != "contexts"}),
         "run.json",
         "'contexts'",
     ),
     *_run_json_case(
         "run-json-negative-hypotheses",
-        _run_json(
-            plan={
-                "objects": ["box"],
-                "gripper": "g",
-                "preshapes": ["c0"],
-                "contexts": ["free_float"],
-                "hypotheses": -3,
-                "hypothesis_ids": None,
-            }
-        ),  # fmt: skip
+        _run_json(plan={**PLAN, "hypotheses": -3}),
         "run.json",
         "'hypotheses' is -3",
     ),
     *_run_json_case(
         "run-json-ids-not-integers",
-        _run_json(
-            plan={
-                "objects": ["box"],
-                "gripper": "g",
-                "preshapes": ["c0"],
-                "contexts": ["free_float"],
-                "hypotheses": 2,
-                "hypothesis_ids": ["a", "b"],
-            }
-        ),  # fmt: skip
+        _run_json(plan={**PLAN, "hypothesis_ids": ["a", "b"]}),
         "run.json",
         "'hypothesis_ids'",
     ),
     *_run_json_case(
         "run-json-objects-a-string",
-        _run_json(
-            plan={
-                "objects": "box",
-                "gripper": "g",
-                "preshapes": ["c0"],
-                "contexts": ["free_float"],
-                "hypotheses": 2,
-                "hypothesis_ids": None,
-            }
-        ),  # fmt: skip
+        _run_json(plan={**PLAN, "objects": "box"}),
         "run.json",
         "'objects' is 'box'",
     ),
