@@ -94,6 +94,15 @@ def test_import_grasplens_loads_nothing_heavy(tmp_path):
     assert not found, _report(found)
 
 
+def test_grasplens_help_loads_no_numerical_library(tmp_path):
+    code = """
+    from grasplens.cli import main
+    assert main(["--help"]) == 0
+    """
+    found = _imports(code, tuple(m for m in HEAVY if m not in ("click", "rich")), tmp_path)
+    assert not found, _report(found)
+
+
 def test_the_simulator_packages_load_nothing_heavy(tmp_path):
     found = _imports("import grasplens.runner, grasplens.sim", HEAVY, tmp_path)
     assert not found, _report(found)

@@ -9,9 +9,11 @@ and a setting of ``true`` is a mistake, not 1).
 from __future__ import annotations
 
 import math
-from typing import Any, TypeGuard
+import sys
+from typing import TYPE_CHECKING, Any, TypeGuard
 
-import numpy as np
+if TYPE_CHECKING:
+    import numpy as np
 
 __all__ = ["UNDEFINED", "is_finite_number", "is_number"]
 
@@ -23,9 +25,14 @@ UNDEFINED = "n/a"
 
 def is_number(value: object) -> TypeGuard[int | float | np.integer[Any] | np.floating[Any]]:
     """True for an int, float or NumPy real scalar that is not a bool (NaN and inf included)."""
-    return isinstance(value, int | float | np.integer | np.floating) and not isinstance(
-        value, bool | np.bool_
-    )
+    if isinstance(value, bool):
+        return False
+    if isinstance(value, int | float):
+        return True
+    # A NumPy scalar exists only once NumPy is imported: this module does not import it, so
+    # that UNDEFINED and these checks cost `grasplens --help` nothing.
+    numpy = sys.modules.get("numpy")
+    return numpy is not None and isinstance(value, numpy.integer | numpy.floating)
 
 
 def is_finite_number(value: object) -> TypeGuard[int | float | np.integer[Any] | np.floating[Any]]:
