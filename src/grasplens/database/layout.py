@@ -23,7 +23,7 @@ import pyarrow as pa
 
 # Temp files (grasplens._files' TEMP_PREFIX) start with '.', which pyarrow.dataset ignores, so a
 # half-written file is invisible.
-from grasplens._files import TEMP_PREFIX
+from grasplens._files import TEMP_PREFIX, size_beyond
 from grasplens.database.schema import PARTITION_COLUMNS, TRIAL_SCHEMA
 from grasplens.errors import DatabaseError
 
@@ -251,11 +251,8 @@ def run_plan(doc: Mapping[str, Any], path: Path) -> dict[str, Any] | None:
 def read_run_file(path: Path) -> dict[str, Any]:
     """The parsed ``run.json`` document at ``path`` (format, config, versions, created); one
     larger than :data:`MAX_RUN_FILE_BYTES` is refused unread."""
-    try:
-        size = path.stat().st_size
-    except OSError:
-        size = 0  # the read below says why
-    if size > MAX_RUN_FILE_BYTES:
+    size = size_beyond(path, MAX_RUN_FILE_BYTES)
+    if size is not None:
         raise DatabaseError(
             f"run configuration {str(path)!r} is {size:,} bytes; expected at most "
             f"{MAX_RUN_FILE_BYTES:,} (MAX_RUN_FILE_BYTES): a run.json grasplens writes is a few kB"
