@@ -19,6 +19,7 @@ import threading
 import time
 import warnings
 from collections.abc import Callable
+from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO, TypeVar, cast
 
 import click
@@ -45,6 +46,7 @@ __all__ = [
     "progress_option",
     "renamed",
     "shows_database_warnings",
+    "table_out",
 ]
 
 EXIT_USAGE = 2
@@ -258,6 +260,22 @@ def renamed(
     else:
         notes.append(f"note: {old} is now {new}")
     return old_value
+
+
+def table_out(out: Path | None, suffixes: tuple[str, ...], default_name: str) -> Path | None:
+    """Where a command's ``--out`` table goes: a file with one of ``suffixes`` (".csv", ...) as
+    given, else ``out/default_name`` in a folder (made by the writer); an existing file of
+    another kind is a usage error. None (no ``--out``) stays None."""
+    if out is None or out.suffix.lower() in suffixes:
+        return out
+    if out.exists() and not out.is_dir():
+        kinds = " or ".join(suffixes)
+        raise click.BadParameter(
+            f"'{out}' is a file that is not {kinds}; expected a {kinds} file or a folder "
+            f"(created; it gets {default_name})",
+            param_hint="--out",
+        )
+    return out / default_name
 
 
 def shows_database_warnings(func: F) -> F:

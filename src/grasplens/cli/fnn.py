@@ -23,6 +23,7 @@ from grasplens.cli.common import (
     progress_option,
     renamed,
     shows_database_warnings,
+    table_out,
 )
 
 __all__ = ["best", "predict", "train_fnn"]
@@ -199,7 +200,7 @@ def predict(model_dir: Path, x: float | None, y: float | None, force: float | No
     if csv_path is not None:
         if given:
             raise click.UsageError(f"give --csv or the single setting, not both (got --{given[0]})")
-        target = _predictions_path(out_path)
+        target = table_out(out_path, (".csv",), PREDICTIONS_CSV)
         model = load_fnn(model_dir)
         table = load_fnn_table(csv_path, label=False, warn_ranges=False)
         if table.empty:
@@ -246,19 +247,6 @@ def predict(model_dir: Path, x: float | None, y: float | None, force: float | No
 def _warn(lines: list[str]) -> None:
     for line in lines:
         click.echo(f"warning: {line}", err=True)
-
-
-def _predictions_path(out: Path | None) -> Path | None:
-    """Where ``predict --csv --out`` writes: a .csv file as given, else OUT/predictions.csv."""
-    if out is None or out.suffix.lower() == ".csv":
-        return out
-    if out.exists() and not out.is_dir():
-        raise click.BadParameter(
-            f"'{out}' is a file that is not .csv; expected a .csv file or a folder (created; it "
-            f"gets {PREDICTIONS_CSV})",
-            param_hint="--out",
-        )
-    return out / PREDICTIONS_CSV
 
 
 def _write_predictions(table: Any, path: Path) -> None:

@@ -20,6 +20,7 @@ from grasplens.cli.common import (
     echo_json,
     progress_option,
     shows_database_warnings,
+    table_out,
 )
 
 __all__ = ["explain", "metrics", "train"]
@@ -40,19 +41,6 @@ MAX_ENTRIES = 100_000
 #: The table `metrics --out FOLDER` writes.
 METRICS_CSV = "metrics.csv"
 _TABLE_SUFFIXES = (".csv", ".parquet")
-
-
-def _table_path(out: Path | None) -> Path | None:
-    """Where ``metrics --out`` writes: a .csv/.parquet file as given, else ``OUT/metrics.csv``."""
-    if out is None or out.suffix.lower() in _TABLE_SUFFIXES:
-        return out
-    if out.exists() and not out.is_dir():
-        raise click.BadParameter(
-            f"'{out}' is a file that is not .csv or .parquet; expected a .csv or .parquet file "
-            "or a folder (created; it gets metrics.csv)",
-            param_hint="--out",
-        )
-    return out / METRICS_CSV
 
 
 def _shown(items: list[str]) -> str:
@@ -103,7 +91,7 @@ def metrics(annotations: Path, out: Path | None, max_entries: int, as_json: bool
     from grasplens.errors import AnnotationError
     from grasplens.quality import annotation_metrics, write_metrics_table
 
-    table_path = _table_path(out)
+    table_path = table_out(out, _TABLE_SUFFIXES, METRICS_CSV)
     with Progress("measuring", enabled=progress, unit="entries") as bar:
         table = annotation_metrics(annotations, max_entries=max_entries, progress=bar)
         errors = [str(e) for e in table["error"].dropna()]
