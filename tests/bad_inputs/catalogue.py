@@ -13,9 +13,27 @@ from contextlib import contextmanager, redirect_stderr, redirect_stdout
 from dataclasses import dataclass, field
 from pathlib import Path
 
-__all__ = ["Case", "Outcome", "assert_refused", "expand", "run_case", "small_database"]
+__all__ = [
+    "GARBAGE",
+    "OUT",
+    "UNTOUCHED",
+    "Case",
+    "Files",
+    "Outcome",
+    "assert_refused",
+    "expand",
+    "run_case",
+    "small_database",
+]
 
 SHARED = Path(__file__).resolve().parents[3] / "shared"
+#: A case's files: path under {tmp} -> text (placeholders expanded) or bytes.
+Files = dict[str, str | bytes]
+#: Bytes no file format of the project reads: every byte value, four times.
+GARBAGE = bytes(range(256)) * 4
+#: The output option of a case and what must then not exist.
+OUT = ("--out", "{tmp}/o")
+UNTOUCHED = ("{tmp}/o",)
 
 
 @dataclass(frozen=True)
@@ -32,7 +50,7 @@ class Case:
     argv: tuple[str, ...]
     names: tuple[str, ...] = ()
     untouched: tuple[str, ...] = ()
-    files: dict[str, str | bytes] = field(default_factory=dict)  # relative to {tmp}: content
+    files: Files = field(default_factory=dict)  # relative to {tmp}: content
 
 
 @dataclass(frozen=True)

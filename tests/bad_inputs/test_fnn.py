@@ -14,14 +14,10 @@ import shutil
 
 import pytest
 
-from tests.bad_inputs.catalogue import Case, assert_refused
+from tests.bad_inputs.catalogue import GARBAGE, OUT, UNTOUCHED, Case, Files, assert_refused
 
 pytest.importorskip("torch")
 
-Files = dict[str, str | bytes]
-_GARBAGE = bytes(range(256)) * 4
-_OUT = ("--out", "{tmp}/o")
-_UNTOUCHED = ("{tmp}/o",)
 _HEADER = "x,y,force,angle,object_type,success"
 
 
@@ -43,8 +39,8 @@ def _table(n: int = 40, **changes: str) -> str:
 def _train(id: str, *argv: str, names: tuple[str, ...] = (), table: str | bytes | None = None,
            data: str = "{tmp}/t.csv", files: Files | None = None) -> Case:  # fmt: skip
     given: Files = {**({"t.csv": table} if table is not None else {}), **(files or {})}
-    return Case(f"train-fnn-{id}", ("train-fnn", data, *_OUT, "--no-progress", *argv),
-                names=names, untouched=_UNTOUCHED, files=given)  # fmt: skip
+    return Case(f"train-fnn-{id}", ("train-fnn", data, *OUT, "--no-progress", *argv),
+                names=names, untouched=UNTOUCHED, files=given)  # fmt: skip
 
 
 _GOOD = _table()
@@ -58,12 +54,12 @@ TRAIN = [
         files={"empty/readme": "no sweep"},
     ),  # fmt: skip
     _train("empty-table", table="", names=("t.csv",)),
-    _train("garbage-table", table=_GARBAGE, names=("t.csv",)),
+    _train("garbage-table", table=GARBAGE, names=("t.csv",)),
     _train(
         "garbage-parquet",
         data="{tmp}/t.parquet",
         names=("t.parquet",),
-        files={"t.parquet": _GARBAGE},
+        files={"t.parquet": GARBAGE},
     ),  # fmt: skip
     _train("text-suffix", data="{tmp}/t.txt", names=("t.txt", ".csv"), files={"t.txt": _GOOD}),
     _train(
@@ -122,7 +118,7 @@ def _setting(**changes: str) -> tuple[str, ...]:
 def _predict(id: str, *argv: str, names: tuple[str, ...] = (), files: Files | None = None,
              model: str = "{tmp}/model") -> Case:  # fmt: skip
     return Case(f"predict-{id}", ("predict", model, *argv), names=names, files=files or {},
-                untouched=_UNTOUCHED)  # fmt: skip
+                untouched=UNTOUCHED)  # fmt: skip
 
 
 #: Where the pickled call of ``model-pt-a-call`` would leave its mark, had it run.
@@ -166,14 +162,14 @@ PREDICT = [
     _predict("csv-missing", "--csv", "{tmp}/nosuch.csv", names=("nosuch.csv",)),
     _predict("csv-is-a-folder", "--csv", "{tmp}", names=("--csv", "directory")),
     _csv("csv-empty", "", names=("s.csv",)),
-    _csv("csv-garbage", _GARBAGE, names=("s.csv",)),
+    _csv("csv-garbage", GARBAGE, names=("s.csv",)),
     _csv("csv-header-only", "x,y,force,angle,object_type\n", names=("s.csv", "no rows")),
     _csv("csv-missing-column", "x,y,force,angle\n-1,-1,5,0.5\n", names=("object_type",)),
     _csv("csv-nan-value", _PREDICT_ROWS + "-1,-1,5,nan,0\n", names=("angle", "nan")),
     _csv(
         "csv-value-too-large",
         _PREDICT_ROWS + "-1,-1,1e300,0.5,0\n",
-        *_OUT,
+        *OUT,
         names=("s.csv", "row 1", "force = 1e+300"),
     ),  # fmt: skip
     _csv("csv-bad-type", _PREDICT_ROWS + "-1,-1,5,0.5,cup\n", names=("object_type", "cup")),
@@ -196,7 +192,7 @@ PREDICT = [
         files={"model/model.json": ""},
     ),  # fmt: skip
     _predict(
-        "model-json-garbage", *_SETTING, names=("model.json",), files={"model/model.json": _GARBAGE}
+        "model-json-garbage", *_SETTING, names=("model.json",), files={"model/model.json": GARBAGE}
     ),  # fmt: skip
     _predict(
         "model-json-other-format",
@@ -210,9 +206,7 @@ PREDICT = [
         names=("model.json", "levels deep"),
         files={"model/model.json": "[" * 500 + "]" * 500},
     ),  # fmt: skip
-    _predict(
-        "model-pt-garbage", *_SETTING, names=("model.pt",), files={"model/model.pt": _GARBAGE}
-    ),
+    _predict("model-pt-garbage", *_SETTING, names=("model.pt",), files={"model/model.pt": GARBAGE}),
     _predict("model-pt-empty", *_SETTING, names=("model.pt",), files={"model/model.pt": b""}),
     _predict(
         "model-pt-a-call",

@@ -11,12 +11,7 @@ import cv2
 import numpy as np
 import pytest
 
-from tests.bad_inputs.catalogue import Case, assert_refused
-
-Files = dict[str, str | bytes]
-_GARBAGE = bytes(range(256)) * 4
-_OUT = ("--out", "{tmp}/o")
-_UNTOUCHED = ("{tmp}/o",)
+from tests.bad_inputs.catalogue import GARBAGE, OUT, UNTOUCHED, Case, Files, assert_refused
 
 
 # ----------------------------------------------------------------------------------- metrics
@@ -49,8 +44,8 @@ def _metrics(
     given: Files = {"img.png": _IMAGE, **(files or {})}
     if text is not None:
         given["a.json"] = text
-    return Case(f"metrics-{id}", ("metrics", "{tmp}/a.json", *_OUT, "--no-progress", *argv),
-                names=names, untouched=_UNTOUCHED, files=given)  # fmt: skip
+    return Case(f"metrics-{id}", ("metrics", "{tmp}/a.json", *OUT, "--no-progress", *argv),
+                names=names, untouched=UNTOUCHED, files=given)  # fmt: skip
 
 
 _NAN = '{"entries": [{"image": "img.png", "contacts": [[NaN, 1]], "contour": [[0,0],[9,0],[0,9]]}]}'
@@ -59,12 +54,12 @@ METRICS = [
     _metrics("missing-file", None, names=("a.json",)),
     Case(
         "metrics-folder",
-        ("metrics", "{tmp}", *_OUT),
+        ("metrics", "{tmp}", *OUT),
         names=("is a directory",),
-        untouched=_UNTOUCHED,
+        untouched=UNTOUCHED,
     ),  # fmt: skip
     _metrics("empty-file", "", names=("a.json", "not valid JSON")),
-    _metrics("garbage", _GARBAGE, names=("a.json",)),
+    _metrics("garbage", GARBAGE, names=("a.json",)),
     _metrics("truncated-json", '{"entries": [', names=("a.json", "line 1")),
     _metrics("top-level-array", "[1, 2]", names=("a.json", "not of type 'object'")),
     _metrics("no-entries-key", '{"units": "px"}', names=("entries", "required")),
@@ -116,7 +111,7 @@ METRICS = [
         "garbage-mask",
         _annotations(_entry(contour=None, mask="m.png")),
         names=("cannot decode mask", "m.png"),
-        files={"m.png": _GARBAGE},
+        files={"m.png": GARBAGE},
     ),  # fmt: skip
     _metrics(
         "empty-mask",
@@ -206,14 +201,14 @@ def _train(id: str, *argv: str, names: tuple[str, ...] = (), files: Files | None
            table: str | None = _TABLE) -> Case:  # fmt: skip
     """``train {tmp}/t.csv --out {tmp}/o ...`` with ``t.csv`` holding ``table``."""
     given: Files = {**({"t.csv": table} if table is not None else {}), **(files or {})}
-    return Case(f"train-{id}", ("train", "{tmp}/t.csv", *_OUT, "--no-progress", *argv),
-                names=names, untouched=_UNTOUCHED, files=given)  # fmt: skip
+    return Case(f"train-{id}", ("train", "{tmp}/t.csv", *OUT, "--no-progress", *argv),
+                names=names, untouched=UNTOUCHED, files=given)  # fmt: skip
 
 
 TRAIN = [
     _train("missing-table", table=None, names=("t.csv",)),
     _train("empty-table", table="", names=("t.csv",)),
-    _train("garbage-table", table=_GARBAGE.decode("latin-1"), names=("t.csv",)),
+    _train("garbage-table", table=GARBAGE.decode("latin-1"), names=("t.csv",)),
     _train("no-label-column", table="q1,q2\n0.1,0.2\n0.3,0.4\n", names=("label", "outcome")),
     _train(
         "label-not-an-outcome", table=_TABLE.replace(",1\n", ",yes\n", 1), names=("label 'yes'",)
@@ -255,7 +250,7 @@ TRAIN = [
         "train-no-source",
         ("train", "--out", "{tmp}/o"),
         names=("OUT_OR_TABLE",),
-        untouched=_UNTOUCHED,
+        untouched=UNTOUCHED,
     ),  # fmt: skip
     _train("unknown-option", "--models", "svc", names=("--models",)),
 ]
@@ -299,8 +294,8 @@ def _explain(id: str, *argv: str, names: tuple[str, ...] = (), files: Files | No
     argv = argv if any(a in argv for a in ("--grasp", "--no-grasp")) else (*argv, "--all-failures")
     argv = tuple(a for a in argv if a != "--no-grasp")
     return Case(f"explain-{id}", ("explain", "{tmp}/t.csv", "--model", f"{{tmp}}/{model_name}",
-                                  *_OUT, "--no-progress", *argv),
-                names=names, untouched=_UNTOUCHED, files=given)  # fmt: skip
+                                  *OUT, "--no-progress", *argv),
+                names=names, untouched=UNTOUCHED, files=given)  # fmt: skip
 
 
 EXPLAIN = [
@@ -314,7 +309,7 @@ EXPLAIN = [
         names=("mf", "directory"),
     ),  # fmt: skip
     _explain("empty-json-model", model="", names=("m.json", "not valid JSON")),
-    _explain("garbage-json-model", model=_GARBAGE, names=("m.json",)),
+    _explain("garbage-json-model", model=GARBAGE, names=("m.json",)),
     _explain(
         "json-model-of-another-format", model='{"format": "sklearn/1"}', names=("sklearn/1",)
     ),  # fmt: skip
@@ -334,7 +329,7 @@ EXPLAIN = [
         names=("m.json", "200 levels deep"),
     ),  # fmt: skip
     _explain(
-        "garbage-skops", model=_GARBAGE, model_name="m.skops", names=("m.skops", "not a zip")
+        "garbage-skops", model=GARBAGE, model_name="m.skops", names=("m.skops", "not a zip")
     ),  # fmt: skip
     _explain("empty-skops", model=b"", model_name="m.skops", names=("m.skops",)),
     _explain(
@@ -365,9 +360,9 @@ EXPLAIN = [
     _explain("missing-table", "{tmp}/nosuch.csv", names=("nosuch.csv",)),
     Case(
         "explain-no-model",
-        ("explain", "{tmp}/t.csv", "--all-failures", *_OUT),
+        ("explain", "{tmp}/t.csv", "--all-failures", *OUT),
         names=("--model",),
-        untouched=_UNTOUCHED,
+        untouched=UNTOUCHED,
         files={"t.csv": _TABLE},
     ),  # fmt: skip
     _explain("unknown-option", "--models", "x", names=("--models",)),
@@ -379,15 +374,15 @@ CASES = [*METRICS, *TRAIN, *EXPLAIN]
 DATABASE_CASES = [
     Case(
         "train-db-unknown-context",
-        ("train", "{db}", "--context", "table:9", *_OUT),
+        ("train", "{db}", "--context", "table:9", *OUT),
         names=("table:9", "free_float"),
-        untouched=_UNTOUCHED,
+        untouched=UNTOUCHED,
     ),  # fmt: skip
     Case(
         "train-db-unknown-feature",
-        ("train", "{db}", "--features", "q9", *_OUT),
+        ("train", "{db}", "--features", "q9", *OUT),
         names=("q9",),
-        untouched=_UNTOUCHED,
+        untouched=UNTOUCHED,
     ),  # fmt: skip
     Case(
         "explain-db-unknown-context",
@@ -399,10 +394,10 @@ DATABASE_CASES = [
             "--context",
             "shelf:0",
             "--all-failures",
-            *_OUT,
+            *OUT,
         ),
         names=("shelf:0",),
-        untouched=_UNTOUCHED,
+        untouched=UNTOUCHED,
         files={"m.json": _MODEL},
     ),  # fmt: skip
 ]

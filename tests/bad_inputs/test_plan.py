@@ -10,12 +10,7 @@ import cv2
 import numpy as np
 import pytest
 
-from tests.bad_inputs.catalogue import Case, assert_refused
-
-Files = dict[str, str | bytes]
-_GARBAGE = bytes(range(256)) * 4
-_OUT = ("--out", "{tmp}/o")
-_UNTOUCHED = ("{tmp}/o",)
+from tests.bad_inputs.catalogue import GARBAGE, OUT, UNTOUCHED, Case, Files, assert_refused
 
 
 def _npy(array: np.ndarray) -> bytes:
@@ -46,8 +41,8 @@ _PLY_HEAD = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty
 
 def _plan(id: str, *argv: str, names: tuple[str, ...] = (), files: Files | None = None) -> Case:
     """``plan ... --out {tmp}/o`` with ``{tmp}/c.npy`` a good cloud (unless ``files`` says)."""
-    return Case(f"plan-{id}", ("plan", *argv, *_OUT, "--no-progress"), names=names,
-                untouched=_UNTOUCHED, files={"c.npy": _CLOUD, **(files or {})})  # fmt: skip
+    return Case(f"plan-{id}", ("plan", *argv, *OUT, "--no-progress"), names=names,
+                untouched=UNTOUCHED, files={"c.npy": _CLOUD, **(files or {})})  # fmt: skip
 
 
 _C = "{tmp}/c.npy"
@@ -65,7 +60,7 @@ PLAN = [
     ),  # fmt: skip
     _plan("cloud-is-a-folder", "{tmp}", names=("directory",)),
     _plan("empty-ply", "{tmp}/c.ply", names=("c.ply",), files={"c.ply": ""}),
-    _plan("garbage-ply", "{tmp}/c.ply", names=("c.ply",), files={"c.ply": _GARBAGE}),
+    _plan("garbage-ply", "{tmp}/c.ply", names=("c.ply",), files={"c.ply": GARBAGE}),
     _plan(
         "ply-without-end-header", "{tmp}/c.ply", names=("end_header",), files={"c.ply": _PLY_HEAD}
     ),  # fmt: skip
@@ -124,7 +119,7 @@ PLAN = [
         names=("p.npy", "finite"),
         files={"p.npy": _npy(np.full((10, 3), np.nan))},
     ),  # fmt: skip
-    _plan("npy-garbage", "{tmp}/p.npy", names=("p.npy",), files={"p.npy": _GARBAGE}),
+    _plan("npy-garbage", "{tmp}/p.npy", names=("p.npy",), files={"p.npy": GARBAGE}),
     _plan("two-points", "{tmp}/p.npy", names=("2",), files={"p.npy": _npy(np.eye(3)[:2])}),
     _plan(
         "camera-pose-six-numbers",
@@ -167,7 +162,7 @@ PLAN = [
         "--lssvm",
         "{tmp}/m.json",
         names=("m.json",),
-        files={"m.json": _GARBAGE},
+        files={"m.json": GARBAGE},
     ),  # fmt: skip
     _plan(
         "lssvm-other-format",
@@ -247,7 +242,7 @@ PLAN = [
         "{tmp}/k.json",
         *_POSE,
         names=("d.png",),
-        files={"d.png": _GARBAGE, "k.json": _K},
+        files={"d.png": GARBAGE, "k.json": _K},
     ),  # fmt: skip
     _plan(
         "depth-of-colour",
@@ -287,7 +282,7 @@ PLAN = [
         "{tmp}/k.json",
         *_POSE,
         names=("k.json",),
-        files={"d.png": _DEPTH, "k.json": _GARBAGE},
+        files={"d.png": _DEPTH, "k.json": GARBAGE},
     ),  # fmt: skip
     _plan(
         "intrinsics-too-large",
@@ -355,8 +350,8 @@ PLAN = [
 
 # ------------------------------------------------------------------------------ plan-session
 def _session(id: str, *argv: str, names: tuple[str, ...] = (), files: Files | None = None) -> Case:
-    return Case(f"plan-session-{id}", ("plan-session", *argv, *_OUT, "--no-progress"),
-                names=names, untouched=_UNTOUCHED, files=files or {})  # fmt: skip
+    return Case(f"plan-session-{id}", ("plan-session", *argv, *OUT, "--no-progress"),
+                names=names, untouched=UNTOUCHED, files=files or {})  # fmt: skip
 
 
 SESSION = [
@@ -435,7 +430,7 @@ OBJECTS = [
     ),  # fmt: skip
     _show("a-folder", "{tmp}", names=("directory",)),
     _show("empty-mesh", "{tmp}/e.obj", names=("e.obj", "0 faces"), files={"e.obj": ""}),
-    _show("garbage-stl", "{tmp}/g.stl", names=("g.stl",), files={"g.stl": _GARBAGE}),
+    _show("garbage-stl", "{tmp}/g.stl", names=("g.stl",), files={"g.stl": GARBAGE}),
     _show("missing-mesh", "{tmp}/nosuch.obj", names=("nosuch.obj",)),
 ]
 

@@ -7,19 +7,13 @@ from collections.abc import Callable
 
 import pytest
 
-from tests.bad_inputs.catalogue import Case, assert_refused
+from tests.bad_inputs.catalogue import GARBAGE, OUT, UNTOUCHED, Case, Files, assert_refused
 
-_OUT = ("--out", "{tmp}/o")
-_UNTOUCHED = ("{tmp}/o",)
-_GARBAGE = bytes(range(256)) * 4
 _RUN = "run.json"
 
 
-Files = dict[str, str | bytes]
-
-
 def _report(id: str, *argv: str, names: tuple[str, ...] = (), files: Files | None = None) -> Case:
-    return Case(f"report-{id}", ("report", *argv), names=names, untouched=_UNTOUCHED,
+    return Case(f"report-{id}", ("report", *argv), names=names, untouched=UNTOUCHED,
                 files=files or {})  # fmt: skip
 
 
@@ -28,8 +22,8 @@ def _reproduce(
 ) -> Case:
     full = ("reproduce", *argv)
     if "--out" not in argv:
-        full += _OUT
-    return Case(f"reproduce-{id}", full, names=names, untouched=_UNTOUCHED, files=files or {})
+        full += OUT
+    return Case(f"reproduce-{id}", full, names=names, untouched=UNTOUCHED, files=files or {})
 
 
 def _transfer(id: str, *argv: str, names: tuple[str, ...] = (), files: Files | None = None) -> Case:
@@ -46,7 +40,7 @@ def _database_cases(make: Callable[..., Case], *argv: str) -> list[Case]:
         make("folder-not-a-database", "{tmp}/empty", *argv, names=("empty",),
              files={"empty/readme": "no run.json here"}),
         make("garbage-run-json", "{tmp}/db1", *argv, names=(_RUN,),
-             files={"db1/run.json": _GARBAGE}),
+             files={"db1/run.json": GARBAGE}),
     ]  # fmt: skip
 
 
@@ -55,21 +49,21 @@ CUP = ("--object", "cup=mug")
 #: Cases that need no database.
 NO_DATABASE_CASES = [
     # report: the databases
-    *_database_cases(_report, *_OUT),
-    _report("empty-run-json", "{tmp}/db0", *_OUT, names=(_RUN,), files={"db0/run.json": ""}),
+    *_database_cases(_report, *OUT),
+    _report("empty-run-json", "{tmp}/db0", *OUT, names=(_RUN,), files={"db0/run.json": ""}),
     _report(
         "run-json-not-an-object",
         "{tmp}/db2",
-        *_OUT,
+        *OUT,
         names=(_RUN,),
         files={"db2/run.json": "[1, 2]"},
     ),
-    _report("run-json-a-folder", "{tmp}/db3", *_OUT, names=(_RUN,), files={"db3/run.json/x": "x"}),
-    _report("no-database", *_OUT, names=("DATABASE",)),
+    _report("run-json-a-folder", "{tmp}/db3", *OUT, names=(_RUN,), files={"db3/run.json/x": "x"}),
+    _report("no-database", *OUT, names=("DATABASE",)),
     # report: the options
-    _report("unknown-option", "{tmp}/nosuch", "--colour", *_OUT, names=("--colour",)),
+    _report("unknown-option", "{tmp}/nosuch", "--colour", *OUT, names=("--colour",)),
     _report(
-        "progress-with-a-value", "{tmp}/nosuch", "--progress=yes", *_OUT, names=("--progress",)
+        "progress-with-a-value", "{tmp}/nosuch", "--progress=yes", *OUT, names=("--progress",)
     ),  # fmt: skip
     _report("out-missing-value", "{tmp}/nosuch", "--out", names=("--out",)),
     _report("title-missing-value", "{tmp}/nosuch", "--title", names=("--title",)),
@@ -128,7 +122,7 @@ NO_DATABASE_CASES = [
         "--object",
         "cup={tmp}/bad.stl",
         names=("bad.stl",),
-        files={"bad.stl": _GARBAGE},
+        files={"bad.stl": GARBAGE},
     ),  # fmt: skip
     _reproduce(
         "object-given-twice",
@@ -227,12 +221,12 @@ DATABASE_CASES = [
         "out-is-a-file", "{db}", "--out", "{tmp}/afile", names=("afile",), files={"afile": "x"}
     ),
     _report("html-is-a-folder", "{db}", "--html", "{tmp}", names=("--html",)),
-    _report("html-and-out", "{db}", "--html", "{tmp}/r.html", *_OUT, names=("--html", "--out")),
+    _report("html-and-out", "{db}", "--html", "{tmp}/r.html", *OUT, names=("--html", "--out")),
     _report(
-        "unknown-source", "{db}", "--source", "table:9", *_OUT, names=("table:9", "free_float")
+        "unknown-source", "{db}", "--source", "table:9", *OUT, names=("table:9", "free_float")
     ),  # fmt: skip
-    _report("source-misspelt", "{db}", "--source", "freefloat", *_OUT, names=("freefloat",)),
-    _report("database-and-a-missing-one", "{db}", "{tmp}/nosuch", *_OUT, names=("nosuch",)),
+    _report("source-misspelt", "{db}", "--source", "freefloat", *OUT, names=("freefloat",)),
+    _report("database-and-a-missing-one", "{db}", "{tmp}/nosuch", *OUT, names=("nosuch",)),
     _transfer("unknown-source", "{db}", "--source", "table:9", names=("table:9",)),
     _transfer("unknown-target", "{db}", "--target", "shelf:0", names=("shelf:0",)),
     _transfer(
